@@ -1,0 +1,204 @@
+use super::{
+    EncodeError, FORMAT_VERSION, LoadError, MAGIC, MAX_META_LEN, Meta, PREFIX_LEN, crc::crc32,
+};
+
+/// A blob whose structure, CRC, metadata and weights have been checked: every weight is
+/// finite and the count matches the layer sizes. The golden vector is checked by the typed
+/// loaders, which can run the policy.
+#[derive(Debug, Clone)]
+pub struct BlobView<'a> {
+    meta: Meta,
+    weights: &'a [u8],
+    weights_offset: usize,
+    crc: u32,
+}
+
+fn u16_at(b: &[u8], at: usize) -> u16 {
+    let mut w = [0u8; 2];
+    if let Some(s) = b.get(at..at + 2) {
+        w.copy_from_slice(s);
+    }
+    u16::from_le_bytes(w)
+}
+
+fn u32_at(b: &[u8], at: usize) -> u32 {
+    let mut w = [0u8; 4];
+    if let Some(s) = b.get(at..at + 4) {
+        w.copy_from_slice(s);
+    }
+    u32::from_le_bytes(w)
+}
+
+fn padding(meta_len: usize) -> usize {
+    (4 - (PREFIX_LEN + meta_len) % 4) % 4
+}
+
+impl<'a> BlobView<'a> {
+    /// Checks `bytes` and decodes the metadata. Checks run in this order: length of the
+    /// prefix, magic, version, flags, declared lengths, CRC, metadata decoding, metadata
+    /// validation, padding, weight count and finiteness.
+    pub fn parse(bytes: &'a [u8]) -> Result<Self, LoadError> {
+        let found = bytes.len();
+        if found < PREFIX_LEN + 4 {
+            return Err(LoadError::Truncated { needed: PREFIX_LEN + 4, found });
+        }
+        let mut magic = [0u8; 4];
+        if let Some(m) = bytes.get(..4) {
+            magic.copy_from_slice(m);
+        }
+        if magic != MAGIC {
+            return Err(LoadError::BadMagic { found: magic });
+        }
+        let version = u16_at(bytes, 4);
+        if version != FORMAT_VERSION {
+            return Err(LoadError::UnsupportedVersion { found: version });
+        }
+        let flags = u16_at(bytes, 6);
+        if flags != 0 {
+            return Err(LoadError::ReservedFlags { found: flags });
+        }
+        let meta_len = u32_at(bytes, 8) as usize;
+        let weight_count = u32_at(bytes, 12) as usize;
+        let weights_offset = PREFIX_LEN + meta_len + padding(meta_len);
+        let expected = weight_count
+            .checked_mul(4)
+            .and_then(|w| w.checked_add(weights_offset + 4))
+            .ok_or(LoadError::Truncated { needed: usize::MAX, found })?;
+        if found < expected {
+            return Err(LoadError::Truncated { needed: expected, found });
+        }
+        if found > expected {
+            return Err(LoadError::TrailingBytes { expected, found });
+        }
+        let (content, crc_bytes) = bytes.split_at(found - 4);
+        let stored = u32_at(crc_bytes, 0);
+        let computed = crc32(content);
+        if stored != computed {
+            return Err(LoadError::CrcMismatch { stored, computed });
+        }
+        let meta_bytes = content.get(PREFIX_LEN..PREFIX_LEN + meta_len).ok_or(LoadError::Decode)?;
+        let (meta, rest) =
+            postcard::take_from_bytes::<Meta>(meta_bytes).map_err(|_| LoadError::Decode)?;
+        if !rest.is_empty() {
+            return Err(LoadError::Decode);
+        }
+        meta.validate()?;
+        let pad = content.get(PREFIX_LEN + meta_len..weights_offset).unwrap_or(&[]);
+        if pad.iter().any(|b| *b != 0) {
+            return Err(LoadError::BadPadding);
+        }
+        let weights = content.get(weights_offset..).unwrap_or(&[]);
+        let expected_count = meta.arch.param_count();
+        if weight_count != expected_count {
+            return Err(LoadError::ShapeMismatch {
+                what: "weight count",
+                expected: expected_count,
+                found: weight_count,
+            });
+        }
+        let (words, _) = weights.as_chunks::<4>();
+        if let Some(index) = words.iter().position(|w| !f32::from_le_bytes(*w).is_finite()) {
+            return Err(LoadError::NonFinite { what: "weights", index });
+        }
+        Ok(Self { meta, weights, weights_offset, crc: stored })
+    }
+
+    /// The decoded, validated metadata.
+    pub fn meta(&self) -> &Meta {
+        &self.meta
+    }
+
+    /// The weights as little-endian f32 bytes (`4 × weight_count()`).
+    pub fn weights_le(&self) -> &'a [u8] {
+        self.weights
+    }
+
+    /// Number of f32 weights.
+    pub fn weight_count(&self) -> usize {
+        self.weights.len() / 4
+    }
+
+    /// Weight `i`, decoded.
+    pub fn weight(&self, i: usize) -> Option<f32> {
+        let (words, _) = self.weights.as_chunks::<4>();
+        words.get(i).map(|w| f32::from_le_bytes(*w))
+    }
+
+    /// Iterator over the decoded weights.
+    pub fn weights(&self) -> impl Iterator<Item = f32> + 'a {
+        let (words, _) = self.weights.as_chunks::<4>();
+        words.iter().map(|w| f32::from_le_bytes(*w))
+    }
+
+    /// Offset of the weights from the blob's start: a multiple of 4, so a 4-aligned blob
+    /// (for example `include_bytes!` wrapped in an `#[repr(align(4))]` struct) holds them as
+    /// an aligned `[f32]` that the firmware can use in place.
+    pub fn weights_offset(&self) -> usize {
+        self.weights_offset
+    }
+
+    /// The stored (and verified) CRC-32.
+    pub fn crc(&self) -> u32 {
+        self.crc
+    }
+}
+
+/// The most bytes a blob with `weight_count` weights can take.
+pub const fn max_encoded_len(weight_count: usize) -> usize {
+    PREFIX_LEN + MAX_META_LEN + 3 + 4 * weight_count + 4
+}
+
+/// Writes a blob into `out` and returns its length. `meta` and `weights` must pass the same
+/// checks as loading ([`EncodeError::Invalid`] otherwise); the golden vector is the caller's
+/// responsibility and is checked on load.
+pub fn encode_into(meta: &Meta, weights: &[f32], out: &mut [u8]) -> Result<usize, EncodeError> {
+    meta.validate().map_err(EncodeError::Invalid)?;
+    let expected = meta.arch.param_count();
+    if weights.len() != expected {
+        return Err(EncodeError::Invalid(LoadError::ShapeMismatch {
+            what: "weight count",
+            expected,
+            found: weights.len(),
+        }));
+    }
+    if let Some(index) = weights.iter().position(|w| !w.is_finite()) {
+        return Err(EncodeError::Invalid(LoadError::NonFinite { what: "weights", index }));
+    }
+    let weight_count = u32::try_from(weights.len()).map_err(|_| EncodeError::TooManyWeights)?;
+    let too_small = EncodeError::BufferTooSmall { needed: max_encoded_len(weights.len()) };
+    let meta_area = out.get_mut(PREFIX_LEN..).ok_or(too_small)?;
+    let meta_len = postcard::to_slice(meta, meta_area).map_err(|_| too_small)?.len();
+    let weights_offset = PREFIX_LEN + meta_len + padding(meta_len);
+    let total = weights_offset + 4 * weights.len() + 4;
+    if out.len() < total {
+        return Err(EncodeError::BufferTooSmall { needed: total });
+    }
+    let (blob, _) = out.split_at_mut(total);
+    let (content, crc_area) = blob.split_at_mut(total - 4);
+    let (prefix, rest) = content.split_at_mut(PREFIX_LEN);
+    prefix.copy_from_slice(&[0u8; PREFIX_LEN]);
+    let fields: [&[u8]; 4] = [
+        &MAGIC,
+        &FORMAT_VERSION.to_le_bytes(),
+        &0u16.to_le_bytes(),
+        &(meta_len as u32).to_le_bytes(),
+    ];
+    let mut at = 0;
+    for f in fields {
+        if let Some(d) = prefix.get_mut(at..at + f.len()) {
+            d.copy_from_slice(f);
+        }
+        at += f.len();
+    }
+    if let Some(d) = prefix.get_mut(12..16) {
+        d.copy_from_slice(&weight_count.to_le_bytes());
+    }
+    let (_, rest) = rest.split_at_mut(meta_len);
+    let (pad, weight_area) = rest.split_at_mut(weights_offset - PREFIX_LEN - meta_len);
+    pad.fill(0);
+    for (d, w) in weight_area.chunks_exact_mut(4).zip(weights) {
+        d.copy_from_slice(&w.to_le_bytes());
+    }
+    crc_area.copy_from_slice(&crc32(content).to_le_bytes());
+    Ok(total)
+}

@@ -1,0 +1,1 @@
+//! dcil-train: environments, demonstrations, SAC + HER + DCIL, and export (issues 3 and 4).

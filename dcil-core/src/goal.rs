@@ -28,11 +28,17 @@ pub struct GoalDim {
 impl GoalDim {
     /// A continuous coordinate read from `state[index]`.
     pub const fn position(index: u16) -> Self {
-        Self { index, kind: GoalKind::Position }
+        Self {
+            index,
+            kind: GoalKind::Position,
+        }
     }
     /// A flag read from `state[index]`.
     pub const fn flag(index: u16) -> Self {
-        Self { index, kind: GoalKind::Flag }
+        Self {
+            index,
+            kind: GoalKind::Flag,
+        }
     }
 }
 
@@ -54,8 +60,15 @@ pub struct GoalSpace<const S: usize, const G: usize> {
 impl<const S: usize, const G: usize> GoalSpace<S, G> {
     /// A goal space over `dims`; every index must be `< S`.
     pub fn new(dims: [GoalDim; G]) -> Result<Self, GoalIndexError> {
-        match dims.iter().enumerate().find(|(_, d)| usize::from(d.index) >= S) {
-            Some((goal_dim, d)) => Err(GoalIndexError { goal_dim, index: d.index }),
+        match dims
+            .iter()
+            .enumerate()
+            .find(|(_, d)| usize::from(d.index) >= S)
+        {
+            Some((goal_dim, d)) => Err(GoalIndexError {
+                goal_dim,
+                index: d.index,
+            }),
             None => Ok(Self { dims }),
         }
     }
@@ -157,7 +170,13 @@ mod tests {
     #[test]
     fn out_of_range_index_is_refused() {
         let e = GoalSpace::<3, 2>::new([GoalDim::position(0), GoalDim::position(3)]).unwrap_err();
-        assert_eq!(e, GoalIndexError { goal_dim: 1, index: 3 });
+        assert_eq!(
+            e,
+            GoalIndexError {
+                goal_dim: 1,
+                index: 3
+            }
+        );
     }
 
     #[test]

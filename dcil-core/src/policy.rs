@@ -26,8 +26,12 @@ impl<const A: usize> ActionBounds<A> {
     pub fn new(low: [f32; A], high: [f32; A]) -> Result<Self, BoundsError> {
         let mut mid = [0.0; A];
         let mut half = [0.0; A];
-        for (i, (((l, h), m), hf)) in
-            low.iter().zip(&high).zip(&mut mid).zip(&mut half).enumerate()
+        for (i, (((l, h), m), hf)) in low
+            .iter()
+            .zip(&high)
+            .zip(&mut mid)
+            .zip(&mut half)
+            .enumerate()
         {
             let span = h - l;
             if !(l.is_finite() && h.is_finite() && span.is_finite() && l < h) {
@@ -37,7 +41,12 @@ impl<const A: usize> ActionBounds<A> {
             *m = 0.5 * l + 0.5 * h;
             *hf = 0.5 * span;
         }
-        Ok(Self { low, high, mid, half })
+        Ok(Self {
+            low,
+            high,
+            mid,
+            half,
+        })
     }
 
     /// The lower bounds.
@@ -65,8 +74,7 @@ pub fn squash_slices(
     u: &[f32],
     out: &mut [f32],
 ) {
-    for (((((o, u), l), h), m), hf) in out.iter_mut().zip(u).zip(low).zip(high).zip(mid).zip(half)
-    {
+    for (((((o, u), l), h), m), hf) in out.iter_mut().zip(u).zip(low).zip(high).zip(mid).zip(half) {
         let a = m + hf * activation::tanh(*u);
         *o = if a.is_nan() {
             *m
@@ -126,8 +134,15 @@ pub struct GoalPolicy<
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct InvalidNormalizer;
 
-impl<'w, const S: usize, const G: usize, const IN: usize, const H1: usize, const H2: usize, const A: usize>
-    GoalPolicy<'w, S, G, IN, H1, H2, A>
+impl<
+    'w,
+    const S: usize,
+    const G: usize,
+    const IN: usize,
+    const H1: usize,
+    const H2: usize,
+    const A: usize,
+> GoalPolicy<'w, S, G, IN, H1, H2, A>
 {
     /// A policy from its parts; the normaliser must be valid.
     pub fn new(
@@ -139,7 +154,11 @@ impl<'w, const S: usize, const G: usize, const IN: usize, const H1: usize, const
         if !normalizer.is_valid() {
             return Err(InvalidNormalizer);
         }
-        Ok(Self { normalizer, mlp, bounds })
+        Ok(Self {
+            normalizer,
+            mlp,
+            bounds,
+        })
     }
 
     /// The normaliser.
@@ -178,8 +197,10 @@ impl<'w, const S: usize, const G: usize, const IN: usize, const H1: usize, const
 
     /// The same as [`Self::act_into`] on an input already placed in `scratch.input`.
     pub fn act_on_input(&self, scratch: &mut PolicyScratch<IN, H1, H2, A>, out: &mut [f32; A]) {
-        self.normalizer.normalize_into(&scratch.input, &mut scratch.normalized);
-        self.mlp.forward_into(&scratch.normalized, &mut scratch.mlp, &mut scratch.pre_tanh);
+        self.normalizer
+            .normalize_into(&scratch.input, &mut scratch.normalized);
+        self.mlp
+            .forward_into(&scratch.normalized, &mut scratch.mlp, &mut scratch.pre_tanh);
         self.bounds.squash(&scratch.pre_tanh, out);
     }
 }
@@ -211,7 +232,10 @@ mod tests {
 
     #[test]
     fn invalid_bounds_are_refused() {
-        assert_eq!(ActionBounds::new([1.0], [1.0]).unwrap_err(), BoundsError { index: 0 });
+        assert_eq!(
+            ActionBounds::new([1.0], [1.0]).unwrap_err(),
+            BoundsError { index: 0 }
+        );
         assert!(ActionBounds::new([0.0, f32::NAN], [1.0, 1.0]).is_err());
         assert!(ActionBounds::new([-f32::MAX], [f32::MAX]).is_err());
     }
@@ -232,7 +256,11 @@ mod tests {
         let mut out = [0.0];
         for x in [f32::NAN, f32::INFINITY, -f32::MAX, 0.0, 1e-40] {
             pol.act_into(&[x, -x], &[x], &mut s, &mut out);
-            assert!(out[0].is_finite() && out[0].abs() <= 1.0, "{x} -> {}", out[0]);
+            assert!(
+                out[0].is_finite() && out[0].abs() <= 1.0,
+                "{x} -> {}",
+                out[0]
+            );
         }
     }
 

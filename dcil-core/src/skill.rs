@@ -65,9 +65,14 @@ impl<const S: usize, const G: usize, const N: usize> SkillTable<S, G, N> {
             if s.budget == 0 {
                 return Err(SkillError::ZeroBudget { skill: i });
             }
-            table.push(*s).map_err(|_| SkillError::TooMany { capacity: N })?;
+            table
+                .push(*s)
+                .map_err(|_| SkillError::TooMany { capacity: N })?;
         }
-        Ok(Self { initial_state, skills: table })
+        Ok(Self {
+            initial_state,
+            skills: table,
+        })
     }
 
     /// The demonstration's first state, where a chained run starts.
@@ -106,12 +111,19 @@ mod tests {
     use super::*;
 
     fn sk(x: f32, budget: u32) -> Skill<2> {
-        Skill { goal: [x, 0.0], eps: 0.1, budget }
+        Skill {
+            goal: [x, 0.0],
+            eps: 0.1,
+            budget,
+        }
     }
 
     #[test]
     fn validates() {
-        assert_eq!(SkillTable::<3, 2, 4>::new([0.0; 3], &[]).unwrap_err(), SkillError::Empty);
+        assert_eq!(
+            SkillTable::<3, 2, 4>::new([0.0; 3], &[]).unwrap_err(),
+            SkillError::Empty
+        );
         let five = [sk(1.0, 3); 5];
         assert_eq!(
             SkillTable::<3, 2, 4>::new([0.0; 3], &five).unwrap_err(),

@@ -1,0 +1,268 @@
+use dcil_core::format::{self, BlobView, LoadError, LoadedPolicy};
+use dcil_core::{MlpParams, TimeoutRule};
+use dcil_tests::*;
+
+type Loaded<'w> = LoadedPolicy<'w, S, G, IN, H1, H2, A, N>;
+
+fn load(blob: &[u8]) -> Result<(), LoadError> {
+    let mut params = Params::ZERO;
+    format::load_into::<S, G, IN, H1, H2, A, N>(blob, &mut params).map(|_| ())
+}
+
+#[test]
+fn round_trip_reproduces_weights_meta_and_actions() {
+    let p = params(42);
+    let meta = meta(&p);
+    let blob = encode(&meta, &flat_weights(&p));
+    let view = BlobView::parse(&blob).unwrap();
+    assert_eq!(view.meta(), &meta);
+    assert_eq!(view.weights_offset() % 4, 0);
+    assert_eq!(view.weights().collect::<Vec<_>>(), flat_weights(&p));
+
+    let mut params = Params::ZERO;
+    let loaded: Loaded<'_> = format::load_into(&blob, &mut params).unwrap();
+    assert_eq!(loaded.provenance, meta.provenance);
+    assert_eq!(loaded.skills.len(), 4);
+    assert_eq!(loaded.skills.initial_state(), &[0.6, 0.5, -0.18]);
+    let reference = policy(&p);
+    for k in 0..50 {
+        let x = [
+            k as f32 * 0.1,
+            5.0 - k as f32 * 0.1,
+            k as f32 * 0.3 - 6.0,
+            1.0,
+            4.0,
+        ];
+        assert_eq!(
+            act(&loaded.policy, &x)[0].to_bits(),
+            act(&reference, &x)[0].to_bits()
+        );
+    }
+    let mut chain =
+        dcil_core::SkillChain::new(&loaded.skills, &loaded.goal_space, TimeoutRule::Continue);
+    chain.start();
+    assert_eq!(chain.step(&[1.76, 0.24]).active.map(|a| a.0), Some(1));
+}
+
+#[test]
+fn same_inputs_give_the_same_bytes() {
+    assert_eq!(sample_blob(), sample_blob());
+}
+
+#[test]
+fn in_place_load_uses_the_callers_weights() {
+    let blob = sample_blob();
+    let view = BlobView::parse(&blob).unwrap();
+    let weights: Vec<f32> = view.weights().collect();
+    let loaded: Loaded<'_> = format::load_in_place(&blob, &weights).unwrap();
+    assert!(std::ptr::eq(
+        loaded.policy.mlp().l1.weights().as_flattened().as_ptr(),
+        weights.as_ptr()
+    ));
+    let mut other = weights.clone();
+    other[7] = f32::from_bits(other[7].to_bits() ^ 1);
+    assert_eq!(
+        format::load_in_place::<S, G, IN, H1, H2, A, N>(&blob, &other).unwrap_err(),
+        LoadError::WeightViewMismatch { index: 7 }
+    );
+    assert_eq!(
+        format::load_in_place::<S, G, IN, H1, H2, A, N>(&blob, &weights[1..]).unwrap_err(),
+        LoadError::WeightViewMismatch {
+            index: weights.len()
+        }
+    );
+}
+
+#[test]
+fn every_single_bit_flip_is_refused() {
+    let blob = sample_blob();
+    let mut copy = blob.clone();
+    for byte in 0..blob.len() {
+        for bit in 0..8 {
+            copy[byte] ^= 1 << bit;
+            assert!(
+                load(&copy).is_err(),
+                "flip of bit {bit} in byte {byte} was accepted"
+            );
+            copy[byte] ^= 1 << bit;
+        }
+    }
+    assert!(load(&copy).is_ok());
+}
+
+#[test]
+fn every_truncation_is_refused() {
+    let blob = sample_blob();
+    for len in 0..blob.len() {
+        let err = load(&blob[..len]).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                LoadError::Truncated { .. } | LoadError::BadMagic { .. }
+            ),
+            "truncation to {len} gave {err:?}"
+        );
+    }
+    let mut longer = blob.clone();
+    longer.push(0);
+    assert!(matches!(
+        load(&longer).unwrap_err(),
+        LoadError::TrailingBytes { .. }
+    ));
+}
+
+#[test]
+fn header_errors_name_the_reason() {
+    let blob = sample_blob();
+    let mut b = blob.clone();
+    b[0] = b'X';
+    assert_eq!(
+        load(&b).unwrap_err(),
+        LoadError::BadMagic { found: *b"XCIL" }
+    );
+    let mut b = blob.clone();
+    b[4] = 2;
+    assert_eq!(
+        load(&b).unwrap_err(),
+        LoadError::UnsupportedVersion { found: 2 }
+    );
+    let mut b = blob.clone();
+    b[6] = 1;
+    assert_eq!(load(&b).unwrap_err(), LoadError::ReservedFlags { found: 1 });
+    let mut b = blob.clone();
+    let last = b.len() - 5;
+    b[last] ^= 0x40;
+    assert!(matches!(
+        load(&b).unwrap_err(),
+        LoadError::CrcMismatch { .. }
+    ));
+}
+
+#[test]
+fn shape_mismatch_with_the_compiled_type_is_refused() {
+    let blob = sample_blob();
+    let mut params = MlpParams::<IN, 8, H2, A>::ZERO;
+    assert_eq!(
+        format::load_into::<S, G, IN, 8, H2, A, N>(&blob, &mut params).unwrap_err(),
+        LoadError::ShapeMismatch {
+            what: "hidden width 1",
+            expected: 8,
+            found: 16
+        }
+    );
+    let mut params = Params::ZERO;
+    assert_eq!(
+        format::load_into::<S, G, IN, H1, H2, A, 2>(&blob, &mut params).unwrap_err(),
+        LoadError::ShapeMismatch {
+            what: "skill capacity",
+            expected: 2,
+            found: 4
+        }
+    );
+    let mut params = MlpParams::<6, H1, H2, A>::ZERO;
+    assert_eq!(
+        format::load_into::<4, G, 6, H1, H2, A, N>(&blob, &mut params).unwrap_err(),
+        LoadError::ShapeMismatch {
+            what: "state dimension",
+            expected: 4,
+            found: 3
+        }
+    );
+}
+
+/// Writes weights past the encoder's checks, as a buggy or hostile writer would.
+fn with_weight(blob: &[u8], index: usize, value: f32) -> Vec<u8> {
+    let view = BlobView::parse(blob).unwrap();
+    let at = view.weights_offset() + 4 * index;
+    let mut b = blob.to_vec();
+    b[at..at + 4].copy_from_slice(&value.to_le_bytes());
+    reseal(&mut b);
+    b
+}
+
+#[test]
+fn non_finite_weights_are_refused() {
+    let blob = sample_blob();
+    for v in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        assert_eq!(
+            load(&with_weight(&blob, 11, v)).unwrap_err(),
+            LoadError::NonFinite {
+                what: "weights",
+                index: 11
+            }
+        );
+    }
+}
+
+#[test]
+fn a_golden_vector_that_does_not_reproduce_is_refused() {
+    let blob = sample_blob();
+    let view = BlobView::parse(&blob).unwrap();
+    let last = view.weight_count() - 1;
+    let b3 = view.weight(last).unwrap();
+    let err = load(&with_weight(&blob, last, b3 + 0.5)).unwrap_err();
+    assert!(
+        matches!(err, LoadError::GoldenMismatch { index: 0, .. }),
+        "{err:?}"
+    );
+}
+
+#[test]
+fn the_encoder_refuses_what_the_loader_would() {
+    let p = params(42);
+    let mut m = meta(&p);
+    m.norm_inv_std[2] = 0.0;
+    let mut buf = vec![0u8; format::max_encoded_len(Params::ZERO.iter().count())];
+    let err = format::encode_into(&m, &flat_weights(&p), &mut buf).unwrap_err();
+    assert_eq!(
+        err,
+        format::EncodeError::Invalid(LoadError::InvalidValue {
+            what: "normaliser inv_std",
+            index: 2
+        })
+    );
+    let mut w = flat_weights(&p);
+    w[3] = f32::NAN;
+    assert!(format::encode_into(&meta(&p), &w, &mut buf).is_err());
+    assert!(format::encode_into(&meta(&p), &w[1..], &mut buf).is_err());
+    let mut small = [0u8; 64];
+    assert!(matches!(
+        format::encode_into(&meta(&p), &flat_weights(&p), &mut small).unwrap_err(),
+        format::EncodeError::BufferTooSmall { .. }
+    ));
+}
+
+#[test]
+fn errors_display_their_reason() {
+    let e = LoadError::ShapeMismatch {
+        what: "hidden width 1",
+        expected: 8,
+        found: 16,
+    };
+    assert_eq!(
+        e.to_string(),
+        "hidden width 1: blob has 16, this policy type needs 8"
+    );
+    assert!(
+        LoadError::UnsupportedVersion { found: 9 }
+            .to_string()
+            .contains("version 9")
+    );
+}
+
+#[test]
+fn worked_example_in_the_docs_is_true() {
+    let blob = worked_example_blob();
+    let dump = hex_dump(&blob);
+    let docs = include_str!("../../docs/format.md");
+    let begin = "<!-- worked-example-begin -->\n```text\n";
+    let start = docs
+        .find(begin)
+        .expect("docs/format.md has the worked example")
+        + begin.len();
+    let end = start + docs[start..].find("```").unwrap();
+    assert_eq!(&docs[start..end], dump, "docs/format.md must show:\n{dump}");
+    let mut params = MlpParams::<5, 2, 2, 1>::ZERO;
+    let loaded = format::load_into::<3, 2, 5, 2, 2, 1, 1>(&blob, &mut params).unwrap();
+    assert_eq!(loaded.skills.len(), 1);
+}

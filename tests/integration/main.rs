@@ -1,1 +1,9 @@
+//! One integration binary; each module says what goes in it.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+
+/// Property tests of the skill-chain state machine.
+mod chain_props;
+/// The policy blob: round trips and every way a blob is refused.
 mod format;
+/// Fixed networks whose outputs are pinned as f32 bit patterns.
+mod golden;

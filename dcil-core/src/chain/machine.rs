@@ -99,7 +99,13 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
         space: &'t GoalSpace<S, G>,
         rule: TimeoutRule,
     ) -> Self {
-        Self { table, space, rule, state: ChainState::Idle, reached: 0 }
+        Self {
+            table,
+            space,
+            rule,
+            state: ChainState::Idle,
+            reached: 0,
+        }
     }
 
     /// The current state.
@@ -138,7 +144,10 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
     /// start state.
     pub fn start_at(&mut self, skill: usize) -> Result<ChainEvent, NoSuchSkill> {
         if skill >= self.table.len() {
-            return Err(NoSuchSkill { skill, len: self.table.len() });
+            return Err(NoSuchSkill {
+                skill,
+                len: self.table.len(),
+            });
         }
         self.state = ChainState::Running { skill, ticks: 0 };
         self.reached = 0;
@@ -154,21 +163,32 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
     /// One control tick, given the achieved goal of the state read at this tick.
     pub fn step(&mut self, achieved: &[f32; G]) -> Step<'t, G> {
         let ChainState::Running { skill, ticks } = self.state else {
-            return Step { event: None, active: None };
+            return Step {
+                event: None,
+                active: None,
+            };
         };
         let Some(current) = self.table.get(skill) else {
             // Unreachable by construction (indices come from the table); fail closed.
             self.state = ChainState::Failed { skill };
-            return Step { event: Some(ChainEvent::ChainFailed { skill }), active: None };
+            return Step {
+                event: Some(ChainEvent::ChainFailed { skill }),
+                active: None,
+            };
         };
         let last = skill + 1 >= self.table.len();
         let event = if self.space.reached(achieved, &current.goal, current.eps) {
             self.reached += 1;
             if last {
                 self.state = ChainState::Done;
-                Some(ChainEvent::ChainDone { reached: self.reached })
+                Some(ChainEvent::ChainDone {
+                    reached: self.reached,
+                })
             } else {
-                self.state = ChainState::Running { skill: skill + 1, ticks: 0 };
+                self.state = ChainState::Running {
+                    skill: skill + 1,
+                    ticks: 0,
+                };
                 Some(ChainEvent::SkillReached { skill, ticks })
             }
         } else if ticks >= current.budget {
@@ -176,7 +196,10 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
                 self.state = ChainState::Failed { skill };
                 Some(ChainEvent::ChainFailed { skill })
             } else {
-                self.state = ChainState::Running { skill: skill + 1, ticks: 0 };
+                self.state = ChainState::Running {
+                    skill: skill + 1,
+                    ticks: 0,
+                };
                 Some(ChainEvent::SkillTimedOut { skill })
             }
         } else {
@@ -198,7 +221,11 @@ mod tests {
     use super::*;
 
     fn table() -> SkillTable<3, 2, 4> {
-        let s = |x: f32, budget| Skill { goal: [x, 0.0], eps: 0.1, budget };
+        let s = |x: f32, budget| Skill {
+            goal: [x, 0.0],
+            eps: 0.1,
+            budget,
+        };
         SkillTable::new([0.0; 3], &[s(1.0, 2), s(2.0, 3), s(3.0, 1)]).unwrap()
     }
 
@@ -207,7 +234,13 @@ mod tests {
         let t = table();
         let gs = GoalSpace::prefix();
         let mut c = SkillChain::new(&t, &gs, TimeoutRule::Continue);
-        assert_eq!(c.step(&[1.0, 0.0]), Step { event: None, active: None });
+        assert_eq!(
+            c.step(&[1.0, 0.0]),
+            Step {
+                event: None,
+                active: None
+            }
+        );
         assert_eq!(c.state(), ChainState::Idle);
     }
 
@@ -220,15 +253,33 @@ mod tests {
         let s = c.step(&[0.0, 0.0]);
         assert_eq!((s.event, s.active.map(|a| a.0)), (None, Some(0)));
         let s = c.step(&[1.0, 0.05]);
-        assert_eq!(s.event, Some(ChainEvent::SkillReached { skill: 0, ticks: 1 }));
+        assert_eq!(
+            s.event,
+            Some(ChainEvent::SkillReached { skill: 0, ticks: 1 })
+        );
         assert_eq!(s.active.map(|a| a.0), Some(1));
         let s = c.step(&[2.0, 0.0]);
-        assert_eq!(s.event, Some(ChainEvent::SkillReached { skill: 1, ticks: 1 }));
+        assert_eq!(
+            s.event,
+            Some(ChainEvent::SkillReached { skill: 1, ticks: 1 })
+        );
         let s = c.step(&[3.0, 0.0]);
-        assert_eq!(s, Step { event: Some(ChainEvent::ChainDone { reached: 3 }), active: None });
+        assert_eq!(
+            s,
+            Step {
+                event: Some(ChainEvent::ChainDone { reached: 3 }),
+                active: None
+            }
+        );
         assert_eq!(c.state(), ChainState::Done);
         assert!(c.is_finished());
-        assert_eq!(c.step(&[3.0, 0.0]), Step { event: None, active: None });
+        assert_eq!(
+            c.step(&[3.0, 0.0]),
+            Step {
+                event: None,
+                active: None
+            }
+        );
     }
 
     #[test]
@@ -247,15 +298,24 @@ mod tests {
         for _ in 0..2 {
             assert_eq!(c.step(&far).event, None);
         }
-        assert_eq!(c.step(&far).event, Some(ChainEvent::SkillTimedOut { skill: 1 }));
-        assert_eq!(c.step(&far).event, Some(ChainEvent::ChainFailed { skill: 2 }));
+        assert_eq!(
+            c.step(&far).event,
+            Some(ChainEvent::SkillTimedOut { skill: 1 })
+        );
+        assert_eq!(
+            c.step(&far).event,
+            Some(ChainEvent::ChainFailed { skill: 2 })
+        );
         assert_eq!(c.state(), ChainState::Failed { skill: 2 });
 
         let mut c = SkillChain::new(&t, &gs, TimeoutRule::Stop);
         c.start();
         c.step(&far);
         c.step(&far);
-        assert_eq!(c.step(&far).event, Some(ChainEvent::ChainFailed { skill: 0 }));
+        assert_eq!(
+            c.step(&far).event,
+            Some(ChainEvent::ChainFailed { skill: 0 })
+        );
     }
 
     #[test]
@@ -267,7 +327,10 @@ mod tests {
         c.step(&[9.0, 9.0]);
         c.step(&[9.0, 9.0]);
         let s = c.step(&[1.0, 0.0]);
-        assert_eq!(s.event, Some(ChainEvent::SkillReached { skill: 0, ticks: 2 }));
+        assert_eq!(
+            s.event,
+            Some(ChainEvent::SkillReached { skill: 0, ticks: 2 })
+        );
     }
 
     #[test]
@@ -277,7 +340,10 @@ mod tests {
         let mut c = SkillChain::new(&t, &gs, TimeoutRule::Continue);
         assert_eq!(c.start_at(3).unwrap_err(), NoSuchSkill { skill: 3, len: 3 });
         assert_eq!(c.start_at(2).unwrap(), ChainEvent::Started { skill: 2 });
-        assert_eq!(c.step(&[3.0, 0.0]).event, Some(ChainEvent::ChainDone { reached: 1 }));
+        assert_eq!(
+            c.step(&[3.0, 0.0]).event,
+            Some(ChainEvent::ChainDone { reached: 1 })
+        );
         c.reset();
         assert_eq!(c.state(), ChainState::Idle);
     }

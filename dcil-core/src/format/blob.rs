@@ -40,7 +40,10 @@ impl<'a> BlobView<'a> {
     pub fn parse(bytes: &'a [u8]) -> Result<Self, LoadError> {
         let found = bytes.len();
         if found < PREFIX_LEN + 4 {
-            return Err(LoadError::Truncated { needed: PREFIX_LEN + 4, found });
+            return Err(LoadError::Truncated {
+                needed: PREFIX_LEN + 4,
+                found,
+            });
         }
         let mut magic = [0u8; 4];
         if let Some(m) = bytes.get(..4) {
@@ -63,9 +66,15 @@ impl<'a> BlobView<'a> {
         let expected = weight_count
             .checked_mul(4)
             .and_then(|w| w.checked_add(weights_offset + 4))
-            .ok_or(LoadError::Truncated { needed: usize::MAX, found })?;
+            .ok_or(LoadError::Truncated {
+                needed: usize::MAX,
+                found,
+            })?;
         if found < expected {
-            return Err(LoadError::Truncated { needed: expected, found });
+            return Err(LoadError::Truncated {
+                needed: expected,
+                found,
+            });
         }
         if found > expected {
             return Err(LoadError::TrailingBytes { expected, found });
@@ -76,14 +85,18 @@ impl<'a> BlobView<'a> {
         if stored != computed {
             return Err(LoadError::CrcMismatch { stored, computed });
         }
-        let meta_bytes = content.get(PREFIX_LEN..PREFIX_LEN + meta_len).ok_or(LoadError::Decode)?;
+        let meta_bytes = content
+            .get(PREFIX_LEN..PREFIX_LEN + meta_len)
+            .ok_or(LoadError::Decode)?;
         let (meta, rest) =
             postcard::take_from_bytes::<Meta>(meta_bytes).map_err(|_| LoadError::Decode)?;
         if !rest.is_empty() {
             return Err(LoadError::Decode);
         }
         meta.validate()?;
-        let pad = content.get(PREFIX_LEN + meta_len..weights_offset).unwrap_or(&[]);
+        let pad = content
+            .get(PREFIX_LEN + meta_len..weights_offset)
+            .unwrap_or(&[]);
         if pad.iter().any(|b| *b != 0) {
             return Err(LoadError::BadPadding);
         }
@@ -97,10 +110,21 @@ impl<'a> BlobView<'a> {
             });
         }
         let (words, _) = weights.as_chunks::<4>();
-        if let Some(index) = words.iter().position(|w| !f32::from_le_bytes(*w).is_finite()) {
-            return Err(LoadError::NonFinite { what: "weights", index });
+        if let Some(index) = words
+            .iter()
+            .position(|w| !f32::from_le_bytes(*w).is_finite())
+        {
+            return Err(LoadError::NonFinite {
+                what: "weights",
+                index,
+            });
         }
-        Ok(Self { meta, weights, weights_offset, crc: stored })
+        Ok(Self {
+            meta,
+            weights,
+            weights_offset,
+            crc: stored,
+        })
     }
 
     /// The decoded, validated metadata.
@@ -162,12 +186,19 @@ pub fn encode_into(meta: &Meta, weights: &[f32], out: &mut [u8]) -> Result<usize
         }));
     }
     if let Some(index) = weights.iter().position(|w| !w.is_finite()) {
-        return Err(EncodeError::Invalid(LoadError::NonFinite { what: "weights", index }));
+        return Err(EncodeError::Invalid(LoadError::NonFinite {
+            what: "weights",
+            index,
+        }));
     }
     let weight_count = u32::try_from(weights.len()).map_err(|_| EncodeError::TooManyWeights)?;
-    let too_small = EncodeError::BufferTooSmall { needed: max_encoded_len(weights.len()) };
+    let too_small = EncodeError::BufferTooSmall {
+        needed: max_encoded_len(weights.len()),
+    };
     let meta_area = out.get_mut(PREFIX_LEN..).ok_or(too_small)?;
-    let meta_len = postcard::to_slice(meta, meta_area).map_err(|_| too_small)?.len();
+    let meta_len = postcard::to_slice(meta, meta_area)
+        .map_err(|_| too_small)?
+        .len();
     let weights_offset = PREFIX_LEN + meta_len + padding(meta_len);
     let total = weights_offset + 4 * weights.len() + 4;
     if out.len() < total {

@@ -2,7 +2,10 @@
 //! value and final xor 0xFFFFFFFF. It detects every single-bit and every burst error up to
 //! 32 bits, which covers a flipped bit anywhere in a blob.
 
-#[allow(clippy::indexing_slicing, reason = "const-evaluated: an out-of-range index fails the build")]
+#[allow(
+    clippy::indexing_slicing,
+    reason = "const-evaluated: an out-of-range index fails the build"
+)]
 const TABLE: [u32; 256] = {
     let mut t = [0u32; 256];
     let mut i = 0;
@@ -10,7 +13,11 @@ const TABLE: [u32; 256] = {
         let mut c = i as u32;
         let mut k = 0;
         while k < 8 {
-            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
             k += 1;
         }
         t[i] = c;

@@ -89,7 +89,10 @@ impl fmt::Display for LoadError {
                 write!(f, "truncated blob: {found} bytes, at least {needed} needed")
             }
             Self::TrailingBytes { expected, found } => {
-                write!(f, "blob has {found} bytes, its header accounts for {expected}")
+                write!(
+                    f,
+                    "blob has {found} bytes, its header accounts for {expected}"
+                )
             }
             Self::BadMagic { found } => write!(f, "not a dcil policy blob (magic {found:02x?})"),
             Self::UnsupportedVersion { found } => write!(
@@ -100,18 +103,35 @@ impl fmt::Display for LoadError {
             Self::ReservedFlags { found } => write!(f, "reserved flags set: {found:#06x}"),
             Self::BadPadding => write!(f, "non-zero padding before the weights"),
             Self::CrcMismatch { stored, computed } => {
-                write!(f, "CRC mismatch: stored {stored:#010x}, content {computed:#010x}")
+                write!(
+                    f,
+                    "CRC mismatch: stored {stored:#010x}, content {computed:#010x}"
+                )
             }
             Self::Decode => write!(f, "metadata does not decode"),
-            Self::ShapeMismatch { what, expected, found } => {
-                write!(f, "{what}: blob has {found}, this policy type needs {expected}")
+            Self::ShapeMismatch {
+                what,
+                expected,
+                found,
+            } => {
+                write!(
+                    f,
+                    "{what}: blob has {found}, this policy type needs {expected}"
+                )
             }
             Self::NonFinite { what, index } => write!(f, "{what}[{index}] is not finite"),
             Self::InvalidValue { what, index } => write!(f, "{what}[{index}] is out of range"),
             Self::WeightViewMismatch { index } => {
-                write!(f, "in-place weight view differs from the blob at weight {index}")
+                write!(
+                    f,
+                    "in-place weight view differs from the blob at weight {index}"
+                )
             }
-            Self::GoldenMismatch { index, expected_bits, found_bits } => write!(
+            Self::GoldenMismatch {
+                index,
+                expected_bits,
+                found_bits,
+            } => write!(
                 f,
                 "golden output {index} does not reproduce: stored {expected_bits:#010x}, \
                  computed {found_bits:#010x}"

@@ -45,11 +45,13 @@ pub fn load_into<
 ) -> Result<LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, LoadError> {
     let view = BlobView::parse(blob)?;
     check_shape::<S, G, H1, H2, A, N>(view.meta())?;
-    params.fill_from_le_bytes(view.weights_le()).map_err(|e| LoadError::ShapeMismatch {
-        what: "weight bytes",
-        expected: e.expected,
-        found: e.found,
-    })?;
+    params
+        .fill_from_le_bytes(view.weights_le())
+        .map_err(|e| LoadError::ShapeMismatch {
+            what: "weight bytes",
+            expected: e.expected,
+            found: e.found,
+        })?;
     let params: &'w MlpParams<IN, H1, H2, A> = params;
     finish(&view, params.view())
 }
@@ -73,14 +75,20 @@ pub fn load_in_place<
     let view = BlobView::parse(blob)?;
     check_shape::<S, G, H1, H2, A, N>(view.meta())?;
     if weights.len() != view.weight_count() {
-        return Err(LoadError::WeightViewMismatch { index: view.weight_count() });
+        return Err(LoadError::WeightViewMismatch {
+            index: view.weight_count(),
+        });
     }
-    if let Some(index) = weights.iter().zip(view.weights()).position(|(a, b)| a.to_bits() != b.to_bits())
+    if let Some(index) = weights
+        .iter()
+        .zip(view.weights())
+        .position(|(a, b)| a.to_bits() != b.to_bits())
     {
         return Err(LoadError::WeightViewMismatch { index });
     }
-    let mlp = Mlp::from_flat(weights)
-        .map_err(|_| LoadError::WeightViewMismatch { index: view.weight_count() })?;
+    let mlp = Mlp::from_flat(weights).map_err(|_| LoadError::WeightViewMismatch {
+        index: view.weight_count(),
+    })?;
     finish(&view, mlp)
 }
 
@@ -103,7 +111,11 @@ fn check_shape<
         ("action dimension", A, usize::from(a.action)),
     ] {
         if expected != found {
-            return Err(LoadError::ShapeMismatch { what, expected, found });
+            return Err(LoadError::ShapeMismatch {
+                what,
+                expected,
+                found,
+            });
         }
     }
     if meta.skills.len() > N {
@@ -143,9 +155,13 @@ fn finish<
         inv_std: array(&meta.norm_inv_std),
         clip: meta.norm_clip,
     };
-    let bounds = ActionBounds::new(array(&meta.action_low), array(&meta.action_high)).map_err(
-        |e| LoadError::InvalidValue { what: "action bounds (low < high)", index: e.index },
-    )?;
+    let bounds =
+        ActionBounds::new(array(&meta.action_low), array(&meta.action_high)).map_err(|e| {
+            LoadError::InvalidValue {
+                what: "action bounds (low < high)",
+                index: e.index,
+            }
+        })?;
     let mut dims = [GoalDim::position(0); G];
     for (d, s) in dims.iter_mut().zip(&meta.goal_space) {
         *d = *s;
@@ -156,17 +172,27 @@ fn finish<
     })?;
     let mut skills: heapless::Vec<Skill<G>, N> = heapless::Vec::new();
     for s in &meta.skills {
-        let skill = Skill { goal: array(&s.goal), eps: s.eps, budget: s.budget };
+        let skill = Skill {
+            goal: array(&s.goal),
+            eps: s.eps,
+            budget: s.budget,
+        };
         skills.push(skill).map_err(|_| LoadError::ShapeMismatch {
             what: "skill capacity",
             expected: N,
             found: meta.skills.len(),
         })?;
     }
-    let skills = SkillTable::new(array(&meta.initial_state), &skills)
-        .map_err(|_| LoadError::InvalidValue { what: "skill table", index: 0 })?;
-    let policy = GoalPolicy::new(normalizer, mlp, bounds)
-        .map_err(|_| LoadError::InvalidValue { what: "normaliser", index: 0 })?;
+    let skills = SkillTable::new(array(&meta.initial_state), &skills).map_err(|_| {
+        LoadError::InvalidValue {
+            what: "skill table",
+            index: 0,
+        }
+    })?;
+    let policy = GoalPolicy::new(normalizer, mlp, bounds).map_err(|_| LoadError::InvalidValue {
+        what: "normaliser",
+        index: 0,
+    })?;
 
     let mut scratch = PolicyScratch::ZERO;
     scratch.input = array(&meta.golden_input);
@@ -181,5 +207,11 @@ fn finish<
             });
         }
     }
-    Ok(LoadedPolicy { policy, goal_space, skills, provenance: meta.provenance.clone(), crc: view.crc() })
+    Ok(LoadedPolicy {
+        policy,
+        goal_space,
+        skills,
+        provenance: meta.provenance.clone(),
+        crc: view.crc(),
+    })
 }

@@ -91,14 +91,26 @@ impl Meta {
     /// encoding both run it, so no writer can produce a blob the loader refuses for these.
     pub fn validate(&self) -> Result<(), LoadError> {
         let a = &self.arch;
-        let (s, g, i, n_a) =
-            (usize::from(a.state), usize::from(a.goal), a.input(), usize::from(a.action));
+        let (s, g, i, n_a) = (
+            usize::from(a.state),
+            usize::from(a.goal),
+            a.input(),
+            usize::from(a.action),
+        );
         for (what, expected, found) in [
             ("state dimension", s.clamp(1, MAX_STATE), s),
             ("goal dimension", g.clamp(1, MAX_GOAL), g),
             ("action dimension", n_a.clamp(1, MAX_ACTION), n_a),
-            ("hidden width 1", usize::from(a.hidden[0]).max(1), usize::from(a.hidden[0])),
-            ("hidden width 2", usize::from(a.hidden[1]).max(1), usize::from(a.hidden[1])),
+            (
+                "hidden width 1",
+                usize::from(a.hidden[0]).max(1),
+                usize::from(a.hidden[0]),
+            ),
+            (
+                "hidden width 2",
+                usize::from(a.hidden[1]).max(1),
+                usize::from(a.hidden[1]),
+            ),
             ("goal space", g, self.goal_space.len()),
             ("normaliser mean", i, self.norm_mean.len()),
             ("normaliser inv_std", i, self.norm_inv_std.len()),
@@ -110,12 +122,19 @@ impl Meta {
             ("golden output", n_a, self.golden_output.len()),
         ] {
             if expected != found {
-                return Err(LoadError::ShapeMismatch { what, expected, found });
+                return Err(LoadError::ShapeMismatch {
+                    what,
+                    expected,
+                    found,
+                });
             }
         }
         for (k, d) in self.goal_space.iter().enumerate() {
             if usize::from(d.index) >= s {
-                return Err(LoadError::InvalidValue { what: "goal space index", index: k });
+                return Err(LoadError::InvalidValue {
+                    what: "goal space index",
+                    index: k,
+                });
             }
         }
         finite("normaliser mean", &self.norm_mean)?;
@@ -127,7 +146,10 @@ impl Meta {
         finite("action high", &self.action_high)?;
         for (k, (l, h)) in self.action_low.iter().zip(&self.action_high).enumerate() {
             if !(l < h && (h - l).is_finite()) {
-                return Err(LoadError::InvalidValue { what: "action bounds (low < high)", index: k });
+                return Err(LoadError::InvalidValue {
+                    what: "action bounds (low < high)",
+                    index: k,
+                });
             }
         }
         finite("initial state", &self.initial_state)?;
@@ -140,13 +162,22 @@ impl Meta {
                 });
             }
             if !sk.goal.iter().all(|v| v.is_finite()) {
-                return Err(LoadError::NonFinite { what: "skill goal", index: k });
+                return Err(LoadError::NonFinite {
+                    what: "skill goal",
+                    index: k,
+                });
             }
             if !(sk.eps.is_finite() && sk.eps > 0.0) {
-                return Err(LoadError::InvalidValue { what: "skill eps (> 0)", index: k });
+                return Err(LoadError::InvalidValue {
+                    what: "skill eps (> 0)",
+                    index: k,
+                });
             }
             if sk.budget == 0 {
-                return Err(LoadError::InvalidValue { what: "skill budget (>= 1)", index: k });
+                return Err(LoadError::InvalidValue {
+                    what: "skill budget (>= 1)",
+                    index: k,
+                });
             }
         }
         finite("golden input", &self.golden_input)?;

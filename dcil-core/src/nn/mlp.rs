@@ -1,5 +1,5 @@
-use super::activation::relu_in_place;
 use super::Dense;
+use super::activation::relu_in_place;
 
 /// A multilayer perceptron `I → H1 → H2 → O` with ReLU hidden layers and a linear output.
 ///
@@ -26,7 +26,10 @@ pub struct MlpScratch<const H1: usize, const H2: usize> {
 
 impl<const H1: usize, const H2: usize> MlpScratch<H1, H2> {
     /// Zeroed scratch.
-    pub const ZERO: Self = Self { h1: [0.0; H1], h2: [0.0; H2] };
+    pub const ZERO: Self = Self {
+        h1: [0.0; H1],
+        h2: [0.0; H2],
+    };
 }
 
 /// A flat weight buffer that does not hold exactly the parameters of the MLP type.
@@ -45,7 +48,10 @@ impl<'w, const I: usize, const H1: usize, const H2: usize, const O: usize> Mlp<'
     /// Borrows the layers from one flat slice in the order of [`Self::PARAM_COUNT`]; this is how
     /// weights are read in place from an aligned blob.
     pub fn from_flat(p: &'w [f32]) -> Result<Self, ShapeError> {
-        let err = ShapeError { expected: Self::PARAM_COUNT, found: p.len() };
+        let err = ShapeError {
+            expected: Self::PARAM_COUNT,
+            found: p.len(),
+        };
         if p.len() != Self::PARAM_COUNT {
             return Err(err);
         }
@@ -147,7 +153,10 @@ impl<const I: usize, const H1: usize, const H2: usize, const O: usize> MlpParams
         let count = Mlp::<I, H1, H2, O>::PARAM_COUNT;
         let (words, tail) = bytes.as_chunks::<4>();
         if words.len() != count || !tail.is_empty() {
-            return Err(ShapeError { expected: count * 4, found: bytes.len() });
+            return Err(ShapeError {
+                expected: count * 4,
+                found: bytes.len(),
+            });
         }
         for (p, word) in self.iter_mut().zip(words) {
             *p = f32::from_le_bytes(*word);
@@ -189,7 +198,10 @@ mod tests {
         let flat = [0.0f32; 21];
         assert_eq!(
             Mlp::<2, 3, 2, 1>::from_flat(&flat[..19]).unwrap_err(),
-            ShapeError { expected: 20, found: 19 }
+            ShapeError {
+                expected: 20,
+                found: 19
+            }
         );
         assert!(Mlp::<2, 3, 2, 1>::from_flat(&flat).is_err());
     }

@@ -15,7 +15,11 @@ pub struct ObsNormalizer<const N: usize> {
 impl<const N: usize> ObsNormalizer<N> {
     /// The identity normaliser (mean 0, scale 1) with the given clip.
     pub const fn identity(clip: f32) -> Self {
-        Self { mean: [0.0; N], inv_std: [1.0; N], clip }
+        Self {
+            mean: [0.0; N],
+            inv_std: [1.0; N],
+            clip,
+        }
     }
 
     /// Whether every field is finite, `inv_std > 0` and `clip > 0`.
@@ -65,7 +69,11 @@ mod tests {
 
     #[test]
     fn normalizes_and_clips() {
-        let n = ObsNormalizer { mean: [1.0, -2.0, 0.0], inv_std: [2.0, 0.5, 1.0], clip: 5.0 };
+        let n = ObsNormalizer {
+            mean: [1.0, -2.0, 0.0],
+            inv_std: [2.0, 0.5, 1.0],
+            clip: 5.0,
+        };
         let mut out = [0.0; 3];
         n.normalize_into(&[2.0, 0.0, 100.0], &mut out);
         assert_eq!(out, [2.0, 1.0, 5.0]);

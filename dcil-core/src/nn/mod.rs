@@ -20,4 +20,4 @@ mod normalize;
 
 pub use dense::Dense;
 pub use mlp::{Mlp, MlpParams, MlpScratch, ShapeError};
-pub use normalize::ObsNormalizer;
+pub use normalize::{ObsNormalizer, normalize_slices, normalize_value};

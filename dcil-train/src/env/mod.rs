@@ -1,0 +1,43 @@
+//! Goal-conditioned environments.
+//!
+//! Shapes are const generics (`S` state, `G` goal, `A` action), the same as dcil-core's, so a
+//! state can go straight into dcil-core's goal projection and policy. Stepping allocates
+//! nothing.
+
+mod point_mass;
+
+pub use point_mass::PointMass;
+
+use dcil_core::{ActionBounds, GoalSpace};
+use rand_core::Rng;
+
+/// An environment that can be put in any state (DCIL's reset assumption) and stepped.
+pub trait GoalEnv<const S: usize, const G: usize, const A: usize> {
+    /// The goal projection and distance (dcil-core's, so training and deployment agree).
+    fn goal_space(&self) -> &GoalSpace<S, G>;
+    /// The action bounds the policy's tanh output is mapped onto.
+    fn action_bounds(&self) -> &ActionBounds<A>;
+    /// Puts the environment in `state`.
+    fn reset_to(&mut self, state: &[f32; S]);
+    /// Applies `action` (in env units, within the bounds) for one control step.
+    fn step(&mut self, action: &[f32; A]);
+    /// The current state.
+    fn state(&self) -> &[f32; S];
+
+    /// p_G of the current state.
+    fn achieved(&self) -> [f32; G] {
+        self.goal_space().project(self.state())
+    }
+}
+
+/// A goal-reaching task: where episodes start and which goals they aim at.
+pub trait GoalTask<const S: usize, const G: usize, const A: usize>: GoalEnv<S, G, A> {
+    /// A start state.
+    fn sample_start(&self, rng: &mut impl Rng) -> [f32; S];
+    /// A goal.
+    fn sample_goal(&self, rng: &mut impl Rng) -> [f32; G];
+    /// Success radius.
+    fn success_radius(&self) -> f32;
+    /// Steps before an episode is truncated.
+    fn episode_len(&self) -> u32;
+}

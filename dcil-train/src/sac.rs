@@ -1,0 +1,776 @@
+//! Soft Actor-Critic (Haarnoja et al. 2018) as Stable-Baselines3 implements it: squashed
+//! Gaussian actor with the tanh log-probability correction and clamped log-std, twin critics,
+//! Polyak-averaged target critics, fixed or automatically tuned entropy coefficient.
+//!
+//! One [`Sac::update`] is one gradient step on a [`Batch`] of normalised observations. The
+//! DCIL chaining bonus is a reward transform applied to the batch before the update: it calls
+//! [`Sac::target_value`] (target critics, deterministic current actor) on the batch's next
+//! observations re-conditioned on the next skill's goal.
+
+use rand_core::Rng;
+
+use crate::nn::{Adam, Mlp, MlpWork, polyak};
+use crate::rng::fill_normal;
+
+/// How the entropy coefficient α is set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EntropyCoef {
+    /// A constant α (the DCIL reference uses 0.01–0.2).
+    Fixed(f32),
+    /// α tuned so that the policy entropy tracks `target` (default −dim(A)), starting at `init`.
+    Auto {
+        /// Initial α.
+        init: f32,
+        /// Target entropy; `None` means −dim(A).
+        target: Option<f32>,
+    },
+}
+
+/// SAC hyper-parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SacConfig {
+    /// Actor hidden widths (two layers: the deployable policy shape).
+    pub actor_hidden: [usize; 2],
+    /// Critic hidden widths.
+    pub critic_hidden: Vec<usize>,
+    /// Discount γ.
+    pub gamma: f32,
+    /// Polyak coefficient τ.
+    pub tau: f32,
+    /// Actor learning rate.
+    pub actor_lr: f32,
+    /// Critic learning rate.
+    pub critic_lr: f32,
+    /// Learning rate of log α (when tuned).
+    pub alpha_lr: f32,
+    /// Entropy coefficient.
+    pub entropy: EntropyCoef,
+    /// Whether the critic target includes `−α·log π(a'|s')` (SB3: yes; DCIL reference: no).
+    pub entropy_in_target: bool,
+    /// Bounds of the actor's log-std (SB3: −20, 2).
+    pub log_std_bounds: (f32, f32),
+}
+
+impl Default for SacConfig {
+    /// Stable-Baselines3's SAC defaults.
+    fn default() -> Self {
+        Self {
+            actor_hidden: [256, 256],
+            critic_hidden: vec![256, 256],
+            gamma: 0.99,
+            tau: 0.005,
+            actor_lr: 3e-4,
+            critic_lr: 3e-4,
+            alpha_lr: 3e-4,
+            entropy: EntropyCoef::Auto {
+                init: 1.0,
+                target: None,
+            },
+            entropy_in_target: true,
+            log_std_bounds: (-20.0, 2.0),
+        }
+    }
+}
+
+/// A batch of transitions; observations are already normalised, actions are in [−1, 1].
+#[derive(Debug, Clone)]
+pub struct Batch {
+    /// Rows in use.
+    pub n: usize,
+    /// Observation width.
+    pub obs_dim: usize,
+    /// Action width.
+    pub act_dim: usize,
+    /// `n × obs_dim`.
+    pub obs: Vec<f32>,
+    /// `n × act_dim`, tanh space.
+    pub act: Vec<f32>,
+    /// Rewards (after any reward transform).
+    pub rew: Vec<f32>,
+    /// `n × obs_dim`.
+    pub next_obs: Vec<f32>,
+    /// 1.0 where the transition is terminal (no bootstrap), else 0.0.
+    pub done: Vec<f32>,
+}
+
+impl Batch {
+    /// An empty batch with room for `capacity` rows.
+    pub fn new(capacity: usize, obs_dim: usize, act_dim: usize) -> Self {
+        Self {
+            n: 0,
+            obs_dim,
+            act_dim,
+            obs: vec![0.0; capacity * obs_dim],
+            act: vec![0.0; capacity * act_dim],
+            rew: vec![0.0; capacity],
+            next_obs: vec![0.0; capacity * obs_dim],
+            done: vec![0.0; capacity],
+        }
+    }
+}
+
+/// What one update measured.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct UpdateStats {
+    /// ½ Σ_j mean (Q_j − y)².
+    pub critic_loss: f32,
+    /// mean (α·log π − min_j Q_j).
+    pub actor_loss: f32,
+    /// α used in this update.
+    pub alpha: f32,
+    /// Mean log π of the sampled actions.
+    pub mean_log_prob: f32,
+    /// Mean of Q_1 on the batch.
+    pub mean_q: f32,
+}
+
+#[derive(Debug, Clone)]
+struct Work {
+    noise: Vec<f32>,
+    actor: MlpWork,
+    critic: [MlpWork; 2],
+    target: [MlpWork; 2],
+    eps: Vec<f32>,
+    u: Vec<f32>,
+    a: Vec<f32>,
+    std: Vec<f32>,
+    ls_free: Vec<f32>,
+    logp: Vec<f32>,
+    q_in: Vec<f32>,
+    y: Vec<f32>,
+    dq: Vec<f32>,
+    q_min_idx: Vec<u8>,
+    d_qin: Vec<f32>,
+    g_act: Vec<f32>,
+    d_actor: Vec<f32>,
+    grads_actor: Vec<f32>,
+    grads_critic: Vec<f32>,
+    single: [Vec<f32>; 2],
+}
+
+/// SAC's networks, optimisers and work buffers.
+#[derive(Debug, Clone)]
+pub struct Sac {
+    cfg: SacConfig,
+    obs_dim: usize,
+    act_dim: usize,
+    batch_cap: usize,
+    actor: Mlp,
+    critics: [Mlp; 2],
+    targets: [Mlp; 2],
+    actor_opt: Adam,
+    critic_opts: [Adam; 2],
+    log_alpha: f32,
+    alpha_opt: Option<Adam>,
+    target_entropy: f32,
+    w: Work,
+}
+
+const HALF_LN_2PI: f32 = 0.918_938_5;
+
+/// log(1 − tanh²(u)) = 2·(ln 2 − u − softplus(−2u)), stable for every u.
+fn log_one_minus_tanh_sq(u: f32) -> f32 {
+    let x = -2.0 * u;
+    let softplus = x.max(0.0) + libm::log1pf(libm::expf(-x.abs()));
+    2.0 * (core::f32::consts::LN_2 - u - softplus)
+}
+
+impl Sac {
+    /// Fresh networks for `obs_dim` inputs and `act_dim` actions, batches up to `batch_cap`.
+    pub fn new(
+        cfg: SacConfig,
+        obs_dim: usize,
+        act_dim: usize,
+        batch_cap: usize,
+        rng: &mut impl Rng,
+    ) -> Self {
+        assert!(
+            (1..=8).contains(&act_dim),
+            "SAC supports 1 to 8 action dimensions"
+        );
+        let actor_sizes = [
+            obs_dim,
+            cfg.actor_hidden[0],
+            cfg.actor_hidden[1],
+            2 * act_dim,
+        ];
+        let mut critic_sizes = vec![obs_dim + act_dim];
+        critic_sizes.extend(&cfg.critic_hidden);
+        critic_sizes.push(1);
+        let actor = Mlp::new(&actor_sizes, rng);
+        let critics = [Mlp::new(&critic_sizes, rng), Mlp::new(&critic_sizes, rng)];
+        let targets = critics.clone();
+        let (log_alpha, alpha_opt, target_entropy) = match cfg.entropy {
+            EntropyCoef::Fixed(a) => (libm::logf(a), None, 0.0),
+            EntropyCoef::Auto { init, target } => (
+                libm::logf(init),
+                Some(Adam::new(1, cfg.alpha_lr)),
+                target.unwrap_or(-(act_dim as f32)),
+            ),
+        };
+        let n = batch_cap;
+        let qd = obs_dim + act_dim;
+        let w = Work {
+            noise: vec![0.0; n * act_dim],
+            actor: actor.work(n),
+            critic: [critics[0].work(n), critics[1].work(n)],
+            target: [critics[0].work(n), critics[1].work(n)],
+            eps: vec![0.0; n * act_dim],
+            u: vec![0.0; n * act_dim],
+            a: vec![0.0; n * act_dim],
+            std: vec![0.0; n * act_dim],
+            ls_free: vec![0.0; n * act_dim],
+            logp: vec![0.0; n],
+            q_in: vec![0.0; n * qd],
+            y: vec![0.0; n],
+            dq: vec![0.0; n],
+            q_min_idx: vec![0; n],
+            d_qin: vec![0.0; n * qd],
+            g_act: vec![0.0; n * act_dim],
+            d_actor: vec![0.0; n * 2 * act_dim],
+            grads_actor: vec![0.0; actor.params().len()],
+            grads_critic: vec![0.0; critics[0].params().len()],
+            single: [Vec::new(), Vec::new()],
+        };
+        Self {
+            actor_opt: Adam::new(actor.params().len(), cfg.actor_lr),
+            critic_opts: [
+                Adam::new(critics[0].params().len(), cfg.critic_lr),
+                Adam::new(critics[1].params().len(), cfg.critic_lr),
+            ],
+            cfg,
+            obs_dim,
+            act_dim,
+            batch_cap,
+            actor,
+            critics,
+            targets,
+            log_alpha,
+            alpha_opt,
+            target_entropy,
+            w,
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SacConfig {
+        &self.cfg
+    }
+    /// The actor network: outputs `[mean (A), log_std (A)]`.
+    pub fn actor(&self) -> &Mlp {
+        &self.actor
+    }
+    /// The actor, mutably (tests and gradient checks).
+    pub fn actor_mut(&mut self) -> &mut Mlp {
+        &mut self.actor
+    }
+    /// Critic `j`.
+    pub fn critic(&self, j: usize) -> &Mlp {
+        &self.critics[j]
+    }
+    /// Critic `j`, mutably.
+    pub fn critic_mut(&mut self, j: usize) -> &mut Mlp {
+        &mut self.critics[j]
+    }
+    /// Target critic `j`.
+    pub fn target(&self, j: usize) -> &Mlp {
+        &self.targets[j]
+    }
+    /// The current α.
+    pub fn alpha(&self) -> f32 {
+        libm::expf(self.log_alpha)
+    }
+    /// Observation width.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+    /// Action width.
+    pub fn act_dim(&self) -> usize {
+        self.act_dim
+    }
+
+    /// The deterministic action `tanh(mean)` for one normalised observation, computed with
+    /// dcil-core's kernels (what the exported policy computes).
+    pub fn act_deterministic(&mut self, obs: &[f32], out: &mut [f32]) {
+        let mut raw = [0.0f32; 16];
+        let a = self.act_dim;
+        self.actor
+            .forward_one(obs, &mut raw[..2 * a], &mut self.w.single);
+        for (o, m) in out.iter_mut().zip(&raw[..a]) {
+            *o = dcil_core::nn::activation::tanh(*m);
+        }
+    }
+
+    /// A stochastic action `tanh(mean + std·ε)` for one normalised observation.
+    pub fn act_stochastic(&mut self, obs: &[f32], rng: &mut impl Rng, out: &mut [f32]) {
+        let mut raw = [0.0f32; 16];
+        let mut eps = [0.0f32; 8];
+        let a = self.act_dim;
+        self.actor
+            .forward_one(obs, &mut raw[..2 * a], &mut self.w.single);
+        fill_normal(rng, &mut eps[..a]);
+        let (lo, hi) = self.cfg.log_std_bounds;
+        for k in 0..a {
+            let ls = raw[a + k].clamp(lo, hi);
+            out[k] = libm::tanhf(raw[k] + libm::expf(ls) * eps[k]);
+        }
+    }
+
+    /// `min_j Q'_j(s, tanh(mean(s)))` for `n` normalised observations: the chaining bonus's
+    /// value estimate (target critics, deterministic current actor).
+    pub fn target_value(&mut self, obs: &[f32], n: usize, out: &mut [f32]) {
+        assert!(n <= self.batch_cap);
+        let (od, ad) = (self.obs_dim, self.act_dim);
+        self.actor.forward(obs, n, &mut self.w.actor);
+        let raw = self.w.actor.output();
+        for b in 0..n {
+            let row = &mut self.w.q_in[b * (od + ad)..(b + 1) * (od + ad)];
+            row[..od].copy_from_slice(&obs[b * od..(b + 1) * od]);
+            for k in 0..ad {
+                row[od + k] = libm::tanhf(raw[b * 2 * ad + k]);
+            }
+        }
+        for j in 0..2 {
+            self.targets[j].forward(&self.w.q_in, n, &mut self.w.target[j]);
+        }
+        for (b, o) in out.iter_mut().take(n).enumerate() {
+            *o = self.w.target[0].output()[b].min(self.w.target[1].output()[b]);
+        }
+    }
+
+    /// Runs the actor on `obs` with noise `eps` and leaves actions, log-probabilities and the
+    /// pieces of the reparametrisation in the work area.
+    fn sample(&mut self, obs: &[f32], n: usize, eps: &[f32]) {
+        let ad = self.act_dim;
+        let (lo, hi) = self.cfg.log_std_bounds;
+        self.actor.forward(obs, n, &mut self.w.actor);
+        let Work {
+            actor,
+            eps: w_eps,
+            std: w_std,
+            u: w_u,
+            a: w_a,
+            ls_free,
+            logp: w_logp,
+            ..
+        } = &mut self.w;
+        let raw = actor.output();
+        for b in 0..n {
+            let mut logp = 0.0;
+            for k in 0..ad {
+                let i = b * ad + k;
+                let mu = raw[b * 2 * ad + k];
+                let ls_raw = raw[b * 2 * ad + ad + k];
+                let ls = ls_raw.clamp(lo, hi);
+                ls_free[i] = if ls_raw > lo && ls_raw < hi { 1.0 } else { 0.0 };
+                let std = libm::expf(ls);
+                let e = eps[i];
+                let u = mu + std * e;
+                w_eps[i] = e;
+                w_std[i] = std;
+                w_u[i] = u;
+                w_a[i] = libm::tanhf(u);
+                logp += -0.5 * e * e - ls - HALF_LN_2PI - log_one_minus_tanh_sq(u);
+            }
+            w_logp[b] = logp;
+        }
+    }
+
+    fn fill_q_in(&mut self, obs: &[f32], act: &[f32], n: usize) {
+        let (od, ad) = (self.obs_dim, self.act_dim);
+        for b in 0..n {
+            let row = &mut self.w.q_in[b * (od + ad)..(b + 1) * (od + ad)];
+            row[..od].copy_from_slice(&obs[b * od..(b + 1) * od]);
+            row[od..].copy_from_slice(&act[b * ad..(b + 1) * ad]);
+        }
+    }
+
+    /// The critic targets `y = r + γ(1 − d)(min_j Q'_j(s', a') − [α log π(a'|s')])` with
+    /// `a' ~ π(·|s')` drawn with noise `eps_next`; written into the work area and returned.
+    pub fn critic_targets(&mut self, batch: &Batch, eps_next: &[f32], alpha: f32) -> &[f32] {
+        let n = batch.n;
+        self.sample(&batch.next_obs, n, eps_next);
+        let a_next = std::mem::take(&mut self.w.a);
+        self.fill_q_in(&batch.next_obs, &a_next, n);
+        self.w.a = a_next;
+        for j in 0..2 {
+            self.targets[j].forward(&self.w.q_in, n, &mut self.w.target[j]);
+        }
+        let ent = if self.cfg.entropy_in_target {
+            alpha
+        } else {
+            0.0
+        };
+        for b in 0..n {
+            let q = self.w.target[0].output()[b].min(self.w.target[1].output()[b]);
+            self.w.y[b] =
+                batch.rew[b] + self.cfg.gamma * (1.0 - batch.done[b]) * (q - ent * self.w.logp[b]);
+        }
+        &self.w.y[..n]
+    }
+
+    /// Critic `j`'s loss `½ mean (Q_j(s, a) − y)²` and its gradient (into `grads`), with the
+    /// targets `y` left by [`Self::critic_targets`].
+    pub fn critic_loss_grad(&mut self, batch: &Batch, j: usize, grads: &mut [f32]) -> f32 {
+        let n = batch.n;
+        self.fill_q_in(&batch.obs, &batch.act, n);
+        self.critics[j].forward(&self.w.q_in, n, &mut self.w.critic[j]);
+        let mut loss = 0.0f64;
+        for b in 0..n {
+            let e = self.w.critic[j].output()[b] - self.w.y[b];
+            loss += f64::from(e * e);
+            self.w.dq[b] = e / n as f32;
+        }
+        self.critics[j].backward(
+            &self.w.q_in,
+            n,
+            &mut self.w.critic[j],
+            &self.w.dq,
+            Some(grads),
+            None,
+        );
+        (0.5 * loss / n as f64) as f32
+    }
+
+    /// The actor's loss `mean(α log π(ã|s) − min_j Q_j(s, ã))` with `ã` reparametrised by
+    /// `eps`, and its gradient w.r.t. the actor's parameters (into `grads`). Returns the loss
+    /// and the mean log-probability.
+    pub fn actor_loss_grad(
+        &mut self,
+        obs: &[f32],
+        n: usize,
+        eps: &[f32],
+        alpha: f32,
+        grads: &mut [f32],
+    ) -> (f32, f32) {
+        let (od, ad) = (self.obs_dim, self.act_dim);
+        self.sample(obs, n, eps);
+        let a = std::mem::take(&mut self.w.a);
+        self.fill_q_in(obs, &a, n);
+        self.w.a = a;
+        for j in 0..2 {
+            self.critics[j].forward(&self.w.q_in, n, &mut self.w.critic[j]);
+        }
+        let mut loss = 0.0f64;
+        let mut mean_logp = 0.0f64;
+        for b in 0..n {
+            let (q0, q1) = (self.w.critic[0].output()[b], self.w.critic[1].output()[b]);
+            self.w.q_min_idx[b] = if q1 < q0 { 1 } else { 0 };
+            loss += f64::from(alpha * self.w.logp[b] - q0.min(q1));
+            mean_logp += f64::from(self.w.logp[b]);
+        }
+        let inv_n = 1.0 / n as f32;
+        self.w.g_act[..n * ad].fill(0.0);
+        for j in 0..2 {
+            for b in 0..n {
+                self.w.dq[b] = if usize::from(self.w.q_min_idx[b]) == j {
+                    -inv_n
+                } else {
+                    0.0
+                };
+            }
+            let mut d_qin = std::mem::take(&mut self.w.d_qin);
+            self.critics[j].backward(
+                &self.w.q_in,
+                n,
+                &mut self.w.critic[j],
+                &self.w.dq,
+                None,
+                Some(&mut d_qin),
+            );
+            for b in 0..n {
+                for k in 0..ad {
+                    self.w.g_act[b * ad + k] += d_qin[b * (od + ad) + od + k];
+                }
+            }
+            self.w.d_qin = d_qin;
+        }
+        let w = &mut self.w;
+        for b in 0..n {
+            for k in 0..ad {
+                let i = b * ad + k;
+                let a = w.a[i];
+                // d log π / du = 2·tanh(u) (from −log(1 − tanh²u)); dL/du adds the critic path.
+                let g_u = w.g_act[i] * (1.0 - a * a) + alpha * inv_n * 2.0 * a;
+                let g_ls = (-alpha * inv_n + g_u * w.std[i] * w.eps[i]) * w.ls_free[i];
+                w.d_actor[b * 2 * ad + k] = g_u;
+                w.d_actor[b * 2 * ad + ad + k] = g_ls;
+            }
+        }
+        self.actor.backward(
+            obs,
+            n,
+            &mut self.w.actor,
+            &self.w.d_actor,
+            Some(grads),
+            None,
+        );
+        ((loss / n as f64) as f32, (mean_logp / n as f64) as f32)
+    }
+
+    /// One SAC gradient step on `batch`.
+    pub fn update(&mut self, batch: &Batch, rng: &mut impl Rng) -> UpdateStats {
+        let n = batch.n;
+        assert!(n > 0 && n <= self.batch_cap, "batch size out of range");
+        let ad = self.act_dim;
+        let alpha = self.alpha();
+        let mut noise = std::mem::take(&mut self.w.noise);
+        fill_normal(rng, &mut noise[..n * ad]);
+        self.critic_targets(batch, &noise, alpha);
+        let mut grads = std::mem::take(&mut self.w.grads_critic);
+        let mut critic_loss = 0.0;
+        for j in 0..2 {
+            critic_loss += self.critic_loss_grad(batch, j, &mut grads);
+            self.critic_opts[j].step(self.critics[j].params_mut(), &grads);
+        }
+        let mean_q = self.w.critic[0].output()[..n].iter().sum::<f32>() / n as f32;
+        self.w.grads_critic = grads;
+        fill_normal(rng, &mut noise[..n * ad]);
+        let mut grads = std::mem::take(&mut self.w.grads_actor);
+        let (actor_loss, mean_logp) =
+            self.actor_loss_grad(&batch.obs, n, &noise, alpha, &mut grads);
+        self.actor_opt.step(self.actor.params_mut(), &grads);
+        self.w.grads_actor = grads;
+        self.w.noise = noise;
+        if let Some(opt) = &mut self.alpha_opt {
+            // d/d log α of −log α·(log π + H̄), averaged over the batch.
+            let g = -(mean_logp + self.target_entropy);
+            let mut la = [self.log_alpha];
+            opt.step(&mut la, &[g]);
+            self.log_alpha = la[0];
+        }
+        for j in 0..2 {
+            polyak(&mut self.targets[j], &self.critics[j], self.cfg.tau);
+        }
+        UpdateStats {
+            critic_loss,
+            actor_loss,
+            alpha,
+            mean_log_prob: mean_logp,
+            mean_q,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand_core::SeedableRng;
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    const OD: usize = 3;
+    const AD: usize = 2;
+    const N: usize = 5;
+
+    fn setup(entropy_in_target: bool) -> (Sac, Batch) {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let cfg = SacConfig {
+            actor_hidden: [8, 8],
+            critic_hidden: vec![8, 8],
+            entropy_in_target,
+            ..SacConfig::default()
+        };
+        let sac = Sac::new(cfg, OD, AD, N, &mut rng);
+        let mut b = Batch::new(N, OD, AD);
+        b.n = N;
+        for (k, v) in b.obs.iter_mut().enumerate() {
+            *v = ((k as f32) * 0.77).sin();
+        }
+        for (k, v) in b.next_obs.iter_mut().enumerate() {
+            *v = ((k as f32) * 0.53).cos();
+        }
+        for (k, v) in b.act.iter_mut().enumerate() {
+            *v = ((k as f32) * 1.3).sin() * 0.9;
+        }
+        b.rew = vec![0.0, 1.0, 0.0, 1.5, 0.0];
+        b.done = vec![0.0, 1.0, 0.0, 1.0, 0.0];
+        (sac, b)
+    }
+
+    fn noise(seed: u64) -> Vec<f32> {
+        let mut v = vec![0.0; N * AD];
+        fill_normal(&mut Xoshiro256PlusPlus::seed_from_u64(seed), &mut v);
+        v
+    }
+
+    fn close(fd: f64, g: f32, what: &str) {
+        assert!(
+            (fd - g as f64).abs() < 3e-3 * (1.0 + fd.abs()),
+            "{what}: fd {fd} vs analytic {g}"
+        );
+    }
+
+    #[test]
+    fn tanh_correction_is_log_of_one_minus_tanh_squared() {
+        for u in [-8.0f32, -2.0, -0.3, 0.0, 0.7, 3.0] {
+            let t = (u as f64).tanh();
+            let want = (1.0 - t * t).ln();
+            assert!((log_one_minus_tanh_sq(u) as f64 - want).abs() < 1e-4, "{u}");
+        }
+        // Where 1 − tanh² underflows, the stable form stays finite.
+        assert!(log_one_minus_tanh_sq(60.0).is_finite());
+        assert!(
+            (log_one_minus_tanh_sq(60.0) - (2.0 * core::f32::consts::LN_2 - 120.0)).abs() < 1e-3
+        );
+    }
+
+    #[test]
+    fn log_prob_matches_the_change_of_variables() {
+        // One action dimension: log π(a) = log N(u; μ, σ) − log(1 − tanh² u).
+        let (mut sac, b) = setup(true);
+        let eps = noise(1);
+        sac.sample(&b.obs, N, &eps);
+        for row in 0..N {
+            let raw = sac.w.actor.output();
+            let mut want = 0.0f64;
+            for k in 0..AD {
+                let mu = raw[row * 2 * AD + k] as f64;
+                let ls = raw[row * 2 * AD + AD + k].clamp(-20.0, 2.0) as f64;
+                let u = mu + ls.exp() * eps[row * AD + k] as f64;
+                let gauss = -0.5 * ((u - mu) / ls.exp()).powi(2)
+                    - ls
+                    - 0.5 * (2.0 * std::f64::consts::PI).ln();
+                want += gauss - (1.0 - u.tanh().powi(2)).ln();
+            }
+            assert!((sac.w.logp[row] as f64 - want).abs() < 1e-4, "row {row}");
+        }
+    }
+
+    #[test]
+    fn critic_gradient_matches_finite_differences() {
+        for ent in [false, true] {
+            let (mut sac, b) = setup(ent);
+            let eps = noise(2);
+            sac.critic_targets(&b, &eps, 0.2);
+            let y = sac.w.y.clone();
+            let mut g = vec![0.0; sac.critic(0).params().len()];
+            for j in 0..2 {
+                sac.critic_loss_grad(&b, j, &mut g);
+                let h = 1e-3f32;
+                for k in (0..g.len()).step_by(3) {
+                    let mut p = sac.clone();
+                    let mut q = sac.clone();
+                    p.critic_mut(j).params_mut()[k] += h;
+                    q.critic_mut(j).params_mut()[k] -= h;
+                    let mut scratch = vec![0.0; g.len()];
+                    p.w.y = y.clone();
+                    q.w.y = y.clone();
+                    let lp = p.critic_loss_grad(&b, j, &mut scratch) as f64;
+                    let lq = q.critic_loss_grad(&b, j, &mut scratch) as f64;
+                    close(
+                        (lp - lq) / (2.0 * h as f64),
+                        g[k],
+                        &format!("critic {j} param {k}"),
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn critic_targets_follow_the_bellman_equation() {
+        let (mut sac, b) = setup(false);
+        let eps = noise(3);
+        let y = sac.critic_targets(&b, &eps, 0.5).to_vec();
+        let q0 = sac.w.target[0].output().to_vec();
+        let q1 = sac.w.target[1].output().to_vec();
+        for i in 0..N {
+            let want = b.rew[i] + 0.99 * (1.0 - b.done[i]) * q0[i].min(q1[i]);
+            assert!((y[i] - want).abs() < 1e-6);
+        }
+        assert_eq!(y[1], 1.0);
+        let (mut sac, _) = setup(true);
+        let y = sac.critic_targets(&b, &eps, 0.5).to_vec();
+        let logp = sac.w.logp.clone();
+        let q0 = sac.w.target[0].output().to_vec();
+        let q1 = sac.w.target[1].output().to_vec();
+        for i in 0..N {
+            let want = b.rew[i] + 0.99 * (1.0 - b.done[i]) * (q0[i].min(q1[i]) - 0.5 * logp[i]);
+            assert!((y[i] - want).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn actor_gradient_matches_finite_differences() {
+        let (mut sac, b) = setup(true);
+        let eps = noise(4);
+        let mut g = vec![0.0; sac.actor().params().len()];
+        sac.actor_loss_grad(&b.obs, N, &eps, 0.3, &mut g);
+        let h = 1e-3f32;
+        let mut scratch = vec![0.0; g.len()];
+        for k in 0..g.len() {
+            let mut p = sac.clone();
+            let mut q = sac.clone();
+            p.actor_mut().params_mut()[k] += h;
+            q.actor_mut().params_mut()[k] -= h;
+            let lp = p.actor_loss_grad(&b.obs, N, &eps, 0.3, &mut scratch).0 as f64;
+            let lq = q.actor_loss_grad(&b.obs, N, &eps, 0.3, &mut scratch).0 as f64;
+            close(
+                (lp - lq) / (2.0 * h as f64),
+                g[k],
+                &format!("actor param {k}"),
+            );
+        }
+    }
+
+    #[test]
+    fn entropy_coefficient_moves_towards_the_target() {
+        let (mut sac, b) = setup(true);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        // A fresh policy has log-std ≈ 0, entropy well above −dim(A): α must fall.
+        let a0 = sac.alpha();
+        for _ in 0..20 {
+            sac.update(&b, &mut rng);
+        }
+        assert!(sac.alpha() < a0, "{} !< {a0}", sac.alpha());
+        let mut fixed = Sac::new(
+            SacConfig {
+                entropy: EntropyCoef::Fixed(0.05),
+                actor_hidden: [8, 8],
+                critic_hidden: vec![8],
+                ..SacConfig::default()
+            },
+            OD,
+            AD,
+            N,
+            &mut rng,
+        );
+        fixed.update(&b, &mut rng);
+        assert!((fixed.alpha() - 0.05).abs() < 1e-7);
+    }
+
+    #[test]
+    fn same_seed_same_weights() {
+        let run = || {
+            let (mut sac, b) = setup(true);
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(6);
+            for _ in 0..10 {
+                sac.update(&b, &mut rng);
+            }
+            sac
+        };
+        let (a, b) = (run(), run());
+        assert_eq!(a.actor().params(), b.actor().params());
+        assert_eq!(a.critic(1).params(), b.critic(1).params());
+        assert_eq!(a.target(0).params(), b.target(0).params());
+    }
+
+    #[test]
+    fn target_value_uses_target_critics_and_the_mean_action() {
+        let (mut sac, b) = setup(true);
+        let mut v = vec![0.0; N];
+        sac.target_value(&b.next_obs, N, &mut v);
+        let mut scratch = [Vec::new(), Vec::new()];
+        for i in 0..N {
+            let o = &b.next_obs[i * OD..(i + 1) * OD];
+            let mut raw = [0.0; 2 * AD];
+            sac.actor().forward_one(o, &mut raw, &mut scratch);
+            let mut qin = o.to_vec();
+            qin.extend(raw[..AD].iter().map(|m| m.tanh()));
+            let (mut q0, mut q1) = ([0.0], [0.0]);
+            sac.target(0).forward_one(&qin, &mut q0, &mut scratch);
+            sac.target(1).forward_one(&qin, &mut q1, &mut scratch);
+            assert!((v[i] - q0[0].min(q1[0])).abs() < 1e-5);
+        }
+    }
+}

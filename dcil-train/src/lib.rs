@@ -14,6 +14,7 @@
 //! - [`rng`]: the seeded random draws everything uses.
 
 pub mod env;
+pub mod export;
 pub mod her_train;
 pub mod nn;
 pub mod norm;

@@ -124,27 +124,83 @@ pub struct UpdateStats {
     pub mean_q: f32,
 }
 
+/// One critic with everything it owns: the two run on the two cores with no shared state.
+#[derive(Debug, Clone)]
+struct CriticSlot {
+    net: Mlp,
+    target: Mlp,
+    opt: Adam,
+    work: MlpWork,
+    target_work: MlpWork,
+    grads: Vec<f32>,
+    dq: Vec<f32>,
+    d_act: Vec<f32>,
+}
+
+impl CriticSlot {
+    fn new(net: Mlp, lr: f32, n: usize, act_dim: usize) -> Self {
+        Self {
+            opt: Adam::new(net.params().len(), lr),
+            work: net.work(n),
+            target_work: net.work(n),
+            grads: vec![0.0; net.params().len()],
+            dq: vec![0.0; n],
+            d_act: vec![0.0; n * act_dim],
+            target: net.clone(),
+            net,
+        }
+    }
+
+    /// ½ mean (Q(s, a) − y)² and its gradient into `grads`.
+    fn loss_grad(&mut self, q_in: &[f32], y: &[f32], n: usize, grads: &mut [f32]) -> f32 {
+        self.net.forward(q_in, n, &mut self.work);
+        let mut loss = 0.0f64;
+        for b in 0..n {
+            let e = self.work.output()[b] - y[b];
+            loss += f64::from(e * e);
+            self.dq[b] = e / n as f32;
+        }
+        self.net
+            .backward(q_in, n, &mut self.work, &self.dq, Some(grads), None);
+        (0.5 * loss / n as f64) as f32
+    }
+
+    /// One Adam step on the critic loss; returns the loss.
+    fn update(&mut self, q_in: &[f32], y: &[f32], n: usize) -> f32 {
+        let mut grads = std::mem::take(&mut self.grads);
+        let loss = self.loss_grad(q_in, y, n, &mut grads);
+        self.opt.step(self.net.params_mut(), &grads);
+        self.grads = grads;
+        loss
+    }
+
+    /// d(scale·Q)/d(action) for the rows where `mine[b]`, zero elsewhere, into `d_act`.
+    fn action_grad(&mut self, q_in: &[f32], n: usize, mine: &[bool], scale: f32, obs_dim: usize) {
+        for b in 0..n {
+            self.dq[b] = if mine[b] { scale } else { 0.0 };
+        }
+        let d = Some((&mut self.d_act[..], obs_dim));
+        self.net
+            .backward(q_in, n, &mut self.work, &self.dq, None, d);
+    }
+}
+
 #[derive(Debug, Clone)]
 struct Work {
     noise: Vec<f32>,
     actor: MlpWork,
-    critic: [MlpWork; 2],
-    target: [MlpWork; 2],
     eps: Vec<f32>,
-    u: Vec<f32>,
     a: Vec<f32>,
     std: Vec<f32>,
     ls_free: Vec<f32>,
     logp: Vec<f32>,
     q_in: Vec<f32>,
     y: Vec<f32>,
-    dq: Vec<f32>,
-    q_min_idx: Vec<u8>,
-    d_qin: Vec<f32>,
+    q_min_is_1: Vec<bool>,
+    q_min_is_0: Vec<bool>,
     g_act: Vec<f32>,
     d_actor: Vec<f32>,
     grads_actor: Vec<f32>,
-    grads_critic: Vec<f32>,
     single: [Vec<f32>; 2],
 }
 
@@ -156,10 +212,8 @@ pub struct Sac {
     act_dim: usize,
     batch_cap: usize,
     actor: Mlp,
-    critics: [Mlp; 2],
-    targets: [Mlp; 2],
     actor_opt: Adam,
-    critic_opts: [Adam; 2],
+    critics: [CriticSlot; 2],
     log_alpha: f32,
     alpha_opt: Option<Adam>,
     target_entropy: f32,
@@ -173,6 +227,15 @@ fn log_one_minus_tanh_sq(u: f32) -> f32 {
     let x = -2.0 * u;
     let softplus = x.max(0.0) + libm::log1pf(libm::expf(-x.abs()));
     2.0 * (core::f32::consts::LN_2 - u - softplus)
+}
+
+/// Writes `[obs, act]` rows into `q_in`.
+fn fill_q_in(q_in: &mut [f32], obs: &[f32], act: &[f32], n: usize, od: usize, ad: usize) {
+    for b in 0..n {
+        let row = &mut q_in[b * (od + ad)..(b + 1) * (od + ad)];
+        row[..od].copy_from_slice(&obs[b * od..(b + 1) * od]);
+        row[od..].copy_from_slice(&act[b * ad..(b + 1) * ad]);
+    }
 }
 
 impl Sac {
@@ -198,8 +261,8 @@ impl Sac {
         critic_sizes.extend(&cfg.critic_hidden);
         critic_sizes.push(1);
         let actor = Mlp::new(&actor_sizes, rng);
-        let critics = [Mlp::new(&critic_sizes, rng), Mlp::new(&critic_sizes, rng)];
-        let targets = critics.clone();
+        let c0 = Mlp::new(&critic_sizes, rng);
+        let c1 = Mlp::new(&critic_sizes, rng);
         let (log_alpha, alpha_opt, target_entropy) = match cfg.entropy {
             EntropyCoef::Fixed(a) => (libm::logf(a), None, 0.0),
             EntropyCoef::Auto { init, target } => (
@@ -209,42 +272,34 @@ impl Sac {
             ),
         };
         let n = batch_cap;
-        let qd = obs_dim + act_dim;
         let w = Work {
             noise: vec![0.0; n * act_dim],
             actor: actor.work(n),
-            critic: [critics[0].work(n), critics[1].work(n)],
-            target: [critics[0].work(n), critics[1].work(n)],
             eps: vec![0.0; n * act_dim],
-            u: vec![0.0; n * act_dim],
             a: vec![0.0; n * act_dim],
             std: vec![0.0; n * act_dim],
             ls_free: vec![0.0; n * act_dim],
             logp: vec![0.0; n],
-            q_in: vec![0.0; n * qd],
+            q_in: vec![0.0; n * (obs_dim + act_dim)],
             y: vec![0.0; n],
-            dq: vec![0.0; n],
-            q_min_idx: vec![0; n],
-            d_qin: vec![0.0; n * qd],
+            q_min_is_0: vec![false; n],
+            q_min_is_1: vec![false; n],
             g_act: vec![0.0; n * act_dim],
             d_actor: vec![0.0; n * 2 * act_dim],
             grads_actor: vec![0.0; actor.params().len()],
-            grads_critic: vec![0.0; critics[0].params().len()],
             single: [Vec::new(), Vec::new()],
         };
         Self {
             actor_opt: Adam::new(actor.params().len(), cfg.actor_lr),
-            critic_opts: [
-                Adam::new(critics[0].params().len(), cfg.critic_lr),
-                Adam::new(critics[1].params().len(), cfg.critic_lr),
+            critics: [
+                CriticSlot::new(c0, cfg.critic_lr, n, act_dim),
+                CriticSlot::new(c1, cfg.critic_lr, n, act_dim),
             ],
             cfg,
             obs_dim,
             act_dim,
             batch_cap,
             actor,
-            critics,
-            targets,
             log_alpha,
             alpha_opt,
             target_entropy,
@@ -266,15 +321,15 @@ impl Sac {
     }
     /// Critic `j`.
     pub fn critic(&self, j: usize) -> &Mlp {
-        &self.critics[j]
+        &self.critics[j].net
     }
     /// Critic `j`, mutably.
     pub fn critic_mut(&mut self, j: usize) -> &mut Mlp {
-        &mut self.critics[j]
+        &mut self.critics[j].net
     }
     /// Target critic `j`.
     pub fn target(&self, j: usize) -> &Mlp {
-        &self.targets[j]
+        &self.critics[j].target
     }
     /// The current α.
     pub fn alpha(&self) -> f32 {
@@ -324,37 +379,43 @@ impl Sac {
         self.actor.forward(obs, n, &mut self.w.actor);
         let raw = self.w.actor.output();
         for b in 0..n {
-            let row = &mut self.w.q_in[b * (od + ad)..(b + 1) * (od + ad)];
-            row[..od].copy_from_slice(&obs[b * od..(b + 1) * od]);
             for k in 0..ad {
-                row[od + k] = libm::tanhf(raw[b * 2 * ad + k]);
+                self.w.a[b * ad + k] = libm::tanhf(raw[b * 2 * ad + k]);
             }
         }
-        for j in 0..2 {
-            self.targets[j].forward(&self.w.q_in, n, &mut self.w.target[j]);
-        }
+        fill_q_in(&mut self.w.q_in, obs, &self.w.a, n, od, ad);
+        self.targets_forward(n);
+        let [c0, c1] = &self.critics;
         for (b, o) in out.iter_mut().take(n).enumerate() {
-            *o = self.w.target[0].output()[b].min(self.w.target[1].output()[b]);
+            *o = c0.target_work.output()[b].min(c1.target_work.output()[b]);
         }
+    }
+
+    fn targets_forward(&mut self, n: usize) {
+        let q_in = &self.w.q_in;
+        let [c0, c1] = &mut self.critics;
+        rayon::join(
+            || c0.target.forward(q_in, n, &mut c0.target_work),
+            || c1.target.forward(q_in, n, &mut c1.target_work),
+        );
     }
 
     /// Runs the actor on `obs` with noise `eps` and leaves actions, log-probabilities and the
     /// pieces of the reparametrisation in the work area.
-    fn sample(&mut self, obs: &[f32], n: usize, eps: &[f32]) {
-        let ad = self.act_dim;
-        let (lo, hi) = self.cfg.log_std_bounds;
-        self.actor.forward(obs, n, &mut self.w.actor);
+    fn sample(actor: &Mlp, w: &mut Work, cfg: &SacConfig, obs: &[f32], n: usize, eps: &[f32]) {
+        let ad = actor.output_dim() / 2;
+        let (lo, hi) = cfg.log_std_bounds;
+        actor.forward(obs, n, &mut w.actor);
         let Work {
-            actor,
+            actor: aw,
             eps: w_eps,
             std: w_std,
-            u: w_u,
             a: w_a,
             ls_free,
             logp: w_logp,
             ..
-        } = &mut self.w;
-        let raw = actor.output();
+        } = w;
+        let raw = aw.output();
         for b in 0..n {
             let mut logp = 0.0;
             for k in 0..ad {
@@ -368,7 +429,6 @@ impl Sac {
                 let u = mu + std * e;
                 w_eps[i] = e;
                 w_std[i] = std;
-                w_u[i] = u;
                 w_a[i] = libm::tanhf(u);
                 logp += -0.5 * e * e - ls - HALF_LN_2PI - log_one_minus_tanh_sq(u);
             }
@@ -376,33 +436,28 @@ impl Sac {
         }
     }
 
-    fn fill_q_in(&mut self, obs: &[f32], act: &[f32], n: usize) {
-        let (od, ad) = (self.obs_dim, self.act_dim);
-        for b in 0..n {
-            let row = &mut self.w.q_in[b * (od + ad)..(b + 1) * (od + ad)];
-            row[..od].copy_from_slice(&obs[b * od..(b + 1) * od]);
-            row[od..].copy_from_slice(&act[b * ad..(b + 1) * ad]);
-        }
-    }
-
     /// The critic targets `y = r + γ(1 − d)(min_j Q'_j(s', a') − [α log π(a'|s')])` with
     /// `a' ~ π(·|s')` drawn with noise `eps_next`; written into the work area and returned.
     pub fn critic_targets(&mut self, batch: &Batch, eps_next: &[f32], alpha: f32) -> &[f32] {
-        let n = batch.n;
-        self.sample(&batch.next_obs, n, eps_next);
-        let a_next = std::mem::take(&mut self.w.a);
-        self.fill_q_in(&batch.next_obs, &a_next, n);
-        self.w.a = a_next;
-        for j in 0..2 {
-            self.targets[j].forward(&self.w.q_in, n, &mut self.w.target[j]);
-        }
+        let (n, od, ad) = (batch.n, self.obs_dim, self.act_dim);
+        Self::sample(
+            &self.actor,
+            &mut self.w,
+            &self.cfg,
+            &batch.next_obs,
+            n,
+            eps_next,
+        );
+        fill_q_in(&mut self.w.q_in, &batch.next_obs, &self.w.a, n, od, ad);
+        self.targets_forward(n);
         let ent = if self.cfg.entropy_in_target {
             alpha
         } else {
             0.0
         };
+        let [c0, c1] = &self.critics;
         for b in 0..n {
-            let q = self.w.target[0].output()[b].min(self.w.target[1].output()[b]);
+            let q = c0.target_work.output()[b].min(c1.target_work.output()[b]);
             self.w.y[b] =
                 batch.rew[b] + self.cfg.gamma * (1.0 - batch.done[b]) * (q - ent * self.w.logp[b]);
         }
@@ -412,24 +467,9 @@ impl Sac {
     /// Critic `j`'s loss `½ mean (Q_j(s, a) − y)²` and its gradient (into `grads`), with the
     /// targets `y` left by [`Self::critic_targets`].
     pub fn critic_loss_grad(&mut self, batch: &Batch, j: usize, grads: &mut [f32]) -> f32 {
-        let n = batch.n;
-        self.fill_q_in(&batch.obs, &batch.act, n);
-        self.critics[j].forward(&self.w.q_in, n, &mut self.w.critic[j]);
-        let mut loss = 0.0f64;
-        for b in 0..n {
-            let e = self.w.critic[j].output()[b] - self.w.y[b];
-            loss += f64::from(e * e);
-            self.w.dq[b] = e / n as f32;
-        }
-        self.critics[j].backward(
-            &self.w.q_in,
-            n,
-            &mut self.w.critic[j],
-            &self.w.dq,
-            Some(grads),
-            None,
-        );
-        (0.5 * loss / n as f64) as f32
+        let (n, od, ad) = (batch.n, self.obs_dim, self.act_dim);
+        fill_q_in(&mut self.w.q_in, &batch.obs, &batch.act, n, od, ad);
+        self.critics[j].loss_grad(&self.w.q_in, &self.w.y, n, grads)
     }
 
     /// The actor's loss `mean(α log π(ã|s) − min_j Q_j(s, ã))` with `ã` reparametrised by
@@ -443,49 +483,47 @@ impl Sac {
         alpha: f32,
         grads: &mut [f32],
     ) -> (f32, f32) {
+        Self::sample(&self.actor, &mut self.w, &self.cfg, obs, n, eps);
+        self.actor_loss_grad_sampled(obs, n, alpha, grads)
+    }
+
+    /// [`Self::actor_loss_grad`] after [`Self::sample`] has run on `obs`.
+    fn actor_loss_grad_sampled(
+        &mut self,
+        obs: &[f32],
+        n: usize,
+        alpha: f32,
+        grads: &mut [f32],
+    ) -> (f32, f32) {
         let (od, ad) = (self.obs_dim, self.act_dim);
-        self.sample(obs, n, eps);
-        let a = std::mem::take(&mut self.w.a);
-        self.fill_q_in(obs, &a, n);
-        self.w.a = a;
-        for j in 0..2 {
-            self.critics[j].forward(&self.w.q_in, n, &mut self.w.critic[j]);
-        }
+        let w = &mut self.w;
+        fill_q_in(&mut w.q_in, obs, &w.a, n, od, ad);
+        let [c0, c1] = &mut self.critics;
+        let q_in = &w.q_in;
+        rayon::join(
+            || c0.net.forward(q_in, n, &mut c0.work),
+            || c1.net.forward(q_in, n, &mut c1.work),
+        );
         let mut loss = 0.0f64;
         let mut mean_logp = 0.0f64;
         for b in 0..n {
-            let (q0, q1) = (self.w.critic[0].output()[b], self.w.critic[1].output()[b]);
-            self.w.q_min_idx[b] = if q1 < q0 { 1 } else { 0 };
-            loss += f64::from(alpha * self.w.logp[b] - q0.min(q1));
-            mean_logp += f64::from(self.w.logp[b]);
+            let (q0, q1) = (c0.work.output()[b], c1.work.output()[b]);
+            // Ties (and NaN) go to critic 0, as `min` returns its first argument.
+            let second = q1 < q0;
+            w.q_min_is_1[b] = second;
+            w.q_min_is_0[b] = !second;
+            loss += f64::from(alpha * w.logp[b] - q0.min(q1));
+            mean_logp += f64::from(w.logp[b]);
         }
         let inv_n = 1.0 / n as f32;
-        self.w.g_act[..n * ad].fill(0.0);
-        for j in 0..2 {
-            for b in 0..n {
-                self.w.dq[b] = if usize::from(self.w.q_min_idx[b]) == j {
-                    -inv_n
-                } else {
-                    0.0
-                };
-            }
-            let mut d_qin = std::mem::take(&mut self.w.d_qin);
-            self.critics[j].backward(
-                &self.w.q_in,
-                n,
-                &mut self.w.critic[j],
-                &self.w.dq,
-                None,
-                Some(&mut d_qin),
-            );
-            for b in 0..n {
-                for k in 0..ad {
-                    self.w.g_act[b * ad + k] += d_qin[b * (od + ad) + od + k];
-                }
-            }
-            self.w.d_qin = d_qin;
+        let (m0, m1) = (&w.q_min_is_0, &w.q_min_is_1);
+        rayon::join(
+            || c0.action_grad(q_in, n, m0, -inv_n, od),
+            || c1.action_grad(q_in, n, m1, -inv_n, od),
+        );
+        for i in 0..n * ad {
+            w.g_act[i] = c0.d_act[i] + c1.d_act[i];
         }
-        let w = &mut self.w;
         for b in 0..n {
             for k in 0..ad {
                 let i = b * ad + k;
@@ -497,38 +535,32 @@ impl Sac {
                 w.d_actor[b * 2 * ad + ad + k] = g_ls;
             }
         }
-        self.actor.backward(
-            obs,
-            n,
-            &mut self.w.actor,
-            &self.w.d_actor,
-            Some(grads),
-            None,
-        );
+        self.actor
+            .backward(obs, n, &mut w.actor, &w.d_actor, Some(grads), None);
         ((loss / n as f64) as f32, (mean_logp / n as f64) as f32)
     }
 
     /// One SAC gradient step on `batch`.
     pub fn update(&mut self, batch: &Batch, rng: &mut impl Rng) -> UpdateStats {
-        let n = batch.n;
+        let (n, od, ad) = (batch.n, self.obs_dim, self.act_dim);
         assert!(n > 0 && n <= self.batch_cap, "batch size out of range");
-        let ad = self.act_dim;
         let alpha = self.alpha();
         let mut noise = std::mem::take(&mut self.w.noise);
         fill_normal(rng, &mut noise[..n * ad]);
         self.critic_targets(batch, &noise, alpha);
-        let mut grads = std::mem::take(&mut self.w.grads_critic);
-        let mut critic_loss = 0.0;
-        for j in 0..2 {
-            critic_loss += self.critic_loss_grad(batch, j, &mut grads);
-            self.critic_opts[j].step(self.critics[j].params_mut(), &grads);
-        }
-        let mean_q = self.w.critic[0].output()[..n].iter().sum::<f32>() / n as f32;
-        self.w.grads_critic = grads;
         fill_normal(rng, &mut noise[..n * ad]);
+
+        // The critics' steps (one per core) overlap with nothing else; then the actor samples.
+        fill_q_in(&mut self.w.q_in, &batch.obs, &batch.act, n, od, ad);
+        let (q_in, y) = (&self.w.q_in, &self.w.y);
+        let [c0, c1] = &mut self.critics;
+        let (l0, l1) = rayon::join(|| c0.update(q_in, y, n), || c1.update(q_in, y, n));
+        let mean_q = c0.work.output()[..n].iter().sum::<f32>() / n as f32;
+
+        Self::sample(&self.actor, &mut self.w, &self.cfg, &batch.obs, n, &noise);
         let mut grads = std::mem::take(&mut self.w.grads_actor);
         let (actor_loss, mean_logp) =
-            self.actor_loss_grad(&batch.obs, n, &noise, alpha, &mut grads);
+            self.actor_loss_grad_sampled(&batch.obs, n, alpha, &mut grads);
         self.actor_opt.step(self.actor.params_mut(), &grads);
         self.w.grads_actor = grads;
         self.w.noise = noise;
@@ -539,11 +571,14 @@ impl Sac {
             opt.step(&mut la, &[g]);
             self.log_alpha = la[0];
         }
-        for j in 0..2 {
-            polyak(&mut self.targets[j], &self.critics[j], self.cfg.tau);
-        }
+        let tau = self.cfg.tau;
+        let [c0, c1] = &mut self.critics;
+        rayon::join(
+            || polyak(&mut c0.target, &c0.net, tau),
+            || polyak(&mut c1.target, &c1.net, tau),
+        );
         UpdateStats {
-            critic_loss,
+            critic_loss: l0 + l1,
             actor_loss,
             alpha,
             mean_log_prob: mean_logp,
@@ -619,7 +654,7 @@ mod tests {
         // One action dimension: log π(a) = log N(u; μ, σ) − log(1 − tanh² u).
         let (mut sac, b) = setup(true);
         let eps = noise(1);
-        sac.sample(&b.obs, N, &eps);
+        Sac::sample(&sac.actor, &mut sac.w, &sac.cfg, &b.obs, N, &eps);
         for row in 0..N {
             let raw = sac.w.actor.output();
             let mut want = 0.0f64;
@@ -672,8 +707,8 @@ mod tests {
         let (mut sac, b) = setup(false);
         let eps = noise(3);
         let y = sac.critic_targets(&b, &eps, 0.5).to_vec();
-        let q0 = sac.w.target[0].output().to_vec();
-        let q1 = sac.w.target[1].output().to_vec();
+        let q0 = sac.critics[0].target_work.output().to_vec();
+        let q1 = sac.critics[1].target_work.output().to_vec();
         for i in 0..N {
             let want = b.rew[i] + 0.99 * (1.0 - b.done[i]) * q0[i].min(q1[i]);
             assert!((y[i] - want).abs() < 1e-6);
@@ -682,8 +717,8 @@ mod tests {
         let (mut sac, _) = setup(true);
         let y = sac.critic_targets(&b, &eps, 0.5).to_vec();
         let logp = sac.w.logp.clone();
-        let q0 = sac.w.target[0].output().to_vec();
-        let q1 = sac.w.target[1].output().to_vec();
+        let q0 = sac.critics[0].target_work.output().to_vec();
+        let q1 = sac.critics[1].target_work.output().to_vec();
         for i in 0..N {
             let want = b.rew[i] + 0.99 * (1.0 - b.done[i]) * (q0[i].min(q1[i]) - 0.5 * logp[i]);
             assert!((y[i] - want).abs() < 1e-5);

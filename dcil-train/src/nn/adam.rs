@@ -42,7 +42,9 @@ impl Adam {
         let bc1 = 1.0 - libm::powf(b1, self.t as f32);
         let bc2 = 1.0 - libm::powf(b2, self.t as f32);
         let step = self.lr / bc1;
-        let inv_sqrt_bc2 = 1.0 / libm::sqrtf(bc2);
+        // sqrt is exactly rounded by IEEE 754 on every platform, so the hardware instruction is
+        // as deterministic as libm and lets the loop vectorise.
+        let inv_sqrt_bc2 = 1.0 / bc2.sqrt();
         for (((p, g), m), v) in params
             .iter_mut()
             .zip(grads)
@@ -51,7 +53,7 @@ impl Adam {
         {
             *m = b1 * *m + (1.0 - b1) * g;
             *v = b2 * *v + (1.0 - b2) * g * g;
-            *p -= step * *m / (libm::sqrtf(*v) * inv_sqrt_bc2 + self.eps);
+            *p -= step * *m / (v.sqrt() * inv_sqrt_bc2 + self.eps);
         }
     }
 }

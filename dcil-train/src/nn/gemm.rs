@@ -49,6 +49,21 @@ impl<'a> MatRef<'a> {
         m
     }
 
+    /// A general strided view of `data`: element (r, c) at `r·rs + c·cs`.
+    pub fn strided(data: &'a [f32], rows: usize, cols: usize, rs: usize, cs: usize) -> Self {
+        assert!(
+            span(rows, cols, rs, cs) <= data.len(),
+            "matrix view exceeds its buffer"
+        );
+        Self {
+            data,
+            rows,
+            cols,
+            rs,
+            cs,
+        }
+    }
+
     /// The transposed view (no copy).
     pub fn t(self) -> Self {
         Self {
@@ -99,6 +114,17 @@ pub fn gemm(alpha: f32, a: MatRef<'_>, b: MatRef<'_>, beta: f32, c: MatMut<'_>) 
         }
         return;
     }
+    if is_thin(&a, &b, &c) {
+        small_gemm(alpha, a, b, beta, c);
+        return;
+    }
+    blocked_gemm(alpha, a, b, beta, c);
+}
+
+#[doc(hidden)]
+/// matrixmultiply's blocked kernel, for any shape.
+pub fn blocked_gemm(alpha: f32, a: MatRef<'_>, b: MatRef<'_>, beta: f32, c: MatMut<'_>) {
+    let (m, k, n) = (a.rows, a.cols, b.cols);
     // The views' spans were checked against their buffers on construction.
     debug_assert!(span(a.rows, a.cols, a.rs, a.cs) <= a.data.len());
     debug_assert!(span(b.rows, b.cols, b.rs, b.cs) <= b.data.len());
@@ -123,6 +149,73 @@ pub fn gemm(alpha: f32, a: MatRef<'_>, b: MatRef<'_>, beta: f32, c: MatMut<'_>) 
             c.rs as isize,
             c.cs as isize,
         );
+    }
+}
+
+/// Up to this many output columns (or rows), a direct loop beats packing for the blocked
+/// kernel: the one- or two-unit output layers of the networks here (measured with
+/// `cargo run --release -p dcil-train --example gemm_shapes`).
+const THIN: usize = 2;
+
+/// Eight independent partial sums, combined pairwise: a fixed order (so deterministic) that
+/// the compiler turns into one vector register.
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut acc = [0.0f32; 8];
+    let (ca, cb) = (a.chunks_exact(8), b.chunks_exact(8));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for j in 0..8 {
+            acc[j] += x[j] * y[j];
+        }
+    }
+    for (j, (x, y)) in ra.iter().zip(rb).enumerate() {
+        acc[j] += x * y;
+    }
+    ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
+}
+
+/// Whether [`small_gemm`] handles this shape: a thin output with contiguous operand rows.
+fn is_thin(a: &MatRef<'_>, b: &MatRef<'_>, c: &MatMut<'_>) -> bool {
+    c.cs == 1 && ((b.cols <= THIN && a.cs == 1) || (a.rows <= THIN && b.cs == 1))
+}
+
+#[doc(hidden)]
+/// `C ← α·A·B + β·C` for the shapes of [`is_thin`]: dot products when C has few columns,
+/// scaled-row sums when it has few rows.
+pub fn small_gemm(alpha: f32, a: MatRef<'_>, b: MatRef<'_>, beta: f32, c: MatMut<'_>) {
+    let (m, k, n) = (a.rows, a.cols, b.cols);
+    if n <= THIN && a.cs == 1 {
+        let mut bcol = vec![0.0f32; k];
+        for j in 0..n {
+            for (p, v) in bcol.iter_mut().enumerate() {
+                *v = b.data[p * b.rs + j * b.cs];
+            }
+            for r in 0..m {
+                let d = dot(&a.data[r * a.rs..r * a.rs + k], &bcol);
+                let v = &mut c.data[r * c.rs + j];
+                *v = if beta == 0.0 {
+                    alpha * d
+                } else {
+                    alpha * d + beta * *v
+                };
+            }
+        }
+    } else {
+        for r in 0..m {
+            let row = &mut c.data[r * c.rs..r * c.rs + n];
+            if beta == 0.0 {
+                row.fill(0.0);
+            } else if beta != 1.0 {
+                row.iter_mut().for_each(|v| *v *= beta);
+            }
+            for p in 0..k {
+                let s = alpha * a.data[r * a.rs + p * a.cs];
+                let brow = &b.data[p * b.rs..p * b.rs + n];
+                for (o, x) in row.iter_mut().zip(brow) {
+                    *o += s * x;
+                }
+            }
+        }
     }
 }
 
@@ -181,6 +274,53 @@ mod tests {
         );
         for (x, y) in c.iter().zip(&want) {
             assert!((x - 2.0 * y).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn thin_shapes_take_the_small_path_and_agree() {
+        for (m, k, n) in [
+            (256, 6, 64),
+            (256, 64, 1),
+            (1, 256, 64),
+            (64, 256, 2),
+            (2, 2, 2),
+            (9, 9, 9),
+        ] {
+            let a: Vec<f32> = (0..m * k).map(|i| (i as f32 * 0.37).sin()).collect();
+            let b: Vec<f32> = (0..k * n).map(|i| (i as f32 * 0.11).cos()).collect();
+            let want = naive(&a, &b, m, k, n);
+            for beta in [0.0, 1.0, 0.5] {
+                let mut c: Vec<f32> = (0..m * n).map(|i| i as f32 * 0.01).collect();
+                let old = c.clone();
+                gemm(
+                    2.0,
+                    MatRef::row_major(&a, m, k),
+                    MatRef::row_major(&b, k, n),
+                    beta,
+                    MatMut::row_major(&mut c, m, n),
+                );
+                for ((x, y), o) in c.iter().zip(&want).zip(&old) {
+                    assert!(
+                        (x - (2.0 * y + beta * o)).abs() < 1e-3,
+                        "{m}x{k}x{n} β={beta}"
+                    );
+                }
+            }
+            // Transposed operands.
+            let mut c = vec![0.0; n * m];
+            gemm(
+                1.0,
+                MatRef::row_major(&b, k, n).t(),
+                MatRef::row_major(&a, m, k).t(),
+                0.0,
+                MatMut::row_major(&mut c, n, m),
+            );
+            for i in 0..m {
+                for j in 0..n {
+                    assert!((c[j * m + i] - want[i * n + j]).abs() < 1e-3);
+                }
+            }
         }
     }
 

@@ -135,7 +135,9 @@ impl Mlp {
 
     /// Backward pass after `forward` on the same `x` and `n`. `d_out` (`n × out`) is the loss
     /// gradient with respect to the output. Writes parameter gradients into `grads` (every
-    /// entry overwritten) and the input gradient into `d_in` (`n × in`), each when given.
+    /// entry overwritten) when given, and the gradient with respect to input columns
+    /// `first..in` into `d_in = (buffer, first)` (`n × (in − first)`) when given: SAC's actor
+    /// step needs only the action columns of a critic's input.
     pub fn backward(
         &self,
         x: &[f32],
@@ -143,7 +145,7 @@ impl Mlp {
         work: &mut MlpWork,
         d_out: &[f32],
         mut grads: Option<&mut [f32]>,
-        d_in: Option<&mut [f32]>,
+        d_in: Option<(&mut [f32], usize)>,
     ) {
         let last = self.layers() - 1;
         let out_dim = self.output_dim();
@@ -161,9 +163,7 @@ impl Mlp {
             if l < last {
                 // Hidden layer: the gradient passes where ReLU was active.
                 for (d, a) in delta.iter_mut().zip(&work.acts[l]) {
-                    if *a <= 0.0 {
-                        *d = 0.0;
-                    }
+                    *d = if *a > 0.0 { *d } else { 0.0 };
                 }
             }
             let input: &[f32] = if l == 0 { x } else { &work.acts[l - 1] };
@@ -184,24 +184,24 @@ impl Mlp {
                     }
                 }
             }
-            let want_input_grad = l > 0 || d_in.is_some();
-            if want_input_grad {
-                let (w, _) = self.layer(l);
-                let target: &mut [f32] = if l == 0 {
-                    match d_in.as_deref_mut() {
-                        Some(d) => &mut d[..n * i],
-                        None => break,
-                    }
-                } else {
-                    &mut nxt[..n * i]
-                };
+            let (w, _) = self.layer(l);
+            if l > 0 {
                 // d_input (n × i) = delta (n × o) · W (o × i)
                 gemm(
                     1.0,
                     MatRef::row_major(delta, n, o),
                     MatRef::row_major(w, o, i),
                     0.0,
-                    MatMut::row_major(target, n, i),
+                    MatMut::row_major(&mut nxt[..n * i], n, i),
+                );
+            } else if let Some((d, first)) = d_in.as_mut() {
+                let cols = i - *first;
+                gemm(
+                    1.0,
+                    MatRef::row_major(delta, n, o),
+                    MatRef::strided(&w[*first..], o, cols, i, 1),
+                    0.0,
+                    MatMut::row_major(&mut d[..n * cols], n, cols),
                 );
             }
             std::mem::swap(&mut cur, &mut nxt);
@@ -278,7 +278,7 @@ mod tests {
             m.forward(&x, n, &mut w);
             let mut g = vec![0.0; m.params().len()];
             let mut dx = vec![0.0; n * sizes[0]];
-            m.backward(&x, n, &mut w, &c, Some(&mut g), Some(&mut dx));
+            m.backward(&x, n, &mut w, &c, Some(&mut g), Some((&mut dx, 0)));
             let h = 1e-3f32;
             for k in 0..m.params().len() {
                 let (mut p, mut q) = (m.clone(), m.clone());
@@ -315,9 +315,15 @@ mod tests {
         m.forward(&x, n, &mut w);
         let (mut a, mut b) = (vec![0.0; n * 3], vec![0.0; n * 3]);
         let mut g = vec![0.0; m.params().len()];
-        m.backward(&x, n, &mut w, &c, Some(&mut g), Some(&mut a));
-        m.backward(&x, n, &mut w, &c, None, Some(&mut b));
+        m.backward(&x, n, &mut w, &c, Some(&mut g), Some((&mut a, 0)));
+        m.backward(&x, n, &mut w, &c, None, Some((&mut b, 0)));
         assert_eq!(a, b);
+        // Only the last column: the same numbers as the full gradient's last column.
+        let mut last = vec![0.0; n];
+        m.backward(&x, n, &mut w, &c, None, Some((&mut last, 2)));
+        for r in 0..n {
+            assert!((last[r] - a[r * 3 + 2]).abs() < 1e-6);
+        }
     }
 
     #[test]

@@ -30,6 +30,7 @@
 pub mod chain;
 pub mod format;
 pub mod goal;
+pub mod maze;
 pub mod nn;
 pub mod policy;
 pub mod skill;

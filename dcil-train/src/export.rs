@@ -116,3 +116,137 @@ mod tests {
         assert_eq!(e.trained, vec![5, 8, 8, 2]);
     }
 }
+
+/// Why a blob could not be made.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ExportError {
+    /// The actor is not a two-hidden-layer network of the task's sizes.
+    Shape(String),
+    /// More goal, state or action dimensions than the format holds.
+    Capacity(&'static str),
+    /// dcil-core refused to write the blob.
+    Encode(dcil_core::format::EncodeError),
+}
+
+impl std::fmt::Display for ExportError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Shape(s) => write!(f, "cannot export: {s}"),
+            Self::Capacity(what) => write!(f, "cannot export: too many {what} for the blob format"),
+            Self::Encode(e) => write!(f, "cannot export: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for ExportError {}
+
+/// A 64-bit FNV-1a hash (the provenance's config hash).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x100_0000_01b3)
+    })
+}
+
+/// The code revision compiled in (git commit, or "unknown").
+pub const CODE_REV: &str = env!("DCIL_CODE_REV");
+
+fn vec<const C: usize>(
+    v: &[f32],
+    what: &'static str,
+) -> Result<heapless::Vec<f32, C>, ExportError> {
+    heapless::Vec::from_slice(v).map_err(|_| ExportError::Capacity(what))
+}
+
+/// Writes the trained actor, the frozen normaliser, the skills and the provenance as a policy
+/// blob. The golden vector is the deterministic action at the chain's first input
+/// `[initial state, g_0]`, computed with dcil-core's kernels (so the typed loader reproduces it
+/// bit for bit).
+#[allow(clippy::too_many_arguments)]
+pub fn policy_blob<const S: usize, const G: usize, const A: usize, const N: usize>(
+    sac: &crate::sac::Sac,
+    norm: &crate::norm::RunningNorm,
+    table: &dcil_core::SkillTable<S, G, N>,
+    space: &dcil_core::GoalSpace<S, G>,
+    bounds: &dcil_core::ActionBounds<A>,
+    seed: u64,
+    config_hash: u64,
+) -> Result<Vec<u8>, ExportError> {
+    use dcil_core::format::{self, Arch, Meta, Provenance, SkillSpec};
+    let sizes = sac.actor().sizes();
+    if sizes.len() != 4 || sizes[0] != S + G || sizes[3] != 2 * A {
+        return Err(ExportError::Shape(format!(
+            "actor layers {sizes:?}, need [{}, h1, h2, {}]",
+            S + G,
+            2 * A
+        )));
+    }
+    let hidden = [sizes[1], sizes[2]];
+    let to16 = |v: usize, what| u16::try_from(v).map_err(|_| ExportError::Capacity(what));
+    // Mean head only: all of layers 1 and 2, the first A rows of layer 3.
+    let mut weights = Vec::with_capacity(sac.actor().params().len());
+    for l in 0..2 {
+        let (w, b) = sac.actor().layer(l);
+        weights.extend_from_slice(w);
+        weights.extend_from_slice(b);
+    }
+    let (w3, b3) = sac.actor().layer(2);
+    weights.extend_from_slice(&w3[..A * hidden[1]]);
+    weights.extend_from_slice(&b3[..A]);
+
+    let mut golden_input = vec![0.0f32; S + G];
+    let first_goal = table.skills().first().map(|s| s.goal).unwrap_or([0.0; G]);
+    crate::her_train::policy_input(table.initial_state(), &first_goal, &mut golden_input);
+    let mut obs = vec![0.0f32; S + G];
+    norm.normalize(&golden_input, &mut obs);
+    let mut raw = vec![0.0f32; 2 * A];
+    let mut scratch = [Vec::new(), Vec::new()];
+    sac.actor().forward_one(&obs, &mut raw, &mut scratch);
+    let mut pre = [0.0f32; A];
+    pre.copy_from_slice(&raw[..A]);
+    let mut golden_output = [0.0f32; A];
+    bounds.squash(&pre, &mut golden_output);
+
+    let mut skills = heapless::Vec::new();
+    for s in table.skills() {
+        let spec = SkillSpec {
+            goal: vec(&s.goal, "goal dimensions")?,
+            eps: s.eps,
+            budget: s.budget,
+        };
+        skills
+            .push(spec)
+            .map_err(|_| ExportError::Capacity("skills"))?;
+    }
+    let meta = Meta {
+        arch: Arch {
+            state: to16(S, "state dimensions")?,
+            goal: to16(G, "goal dimensions")?,
+            hidden: [
+                to16(hidden[0], "hidden units")?,
+                to16(hidden[1], "hidden units")?,
+            ],
+            action: to16(A, "action dimensions")?,
+        },
+        goal_space: heapless::Vec::from_slice(space.dims())
+            .map_err(|_| ExportError::Capacity("goal dimensions"))?,
+        norm_mean: vec(norm.mean(), "inputs")?,
+        norm_inv_std: vec(norm.inv_std(), "inputs")?,
+        norm_clip: norm.clip(),
+        action_low: vec(bounds.low(), "action dimensions")?,
+        action_high: vec(bounds.high(), "action dimensions")?,
+        initial_state: vec(table.initial_state(), "state dimensions")?,
+        skills,
+        golden_input: vec(&golden_input, "inputs")?,
+        golden_output: vec(&golden_output, "action dimensions")?,
+        provenance: Provenance {
+            seed,
+            config_hash,
+            code_rev: heapless::String::try_from(&CODE_REV[..CODE_REV.len().min(40)])
+                .unwrap_or_default(),
+        },
+    };
+    let mut buf = vec![0u8; format::max_encoded_len(weights.len())];
+    let n = format::encode_into(&meta, &weights, &mut buf).map_err(ExportError::Encode)?;
+    buf.truncate(n);
+    Ok(buf)
+}

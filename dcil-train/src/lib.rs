@@ -13,6 +13,8 @@
 //! - [`norm`]: running observation normalisation, frozen into dcil-core's normaliser on export.
 //! - [`rng`]: the seeded random draws everything uses.
 
+pub mod dcil;
+pub mod demo;
 pub mod env;
 pub mod export;
 pub mod her_train;
@@ -21,3 +23,4 @@ pub mod norm;
 pub mod replay;
 pub mod rng;
 pub mod sac;
+pub mod skills;

@@ -3,6 +3,8 @@
 
 /// Property tests of the skill-chain state machine.
 mod chain_props;
+/// DCIL end to end on the Dubins maze: training, export, replay of the blob.
+mod dcil_maze;
 /// The policy blob: round trips and every way a blob is refused.
 mod format;
 /// Fixed networks whose outputs are pinned as f32 bit patterns.

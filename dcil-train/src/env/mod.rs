@@ -4,8 +4,10 @@
 //! state can go straight into dcil-core's goal projection and policy. Stepping allocates
 //! nothing.
 
+mod dubins;
 mod point_mass;
 
+pub use dubins::DubinsMaze;
 pub use point_mass::PointMass;
 
 use dcil_core::{ActionBounds, GoalSpace};
@@ -23,6 +25,11 @@ pub trait GoalEnv<const S: usize, const G: usize, const A: usize> {
     fn step(&mut self, action: &[f32; A]);
     /// The current state.
     fn state(&self) -> &[f32; S];
+
+    /// Progress along the task, where the task has zones (the maze's 1–23).
+    fn zone(&self, _state: &[f32; S]) -> Option<u8> {
+        None
+    }
 
     /// p_G of the current state.
     fn achieved(&self) -> [f32; G] {

@@ -1,0 +1,482 @@
+//! Divide & Conquer Imitation Learning (the paper's Algorithms 1 and 2).
+//!
+//! One goal-conditioned SAC policy is trained on all skills: each episode resets to a skill's
+//! start state (selected by fitness-proportionate sampling on the inverse success ratio, or
+//! uniformly), runs at most T_i steps, and on success overshoots into the next skill from
+//! where the car is. At every gradient step, real successes of non-final skills get the
+//! chaining bonus `1 + min_j Q'_j(s', π_det(s', g_{i+1}), g_{i+1})`; part of each batch is
+//! relabelled with HER. Evaluation chains the skills with the deterministic policy through
+//! dcil-core's [`SkillChain`], as the exported blob will on the device.
+
+use std::time::Instant;
+
+use dcil_core::{ChainEvent, ChainState, GoalSpace, SkillChain, SkillTable, TimeoutRule};
+use rand_core::{Rng, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::env::GoalEnv;
+use crate::her_train::{fill_batch, policy_input, scale_action};
+use crate::norm::RunningNorm;
+use crate::replay::{HerConfig, RawBatch, ReplayBuffer, Transition};
+use crate::rng::uniform_f32;
+use crate::sac::{Batch, Sac, SacConfig};
+use crate::skills::DemoSkill;
+
+/// The chaining reward given to a real success of a non-final skill.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Bonus {
+    /// No bonus: a success is worth the success reward (the "no bonus" ablation).
+    Off,
+    /// The paper: `1 + V'(s', g_{i+1})`, with V' the min of the target critics at the
+    /// deterministic action.
+    Paper,
+    /// The reference code at HEAD: `r + 1 + tanh(V'(s', g_{i+1}) − V'(s_{i+1}, g_{i+1}))`, with
+    /// s_{i+1} the next skill's demonstrated start.
+    Bounded,
+}
+
+/// How the next training skill is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Selection {
+    /// The paper: fitness-proportionate on the inverse success ratio over the last `window`
+    /// tries (weight 10 when the ratio is ≤ 0.1), uniform until every skill has been tried.
+    InverseSuccess {
+        /// Sliding window length.
+        window: usize,
+    },
+    /// Uniform over the skills (the reference code in the maze).
+    Uniform,
+}
+
+/// A DCIL run's settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DcilConfig {
+    /// SAC hyper-parameters.
+    pub sac: SacConfig,
+    /// HER and reward settings.
+    pub her: HerConfig,
+    /// Batch size.
+    pub batch_size: usize,
+    /// Gradient steps per env step.
+    pub gradient_steps: usize,
+    /// Uniform random env steps before learning.
+    pub learning_starts: u64,
+    /// Replay capacity.
+    pub buffer_size: usize,
+    /// Env steps at most.
+    pub max_steps: u64,
+    /// Evaluate the chain every this many env steps.
+    pub eval_every: u64,
+    /// Stop at the first evaluation that chains every skill.
+    pub stop_at_first_chain: bool,
+    /// On success, go straight on to the next skill.
+    pub overshoot: bool,
+    /// The chaining bonus.
+    pub bonus: Bonus,
+    /// Skill selection.
+    pub selection: Selection,
+    /// Clip of the normalised observations.
+    pub norm_clip: f32,
+    /// What evaluation does when a skill times out.
+    pub eval_timeout: TimeoutRule,
+    /// Seed of every random draw.
+    pub seed: u64,
+}
+
+impl Default for DcilConfig {
+    fn default() -> Self {
+        Self {
+            sac: SacConfig {
+                actor_hidden: [64, 64],
+                critic_hidden: vec![64, 64],
+                actor_lr: 1e-3,
+                critic_lr: 1e-3,
+                alpha_lr: 1e-3,
+                // The reference's choice (HEAD): a small fixed α and no entropy term in the
+                // critic target. Automatic tuning from α = 1 makes the steering saturate
+                // (bang-bang circles) long enough to stall the sparse-reward skills.
+                entropy: crate::sac::EntropyCoef::Fixed(0.01),
+                entropy_in_target: false,
+                ..SacConfig::default()
+            },
+            her: HerConfig::default(),
+            batch_size: 256,
+            gradient_steps: 1,
+            learning_starts: 1000,
+            buffer_size: 1_000_000,
+            max_steps: 100_000,
+            eval_every: 100,
+            stop_at_first_chain: true,
+            overshoot: true,
+            bonus: Bonus::Paper,
+            selection: Selection::InverseSuccess { window: 20 },
+            norm_clip: 10.0,
+            eval_timeout: TimeoutRule::Continue,
+            seed: 0,
+        }
+    }
+}
+
+/// One chained run of the skills.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainRun<const S: usize> {
+    /// Every state read by the controller, in order (the initial state first).
+    pub states: Vec<[f32; S]>,
+    /// The chain's events.
+    pub events: Vec<ChainEvent>,
+    /// Skills whose goal was reached.
+    pub skills_reached: usize,
+    /// Whether the last skill's goal was reached.
+    pub chain_success: bool,
+    /// Highest zone of any state (0 when the task has no zones).
+    pub max_zone: u8,
+}
+
+/// Chains the skills of `table` from its initial state: one tick reads the state, steps the
+/// chain, and applies `policy(state, goal)` scaled to the action bounds.
+pub fn run_chain<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    space: &GoalSpace<S, G>,
+    rule: TimeoutRule,
+    mut policy: impl FnMut(&[f32; S], &[f32; G]) -> [f32; A],
+) -> ChainRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
+    env.reset_to(table.initial_state());
+    let mut chain = SkillChain::new(table, space, rule);
+    let mut run = ChainRun {
+        states: Vec::new(),
+        events: vec![chain.start()],
+        skills_reached: 0,
+        chain_success: false,
+        max_zone: 0,
+    };
+    loop {
+        let s = *env.state();
+        run.states.push(s);
+        run.max_zone = run.max_zone.max(env.zone(&s).unwrap_or(0));
+        let step = chain.step(&space.project(&s));
+        run.events.extend(step.event);
+        let Some((_, skill)) = step.active else { break };
+        let a = policy(&s, &skill.goal);
+        env.step(&a);
+    }
+    run.skills_reached = chain.reached_count();
+    run.chain_success = chain.state() == ChainState::Done;
+    run
+}
+
+/// One evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EvalPoint {
+    /// Env steps of training so far.
+    pub env_steps: u64,
+    /// Seconds since training started.
+    pub wall_seconds: f64,
+    /// Skills reached in the chained run.
+    pub skills_reached: usize,
+    /// Highest zone reached.
+    pub max_zone: u8,
+    /// Whether every skill was chained.
+    pub chain_success: bool,
+    /// Fraction of training rollouts (skill attempts) since the last evaluation that succeeded.
+    pub train_success_rate: f32,
+}
+
+/// The outcome of [`train`].
+#[derive(Debug, Clone)]
+pub struct DcilRun<const S: usize> {
+    /// The trained agent.
+    pub sac: Sac,
+    /// The observation statistics, frozen at the end.
+    pub norm: RunningNorm,
+    /// Every evaluation.
+    pub evals: Vec<EvalPoint>,
+    /// Env steps at the first evaluation that chained every skill.
+    pub first_chain: Option<u64>,
+    /// Env steps taken.
+    pub env_steps: u64,
+    /// Wall-clock seconds of training (evaluations included).
+    pub wall_seconds: f64,
+    /// The chained run of the final policy.
+    pub final_run: ChainRun<S>,
+}
+
+struct SkillStats {
+    window: usize,
+    results: Vec<std::collections::VecDeque<bool>>,
+}
+
+impl SkillStats {
+    fn record(&mut self, skill: usize, ok: bool) {
+        let r = &mut self.results[skill];
+        if r.len() == self.window {
+            r.pop_front();
+        }
+        r.push_back(ok);
+    }
+
+    /// Fitness-proportionate (roulette-wheel) selection on the inverse success ratio.
+    fn select(&self, rng: &mut impl Rng) -> usize {
+        let n = self.results.len();
+        if self.results.iter().any(|r| r.is_empty()) {
+            return crate::rng::below(rng, n);
+        }
+        let w: Vec<f32> = self
+            .results
+            .iter()
+            .map(|r| {
+                let sr = r.iter().filter(|x| **x).count() as f32 / r.len() as f32;
+                if sr <= 0.1 { 10.0 } else { 1.0 / sr }
+            })
+            .collect();
+        let total: f32 = w.iter().sum();
+        let mut pick = uniform_f32(rng) * total;
+        for (i, wi) in w.iter().enumerate() {
+            if pick < *wi {
+                return i;
+            }
+            pick -= wi;
+        }
+        n - 1
+    }
+}
+
+/// Trains a DCIL policy on `env` for the extracted `skills`; `table` is the same skills as
+/// dcil-core's table (for evaluation). `progress` is called after every evaluation.
+pub fn train<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    skills: &[DemoSkill<S, G>],
+    table: &SkillTable<S, G, N>,
+    cfg: &DcilConfig,
+    mut progress: impl FnMut(&EvalPoint),
+) -> DcilRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
+    assert!(
+        !skills.is_empty() && skills.len() == table.len(),
+        "skills and table differ"
+    );
+    let t0 = Instant::now();
+    let n_skills = skills.len();
+    let od = S + G;
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(cfg.seed);
+    let mut sac = Sac::new(cfg.sac.clone(), od, A, cfg.batch_size, &mut rng);
+    let mut norm = RunningNorm::new(od, cfg.norm_clip);
+    let mut buffer = ReplayBuffer::<S, G, A>::new(cfg.buffer_size);
+    let mut raw = RawBatch::default();
+    let mut batch = Batch::new(cfg.batch_size, od, A);
+    let mut bonus = BonusWork::new(cfg.batch_size, od);
+    let space = *env.goal_space();
+    let mut stats = SkillStats {
+        window: match cfg.selection {
+            Selection::InverseSuccess { window } => window.max(1),
+            Selection::Uniform => 1,
+        },
+        results: vec![Default::default(); n_skills],
+    };
+    let select = |stats: &SkillStats, rng: &mut Xoshiro256PlusPlus| match cfg.selection {
+        Selection::InverseSuccess { .. } => stats.select(rng),
+        Selection::Uniform => crate::rng::below(rng, n_skills),
+    };
+    let mut x = vec![0.0f32; od];
+    let mut obs = vec![0.0f32; od];
+    let (mut attempts, mut successes) = (0u32, 0u32);
+    let mut evals = Vec::new();
+    let mut first_chain = None;
+
+    let mut skill = select(&stats, &mut rng);
+    env.reset_to(&skills[skill].start);
+    let mut t = 0u32;
+    let mut env_steps = 0;
+    for step in 1..=cfg.max_steps {
+        env_steps = step;
+        let sk = &skills[skill];
+        let state = *env.state();
+        policy_input(&state, &sk.goal, &mut x);
+        norm.update(&x);
+        norm.normalize(&x, &mut obs);
+        let mut a = [0.0f32; A];
+        if step <= cfg.learning_starts {
+            a.iter_mut()
+                .for_each(|v| *v = 2.0 * uniform_f32(&mut rng) - 1.0);
+        } else {
+            sac.act_stochastic(&obs, &mut rng, &mut a);
+        }
+        env.step(&scale_action(env.action_bounds(), &a));
+        t += 1;
+        let success = space.reached(&env.achieved(), &sk.goal, sk.eps);
+        let timeout = !success && t >= sk.budget;
+        buffer.push(Transition {
+            state,
+            action: a,
+            next_state: *env.state(),
+            goal: sk.goal,
+            eps: sk.eps,
+            timeout,
+            tag: skill as u16,
+        });
+        if success || timeout {
+            buffer.end_episode();
+            stats.record(skill, success);
+            attempts += 1;
+            successes += u32::from(success);
+            t = 0;
+            if success && cfg.overshoot && skill + 1 < n_skills {
+                skill += 1;
+            } else {
+                skill = select(&stats, &mut rng);
+                env.reset_to(&skills[skill].start);
+            }
+        }
+        if step > cfg.learning_starts {
+            for _ in 0..cfg.gradient_steps {
+                buffer.sample(cfg.batch_size, &cfg.her, &space, &mut rng, &mut raw);
+                fill_batch(&raw, &norm, &mut batch);
+                bonus.apply(
+                    cfg.bonus, &cfg.her, &raw, skills, &norm, &mut sac, &mut batch,
+                );
+                sac.update(&batch, &mut rng);
+            }
+        }
+        if cfg.eval_every > 0 && step % cfg.eval_every == 0 {
+            let run = evaluate(env, table, &space, cfg.eval_timeout, &mut sac, &norm);
+            let p = EvalPoint {
+                env_steps: step,
+                wall_seconds: t0.elapsed().as_secs_f64(),
+                skills_reached: run.skills_reached,
+                max_zone: run.max_zone,
+                chain_success: run.chain_success,
+                train_success_rate: if attempts == 0 {
+                    0.0
+                } else {
+                    successes as f32 / attempts as f32
+                },
+            };
+            (attempts, successes) = (0, 0);
+            progress(&p);
+            evals.push(p);
+            // Evaluation moved the env: restart a training rollout.
+            buffer.end_episode();
+            skill = select(&stats, &mut rng);
+            env.reset_to(&skills[skill].start);
+            t = 0;
+            if run.chain_success && first_chain.is_none() {
+                first_chain = Some(step);
+                if cfg.stop_at_first_chain {
+                    break;
+                }
+            }
+        }
+    }
+    let final_run = evaluate(env, table, &space, cfg.eval_timeout, &mut sac, &norm);
+    DcilRun {
+        sac,
+        norm,
+        evals,
+        first_chain,
+        env_steps,
+        wall_seconds: t0.elapsed().as_secs_f64(),
+        final_run,
+    }
+}
+
+/// The chained run of the trainer's deterministic policy (bit for bit the exported one).
+pub fn evaluate<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    space: &GoalSpace<S, G>,
+    rule: TimeoutRule,
+    sac: &mut Sac,
+    norm: &RunningNorm,
+) -> ChainRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
+    let bounds = *env.action_bounds();
+    let mut x = vec![0.0f32; S + G];
+    let mut obs = vec![0.0f32; S + G];
+    run_chain(env, table, space, rule, |s, g| {
+        policy_input(s, g, &mut x);
+        norm.normalize(&x, &mut obs);
+        let mut a = [0.0f32; A];
+        sac.act_deterministic(&obs, &mut a);
+        scale_action(&bounds, &a)
+    })
+}
+
+/// Buffers of the chaining bonus.
+struct BonusWork {
+    rows: Vec<usize>,
+    obs: Vec<f32>,
+    demo_obs: Vec<f32>,
+    v: Vec<f32>,
+    v_demo: Vec<f32>,
+    x: Vec<f32>,
+}
+
+impl BonusWork {
+    fn new(n: usize, od: usize) -> Self {
+        Self {
+            rows: Vec::with_capacity(n),
+            obs: vec![0.0; n * od],
+            demo_obs: vec![0.0; n * od],
+            v: vec![0.0; n],
+            v_demo: vec![0.0; n],
+            x: vec![0.0; od],
+        }
+    }
+
+    /// Replaces the reward of real (not relabelled) successes of non-final skills.
+    #[allow(clippy::too_many_arguments)]
+    fn apply<const S: usize, const G: usize, const A: usize>(
+        &mut self,
+        bonus: Bonus,
+        her: &HerConfig,
+        raw: &RawBatch<S, G, A>,
+        skills: &[DemoSkill<S, G>],
+        norm: &RunningNorm,
+        sac: &mut Sac,
+        batch: &mut Batch,
+    ) {
+        if bonus == Bonus::Off {
+            return;
+        }
+        let od = S + G;
+        self.rows.clear();
+        for i in 0..raw.len() {
+            let k = usize::from(raw.tag[i]);
+            if raw.success[i] && !raw.relabelled[i] && k + 1 < skills.len() {
+                let m = self.rows.len();
+                let next = &skills[k + 1];
+                policy_input(&raw.next_state[i], &next.goal, &mut self.x);
+                norm.normalize(&self.x, &mut self.obs[m * od..(m + 1) * od]);
+                if bonus == Bonus::Bounded {
+                    policy_input(&next.start, &next.goal, &mut self.x);
+                    norm.normalize(&self.x, &mut self.demo_obs[m * od..(m + 1) * od]);
+                }
+                self.rows.push(i);
+            }
+        }
+        let m = self.rows.len();
+        if m == 0 {
+            return;
+        }
+        sac.target_value(&self.obs, m, &mut self.v);
+        if bonus == Bonus::Bounded {
+            sac.target_value(&self.demo_obs, m, &mut self.v_demo);
+        }
+        for (j, &i) in self.rows.iter().enumerate() {
+            batch.rew[i] = match bonus {
+                Bonus::Paper => 1.0 + self.v[j],
+                Bonus::Bounded => {
+                    her.success_reward + 1.0 + libm::tanhf(self.v[j] - self.v_demo[j])
+                }
+                Bonus::Off => batch.rew[i],
+            };
+        }
+    }
+}

@@ -1,0 +1,104 @@
+use dcil_core::format::{self, LoadedPolicy};
+use dcil_core::{MlpParams, PolicyScratch, TimeoutRule};
+use dcil_train::dcil::{self, DcilConfig};
+use dcil_train::demo::{Demo, rrt_maze_demo};
+use dcil_train::env::{DubinsMaze, GoalEnv};
+use dcil_train::export;
+use dcil_train::skills::{self, SkillCut};
+
+/// The first `n` states of demonstration 1: the maze's bottom corridor.
+fn short_demo(n: usize) -> Demo<3> {
+    let mut d = rrt_maze_demo(1, &Default::default()).unwrap();
+    d.states.truncate(n);
+    d
+}
+
+#[test]
+fn dcil_chains_a_short_maze_and_the_blob_replays_it_bit_for_bit() {
+    let demo = short_demo(31);
+    let mut env = DubinsMaze::new();
+    let sk = skills::extract(&demo, env.goal_space(), &SkillCut::default()).unwrap();
+    assert_eq!(sk.len(), 3);
+    let table = skills::table::<3, 2, 32>(&demo, &sk).unwrap();
+    let cfg = DcilConfig {
+        seed: 1,
+        max_steps: 30_000,
+        eval_every: 250,
+        ..DcilConfig::default()
+    };
+    let run = dcil::train(&mut env, &sk, &table, &cfg, |_| {});
+    eprintln!(
+        "short maze: first chain at {:?} env steps, {:.1} s",
+        run.first_chain, run.wall_seconds
+    );
+    assert!(
+        run.first_chain.is_some(),
+        "no full chain in {} steps",
+        run.env_steps
+    );
+    assert!(run.final_run.chain_success);
+
+    let blob = export::policy_blob(
+        &run.sac,
+        &run.norm,
+        &table,
+        env.goal_space(),
+        env.action_bounds(),
+        1,
+        0,
+    )
+    .unwrap();
+    let mut params = MlpParams::<5, 64, 64, 1>::ZERO;
+    let loaded: LoadedPolicy<'_, 3, 2, 5, 64, 64, 1, 32> =
+        format::load_into(&blob, &mut params).unwrap();
+    let mut scratch = PolicyScratch::ZERO;
+    let replay = dcil::run_chain(
+        &mut env,
+        &loaded.skills,
+        &loaded.goal_space,
+        TimeoutRule::Continue,
+        |s, g| {
+            let mut a = [0.0];
+            loaded.policy.act_into(s, g, &mut scratch, &mut a);
+            a
+        },
+    );
+    assert_eq!(replay.events, run.final_run.events);
+    let bits = |r: &dcil::ChainRun<3>| -> Vec<[u32; 3]> {
+        r.states.iter().map(|s| s.map(f32::to_bits)).collect()
+    };
+    assert_eq!(
+        bits(&replay),
+        bits(&run.final_run),
+        "blob replay differs from the trainer's evaluation"
+    );
+}
+
+#[test]
+fn same_seed_same_blob() {
+    let demo = short_demo(21);
+    let env = DubinsMaze::new();
+    let sk = skills::extract(&demo, env.goal_space(), &SkillCut::default()).unwrap();
+    let table = skills::table::<3, 2, 32>(&demo, &sk).unwrap();
+    let cfg = DcilConfig {
+        seed: 5,
+        max_steps: 1500,
+        eval_every: 500,
+        stop_at_first_chain: false,
+        ..DcilConfig::default()
+    };
+    let blob = || {
+        let run = dcil::train(&mut DubinsMaze::new(), &sk, &table, &cfg, |_| {});
+        export::policy_blob(
+            &run.sac,
+            &run.norm,
+            &table,
+            env.goal_space(),
+            env.action_bounds(),
+            5,
+            7,
+        )
+        .unwrap()
+    };
+    assert_eq!(blob(), blob());
+}

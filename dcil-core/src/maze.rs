@@ -210,6 +210,15 @@ pub fn motion_is_valid(from: [f32; 2], to: [f32; 2]) -> bool {
     inside(to) && !RECTS.iter().any(|r| hits(r, from, to))
 }
 
+/// Distance from a point to the nearest wall rectangle (0 inside one).
+pub fn wall_distance(x: f32, y: f32) -> f32 {
+    RECTS.iter().fold(f32::INFINITY, |best, r| {
+        let dx = (r.x0 - x).max(0.0).max(x - r.x1);
+        let dy = (r.y0 - y).max(0.0).max(y - r.y1);
+        best.min(libm::sqrtf(dx * dx + dy * dy))
+    })
+}
+
 /// One substep of the car: returns whether it was accepted (else the state is unchanged).
 /// A non-finite steering or state is rejected as a whole.
 pub fn substep(state: &mut [f32; 3], steer: f32) -> bool {
@@ -340,6 +349,13 @@ mod tests {
         assert!(!motion_is_valid([0.5, 0.2], [0.5, 0.1]));
         // Leaving the open box.
         assert!(!motion_is_valid([4.95, 4.95], [5.05, 4.95]));
+    }
+
+    #[test]
+    fn wall_distance_measures_to_the_nearest_rectangle() {
+        assert!((wall_distance(0.5, 0.5) - 0.4).abs() < 1e-6);
+        assert!((wall_distance(1.5, 0.6) - 0.3).abs() < 1e-6);
+        assert_eq!(wall_distance(0.05, 2.5), 0.0);
     }
 
     #[test]

@@ -183,6 +183,8 @@ pub struct EvalPoint {
     pub chain_success: bool,
     /// Fraction of training rollouts (skill attempts) since the last evaluation that succeeded.
     pub train_success_rate: f32,
+    /// The last update's statistics.
+    pub last_update: crate::sac::UpdateStats,
 }
 
 /// The outcome of [`train`].
@@ -287,6 +289,7 @@ where
     let (mut attempts, mut successes) = (0u32, 0u32);
     let mut evals = Vec::new();
     let mut first_chain = None;
+    let mut last_update = crate::sac::UpdateStats::default();
 
     let mut skill = select(&stats, &mut rng);
     env.reset_to(&skills[skill].start);
@@ -339,7 +342,7 @@ where
                 bonus.apply(
                     cfg.bonus, &cfg.her, &raw, skills, &norm, &mut sac, &mut batch,
                 );
-                sac.update(&batch, &mut rng);
+                last_update = sac.update(&batch, &mut rng);
             }
         }
         if cfg.eval_every > 0 && step % cfg.eval_every == 0 {
@@ -355,6 +358,7 @@ where
                 } else {
                     successes as f32 / attempts as f32
                 },
+                last_update,
             };
             (attempts, successes) = (0, 0);
             progress(&p);

@@ -311,6 +311,9 @@ pub struct RrtConfig {
     pub edge_substeps: usize,
     /// Steering values tried for every extension.
     pub steering: Vec<f32>,
+    /// Least distance from every state to every wall. Demonstrations that hug a wall put skill
+    /// goals where the car easily touches it, and a car that touches a wall stays stuck.
+    pub clearance: f32,
 }
 
 impl Default for RrtConfig {
@@ -320,6 +323,7 @@ impl Default for RrtConfig {
             goal_bias: 0.05,
             edge_substeps: 4,
             steering: vec![-1.0, -0.5, 0.0, 0.5, 1.0],
+            clearance: 0.2,
         }
     }
 }
@@ -430,7 +434,8 @@ pub fn rrt_maze_demo(seed: u64, cfg: &RrtConfig) -> Result<Demo<3>, RrtFailed> {
         for j in 0..cfg.steering.len() {
             let a = cfg.steering[(k0 + j) % cfg.steering.len()];
             let mut s = nodes[near].state;
-            if (0..cfg.edge_substeps).all(|_| maze::substep(&mut s, a)) {
+            let clear = |s: &[f32; 3]| maze::wall_distance(s[0], s[1]) >= cfg.clearance;
+            if (0..cfg.edge_substeps).all(|_| maze::substep(&mut s, a) && clear(&s)) {
                 let d = (s[0] - p[0]).powi(2) + (s[1] - p[1]).powi(2);
                 if best.is_none_or(|b| d < b.0) {
                     best = Some((d, s, a));

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # dcil's checks, cheapest first. `bash ci.sh all` is what CI runs (through .ci/run);
-# `bash ci.sh STAGE` runs one stage: setup fmt clippy nostd test docs.
+# `bash ci.sh STAGE` runs one stage: setup fmt clippy nostd test qemu docs.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -17,16 +17,23 @@ setup() {
     done
     rustup component list --installed | grep -q '^clippy' || rustup component add clippy
     rustup component list --installed | grep -q '^rustfmt' || rustup component add rustfmt
+    rustup component list --installed | grep -q '^llvm-tools' || rustup component add llvm-tools
+    if ! command -v qemu-system-arm >/dev/null; then
+        apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends qemu-system-arm
+    fi
 }
 
 fmt() {
     stage fmt
     cargo fmt --all --check
+    (cd firmware && cargo fmt --check)
 }
 
 clippy() {
     stage clippy
     cargo clippy --workspace --all-targets --locked -- -D warnings
+    (cd firmware && cargo clippy --locked --release --features panic-check -- -D warnings)
 }
 
 nostd() {
@@ -35,6 +42,9 @@ nostd() {
     for t in "${NOSTD_TARGETS[@]}"; do
         cargo build --locked -p dcil-core --target "$t"
         cargo build --locked --release -p dcil-core --target "$t"
+    done
+    for t in thumbv7em-none-eabihf thumbv6m-none-eabi; do
+        cargo build --locked --release -p dcil-runtime --target "$t"
     done
     # No dependency of the core may switch on std or alloc.
     local leaks
@@ -51,6 +61,30 @@ tests() {
     cargo test --workspace --locked
 }
 
+# The whole closed-loop maze run on an emulated Cortex-M4F: its events and action-trace hash must
+# equal the host's (tests/expected/qemu/maze.trace, checked on the host by the runtime tests).
+# The release build links with a panic handler that references an undefined symbol, so it
+# links only if no panic path is left.
+qemu() {
+    stage qemu
+    (cd firmware && cargo build --locked --release --features panic-check)
+    local elf=firmware/target/thumbv7em-none-eabihf/release/dcil-firmware
+    local out=firmware/target/qemu.out
+    timeout 120 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -nographic -monitor none \
+        -serial none -semihosting-config enable=on,target=native -icount shift=0 \
+        -kernel "$elf" > "$out"
+    grep -E '^(event|ticks|skills reached|trace hash)' "$out" | diff - tests/expected/qemu/maze.trace
+    echo "firmware trace identical to the host's ($(grep 'trace hash' "$out"))"
+    grep -E '^(forward pass|stack)' "$out"
+    local size
+    size="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/host: //p')/bin/llvm-size"
+    if [ -x "$size" ]; then
+        "$size" "$elf"
+        echo "blob embedded: $(stat -c %s tests/data/policies/maze.dcil) bytes"
+    fi
+    echo "1 passed, 0 failed"
+}
+
 docs() {
     stage docs
     RUSTDOCFLAGS="-D warnings" cargo doc --locked --no-deps -p dcil-core
@@ -62,7 +96,8 @@ case "${1:-all}" in
     clippy) clippy ;;
     nostd) nostd ;;
     test) tests ;;
+    qemu) qemu ;;
     docs) docs ;;
-    all) setup; fmt; clippy; nostd; tests; docs ;;
-    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|docs]"; exit 2 ;;
+    all) setup; fmt; clippy; nostd; tests; qemu; docs ;;
+    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|qemu|docs]"; exit 2 ;;
 esac

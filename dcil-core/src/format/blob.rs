@@ -167,6 +167,20 @@ impl<'a> BlobView<'a> {
     }
 }
 
+/// Where the weights of `bytes` would be, from the fixed prefix alone: `(offset, count)`, with
+/// `offset` a multiple of 4. Nothing else is checked (the loaders check everything); this only
+/// lets firmware build its in-place `[f32]` view before loading.
+pub fn weights_section(bytes: &[u8]) -> Option<(usize, usize)> {
+    if bytes.len() < PREFIX_LEN + 4 {
+        return None;
+    }
+    let meta_len = u32_at(bytes, 8) as usize;
+    let count = u32_at(bytes, 12) as usize;
+    let offset = PREFIX_LEN.checked_add(meta_len)?.checked_add(padding(meta_len))?;
+    let end = count.checked_mul(4)?.checked_add(offset)?;
+    (end <= bytes.len()).then_some((offset, count))
+}
+
 /// The most bytes a blob with `weight_count` weights can take.
 pub const fn max_encoded_len(weight_count: usize) -> usize {
     PREFIX_LEN + MAX_META_LEN + 3 + 4 * weight_count + 4

@@ -24,7 +24,7 @@ mod error;
 mod load;
 mod meta;
 
-pub use blob::{BlobView, encode_into, max_encoded_len};
+pub use blob::{BlobView, encode_into, max_encoded_len, weights_section};
 pub use crc::crc32;
 pub use error::{EncodeError, LoadError};
 pub use load::{LoadedPolicy, load_in_place, load_into};

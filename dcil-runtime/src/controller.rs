@@ -1,0 +1,266 @@
+//! The controller: one deterministic tick per control period.
+
+use dcil_core::format::LoadedPolicy;
+use dcil_core::{ChainEvent, ChainState, GoalPolicy, GoalSpace, PolicyScratch, SkillChain, TimeoutRule};
+
+use crate::hal::{Actuator, Sensor};
+use crate::safety::{FaultKind, SensorLimits, clamp_action};
+use crate::trace::{Trace, TraceEntry};
+
+/// Settings of a controller.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerConfig<const S: usize, const A: usize> {
+    /// Range of every state coordinate; anything outside (or non-finite) is a fault.
+    pub limits: SensorLimits<S>,
+    /// Consecutive ticks without a fresh sample (or with a sensor error) tolerated before the
+    /// stale fault. During them the safe action is written and the chain does not advance.
+    pub stale_budget: u32,
+    /// The action written in faults, on stale ticks, and once the chain has ended.
+    pub safe_action: [f32; A],
+    /// What the chain does when a skill times out.
+    pub timeout_rule: TimeoutRule,
+}
+
+/// The controller's mode.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    /// Not ticked yet: the chain starts on the first fresh sample.
+    Ready,
+    /// Running the chain.
+    Running,
+    /// The chain reached its last goal.
+    Done,
+    /// The chain ended without reaching its last goal.
+    Failed,
+    /// A fault; only [`Controller::reset`] leaves it.
+    Fault(FaultKind),
+}
+
+/// What one tick did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TickReport<const A: usize> {
+    /// Tick counter (from 0).
+    pub tick: u32,
+    /// The skill acted for.
+    pub skill: Option<u8>,
+    /// The chain's event.
+    pub event: Option<ChainEvent>,
+    /// The action written (finite, within the bounds).
+    pub action: [f32; A],
+    /// The mode after the tick.
+    pub mode: Mode,
+    /// No fresh sample this tick.
+    pub stale: bool,
+}
+
+/// A tick that could not act normally. The safe action has been written where possible.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RuntimeError<SE, AE> {
+    /// The sensor failed (counted against the stale budget).
+    Sensor(SE),
+    /// The actuator failed; the controller is now in its fault state.
+    Actuator(AE),
+    /// The controller is in (or just entered) its fault state.
+    Fault(FaultKind),
+}
+
+/// The controller over a loaded policy, keeping the last `D` ticks in a trace.
+#[derive(Debug)]
+pub struct Controller<
+    't,
+    'w,
+    const S: usize,
+    const G: usize,
+    const IN: usize,
+    const H1: usize,
+    const H2: usize,
+    const A: usize,
+    const N: usize,
+    const D: usize,
+> {
+    policy: &'t GoalPolicy<'w, S, G, IN, H1, H2, A>,
+    space: &'t GoalSpace<S, G>,
+    chain: SkillChain<'t, S, G, N>,
+    cfg: ControllerConfig<S, A>,
+    safe: [f32; A],
+    scratch: PolicyScratch<IN, H1, H2, A>,
+    state: [f32; S],
+    mode: Mode,
+    tick: u32,
+    stale: u32,
+    last_now: Option<u64>,
+    trace: Trace<A, D>,
+}
+
+impl<
+    't,
+    'w,
+    const S: usize,
+    const G: usize,
+    const IN: usize,
+    const H1: usize,
+    const H2: usize,
+    const A: usize,
+    const N: usize,
+    const D: usize,
+> Controller<'t, 'w, S, G, IN, H1, H2, A, N, D>
+{
+    /// A controller for `loaded`. The safe action is clamped into the policy's bounds.
+    pub fn new(loaded: &'t LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, cfg: ControllerConfig<S, A>) -> Self {
+        let bounds = loaded.policy.bounds();
+        let mut safe = cfg.safe_action;
+        let mid: [f32; A] = core::array::from_fn(|k| {
+            let (l, h) = (bounds.low().get(k).copied().unwrap_or(0.0), bounds.high().get(k).copied().unwrap_or(0.0));
+            0.5 * l + 0.5 * h
+        });
+        clamp_action(&mut safe, bounds.low(), bounds.high(), &mid);
+        Self {
+            policy: &loaded.policy,
+            space: &loaded.goal_space,
+            chain: SkillChain::new(&loaded.skills, &loaded.goal_space, cfg.timeout_rule),
+            cfg,
+            safe,
+            scratch: PolicyScratch::ZERO,
+            state: [0.0; S],
+            mode: Mode::Ready,
+            tick: 0,
+            stale: 0,
+            last_now: None,
+            trace: Trace::new(),
+        }
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+    /// The last fresh state.
+    pub fn state(&self) -> &[f32; S] {
+        &self.state
+    }
+    /// The trace of the last ticks.
+    pub fn trace(&self) -> &Trace<A, D> {
+        &self.trace
+    }
+    /// Skills reached so far.
+    pub fn skills_reached(&self) -> usize {
+        self.chain.reached_count()
+    }
+    /// The (clamped) safe action.
+    pub fn safe_action(&self) -> &[f32; A] {
+        &self.safe
+    }
+
+    /// Back to `Ready` (clears faults, the chain and the stale count; keeps the trace).
+    pub fn reset(&mut self) {
+        self.chain.reset();
+        self.mode = Mode::Ready;
+        self.stale = 0;
+        self.last_now = None;
+    }
+
+    fn record(&mut self, now_us: u64, skill: Option<u8>, event: Option<ChainEvent>, action: [f32; A], fault: Option<FaultKind>) {
+        self.trace.push(TraceEntry { tick: self.tick, now_us, skill, event, action, fault });
+    }
+
+    fn fault<SE, AE>(&mut self, now_us: u64, kind: FaultKind, act: &mut impl Actuator<A>) -> RuntimeError<SE, AE> {
+        self.mode = Mode::Fault(kind);
+        // Best effort: the actuator may be what failed.
+        let _ = act.write(&self.safe);
+        self.record(now_us, None, None, self.safe, Some(kind));
+        self.tick = self.tick.wrapping_add(1);
+        RuntimeError::Fault(kind)
+    }
+
+    /// One control tick at time `now_us`.
+    pub fn tick<Se: Sensor<S>, Ac: Actuator<A>>(
+        &mut self,
+        now_us: u64,
+        sensor: &mut Se,
+        actuator: &mut Ac,
+    ) -> Result<TickReport<A>, RuntimeError<Se::Error, Ac::Error>> {
+        if let Mode::Fault(kind) = self.mode {
+            let _ = actuator.write(&self.safe);
+            return Err(RuntimeError::Fault(kind));
+        }
+        if self.last_now.is_some_and(|t| now_us < t) {
+            return Err(self.fault(now_us, FaultKind::ClockWentBack, actuator));
+        }
+        self.last_now = Some(now_us);
+
+        let mut fresh = [0.0f32; S];
+        let read = sensor.read(&mut fresh);
+        let sensor_err = match read {
+            Ok(true) => None,
+            Ok(false) => Some(None),
+            Err(e) => Some(Some(e)),
+        };
+        if let Some(err) = sensor_err {
+            self.stale = self.stale.saturating_add(1);
+            if self.stale > self.cfg.stale_budget {
+                let kind = if err.is_some() { FaultKind::SensorError } else { FaultKind::Stale { ticks: self.stale } };
+                return Err(self.fault(now_us, kind, actuator));
+            }
+            if let Err(e) = actuator.write(&self.safe) {
+                return Err(self.actuator_failed(now_us, e));
+            }
+            self.record(now_us, None, None, self.safe, None);
+            let report = TickReport { tick: self.tick, skill: None, event: None, action: self.safe, mode: self.mode, stale: true };
+            self.tick = self.tick.wrapping_add(1);
+            return match err {
+                Some(e) => Err(RuntimeError::Sensor(e)),
+                None => Ok(report),
+            };
+        }
+        self.stale = 0;
+        if let Err(kind) = self.cfg.limits.check(&fresh) {
+            return Err(self.fault(now_us, kind, actuator));
+        }
+        self.state = fresh;
+
+        let mut event = None;
+        if self.mode == Mode::Ready {
+            event = Some(self.chain.start());
+            self.mode = Mode::Running;
+        }
+        let step = self.chain.step(&self.space.project(&self.state));
+        event = step.event.or(event);
+        let (skill, action) = match step.active {
+            Some((i, sk)) => {
+                let mut a = [0.0f32; A];
+                self.policy.act_into(&self.state, &sk.goal, &mut self.scratch, &mut a);
+                clamp_action(&mut a, self.policy.bounds().low(), self.policy.bounds().high(), &self.safe);
+                (u8::try_from(i).ok(), a)
+            }
+            None => {
+                self.mode = match self.chain.state() {
+                    ChainState::Done => Mode::Done,
+                    _ => Mode::Failed,
+                };
+                (None, self.safe)
+            }
+        };
+        if let Err(e) = actuator.write(&action) {
+            return Err(self.actuator_failed(now_us, e));
+        }
+        self.record(now_us, skill, event, action, None);
+        let report = TickReport { tick: self.tick, skill, event, action, mode: self.mode, stale: false };
+        self.tick = self.tick.wrapping_add(1);
+        Ok(report)
+    }
+
+    fn actuator_failed<SE, AE>(&mut self, now_us: u64, e: AE) -> RuntimeError<SE, AE> {
+        let _ = self.fault::<SE, AE>(now_us, FaultKind::ActuatorError, &mut NoActuator);
+        RuntimeError::Actuator(e)
+    }
+}
+
+/// Stands in for a failed actuator when recording the fault.
+struct NoActuator;
+
+impl<const A: usize> Actuator<A> for NoActuator {
+    type Error = ();
+    fn write(&mut self, _: &[f32; A]) -> Result<(), ()> {
+        Ok(())
+    }
+}

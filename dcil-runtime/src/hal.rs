@@ -1,0 +1,18 @@
+//! Small fallible traits for the controller's peripherals (embedded-hal style: each has its
+//! own error type, and nothing here allocates).
+
+/// A state sensor: fills `out` with the current state.
+pub trait Sensor<const S: usize> {
+    /// The sensor's error.
+    type Error: core::fmt::Debug;
+    /// Reads the state. `Ok(false)` means no new sample this tick (stale).
+    fn read(&mut self, out: &mut [f32; S]) -> Result<bool, Self::Error>;
+}
+
+/// An actuator that takes one action per tick.
+pub trait Actuator<const A: usize> {
+    /// The actuator's error.
+    type Error: core::fmt::Debug;
+    /// Applies `action` (always finite and within the policy's bounds).
+    fn write(&mut self, action: &[f32; A]) -> Result<(), Self::Error>;
+}

@@ -1,0 +1,227 @@
+//! dcil on a Cortex-M4F under QEMU (`mps2-an386`): loads the embedded policy blob with its
+//! weights read in place from flash, runs the whole closed-loop maze run on the MCU (the car
+//! simulated with dcil-core's maze dynamics), prints the skill events and the action-trace
+//! hash over semihosting, and exits with a status: 0 when the run ends, 2 when the blob is
+//! refused, 3 when its weights are not 4-aligned.
+//!
+//! The panic handler calls a symbol that does not exist, so the image links only if the
+//! optimiser removed every panic path: nothing in the controller's tick (nor the loader, the
+//! chain or the dynamics) can panic.
+#![no_std]
+#![no_main]
+
+use cortex_m_rt::{ExceptionFrame, entry, exception};
+use cortex_m_semihosting::hio;
+use dcil_core::TimeoutRule;
+use dcil_core::format::{self, LoadedPolicy};
+use dcil_runtime::plant::MazePlant;
+use dcil_runtime::{ActionHash, Controller, ControllerConfig, Mode, SensorLimits};
+
+#[repr(C, align(4))]
+struct Aligned<T: ?Sized>(T);
+
+/// The policy blob, 4-aligned so that its weight section is an aligned `[f32]` in flash.
+static BLOB: &Aligned<[u8]> = &Aligned(*include_bytes!("../../tests/data/policies/maze.dcil"));
+
+type Loaded<'w> = LoadedPolicy<'w, 3, 2, 5, 64, 64, 1, 32>;
+
+/// Semihosting SYS_EXIT_EXTENDED: QEMU exits with `code`.
+fn exit(code: u32) -> ! {
+    let block: [u32; 2] = [0x20026, code];
+    // SAFETY: semihosting call 0x20 with a valid parameter block.
+    unsafe { cortex_m_semihosting::syscall(0x20, &block) };
+    loop {
+        cortex_m::asm::wfi();
+    }
+}
+
+/// MPS2 FPGAIO free-running counter (25 MHz); under `-icount shift=0` one tick is 40
+/// instructions.
+fn ticks() -> u32 {
+    // SAFETY: a read-only memory-mapped counter of the mps2-an386 board.
+    unsafe { core::ptr::read_volatile(0x4002_8018 as *const u32) }
+}
+
+/// Deepest stack use so far (cortex-m-rt's `paint-stack` fills the stack with 0xCCCCCCCC).
+fn stack_used() -> usize {
+    unsafe extern "C" {
+        static _stack_start: u32;
+        static _stack_end: u32;
+    }
+    let top = core::ptr::addr_of!(_stack_start) as usize;
+    let mut p = core::ptr::addr_of!(_stack_end) as usize;
+    // SAFETY: reads words inside the stack region the linker script defines.
+    while p < top && unsafe { core::ptr::read_volatile(p as *const u32) } == 0xCCCC_CCCC {
+        p += 4;
+    }
+    top - p
+}
+
+/// A line writer without core::fmt (it would cost kilobytes of flash).
+struct Out(Option<hio::HostStream>);
+
+impl Out {
+    fn s(&mut self, s: &str) -> &mut Self {
+        if let Some(h) = &mut self.0 {
+            let _ = h.write_all(s.as_bytes());
+        }
+        self
+    }
+    fn u(&mut self, mut v: u64) -> &mut Self {
+        let mut buf = [0u8; 20];
+        let mut i = buf.len();
+        while i > 0 {
+            i -= 1;
+            if let Some(d) = buf.get_mut(i) {
+                *d = b'0' + (v % 10) as u8;
+            }
+            v /= 10;
+            if v == 0 {
+                break;
+            }
+        }
+        if let (Some(h), Some(d)) = (&mut self.0, buf.get(i..)) {
+            let _ = h.write_all(d);
+        }
+        self
+    }
+    fn hex(&mut self, v: u64) -> &mut Self {
+        let mut buf = [0u8; 16];
+        for (k, b) in buf.iter_mut().enumerate() {
+            let nib = ((v >> (60 - 4 * k)) & 0xF) as u8;
+            *b = if nib < 10 {
+                b'0' + nib
+            } else {
+                b'a' + nib - 10
+            };
+        }
+        if let Some(h) = &mut self.0 {
+            let _ = h.write_all(b"0x");
+            let _ = h.write_all(&buf);
+        }
+        self
+    }
+}
+
+fn event_line(out: &mut Out, tick: u32, e: &dcil_core::ChainEvent) {
+    use dcil_core::ChainEvent::*;
+    let (name, a) = match *e {
+        Started { skill } => ("started", skill),
+        SkillReached { skill, .. } => ("reached", skill),
+        SkillTimedOut { skill } => ("timed-out", skill),
+        ChainDone { reached } => ("chain-done", reached),
+        ChainFailed { skill } => ("chain-failed", skill),
+    };
+    out.s("event tick ")
+        .u(u64::from(tick))
+        .s(" ")
+        .s(name)
+        .s(" ")
+        .u(a as u64)
+        .s("\n");
+}
+
+#[entry]
+fn main() -> ! {
+    let mut out = Out(hio::hstdout().ok());
+    let bytes: &[u8] = &BLOB.0;
+    let Some((offset, count)) = format::weights_section(bytes) else {
+        out.s("blob refused\n");
+        exit(2)
+    };
+    let Some(section) = bytes.get(offset..offset + 4 * count) else {
+        exit(2)
+    };
+    if !(section.as_ptr() as usize).is_multiple_of(4) {
+        exit(3);
+    }
+    // SAFETY: `section` is 4-aligned (checked), 4·count bytes long, lives in flash for the whole
+    // program, and every bit pattern is a valid f32; the loader re-checks every value.
+    let weights: &'static [f32] =
+        unsafe { core::slice::from_raw_parts(section.as_ptr().cast::<f32>(), count) };
+    let loaded: Loaded<'static> = match format::load_in_place(bytes, weights) {
+        Ok(l) => l,
+        Err(_) => {
+            out.s("blob refused\n");
+            exit(2)
+        }
+    };
+
+    // Instructions of one forward pass (policy evaluation), averaged over 100.
+    let mut scratch = dcil_core::PolicyScratch::ZERO;
+    let goal = loaded.skills.skills().first().map_or([0.0; 2], |s| s.goal);
+    let mut a = [0.0f32; 1];
+    let t0 = ticks();
+    for _ in 0..100 {
+        loaded
+            .policy
+            .act_into(loaded.skills.initial_state(), &goal, &mut scratch, &mut a);
+        core::hint::black_box(&a);
+    }
+    let insns = u64::from(ticks().wrapping_sub(t0)) * 40 / 100;
+
+    let cfg = ControllerConfig {
+        limits: SensorLimits {
+            low: [0.0, 0.0, -7.0],
+            high: [5.0, 5.0, 7.0],
+        },
+        stale_budget: 0,
+        safe_action: [0.0],
+        timeout_rule: TimeoutRule::Continue,
+    };
+    let mut ctl = Controller::<'_, '_, 3, 2, 5, 64, 64, 1, 32, 8>::new(&loaded, cfg);
+    let mut plant = MazePlant::new(*loaded.skills.initial_state());
+    let mut hash = ActionHash::new();
+    let mut n = 0u32;
+    let mut mode = Mode::Ready;
+    while !matches!(mode, Mode::Done | Mode::Failed | Mode::Fault(_)) && n < 10_000 {
+        let mut sensor = plant;
+        match ctl.tick(u64::from(n) * 200_000, &mut sensor, &mut plant) {
+            Ok(r) => {
+                hash.add(&r.action);
+                if let Some(e) = &r.event {
+                    event_line(&mut out, r.tick, e);
+                }
+                mode = r.mode;
+            }
+            Err(_) => mode = ctl.mode(),
+        }
+        n += 1;
+    }
+    out.s("ticks ").u(u64::from(n)).s("\n");
+    out.s("skills reached ")
+        .u(ctl.skills_reached() as u64)
+        .s("\n");
+    out.s("trace hash ").hex(hash.value()).s("\n");
+    out.s("forward pass ")
+        .u(insns)
+        .s(" instructions, ")
+        .u(insns * 100 / 4480)
+        .s(" per 100 MACs\n");
+    out.s("stack ").u(stack_used() as u64).s(" bytes\n");
+    exit(if matches!(mode, Mode::Done | Mode::Failed) {
+        0
+    } else {
+        1
+    })
+}
+
+#[exception]
+unsafe fn HardFault(_ef: &ExceptionFrame) -> ! {
+    exit(99)
+}
+
+#[panic_handler]
+fn panic(_: &core::panic::PanicInfo) -> ! {
+    unsafe extern "C" {
+        /// Deliberately undefined: referencing it fails the link if any panic path survives.
+        fn dcil_firmware_has_a_panic_path() -> !;
+    }
+    #[cfg(feature = "panic-check")]
+    // SAFETY: never linked; see above.
+    unsafe {
+        dcil_firmware_has_a_panic_path()
+    }
+    #[cfg(not(feature = "panic-check"))]
+    exit(101)
+}

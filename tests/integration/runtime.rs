@@ -1,0 +1,246 @@
+use dcil_core::TimeoutRule;
+use dcil_core::format::{self, LoadedPolicy};
+use dcil_runtime::plant::MazePlant;
+use dcil_runtime::{Actuator, Controller, ControllerConfig, FaultKind, Mode, RuntimeError, Sensor, SensorLimits};
+use dcil_tests::*;
+use proptest::prelude::*;
+
+type Loaded<'w> = LoadedPolicy<'w, S, G, IN, H1, H2, A, N>;
+type Ctl<'t, 'w> = Controller<'t, 'w, S, G, IN, H1, H2, A, N, 16>;
+
+fn cfg() -> ControllerConfig<S, A> {
+    ControllerConfig {
+        limits: SensorLimits { low: [0.0, 0.0, -7.0], high: [5.0, 5.0, 7.0] },
+        stale_budget: 2,
+        safe_action: [0.0],
+        timeout_rule: TimeoutRule::Continue,
+    }
+}
+
+/// A sensor that plays back scripted samples (`None` = no fresh sample).
+struct Script(Vec<Option<[f32; 3]>>, usize);
+
+impl Sensor<3> for Script {
+    type Error = &'static str;
+    fn read(&mut self, out: &mut [f32; 3]) -> Result<bool, &'static str> {
+        let s = self.0.get(self.1).copied().ok_or("end of script")?;
+        self.1 += 1;
+        match s {
+            Some(v) => {
+                *out = v;
+                Ok(true)
+            }
+            None => Ok(false),
+        }
+    }
+}
+
+#[derive(Default)]
+struct Recorder(Vec<[f32; 1]>);
+
+impl Actuator<1> for Recorder {
+    type Error = ();
+    fn write(&mut self, a: &[f32; 1]) -> Result<(), ()> {
+        self.0.push(*a);
+        Ok(())
+    }
+}
+
+fn loaded<'w>(params: &'w mut Params, blob: &[u8]) -> Loaded<'w> {
+    format::load_into(blob, params).unwrap()
+}
+
+#[test]
+fn non_finite_and_out_of_range_samples_fault_with_the_safe_action() {
+    let blob = sample_blob();
+    let mut p = Params::ZERO;
+    let l = loaded(&mut p, &blob);
+    for (bad, kind) in [
+        ([f32::NAN, 1.0, 0.0], FaultKind::NonFinite { index: 0 }),
+        ([1.0, f32::INFINITY, 0.0], FaultKind::NonFinite { index: 1 }),
+        ([1.0, 1.0, 9.0], FaultKind::OutOfRange { index: 2 }),
+    ] {
+        let mut c = Ctl::new(&l, cfg());
+        let mut s = Script(vec![Some([0.6, 0.5, 0.0]), Some(bad), Some([0.6, 0.5, 0.0])], 0);
+        let mut a = Recorder::default();
+        assert!(c.tick(0, &mut s, &mut a).is_ok());
+        assert_eq!(c.tick(1, &mut s, &mut a).unwrap_err(), RuntimeError::Fault(kind));
+        assert_eq!(c.mode(), Mode::Fault(kind));
+        // Faults latch: a good sample does not clear them.
+        assert_eq!(c.tick(2, &mut s, &mut a).unwrap_err(), RuntimeError::Fault(kind));
+        assert_eq!(&a.0[1..], &[[0.0], [0.0]]);
+        assert_eq!(c.trace().iter().last().unwrap().fault, Some(kind));
+        c.reset();
+        assert_eq!(c.mode(), Mode::Ready);
+    }
+}
+
+#[test]
+fn stale_budget_then_fault() {
+    let blob = sample_blob();
+    let mut p = Params::ZERO;
+    let l = loaded(&mut p, &blob);
+    let mut c = Ctl::new(&l, cfg());
+    let mut s = Script(vec![Some([0.6, 0.5, 0.0]), None, None, None], 0);
+    let mut a = Recorder::default();
+    c.tick(0, &mut s, &mut a).unwrap();
+    assert!(c.tick(1, &mut s, &mut a).unwrap().stale);
+    assert!(c.tick(2, &mut s, &mut a).unwrap().stale);
+    assert_eq!(c.tick(3, &mut s, &mut a).unwrap_err(), RuntimeError::Fault(FaultKind::Stale { ticks: 3 }));
+    // Sensor errors count against the same budget and are reported.
+    let mut c = Ctl::new(&l, cfg());
+    let mut empty = Script(vec![], 0);
+    assert_eq!(c.tick(0, &mut empty, &mut a).unwrap_err(), RuntimeError::Sensor("end of script"));
+    c.tick(1, &mut empty, &mut a).unwrap_err();
+    assert_eq!(c.tick(2, &mut empty, &mut a).unwrap_err(), RuntimeError::Fault(FaultKind::SensorError));
+}
+
+#[test]
+fn time_going_backwards_is_a_fault() {
+    let blob = sample_blob();
+    let mut p = Params::ZERO;
+    let l = loaded(&mut p, &blob);
+    let mut c = Ctl::new(&l, cfg());
+    let mut s = Script(vec![Some([0.6, 0.5, 0.0]); 3], 0);
+    let mut a = Recorder::default();
+    c.tick(10, &mut s, &mut a).unwrap();
+    assert_eq!(c.tick(5, &mut s, &mut a).unwrap_err(), RuntimeError::Fault(FaultKind::ClockWentBack));
+}
+
+proptest! {
+    #[test]
+    fn arbitrary_samples_never_give_a_non_finite_action(
+        samples in prop::collection::vec(prop::array::uniform3(any::<f32>()), 1..60),
+        stale in prop::collection::vec(any::<bool>(), 60),
+    ) {
+        let blob = sample_blob();
+        let mut p = Params::ZERO;
+        let l = loaded(&mut p, &blob);
+        let unbounded = ControllerConfig { limits: SensorLimits::unbounded(), ..cfg() };
+        for config in [cfg(), unbounded] {
+            let mut c = Ctl::new(&l, config);
+            let script: Vec<Option<[f32; 3]>> =
+                samples.iter().zip(&stale).map(|(s, st)| if *st { None } else { Some(*s) }).collect();
+            let n = script.len();
+            let mut s = Script(script, 0);
+            let mut a = Recorder::default();
+            for t in 0..n {
+                let _ = c.tick(t as u64, &mut s, &mut a);
+            }
+            for act in &a.0 {
+                prop_assert!(act[0].is_finite() && act[0].abs() <= 1.0, "{:?}", act);
+            }
+        }
+    }
+}
+
+#[test]
+fn controller_drives_the_simulated_car_as_the_trainer_evaluates() {
+    let blob = sample_blob();
+    let mut p = Params::ZERO;
+    let l = loaded(&mut p, &blob);
+    let (states, events) = sil_run(&l);
+    // The trainer's evaluation of the same blob: dcil-train's chain runner with the policy.
+    let mut env = dcil_train::env::DubinsMaze::new();
+    let mut scratch = dcil_core::PolicyScratch::ZERO;
+    let eval = dcil_train::dcil::run_chain(&mut env, &l.skills, &l.goal_space, TimeoutRule::Continue, |s, g| {
+        let mut a = [0.0];
+        l.policy.act_into(s, g, &mut scratch, &mut a);
+        a
+    });
+    assert_eq!(events, eval.events);
+    let bits = |v: &[[f32; 3]]| v.iter().map(|s| s.map(f32::to_bits)).collect::<Vec<_>>();
+    assert_eq!(bits(&states), bits(&eval.states));
+}
+
+/// Runs the controller on the simulated car until the chain ends; returns the states read
+/// and the chain events.
+fn sil_run<const HH1: usize, const HH2: usize, const NN: usize>(
+    l: &LoadedPolicy<'_, 3, 2, 5, HH1, HH2, 1, NN>,
+) -> (Vec<[f32; 3]>, Vec<dcil_core::ChainEvent>) {
+    let mut c = Controller::<'_, '_, 3, 2, 5, HH1, HH2, 1, NN, 8>::new(l, ControllerConfig {
+        limits: SensorLimits { low: [0.0, 0.0, -7.0], high: [5.0, 5.0, 7.0] },
+        stale_budget: 0,
+        safe_action: [0.0],
+        timeout_rule: TimeoutRule::Continue,
+    });
+    let mut plant = MazePlant::new(*l.skills.initial_state());
+    let mut states = Vec::new();
+    let mut events = Vec::new();
+    for t in 0.. {
+        let s = plant.state;
+        let mut sensor = plant;
+        let r = c.tick(t * 200_000, &mut sensor, &mut plant).unwrap();
+        states.push(s);
+        events.extend(r.event);
+        if matches!(r.mode, Mode::Done | Mode::Failed) {
+            break;
+        }
+    }
+    (states, events)
+}
+
+/// The lines the firmware prints for the committed policy (see `firmware/src/main.rs`), made
+/// on the host from the same controller, plant and hash: `ci.sh qemu` checks that the
+/// emulated Cortex-M4F prints exactly these.
+fn host_trace(blob: &[u8]) -> String {
+    use std::fmt::Write as _;
+    let mut p = dcil_core::MlpParams::<5, 64, 64, 1>::ZERO;
+    let l: LoadedPolicy<'_, 3, 2, 5, 64, 64, 1, 32> = format::load_into(blob, &mut p).unwrap();
+    let mut c = Controller::<'_, '_, 3, 2, 5, 64, 64, 1, 32, 8>::new(&l, ControllerConfig {
+        limits: SensorLimits { low: [0.0, 0.0, -7.0], high: [5.0, 5.0, 7.0] },
+        stale_budget: 0,
+        safe_action: [0.0],
+        timeout_rule: TimeoutRule::Continue,
+    });
+    let mut plant = MazePlant::new(*l.skills.initial_state());
+    let mut hash = dcil_runtime::ActionHash::new();
+    let mut out = String::new();
+    let mut n = 0u64;
+    loop {
+        let mut sensor = plant;
+        let r = c.tick(n * 200_000, &mut sensor, &mut plant).unwrap();
+        n += 1;
+        hash.add(&r.action);
+        if let Some(e) = r.event {
+            use dcil_core::ChainEvent::*;
+            let (name, a) = match e {
+                Started { skill } => ("started", skill),
+                SkillReached { skill, .. } => ("reached", skill),
+                SkillTimedOut { skill } => ("timed-out", skill),
+                ChainDone { reached } => ("chain-done", reached),
+                ChainFailed { skill } => ("chain-failed", skill),
+            };
+            writeln!(out, "event tick {} {name} {a}", r.tick).unwrap();
+        }
+        if matches!(r.mode, Mode::Done | Mode::Failed) {
+            break;
+        }
+    }
+    writeln!(out, "ticks {n}").unwrap();
+    writeln!(out, "skills reached {}", c.skills_reached()).unwrap();
+    writeln!(out, "trace hash 0x{:016x}", hash.value()).unwrap();
+    out
+}
+
+#[test]
+fn the_committed_policy_gives_the_expected_trace_on_the_host() {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let blob = std::fs::read(format!("{dir}/data/policies/maze.dcil")).unwrap();
+    let got = host_trace(&blob);
+    let want = std::fs::read_to_string(format!("{dir}/expected/qemu/maze.trace")).unwrap_or_default();
+    assert_eq!(got, want, "tests/expected/qemu/maze.trace must be:\n{got}");
+    // The controller and the trainer's chain runner agree on the committed policy too.
+    let mut p = dcil_core::MlpParams::<5, 64, 64, 1>::ZERO;
+    let l: LoadedPolicy<'_, 3, 2, 5, 64, 64, 1, 32> = format::load_into(&blob, &mut p).unwrap();
+    let (states, events) = sil_run(&l);
+    let mut env = dcil_train::env::DubinsMaze::new();
+    let mut scratch = dcil_core::PolicyScratch::ZERO;
+    let eval = dcil_train::dcil::run_chain(&mut env, &l.skills, &l.goal_space, TimeoutRule::Continue, |s, g| {
+        let mut a = [0.0];
+        l.policy.act_into(s, g, &mut scratch, &mut a);
+        a
+    });
+    assert_eq!(events, eval.events);
+    assert_eq!(states, eval.states);
+}

@@ -1,7 +1,9 @@
 //! The controller: one deterministic tick per control period.
 
 use dcil_core::format::LoadedPolicy;
-use dcil_core::{ChainEvent, ChainState, GoalPolicy, GoalSpace, PolicyScratch, SkillChain, TimeoutRule};
+use dcil_core::{
+    ChainEvent, ChainState, GoalPolicy, GoalSpace, PolicyScratch, SkillChain, TimeoutRule,
+};
 
 use crate::hal::{Actuator, Sensor};
 use crate::safety::{FaultKind, SensorLimits, clamp_action};
@@ -106,11 +108,17 @@ impl<
 > Controller<'t, 'w, S, G, IN, H1, H2, A, N, D>
 {
     /// A controller for `loaded`. The safe action is clamped into the policy's bounds.
-    pub fn new(loaded: &'t LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, cfg: ControllerConfig<S, A>) -> Self {
+    pub fn new(
+        loaded: &'t LoadedPolicy<'w, S, G, IN, H1, H2, A, N>,
+        cfg: ControllerConfig<S, A>,
+    ) -> Self {
         let bounds = loaded.policy.bounds();
         let mut safe = cfg.safe_action;
         let mid: [f32; A] = core::array::from_fn(|k| {
-            let (l, h) = (bounds.low().get(k).copied().unwrap_or(0.0), bounds.high().get(k).copied().unwrap_or(0.0));
+            let (l, h) = (
+                bounds.low().get(k).copied().unwrap_or(0.0),
+                bounds.high().get(k).copied().unwrap_or(0.0),
+            );
             0.5 * l + 0.5 * h
         });
         clamp_action(&mut safe, bounds.low(), bounds.high(), &mid);
@@ -159,11 +167,30 @@ impl<
         self.last_now = None;
     }
 
-    fn record(&mut self, now_us: u64, skill: Option<u8>, event: Option<ChainEvent>, action: [f32; A], fault: Option<FaultKind>) {
-        self.trace.push(TraceEntry { tick: self.tick, now_us, skill, event, action, fault });
+    fn record(
+        &mut self,
+        now_us: u64,
+        skill: Option<u8>,
+        event: Option<ChainEvent>,
+        action: [f32; A],
+        fault: Option<FaultKind>,
+    ) {
+        self.trace.push(TraceEntry {
+            tick: self.tick,
+            now_us,
+            skill,
+            event,
+            action,
+            fault,
+        });
     }
 
-    fn fault<SE, AE>(&mut self, now_us: u64, kind: FaultKind, act: &mut impl Actuator<A>) -> RuntimeError<SE, AE> {
+    fn fault<SE, AE>(
+        &mut self,
+        now_us: u64,
+        kind: FaultKind,
+        act: &mut impl Actuator<A>,
+    ) -> RuntimeError<SE, AE> {
         self.mode = Mode::Fault(kind);
         // Best effort: the actuator may be what failed.
         let _ = act.write(&self.safe);
@@ -198,14 +225,25 @@ impl<
         if let Some(err) = sensor_err {
             self.stale = self.stale.saturating_add(1);
             if self.stale > self.cfg.stale_budget {
-                let kind = if err.is_some() { FaultKind::SensorError } else { FaultKind::Stale { ticks: self.stale } };
+                let kind = if err.is_some() {
+                    FaultKind::SensorError
+                } else {
+                    FaultKind::Stale { ticks: self.stale }
+                };
                 return Err(self.fault(now_us, kind, actuator));
             }
             if let Err(e) = actuator.write(&self.safe) {
                 return Err(self.actuator_failed(now_us, e));
             }
             self.record(now_us, None, None, self.safe, None);
-            let report = TickReport { tick: self.tick, skill: None, event: None, action: self.safe, mode: self.mode, stale: true };
+            let report = TickReport {
+                tick: self.tick,
+                skill: None,
+                event: None,
+                action: self.safe,
+                mode: self.mode,
+                stale: true,
+            };
             self.tick = self.tick.wrapping_add(1);
             return match err {
                 Some(e) => Err(RuntimeError::Sensor(e)),
@@ -228,8 +266,14 @@ impl<
         let (skill, action) = match step.active {
             Some((i, sk)) => {
                 let mut a = [0.0f32; A];
-                self.policy.act_into(&self.state, &sk.goal, &mut self.scratch, &mut a);
-                clamp_action(&mut a, self.policy.bounds().low(), self.policy.bounds().high(), &self.safe);
+                self.policy
+                    .act_into(&self.state, &sk.goal, &mut self.scratch, &mut a);
+                clamp_action(
+                    &mut a,
+                    self.policy.bounds().low(),
+                    self.policy.bounds().high(),
+                    &self.safe,
+                );
                 (u8::try_from(i).ok(), a)
             }
             None => {
@@ -244,7 +288,14 @@ impl<
             return Err(self.actuator_failed(now_us, e));
         }
         self.record(now_us, skill, event, action, None);
-        let report = TickReport { tick: self.tick, skill, event, action, mode: self.mode, stale: false };
+        let report = TickReport {
+            tick: self.tick,
+            skill,
+            event,
+            action,
+            mode: self.mode,
+            stale: false,
+        };
         self.tick = self.tick.wrapping_add(1);
         Ok(report)
     }

@@ -38,7 +38,10 @@ pub struct SensorLimits<const S: usize> {
 impl<const S: usize> SensorLimits<S> {
     /// No range check (finite values only).
     pub const fn unbounded() -> Self {
-        Self { low: [f32::MIN; S], high: [f32::MAX; S] }
+        Self {
+            low: [f32::MIN; S],
+            high: [f32::MAX; S],
+        }
     }
 
     /// Checks a state: the first non-finite or out-of-range coordinate is a fault.
@@ -57,7 +60,12 @@ impl<const S: usize> SensorLimits<S> {
 
 /// Clamps `a` into `[low, high]`, replacing NaN by `safe`: the last line before the actuator.
 /// (Written out rather than `f32::clamp`, which panics on a NaN bound.)
-pub fn clamp_action<const A: usize>(a: &mut [f32; A], low: &[f32; A], high: &[f32; A], safe: &[f32; A]) {
+pub fn clamp_action<const A: usize>(
+    a: &mut [f32; A],
+    low: &[f32; A],
+    high: &[f32; A],
+    safe: &[f32; A],
+) {
     for (((v, l), h), s) in a.iter_mut().zip(low).zip(high).zip(safe) {
         *v = if v.is_nan() {
             *s
@@ -77,11 +85,23 @@ mod tests {
 
     #[test]
     fn limits_and_clamp() {
-        let l = SensorLimits { low: [0.0, 0.0, -7.0], high: [5.0, 5.0, 7.0] };
+        let l = SensorLimits {
+            low: [0.0, 0.0, -7.0],
+            high: [5.0, 5.0, 7.0],
+        };
         assert_eq!(l.check(&[1.0, 2.0, 0.0]), Ok(()));
-        assert_eq!(l.check(&[1.0, f32::NAN, 0.0]), Err(FaultKind::NonFinite { index: 1 }));
-        assert_eq!(l.check(&[1.0, 2.0, 9.0]), Err(FaultKind::OutOfRange { index: 2 }));
-        assert_eq!(SensorLimits::<1>::unbounded().check(&[f32::INFINITY]), Err(FaultKind::NonFinite { index: 0 }));
+        assert_eq!(
+            l.check(&[1.0, f32::NAN, 0.0]),
+            Err(FaultKind::NonFinite { index: 1 })
+        );
+        assert_eq!(
+            l.check(&[1.0, 2.0, 9.0]),
+            Err(FaultKind::OutOfRange { index: 2 })
+        );
+        assert_eq!(
+            SensorLimits::<1>::unbounded().check(&[f32::INFINITY]),
+            Err(FaultKind::NonFinite { index: 0 })
+        );
         let mut a = [f32::NAN, 3.0];
         clamp_action(&mut a, &[-1.0, -1.0], &[1.0, 1.0], &[0.0, 0.0]);
         assert_eq!(a, [0.0, 1.0]);

@@ -36,7 +36,11 @@ impl<const A: usize, const D: usize> Default for Trace<A, D> {
 impl<const A: usize, const D: usize> Trace<A, D> {
     /// An empty trace.
     pub const fn new() -> Self {
-        Self { buf: [None; D], next: 0, len: 0 }
+        Self {
+            buf: [None; D],
+            next: 0,
+            len: 0,
+        }
     }
 
     /// Records an entry, dropping the oldest when full.
@@ -64,7 +68,11 @@ impl<const A: usize, const D: usize> Trace<A, D> {
     /// The entries, oldest first.
     pub fn iter(&self) -> impl Iterator<Item = &TraceEntry<A>> {
         let start = (self.next + D - self.len) % D.max(1);
-        (0..self.len).filter_map(move |k| self.buf.get((start + k) % D.max(1)).and_then(Option::as_ref))
+        (0..self.len).filter_map(move |k| {
+            self.buf
+                .get((start + k) % D.max(1))
+                .and_then(Option::as_ref)
+        })
     }
 }
 
@@ -73,7 +81,14 @@ mod tests {
     use super::*;
 
     fn e(tick: u32) -> TraceEntry<1> {
-        TraceEntry { tick, now_us: 0, skill: None, event: None, action: [0.0], fault: None }
+        TraceEntry {
+            tick,
+            now_us: 0,
+            skill: None,
+            event: None,
+            action: [0.0],
+            fault: None,
+        }
     }
 
     #[test]
@@ -84,7 +99,10 @@ mod tests {
             t.push(e(k));
         }
         assert_eq!(t.len(), 3);
-        assert_eq!(t.iter().map(|x| x.tick).collect::<heapless_vec::V>(), heapless_vec::V::from([2, 3, 4]));
+        assert_eq!(
+            t.iter().map(|x| x.tick).collect::<heapless_vec::V>(),
+            heapless_vec::V::from([2, 3, 4])
+        );
     }
 
     mod heapless_vec {

@@ -5,9 +5,9 @@
 mod chain_props;
 /// DCIL end to end on the Dubins maze: training, export, replay of the blob.
 mod dcil_maze;
-/// The controller: safety layer, property tests, simulation in the loop.
-mod runtime;
 /// The policy blob: round trips and every way a blob is refused.
 mod format;
 /// Fixed networks whose outputs are pinned as f32 bit patterns.
 mod golden;
+/// The controller: safety layer, property tests, simulation in the loop.
+mod runtime;

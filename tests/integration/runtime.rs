@@ -1,7 +1,9 @@
 use dcil_core::TimeoutRule;
 use dcil_core::format::{self, LoadedPolicy};
 use dcil_runtime::plant::MazePlant;
-use dcil_runtime::{Actuator, Controller, ControllerConfig, FaultKind, Mode, RuntimeError, Sensor, SensorLimits};
+use dcil_runtime::{
+    Actuator, Controller, ControllerConfig, FaultKind, Mode, RuntimeError, Sensor, SensorLimits,
+};
 use dcil_tests::*;
 use proptest::prelude::*;
 
@@ -10,7 +12,10 @@ type Ctl<'t, 'w> = Controller<'t, 'w, S, G, IN, H1, H2, A, N, 16>;
 
 fn cfg() -> ControllerConfig<S, A> {
     ControllerConfig {
-        limits: SensorLimits { low: [0.0, 0.0, -7.0], high: [5.0, 5.0, 7.0] },
+        limits: SensorLimits {
+            low: [0.0, 0.0, -7.0],
+            high: [5.0, 5.0, 7.0],
+        },
         stale_budget: 2,
         safe_action: [0.0],
         timeout_rule: TimeoutRule::Continue,
@@ -61,13 +66,22 @@ fn non_finite_and_out_of_range_samples_fault_with_the_safe_action() {
         ([1.0, 1.0, 9.0], FaultKind::OutOfRange { index: 2 }),
     ] {
         let mut c = Ctl::new(&l, cfg());
-        let mut s = Script(vec![Some([0.6, 0.5, 0.0]), Some(bad), Some([0.6, 0.5, 0.0])], 0);
+        let mut s = Script(
+            vec![Some([0.6, 0.5, 0.0]), Some(bad), Some([0.6, 0.5, 0.0])],
+            0,
+        );
         let mut a = Recorder::default();
         assert!(c.tick(0, &mut s, &mut a).is_ok());
-        assert_eq!(c.tick(1, &mut s, &mut a).unwrap_err(), RuntimeError::Fault(kind));
+        assert_eq!(
+            c.tick(1, &mut s, &mut a).unwrap_err(),
+            RuntimeError::Fault(kind)
+        );
         assert_eq!(c.mode(), Mode::Fault(kind));
         // Faults latch: a good sample does not clear them.
-        assert_eq!(c.tick(2, &mut s, &mut a).unwrap_err(), RuntimeError::Fault(kind));
+        assert_eq!(
+            c.tick(2, &mut s, &mut a).unwrap_err(),
+            RuntimeError::Fault(kind)
+        );
         assert_eq!(&a.0[1..], &[[0.0], [0.0]]);
         assert_eq!(c.trace().iter().last().unwrap().fault, Some(kind));
         c.reset();
@@ -86,13 +100,22 @@ fn stale_budget_then_fault() {
     c.tick(0, &mut s, &mut a).unwrap();
     assert!(c.tick(1, &mut s, &mut a).unwrap().stale);
     assert!(c.tick(2, &mut s, &mut a).unwrap().stale);
-    assert_eq!(c.tick(3, &mut s, &mut a).unwrap_err(), RuntimeError::Fault(FaultKind::Stale { ticks: 3 }));
+    assert_eq!(
+        c.tick(3, &mut s, &mut a).unwrap_err(),
+        RuntimeError::Fault(FaultKind::Stale { ticks: 3 })
+    );
     // Sensor errors count against the same budget and are reported.
     let mut c = Ctl::new(&l, cfg());
     let mut empty = Script(vec![], 0);
-    assert_eq!(c.tick(0, &mut empty, &mut a).unwrap_err(), RuntimeError::Sensor("end of script"));
+    assert_eq!(
+        c.tick(0, &mut empty, &mut a).unwrap_err(),
+        RuntimeError::Sensor("end of script")
+    );
     c.tick(1, &mut empty, &mut a).unwrap_err();
-    assert_eq!(c.tick(2, &mut empty, &mut a).unwrap_err(), RuntimeError::Fault(FaultKind::SensorError));
+    assert_eq!(
+        c.tick(2, &mut empty, &mut a).unwrap_err(),
+        RuntimeError::Fault(FaultKind::SensorError)
+    );
 }
 
 #[test]
@@ -104,7 +127,10 @@ fn time_going_backwards_is_a_fault() {
     let mut s = Script(vec![Some([0.6, 0.5, 0.0]); 3], 0);
     let mut a = Recorder::default();
     c.tick(10, &mut s, &mut a).unwrap();
-    assert_eq!(c.tick(5, &mut s, &mut a).unwrap_err(), RuntimeError::Fault(FaultKind::ClockWentBack));
+    assert_eq!(
+        c.tick(5, &mut s, &mut a).unwrap_err(),
+        RuntimeError::Fault(FaultKind::ClockWentBack)
+    );
 }
 
 proptest! {
@@ -143,11 +169,17 @@ fn controller_drives_the_simulated_car_as_the_trainer_evaluates() {
     // The trainer's evaluation of the same blob: dcil-train's chain runner with the policy.
     let mut env = dcil_train::env::DubinsMaze::new();
     let mut scratch = dcil_core::PolicyScratch::ZERO;
-    let eval = dcil_train::dcil::run_chain(&mut env, &l.skills, &l.goal_space, TimeoutRule::Continue, |s, g| {
-        let mut a = [0.0];
-        l.policy.act_into(s, g, &mut scratch, &mut a);
-        a
-    });
+    let eval = dcil_train::dcil::run_chain(
+        &mut env,
+        &l.skills,
+        &l.goal_space,
+        TimeoutRule::Continue,
+        |s, g| {
+            let mut a = [0.0];
+            l.policy.act_into(s, g, &mut scratch, &mut a);
+            a
+        },
+    );
     assert_eq!(events, eval.events);
     let bits = |v: &[[f32; 3]]| v.iter().map(|s| s.map(f32::to_bits)).collect::<Vec<_>>();
     assert_eq!(bits(&states), bits(&eval.states));
@@ -158,12 +190,18 @@ fn controller_drives_the_simulated_car_as_the_trainer_evaluates() {
 fn sil_run<const HH1: usize, const HH2: usize, const NN: usize>(
     l: &LoadedPolicy<'_, 3, 2, 5, HH1, HH2, 1, NN>,
 ) -> (Vec<[f32; 3]>, Vec<dcil_core::ChainEvent>) {
-    let mut c = Controller::<'_, '_, 3, 2, 5, HH1, HH2, 1, NN, 8>::new(l, ControllerConfig {
-        limits: SensorLimits { low: [0.0, 0.0, -7.0], high: [5.0, 5.0, 7.0] },
-        stale_budget: 0,
-        safe_action: [0.0],
-        timeout_rule: TimeoutRule::Continue,
-    });
+    let mut c = Controller::<'_, '_, 3, 2, 5, HH1, HH2, 1, NN, 8>::new(
+        l,
+        ControllerConfig {
+            limits: SensorLimits {
+                low: [0.0, 0.0, -7.0],
+                high: [5.0, 5.0, 7.0],
+            },
+            stale_budget: 0,
+            safe_action: [0.0],
+            timeout_rule: TimeoutRule::Continue,
+        },
+    );
     let mut plant = MazePlant::new(*l.skills.initial_state());
     let mut states = Vec::new();
     let mut events = Vec::new();
@@ -187,12 +225,18 @@ fn host_trace(blob: &[u8]) -> String {
     use std::fmt::Write as _;
     let mut p = dcil_core::MlpParams::<5, 64, 64, 1>::ZERO;
     let l: LoadedPolicy<'_, 3, 2, 5, 64, 64, 1, 32> = format::load_into(blob, &mut p).unwrap();
-    let mut c = Controller::<'_, '_, 3, 2, 5, 64, 64, 1, 32, 8>::new(&l, ControllerConfig {
-        limits: SensorLimits { low: [0.0, 0.0, -7.0], high: [5.0, 5.0, 7.0] },
-        stale_budget: 0,
-        safe_action: [0.0],
-        timeout_rule: TimeoutRule::Continue,
-    });
+    let mut c = Controller::<'_, '_, 3, 2, 5, 64, 64, 1, 32, 8>::new(
+        &l,
+        ControllerConfig {
+            limits: SensorLimits {
+                low: [0.0, 0.0, -7.0],
+                high: [5.0, 5.0, 7.0],
+            },
+            stale_budget: 0,
+            safe_action: [0.0],
+            timeout_rule: TimeoutRule::Continue,
+        },
+    );
     let mut plant = MazePlant::new(*l.skills.initial_state());
     let mut hash = dcil_runtime::ActionHash::new();
     let mut out = String::new();
@@ -228,7 +272,8 @@ fn the_committed_policy_gives_the_expected_trace_on_the_host() {
     let dir = env!("CARGO_MANIFEST_DIR");
     let blob = std::fs::read(format!("{dir}/data/policies/maze.dcil")).unwrap();
     let got = host_trace(&blob);
-    let want = std::fs::read_to_string(format!("{dir}/expected/qemu/maze.trace")).unwrap_or_default();
+    let want =
+        std::fs::read_to_string(format!("{dir}/expected/qemu/maze.trace")).unwrap_or_default();
     assert_eq!(got, want, "tests/expected/qemu/maze.trace must be:\n{got}");
     // The controller and the trainer's chain runner agree on the committed policy too.
     let mut p = dcil_core::MlpParams::<5, 64, 64, 1>::ZERO;
@@ -236,11 +281,17 @@ fn the_committed_policy_gives_the_expected_trace_on_the_host() {
     let (states, events) = sil_run(&l);
     let mut env = dcil_train::env::DubinsMaze::new();
     let mut scratch = dcil_core::PolicyScratch::ZERO;
-    let eval = dcil_train::dcil::run_chain(&mut env, &l.skills, &l.goal_space, TimeoutRule::Continue, |s, g| {
-        let mut a = [0.0];
-        l.policy.act_into(s, g, &mut scratch, &mut a);
-        a
-    });
+    let eval = dcil_train::dcil::run_chain(
+        &mut env,
+        &l.skills,
+        &l.goal_space,
+        TimeoutRule::Continue,
+        |s, g| {
+            let mut a = [0.0];
+            l.policy.act_into(s, g, &mut scratch, &mut a);
+            a
+        },
+    );
     assert_eq!(events, eval.events);
     assert_eq!(states, eval.states);
 }

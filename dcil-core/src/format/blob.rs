@@ -176,7 +176,9 @@ pub fn weights_section(bytes: &[u8]) -> Option<(usize, usize)> {
     }
     let meta_len = u32_at(bytes, 8) as usize;
     let count = u32_at(bytes, 12) as usize;
-    let offset = PREFIX_LEN.checked_add(meta_len)?.checked_add(padding(meta_len))?;
+    let offset = PREFIX_LEN
+        .checked_add(meta_len)?
+        .checked_add(padding(meta_len))?;
     let end = count.checked_mul(4)?.checked_add(offset)?;
     (end <= bytes.len()).then_some((offset, count))
 }

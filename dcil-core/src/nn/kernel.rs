@@ -41,7 +41,11 @@ pub fn affine_into(w: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
     }
     let tail_rows = out_blocks.into_remainder();
     let tail_w = w_blocks.remainder();
-    for ((o, bias), row) in tail_rows.iter_mut().zip(b_blocks.remainder()).zip(tail_w.chunks_exact(n)) {
+    for ((o, bias), row) in tail_rows
+        .iter_mut()
+        .zip(b_blocks.remainder())
+        .zip(tail_w.chunks_exact(n))
+    {
         *o = dot_from(*bias, row, x);
     }
 }
@@ -56,9 +60,16 @@ fn block8(out: &mut [f32], w: &[f32], b: &[f32], x: &[f32]) {
         *a = *bias;
     }
     let mut r = w.chunks_exact(n);
-    let (Some(r0), Some(r1), Some(r2), Some(r3), Some(r4), Some(r5), Some(r6), Some(r7)) =
-        (r.next(), r.next(), r.next(), r.next(), r.next(), r.next(), r.next(), r.next())
-    else {
+    let (Some(r0), Some(r1), Some(r2), Some(r3), Some(r4), Some(r5), Some(r6), Some(r7)) = (
+        r.next(),
+        r.next(),
+        r.next(),
+        r.next(),
+        r.next(),
+        r.next(),
+        r.next(),
+        r.next(),
+    ) else {
         // Not reached (callers pass eight rows); the row-by-row sum gives the same bits.
         for ((o, bias), row) in out.iter_mut().zip(b).zip(w.chunks_exact(n)) {
             *o = dot_from(*bias, row, x);
@@ -66,8 +77,16 @@ fn block8(out: &mut [f32], w: &[f32], b: &[f32], x: &[f32]) {
         return;
     };
     let [a0, a1, a2, a3, a4, a5, a6, a7] = &mut acc;
-    for ((((((((xi, w0), w1), w2), w3), w4), w5), w6), w7) in
-        x.iter().zip(r0).zip(r1).zip(r2).zip(r3).zip(r4).zip(r5).zip(r6).zip(r7)
+    for ((((((((xi, w0), w1), w2), w3), w4), w5), w6), w7) in x
+        .iter()
+        .zip(r0)
+        .zip(r1)
+        .zip(r2)
+        .zip(r3)
+        .zip(r4)
+        .zip(r5)
+        .zip(r6)
+        .zip(r7)
     {
         *a0 += w0 * xi;
         *a1 += w1 * xi;

@@ -202,8 +202,11 @@ pub struct DcilRun<const S: usize> {
     pub env_steps: u64,
     /// Wall-clock seconds of training (evaluations included).
     pub wall_seconds: f64,
-    /// The chained run of the final policy.
+    /// The chained run of the returned policy.
     pub final_run: ChainRun<S>,
+    /// Env steps at the evaluation whose policy is returned: the first full chain, else the
+    /// evaluation that chained the most skills (latest on ties), else the end of training.
+    pub policy_from_step: u64,
 }
 
 struct SkillStats {
@@ -290,6 +293,8 @@ where
     let mut evals = Vec::new();
     let mut first_chain = None;
     let mut last_update = crate::sac::UpdateStats::default();
+    // The best evaluated policy so far: (skills reached, env steps, actor parameters, norm).
+    let mut best: Option<(usize, u64, Vec<f32>, RunningNorm)> = None;
 
     let mut skill = select(&stats, &mut rng);
     env.reset_to(&skills[skill].start);
@@ -361,6 +366,14 @@ where
                 last_update,
             };
             (attempts, successes) = (0, 0);
+            if best.as_ref().is_none_or(|b| run.skills_reached >= b.0) {
+                best = Some((
+                    run.skills_reached,
+                    step,
+                    sac.actor().params().to_vec(),
+                    norm.clone(),
+                ));
+            }
             progress(&p);
             evals.push(p);
             // Evaluation moved the env: restart a training rollout.
@@ -376,15 +389,27 @@ where
             }
         }
     }
-    let final_run = evaluate(env, table, &space, cfg.eval_timeout, &mut sac, &norm);
+    let wall_seconds = t0.elapsed().as_secs_f64();
+    let mut final_run = evaluate(env, table, &space, cfg.eval_timeout, &mut sac, &norm);
+    let mut policy_from_step = env_steps;
+    // Checkpoint selection by evaluation: keep the best chain seen, not the last weights.
+    if let Some((reached, at, params, best_norm)) = best {
+        if !final_run.chain_success && reached > final_run.skills_reached {
+            sac.actor_mut().params_mut().copy_from_slice(&params);
+            norm = best_norm;
+            final_run = evaluate(env, table, &space, cfg.eval_timeout, &mut sac, &norm);
+            policy_from_step = at;
+        }
+    }
     DcilRun {
         sac,
         norm,
         evals,
         first_chain,
         env_steps,
-        wall_seconds: t0.elapsed().as_secs_f64(),
+        wall_seconds,
         final_run,
+        policy_from_step,
     }
 }
 

@@ -67,8 +67,8 @@ impl Out {
         }
         self
     }
-    fn u(&mut self, mut v: u64) -> &mut Self {
-        let mut buf = [0u8; 20];
+    fn u(&mut self, mut v: u32) -> &mut Self {
+        let mut buf = [0u8; 10];
         let mut i = buf.len();
         while i > 0 {
             i -= 1;
@@ -113,11 +113,11 @@ fn event_line(out: &mut Out, tick: u32, e: &dcil_core::ChainEvent) {
         ChainFailed { skill } => ("chain-failed", skill),
     };
     out.s("event tick ")
-        .u(u64::from(tick))
+        .u(tick)
         .s(" ")
         .s(name)
         .s(" ")
-        .u(a as u64)
+        .u(a as u32)
         .s("\n");
 }
 
@@ -158,7 +158,7 @@ fn main() -> ! {
             .act_into(loaded.skills.initial_state(), &goal, &mut scratch, &mut a);
         core::hint::black_box(&a);
     }
-    let insns = u64::from(ticks().wrapping_sub(t0)) * 40 / 100;
+    let insns = ticks().wrapping_sub(t0).saturating_mul(40) / 100;
 
     let cfg = ControllerConfig {
         limits: SensorLimits {
@@ -188,9 +188,9 @@ fn main() -> ! {
         }
         n += 1;
     }
-    out.s("ticks ").u(u64::from(n)).s("\n");
+    out.s("ticks ").u(n).s("\n");
     out.s("skills reached ")
-        .u(ctl.skills_reached() as u64)
+        .u(ctl.skills_reached() as u32)
         .s("\n");
     out.s("trace hash ").hex(hash.value()).s("\n");
     out.s("forward pass ")
@@ -198,7 +198,7 @@ fn main() -> ! {
         .s(" instructions, ")
         .u(insns * 100 / 4480)
         .s(" per 100 MACs\n");
-    out.s("stack ").u(stack_used() as u64).s(" bytes\n");
+    out.s("stack ").u(stack_used() as u32).s(" bytes\n");
     exit(if matches!(mode, Mode::Done | Mode::Failed) {
         0
     } else {

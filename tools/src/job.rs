@@ -77,6 +77,9 @@ pub struct Summary {
     pub skills_total: usize,
     /// Highest zone (1–23) of the final chained evaluation.
     pub max_zone: u8,
+    /// Env steps at the evaluation whose policy was exported (the first full chain, else the
+    /// best chain seen).
+    pub policy_from_step: u64,
     /// The training seed.
     pub seed: u64,
     /// The demonstration ("rrt:D" or the file).
@@ -160,6 +163,7 @@ pub fn run(
         skills_reached: run.final_run.skills_reached,
         skills_total: n,
         max_zone: run.final_run.max_zone,
+        policy_from_step: run.policy_from_step,
         seed: job.dcil.seed,
         demo: match &job.demo {
             DemoSource::Rrt(s) => format!("rrt:{s}"),

@@ -33,87 +33,115 @@ fn padding(meta_len: usize) -> usize {
     (4 - (PREFIX_LEN + meta_len) % 4) % 4
 }
 
+/// A blob whose frame has been checked: prefix, lengths, CRC and padding.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Frame<'a> {
+    pub(crate) meta: &'a [u8],
+    pub(crate) weights: &'a [u8],
+    pub(crate) weights_offset: usize,
+    pub(crate) weight_count: usize,
+    pub(crate) crc: u32,
+}
+
+/// Checks, in order: length of the prefix, magic, version, flags, declared lengths, CRC,
+/// padding.
+pub(crate) fn frame(bytes: &[u8]) -> Result<Frame<'_>, LoadError> {
+    let found = bytes.len();
+    if found < PREFIX_LEN + 4 {
+        return Err(LoadError::Truncated {
+            needed: PREFIX_LEN + 4,
+            found,
+        });
+    }
+    let mut magic = [0u8; 4];
+    if let Some(m) = bytes.get(..4) {
+        magic.copy_from_slice(m);
+    }
+    if magic != MAGIC {
+        return Err(LoadError::BadMagic { found: magic });
+    }
+    let version = u16_at(bytes, 4);
+    if version != FORMAT_VERSION {
+        return Err(LoadError::UnsupportedVersion { found: version });
+    }
+    let flags = u16_at(bytes, 6);
+    if flags != 0 {
+        return Err(LoadError::ReservedFlags { found: flags });
+    }
+    let meta_len = u32_at(bytes, 8) as usize;
+    let weight_count = u32_at(bytes, 12) as usize;
+    let weights_offset = PREFIX_LEN + meta_len + padding(meta_len);
+    let expected = weight_count
+        .checked_mul(4)
+        .and_then(|w| w.checked_add(weights_offset + 4))
+        .ok_or(LoadError::Truncated {
+            needed: usize::MAX,
+            found,
+        })?;
+    if found < expected {
+        return Err(LoadError::Truncated {
+            needed: expected,
+            found,
+        });
+    }
+    if found > expected {
+        return Err(LoadError::TrailingBytes { expected, found });
+    }
+    let (content, crc_bytes) = bytes.split_at(found - 4);
+    let stored = u32_at(crc_bytes, 0);
+    let computed = crc32(content);
+    if stored != computed {
+        return Err(LoadError::CrcMismatch { stored, computed });
+    }
+    let meta = content
+        .get(PREFIX_LEN..PREFIX_LEN + meta_len)
+        .ok_or(LoadError::Decode)?;
+    let pad = content
+        .get(PREFIX_LEN + meta_len..weights_offset)
+        .unwrap_or(&[]);
+    if pad.iter().any(|b| *b != 0) {
+        return Err(LoadError::BadPadding);
+    }
+    let weights = content.get(weights_offset..).unwrap_or(&[]);
+    Ok(Frame {
+        meta,
+        weights,
+        weights_offset,
+        weight_count,
+        crc: stored,
+    })
+}
+
+/// Index of the first non-finite weight.
+pub(crate) fn first_non_finite(weights: &[u8]) -> Option<usize> {
+    let (words, _) = weights.as_chunks::<4>();
+    words
+        .iter()
+        .position(|w| !f32::from_le_bytes(*w).is_finite())
+}
+
 impl<'a> BlobView<'a> {
-    /// Checks `bytes` and decodes the metadata. Checks run in this order: length of the
-    /// prefix, magic, version, flags, declared lengths, CRC, metadata decoding, metadata
-    /// validation, padding, weight count and finiteness.
+    /// Checks `bytes` and decodes the metadata into a [`Meta`] (host tools; the typed loaders
+    /// read the metadata straight into the compiled policy type instead). Checks run in this
+    /// order: the frame (prefix, magic, version, flags, lengths, CRC, padding), metadata
+    /// decoding and validation, weight count and finiteness.
     pub fn parse(bytes: &'a [u8]) -> Result<Self, LoadError> {
-        let found = bytes.len();
-        if found < PREFIX_LEN + 4 {
-            return Err(LoadError::Truncated {
-                needed: PREFIX_LEN + 4,
-                found,
-            });
-        }
-        let mut magic = [0u8; 4];
-        if let Some(m) = bytes.get(..4) {
-            magic.copy_from_slice(m);
-        }
-        if magic != MAGIC {
-            return Err(LoadError::BadMagic { found: magic });
-        }
-        let version = u16_at(bytes, 4);
-        if version != FORMAT_VERSION {
-            return Err(LoadError::UnsupportedVersion { found: version });
-        }
-        let flags = u16_at(bytes, 6);
-        if flags != 0 {
-            return Err(LoadError::ReservedFlags { found: flags });
-        }
-        let meta_len = u32_at(bytes, 8) as usize;
-        let weight_count = u32_at(bytes, 12) as usize;
-        let weights_offset = PREFIX_LEN + meta_len + padding(meta_len);
-        let expected = weight_count
-            .checked_mul(4)
-            .and_then(|w| w.checked_add(weights_offset + 4))
-            .ok_or(LoadError::Truncated {
-                needed: usize::MAX,
-                found,
-            })?;
-        if found < expected {
-            return Err(LoadError::Truncated {
-                needed: expected,
-                found,
-            });
-        }
-        if found > expected {
-            return Err(LoadError::TrailingBytes { expected, found });
-        }
-        let (content, crc_bytes) = bytes.split_at(found - 4);
-        let stored = u32_at(crc_bytes, 0);
-        let computed = crc32(content);
-        if stored != computed {
-            return Err(LoadError::CrcMismatch { stored, computed });
-        }
-        let meta_bytes = content
-            .get(PREFIX_LEN..PREFIX_LEN + meta_len)
-            .ok_or(LoadError::Decode)?;
+        let f = frame(bytes)?;
         let (meta, rest) =
-            postcard::take_from_bytes::<Meta>(meta_bytes).map_err(|_| LoadError::Decode)?;
+            postcard::take_from_bytes::<Meta>(f.meta).map_err(|_| LoadError::Decode)?;
         if !rest.is_empty() {
             return Err(LoadError::Decode);
         }
         meta.validate()?;
-        let pad = content
-            .get(PREFIX_LEN + meta_len..weights_offset)
-            .unwrap_or(&[]);
-        if pad.iter().any(|b| *b != 0) {
-            return Err(LoadError::BadPadding);
-        }
-        let weights = content.get(weights_offset..).unwrap_or(&[]);
         let expected_count = meta.arch.param_count();
-        if weight_count != expected_count {
+        if f.weight_count != expected_count {
             return Err(LoadError::ShapeMismatch {
                 what: "weight count",
                 expected: expected_count,
-                found: weight_count,
+                found: f.weight_count,
             });
         }
-        let (words, _) = weights.as_chunks::<4>();
-        if let Some(index) = words
-            .iter()
-            .position(|w| !f32::from_le_bytes(*w).is_finite())
-        {
+        if let Some(index) = first_non_finite(f.weights) {
             return Err(LoadError::NonFinite {
                 what: "weights",
                 index,
@@ -121,9 +149,9 @@ impl<'a> BlobView<'a> {
         }
         Ok(Self {
             meta,
-            weights,
-            weights_offset,
-            crc: stored,
+            weights: f.weights,
+            weights_offset: f.weights_offset,
+            crc: f.crc,
         })
     }
 

@@ -1,8 +1,10 @@
-use super::{BlobView, LoadError, Meta, Provenance};
-use crate::goal::{GoalDim, GoalSpace};
+use super::blob::{Frame, first_non_finite, frame};
+use super::reader::{self, TypedMeta};
+use super::{LoadError, Provenance};
+use crate::goal::GoalSpace;
 use crate::nn::{Mlp, MlpParams, ObsNormalizer};
 use crate::policy::{ActionBounds, GoalPolicy, PolicyScratch};
-use crate::skill::{Skill, SkillTable};
+use crate::skill::SkillTable;
 
 /// A policy loaded from a blob and checked, golden vector included. Nothing in it can fail.
 #[derive(Debug, Clone)]
@@ -43,22 +45,21 @@ pub fn load_into<
     blob: &[u8],
     params: &'w mut MlpParams<IN, H1, H2, A>,
 ) -> Result<LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, LoadError> {
-    let view = BlobView::parse(blob)?;
-    check_shape::<S, G, H1, H2, A, N>(view.meta())?;
+    let (f, meta) = checked::<S, G, IN, H1, H2, A, N>(blob)?;
     params
-        .fill_from_le_bytes(view.weights_le())
+        .fill_from_le_bytes(f.weights)
         .map_err(|e| LoadError::ShapeMismatch {
             what: "weight bytes",
             expected: e.expected,
             found: e.found,
         })?;
     let params: &'w MlpParams<IN, H1, H2, A> = params;
-    finish(&view, params.view())
+    finish(meta, f.crc, params.view())
 }
 
 /// Loads a blob whose weights the caller already holds as `f32` (for example the blob's own
-/// weight section in flash, viewed as `[f32]` at [`BlobView::weights_offset`]). Every weight of
-/// `weights` must equal the blob's, bit for bit.
+/// weight section in flash, viewed as `[f32]` at [`weights_section`](super::weights_section)).
+/// Every weight of `weights` must equal the blob's, bit for bit.
 pub fn load_in_place<
     'w,
     const S: usize,
@@ -72,68 +73,55 @@ pub fn load_in_place<
     blob: &[u8],
     weights: &'w [f32],
 ) -> Result<LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, LoadError> {
-    let view = BlobView::parse(blob)?;
-    check_shape::<S, G, H1, H2, A, N>(view.meta())?;
-    if weights.len() != view.weight_count() {
+    let (f, meta) = checked::<S, G, IN, H1, H2, A, N>(blob)?;
+    if weights.len() != f.weight_count {
         return Err(LoadError::WeightViewMismatch {
-            index: view.weight_count(),
+            index: f.weight_count,
         });
     }
+    let (words, _) = f.weights.as_chunks::<4>();
     if let Some(index) = weights
         .iter()
-        .zip(view.weights())
-        .position(|(a, b)| a.to_bits() != b.to_bits())
+        .zip(words)
+        .position(|(a, b)| a.to_bits() != u32::from_le_bytes(*b))
     {
         return Err(LoadError::WeightViewMismatch { index });
     }
     let mlp = Mlp::from_flat(weights).map_err(|_| LoadError::WeightViewMismatch {
-        index: view.weight_count(),
+        index: f.weight_count,
     })?;
-    finish(&view, mlp)
+    finish(meta, f.crc, mlp)
 }
 
-fn check_shape<
+/// The frame, the metadata read into the compiled sizes, and the weights' count and values.
+fn checked<
     const S: usize,
     const G: usize,
+    const IN: usize,
     const H1: usize,
     const H2: usize,
     const A: usize,
     const N: usize,
 >(
-    meta: &Meta,
-) -> Result<(), LoadError> {
-    let a = &meta.arch;
-    for (what, expected, found) in [
-        ("state dimension", S, usize::from(a.state)),
-        ("goal dimension", G, usize::from(a.goal)),
-        ("hidden width 1", H1, usize::from(a.hidden[0])),
-        ("hidden width 2", H2, usize::from(a.hidden[1])),
-        ("action dimension", A, usize::from(a.action)),
-    ] {
-        if expected != found {
-            return Err(LoadError::ShapeMismatch {
-                what,
-                expected,
-                found,
-            });
-        }
-    }
-    if meta.skills.len() > N {
+    blob: &[u8],
+) -> Result<(Frame<'_>, TypedMeta<S, G, IN, A, N>), LoadError> {
+    let f = frame(blob)?;
+    let meta = reader::read::<S, G, IN, H1, H2, A, N>(f.meta)?;
+    let expected = Mlp::<IN, H1, H2, A>::PARAM_COUNT;
+    if f.weight_count != expected {
         return Err(LoadError::ShapeMismatch {
-            what: "skill capacity",
-            expected: N,
-            found: meta.skills.len(),
+            what: "weight count",
+            expected,
+            found: f.weight_count,
         });
     }
-    Ok(())
-}
-
-fn array<const K: usize>(v: &[f32]) -> [f32; K] {
-    let mut a = [0.0; K];
-    for (d, s) in a.iter_mut().zip(v) {
-        *d = *s;
+    if let Some(index) = first_non_finite(f.weights) {
+        return Err(LoadError::NonFinite {
+            what: "weights",
+            index,
+        });
     }
-    a
+    Ok((f, meta))
 }
 
 fn finish<
@@ -146,56 +134,35 @@ fn finish<
     const A: usize,
     const N: usize,
 >(
-    view: &BlobView<'_>,
+    meta: TypedMeta<S, G, IN, A, N>,
+    crc: u32,
     mlp: Mlp<'w, IN, H1, H2, A>,
 ) -> Result<LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, LoadError> {
-    let meta = view.meta();
     let normalizer = ObsNormalizer {
-        mean: array(&meta.norm_mean),
-        inv_std: array(&meta.norm_inv_std),
-        clip: meta.norm_clip,
+        mean: meta.mean,
+        inv_std: meta.inv_std,
+        clip: meta.clip,
     };
-    let bounds =
-        ActionBounds::new(array(&meta.action_low), array(&meta.action_high)).map_err(|e| {
-            LoadError::InvalidValue {
-                what: "action bounds (low < high)",
-                index: e.index,
-            }
-        })?;
-    let mut dims = [GoalDim::position(0); G];
-    for (d, s) in dims.iter_mut().zip(&meta.goal_space) {
-        *d = *s;
-    }
-    let goal_space = GoalSpace::new(dims).map_err(|e| LoadError::InvalidValue {
+    let bounds = ActionBounds::new(meta.low, meta.high).map_err(|e| LoadError::InvalidValue {
+        what: "action bounds (low < high)",
+        index: e.index,
+    })?;
+    let goal_space = GoalSpace::new(meta.goal_space).map_err(|e| LoadError::InvalidValue {
         what: "goal space index",
         index: e.goal_dim,
     })?;
-    let mut skills: heapless::Vec<Skill<G>, N> = heapless::Vec::new();
-    for s in &meta.skills {
-        let skill = Skill {
-            goal: array(&s.goal),
-            eps: s.eps,
-            budget: s.budget,
-        };
-        skills.push(skill).map_err(|_| LoadError::ShapeMismatch {
-            what: "skill capacity",
-            expected: N,
-            found: meta.skills.len(),
-        })?;
-    }
-    let skills = SkillTable::new(array(&meta.initial_state), &skills).map_err(|_| {
-        LoadError::InvalidValue {
+    let skills =
+        SkillTable::new(meta.initial_state, &meta.skills).map_err(|_| LoadError::InvalidValue {
             what: "skill table",
             index: 0,
-        }
-    })?;
+        })?;
     let policy = GoalPolicy::new(normalizer, mlp, bounds).map_err(|_| LoadError::InvalidValue {
         what: "normaliser",
         index: 0,
     })?;
 
     let mut scratch = PolicyScratch::ZERO;
-    scratch.input = array(&meta.golden_input);
+    scratch.input = meta.golden_input;
     let mut out = [0.0; A];
     policy.act_on_input(&mut scratch, &mut out);
     for (index, (got, want)) in out.iter().zip(&meta.golden_output).enumerate() {
@@ -211,7 +178,7 @@ fn finish<
         policy,
         goal_space,
         skills,
-        provenance: meta.provenance.clone(),
-        crc: view.crc(),
+        provenance: meta.provenance,
+        crc,
     })
 }

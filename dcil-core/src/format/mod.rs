@@ -23,6 +23,7 @@ mod crc;
 mod error;
 mod load;
 mod meta;
+mod reader;
 
 pub use blob::{BlobView, encode_into, max_encoded_len, weights_section};
 pub use crc::crc32;

@@ -393,13 +393,14 @@ where
     let mut final_run = evaluate(env, table, &space, cfg.eval_timeout, &mut sac, &norm);
     let mut policy_from_step = env_steps;
     // Checkpoint selection by evaluation: keep the best chain seen, not the last weights.
-    if let Some((reached, at, params, best_norm)) = best {
-        if !final_run.chain_success && reached > final_run.skills_reached {
-            sac.actor_mut().params_mut().copy_from_slice(&params);
-            norm = best_norm;
-            final_run = evaluate(env, table, &space, cfg.eval_timeout, &mut sac, &norm);
-            policy_from_step = at;
-        }
+    if let Some((reached, at, params, best_norm)) = best
+        && !final_run.chain_success
+        && reached > final_run.skills_reached
+    {
+        sac.actor_mut().params_mut().copy_from_slice(&params);
+        norm = best_norm;
+        final_run = evaluate(env, table, &space, cfg.eval_timeout, &mut sac, &norm);
+        policy_from_step = at;
     }
     DcilRun {
         sac,

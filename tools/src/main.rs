@@ -1,5 +1,6 @@
 //! The `dcil` command line tool.
 
+mod inspect;
 mod job;
 mod sweep;
 
@@ -109,6 +110,35 @@ enum Command {
     },
     /// Seeds × demonstrations × variants, one run after the other; prints a summary table.
     Sweep(sweep::SweepArgs),
+    /// Show a policy blob: header, sizes, normaliser, skills, provenance, CRC and golden
+    /// check. Exits non-zero unless the blob is valid.
+    Inspect {
+        /// The blob.
+        policy: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Chain a blob's skills in the maze simulator and report.
+    Eval {
+        /// The blob.
+        policy: PathBuf,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Make an RRT demonstration, or check a demonstration file, and write it as CSV.
+    Demo {
+        /// RRT seed.
+        #[arg(long, default_value_t = 1, conflicts_with = "check")]
+        seed: u64,
+        /// Check this CSV or JSON file instead of generating one.
+        #[arg(long)]
+        check: Option<PathBuf>,
+        /// Write the demonstration here (CSV); stdout when absent.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Print the tool version and the policy blob format version.
     Version,
 }
@@ -155,6 +185,36 @@ fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
             .progress_chars("=> "),
     );
     bar
+}
+
+fn demo(seed: u64, check: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), String> {
+    let src = check
+        .clone()
+        .map_or(DemoSource::Rrt(seed), DemoSource::File);
+    let d = job::load_demo(&src)?;
+    let skills = dcil_train::skills::extract(
+        &d,
+        &dcil_core::GoalSpace::<3, 2>::prefix(),
+        &SkillCut::default(),
+    )
+    .map_err(|e| e.to_string())?;
+    eprintln!(
+        "{}: {} states, arc length {:.2}, {} skills at eps_dist 1.0",
+        check
+            .as_ref()
+            .map_or(format!("rrt seed {seed}"), |p| p.display().to_string()),
+        d.states.len(),
+        d.arc_length_xy(),
+        skills.len()
+    );
+    match out {
+        Some(p) => std::fs::write(&p, d.to_csv()).map_err(|e| format!("{}: {e}", p.display())),
+        None if check.is_none() => {
+            print!("{}", d.to_csv());
+            Ok(())
+        }
+        None => Ok(()),
+    }
 }
 
 fn main() -> ExitCode {
@@ -220,6 +280,9 @@ fn main() -> ExitCode {
             })
         }
         Command::Sweep(args) => sweep::run(&args),
+        Command::Inspect { policy, json } => inspect::inspect(&policy, json),
+        Command::Eval { policy, json } => inspect::eval(&policy, json),
+        Command::Demo { seed, check, out } => demo(seed, check, out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

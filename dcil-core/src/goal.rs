@@ -42,6 +42,17 @@ impl GoalDim {
     }
 }
 
+/// How the goal enters the policy's input `[state, goal]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum GoalEncoding {
+    /// The goal as it is (the paper, the reference code).
+    #[default]
+    Absolute,
+    /// Position coordinates as `goal − p_G(state)` (flags as they are): the same manoeuvre looks
+    /// the same wherever it happens.
+    Relative,
+}
+
 /// A goal-space index that points outside the state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GoalIndexError {
@@ -126,6 +137,24 @@ impl<const S: usize, const G: usize> GoalSpace<S, G> {
         libm::sqrtf(sq)
     }
 
+    /// Rewrites the goal part of a raw policy input `[state (S), goal (G)]` as `enc` says.
+    pub fn encode_input(&self, enc: GoalEncoding, input: &mut [f32]) {
+        if enc == GoalEncoding::Absolute {
+            return;
+        }
+        let (s_part, g_part) = input.split_at_mut(S.min(input.len()));
+        let mut state = [0.0; S];
+        for (d, v) in state.iter_mut().zip(s_part.iter()) {
+            *d = *v;
+        }
+        let p = self.project(&state);
+        for ((g, pv), d) in g_part.iter_mut().zip(&p).zip(&self.dims) {
+            if d.kind == GoalKind::Position {
+                *g -= pv;
+            }
+        }
+    }
+
     /// The success test `‖p_G(s) − g‖ ≤ ε` on an already projected goal.
     pub fn reached(&self, achieved: &[f32; G], goal: &[f32; G], eps: f32) -> bool {
         self.distance(achieved, goal) <= eps
@@ -177,6 +206,20 @@ mod tests {
                 index: 3
             }
         );
+    }
+
+    #[test]
+    fn relative_encoding_subtracts_positions_only() {
+        let gs = GoalSpace::<3, 2>::prefix();
+        let mut x = [1.0, 2.0, 0.5, 1.5, 1.0];
+        gs.encode_input(GoalEncoding::Absolute, &mut x);
+        assert_eq!(x, [1.0, 2.0, 0.5, 1.5, 1.0]);
+        gs.encode_input(GoalEncoding::Relative, &mut x);
+        assert_eq!(x, [1.0, 2.0, 0.5, 0.5, -1.0]);
+        let f = GoalSpace::<2, 2>::new([GoalDim::position(0), GoalDim::flag(1)]).unwrap();
+        let mut y = [1.0, 1.0, 3.0, 1.0];
+        f.encode_input(GoalEncoding::Relative, &mut y);
+        assert_eq!(y, [1.0, 1.0, 2.0, 1.0]);
     }
 
     #[test]

@@ -36,7 +36,7 @@ pub mod policy;
 pub mod skill;
 
 pub use chain::{ChainEvent, ChainState, SkillChain, Step, TimeoutRule};
-pub use goal::{GoalDim, GoalKind, GoalSpace};
+pub use goal::{GoalDim, GoalEncoding, GoalKind, GoalSpace};
 pub use nn::{Dense, Mlp, MlpParams, MlpScratch, ObsNormalizer};
 pub use policy::{ActionBounds, GoalPolicy, PolicyScratch};
 pub use skill::{Skill, SkillTable};

@@ -3,6 +3,7 @@
 //! `action = squash(MLP(normalise([state, goal])))` where `squash(u) = mid + half·tanh(u)`,
 //! clamped to the action bounds.
 
+use crate::goal::{GoalEncoding, GoalSpace};
 use crate::nn::{Mlp, MlpScratch, ObsNormalizer, activation};
 
 /// Action bounds `[low, high]`; the policy's tanh output is mapped onto them.
@@ -128,6 +129,8 @@ pub struct GoalPolicy<
     normalizer: ObsNormalizer<IN>,
     mlp: Mlp<'w, IN, H1, H2, A>,
     bounds: ActionBounds<A>,
+    /// The goal space, when the goal is encoded relative to p_G(state).
+    relative: Option<GoalSpace<S, G>>,
 }
 
 /// A normaliser that is not [valid](ObsNormalizer::is_valid).
@@ -158,7 +161,23 @@ impl<
             normalizer,
             mlp,
             bounds,
+            relative: None,
         })
+    }
+
+    /// The same policy with its goal input encoded as `encoding` in `space`.
+    pub fn with_goal_encoding(mut self, space: GoalSpace<S, G>, encoding: GoalEncoding) -> Self {
+        self.relative = (encoding == GoalEncoding::Relative).then_some(space);
+        self
+    }
+
+    /// How the goal enters the input.
+    pub fn goal_encoding(&self) -> GoalEncoding {
+        if self.relative.is_some() {
+            GoalEncoding::Relative
+        } else {
+            GoalEncoding::Absolute
+        }
     }
 
     /// The normaliser.
@@ -195,8 +214,12 @@ impl<
         self.act_on_input(scratch, out);
     }
 
-    /// The same as [`Self::act_into`] on an input already placed in `scratch.input`.
+    /// The same as [`Self::act_into`] on a raw input `[state, goal]` already placed in
+    /// `scratch.input` (it is encoded in place).
     pub fn act_on_input(&self, scratch: &mut PolicyScratch<IN, H1, H2, A>, out: &mut [f32; A]) {
+        if let Some(space) = &self.relative {
+            space.encode_input(GoalEncoding::Relative, &mut scratch.input);
+        }
         self.normalizer
             .normalize_into(&scratch.input, &mut scratch.normalized);
         self.mlp

@@ -10,12 +10,14 @@
 
 use std::time::Instant;
 
-use dcil_core::{ChainEvent, ChainState, GoalSpace, SkillChain, SkillTable, TimeoutRule};
+use dcil_core::{
+    ChainEvent, ChainState, GoalEncoding, GoalSpace, SkillChain, SkillTable, TimeoutRule,
+};
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::env::GoalEnv;
-use crate::her_train::{fill_batch, policy_input, scale_action};
+use crate::her_train::{InputCodec, fill_batch, scale_action};
 use crate::norm::RunningNorm;
 use crate::replay::{HerConfig, RawBatch, ReplayBuffer, Transition};
 use crate::rng::uniform_f32;
@@ -79,6 +81,8 @@ pub struct DcilConfig {
     pub norm_clip: f32,
     /// What evaluation does when a skill times out.
     pub eval_timeout: TimeoutRule,
+    /// How the goal enters the policy input.
+    pub goal_encoding: GoalEncoding,
     /// Seed of every random draw.
     pub seed: u64,
 }
@@ -112,6 +116,10 @@ impl Default for DcilConfig {
             selection: Selection::InverseSuccess { window: 20 },
             norm_clip: 10.0,
             eval_timeout: TimeoutRule::Continue,
+            // A deviation from the paper (absolute goals): the goal relative to p_G(state) lets one
+            // manoeuvre serve every skill. It took demo 1 from 11 to 19 of 20 skills chained at
+            // 60k env steps (docs/results.md).
+            goal_encoding: GoalEncoding::Relative,
             seed: 0,
         }
     }
@@ -276,6 +284,10 @@ where
     let mut batch = Batch::new(cfg.batch_size, od, A);
     let mut bonus = BonusWork::new(cfg.batch_size, od);
     let space = *env.goal_space();
+    let codec = InputCodec {
+        space,
+        encoding: cfg.goal_encoding,
+    };
     let mut stats = SkillStats {
         window: match cfg.selection {
             Selection::InverseSuccess { window } => window.max(1),
@@ -304,7 +316,7 @@ where
         env_steps = step;
         let sk = &skills[skill];
         let state = *env.state();
-        policy_input(&state, &sk.goal, &mut x);
+        codec.write(&state, &sk.goal, &mut x);
         norm.update(&x);
         norm.normalize(&x, &mut obs);
         let mut a = [0.0f32; A];
@@ -343,15 +355,15 @@ where
         if step > cfg.learning_starts {
             for _ in 0..cfg.gradient_steps {
                 buffer.sample(cfg.batch_size, &cfg.her, &space, &mut rng, &mut raw);
-                fill_batch(&raw, &norm, &mut batch);
+                fill_batch(&raw, &codec, &norm, &mut batch);
                 bonus.apply(
-                    cfg.bonus, &cfg.her, &raw, skills, &norm, &mut sac, &mut batch,
+                    cfg.bonus, &cfg.her, &raw, skills, &codec, &norm, &mut sac, &mut batch,
                 );
                 last_update = sac.update(&batch, &mut rng);
             }
         }
         if cfg.eval_every > 0 && step % cfg.eval_every == 0 {
-            let run = evaluate(env, table, &space, cfg.eval_timeout, &mut sac, &norm);
+            let run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
             let p = EvalPoint {
                 env_steps: step,
                 wall_seconds: t0.elapsed().as_secs_f64(),
@@ -390,7 +402,7 @@ where
         }
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
-    let mut final_run = evaluate(env, table, &space, cfg.eval_timeout, &mut sac, &norm);
+    let mut final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
     let mut policy_from_step = env_steps;
     // Checkpoint selection by evaluation: keep the best chain seen, not the last weights.
     if let Some((reached, at, params, best_norm)) = best
@@ -399,7 +411,7 @@ where
     {
         sac.actor_mut().params_mut().copy_from_slice(&params);
         norm = best_norm;
-        final_run = evaluate(env, table, &space, cfg.eval_timeout, &mut sac, &norm);
+        final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
         policy_from_step = at;
     }
     DcilRun {
@@ -418,7 +430,7 @@ where
 pub fn evaluate<E, const S: usize, const G: usize, const A: usize, const N: usize>(
     env: &mut E,
     table: &SkillTable<S, G, N>,
-    space: &GoalSpace<S, G>,
+    codec: &InputCodec<S, G>,
     rule: TimeoutRule,
     sac: &mut Sac,
     norm: &RunningNorm,
@@ -429,8 +441,8 @@ where
     let bounds = *env.action_bounds();
     let mut x = vec![0.0f32; S + G];
     let mut obs = vec![0.0f32; S + G];
-    run_chain(env, table, space, rule, |s, g| {
-        policy_input(s, g, &mut x);
+    run_chain(env, table, &codec.space, rule, |s, g| {
+        codec.write(s, g, &mut x);
         norm.normalize(&x, &mut obs);
         let mut a = [0.0f32; A];
         sac.act_deterministic(&obs, &mut a);
@@ -468,6 +480,7 @@ impl BonusWork {
         her: &HerConfig,
         raw: &RawBatch<S, G, A>,
         skills: &[DemoSkill<S, G>],
+        codec: &InputCodec<S, G>,
         norm: &RunningNorm,
         sac: &mut Sac,
         batch: &mut Batch,
@@ -482,10 +495,10 @@ impl BonusWork {
             if raw.success[i] && !raw.relabelled[i] && k + 1 < skills.len() {
                 let m = self.rows.len();
                 let next = &skills[k + 1];
-                policy_input(&raw.next_state[i], &next.goal, &mut self.x);
+                codec.write(&raw.next_state[i], &next.goal, &mut self.x);
                 norm.normalize(&self.x, &mut self.obs[m * od..(m + 1) * od]);
                 if bonus == Bonus::Bounded {
-                    policy_input(&next.start, &next.goal, &mut self.x);
+                    codec.write(&next.start, &next.goal, &mut self.x);
                     norm.normalize(&self.x, &mut self.demo_obs[m * od..(m + 1) * od]);
                 }
                 self.rows.push(i);

@@ -168,6 +168,7 @@ pub fn policy_blob<const S: usize, const G: usize, const A: usize, const N: usiz
     table: &dcil_core::SkillTable<S, G, N>,
     space: &dcil_core::GoalSpace<S, G>,
     bounds: &dcil_core::ActionBounds<A>,
+    encoding: dcil_core::GoalEncoding,
     seed: u64,
     config_hash: u64,
 ) -> Result<Vec<u8>, ExportError> {
@@ -196,8 +197,14 @@ pub fn policy_blob<const S: usize, const G: usize, const A: usize, const N: usiz
     let mut golden_input = vec![0.0f32; S + G];
     let first_goal = table.skills().first().map(|s| s.goal).unwrap_or([0.0; G]);
     crate::her_train::policy_input(table.initial_state(), &first_goal, &mut golden_input);
+    let codec = crate::her_train::InputCodec {
+        space: *space,
+        encoding,
+    };
+    let mut encoded = vec![0.0f32; S + G];
+    codec.write(table.initial_state(), &first_goal, &mut encoded);
     let mut obs = vec![0.0f32; S + G];
-    norm.normalize(&golden_input, &mut obs);
+    norm.normalize(&encoded, &mut obs);
     let mut raw = vec![0.0f32; 2 * A];
     let mut scratch = [Vec::new(), Vec::new()];
     sac.actor().forward_one(&obs, &mut raw, &mut scratch);
@@ -229,6 +236,7 @@ pub fn policy_blob<const S: usize, const G: usize, const A: usize, const N: usiz
         },
         goal_space: heapless::Vec::from_slice(space.dims())
             .map_err(|_| ExportError::Capacity("goal dimensions"))?,
+        goal_encoding: encoding,
         norm_mean: vec(norm.mean(), "inputs")?,
         norm_inv_std: vec(norm.inv_std(), "inputs")?,
         norm_clip: norm.clip(),

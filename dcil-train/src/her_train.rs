@@ -5,7 +5,7 @@
 
 use std::time::Instant;
 
-use dcil_core::ActionBounds;
+use dcil_core::{ActionBounds, GoalEncoding, GoalSpace};
 use rand_core::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -94,9 +94,28 @@ pub fn policy_input<const S: usize, const G: usize>(
     out[S..S + G].copy_from_slice(goal);
 }
 
-/// Normalises a raw batch into `batch` (observation `[state, goal]`).
+/// How `(state, goal)` becomes the policy's raw input: `[state, goal]` with the goal encoded
+/// (dcil-core's [`GoalSpace::encode_input`], what the exported policy does).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputCodec<const S: usize, const G: usize> {
+    /// The goal space.
+    pub space: GoalSpace<S, G>,
+    /// The goal encoding.
+    pub encoding: GoalEncoding,
+}
+
+impl<const S: usize, const G: usize> InputCodec<S, G> {
+    /// Writes the encoded input of `(state, goal)` into `out` (`S + G` values).
+    pub fn write(&self, state: &[f32; S], goal: &[f32; G], out: &mut [f32]) {
+        policy_input(state, goal, out);
+        self.space.encode_input(self.encoding, out);
+    }
+}
+
+/// Normalises a raw batch into `batch` (observation: the encoded `[state, goal]`).
 pub fn fill_batch<const S: usize, const G: usize, const A: usize>(
     raw: &RawBatch<S, G, A>,
+    codec: &InputCodec<S, G>,
     norm: &RunningNorm,
     batch: &mut Batch,
 ) {
@@ -104,9 +123,9 @@ pub fn fill_batch<const S: usize, const G: usize, const A: usize>(
     let mut x = vec![0.0f32; od];
     batch.n = raw.len();
     for i in 0..raw.len() {
-        policy_input(&raw.state[i], &raw.goal[i], &mut x);
+        codec.write(&raw.state[i], &raw.goal[i], &mut x);
         norm.normalize(&x, &mut batch.obs[i * od..(i + 1) * od]);
-        policy_input(&raw.next_state[i], &raw.goal[i], &mut x);
+        codec.write(&raw.next_state[i], &raw.goal[i], &mut x);
         norm.normalize(&x, &mut batch.next_obs[i * od..(i + 1) * od]);
         batch.act[i * A..(i + 1) * A].copy_from_slice(&raw.action[i]);
         batch.rew[i] = raw.reward[i];
@@ -228,7 +247,11 @@ where
                     &mut rng,
                     &mut raw,
                 );
-                fill_batch(&raw, &norm, &mut batch);
+                let codec = InputCodec {
+                    space: *env.goal_space(),
+                    encoding: GoalEncoding::Absolute,
+                };
+                fill_batch(&raw, &codec, &norm, &mut batch);
                 sac.update(&batch, &mut rng);
                 report.gradient_steps += 1;
             }

@@ -44,6 +44,7 @@ fn dcil_chains_a_short_maze_and_the_blob_replays_it_bit_for_bit() {
         &table,
         env.goal_space(),
         env.action_bounds(),
+        cfg.goal_encoding,
         1,
         0,
     )
@@ -95,6 +96,7 @@ fn same_seed_same_blob() {
             &table,
             env.goal_space(),
             env.action_bounds(),
+            cfg.goal_encoding,
             5,
             7,
         )

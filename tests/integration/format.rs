@@ -121,10 +121,10 @@ fn header_errors_name_the_reason() {
         LoadError::BadMagic { found: *b"XCIL" }
     );
     let mut b = blob.clone();
-    b[4] = 2;
+    b[4] = 1;
     assert_eq!(
         load(&b).unwrap_err(),
-        LoadError::UnsupportedVersion { found: 2 }
+        LoadError::UnsupportedVersion { found: 1 }
     );
     let mut b = blob.clone();
     b[6] = 1;

@@ -294,4 +294,12 @@ fn the_committed_policy_gives_the_expected_trace_on_the_host() {
     );
     assert_eq!(events, eval.events);
     assert_eq!(states, eval.states);
+    // The committed policy (demo 1, seed 1, 100k env steps) drives the car to the end of the
+    // maze: zone 23, with 19 of its 20 skills reached.
+    let last_zone = states
+        .iter()
+        .map(|s| dcil_core::maze::zone(s[0], s[1]))
+        .max();
+    assert_eq!(last_zone, Some(dcil_core::maze::LAST_ZONE));
+    assert_eq!(eval.skills_reached, 19);
 }

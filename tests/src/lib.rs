@@ -84,6 +84,7 @@ pub fn meta(p: &Params) -> Meta {
         },
         goal_space: heapless::Vec::from_slice(&[GoalDim::position(0), GoalDim::position(1)])
             .unwrap(),
+        goal_encoding: dcil_core::GoalEncoding::Absolute,
         norm_mean: heapless::Vec::from_slice(&n.mean).unwrap(),
         norm_inv_std: heapless::Vec::from_slice(&n.inv_std).unwrap(),
         norm_clip: n.clip,
@@ -160,6 +161,7 @@ pub fn worked_example_blob() -> Vec<u8> {
         },
         goal_space: heapless::Vec::from_slice(&[GoalDim::position(0), GoalDim::position(1)])
             .unwrap(),
+        goal_encoding: dcil_core::GoalEncoding::Absolute,
         norm_mean: heapless::Vec::from_slice(&n.mean).unwrap(),
         norm_inv_std: heapless::Vec::from_slice(&n.inv_std).unwrap(),
         norm_clip: n.clip,

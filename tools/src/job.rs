@@ -145,6 +145,7 @@ pub fn run(
         &table,
         env.goal_space(),
         env.action_bounds(),
+        job.dcil.goal_encoding,
         job.dcil.seed,
         config_hash,
     )

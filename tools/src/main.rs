@@ -32,6 +32,14 @@ enum BonusArg {
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum EncodingArg {
+    /// The goal as it is (the paper).
+    Absolute,
+    /// goal − p_G(state) (the default).
+    Relative,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
 enum SelectionArg {
     /// The paper: fitness-proportionate on the inverse success ratio.
     Inverse,
@@ -72,6 +80,12 @@ struct TrainArgs {
     /// Discount γ.
     #[arg(long, default_value_t = 0.99)]
     gamma: f32,
+    /// How the goal enters the policy input.
+    #[arg(long, value_enum, default_value_t = EncodingArg::Relative)]
+    goal_encoding: EncodingArg,
+    /// Learning rate of the actor and the critics.
+    #[arg(long, default_value_t = 1e-3)]
+    lr: f32,
     /// Fraction of each batch relabelled by HER.
     #[arg(long, default_value_t = 0.5)]
     her_fraction: f32,
@@ -160,6 +174,12 @@ fn config(t: &TrainArgs, seed: u64, variant: Variant) -> (DcilConfig, SkillCut) 
     cfg.sac.critic_hidden.clone_from(&t.critic_hidden);
     cfg.sac.entropy = dcil_train::sac::EntropyCoef::Fixed(t.alpha);
     cfg.sac.gamma = t.gamma;
+    cfg.goal_encoding = match t.goal_encoding {
+        EncodingArg::Absolute => dcil_core::GoalEncoding::Absolute,
+        EncodingArg::Relative => dcil_core::GoalEncoding::Relative,
+    };
+    cfg.sac.actor_lr = t.lr;
+    cfg.sac.critic_lr = t.lr;
     let bonus = match t.bonus {
         BonusArg::Paper => Bonus::Paper,
         BonusArg::Bounded => Bonus::Bounded,

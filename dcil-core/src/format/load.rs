@@ -156,10 +156,12 @@ fn finish<
             what: "skill table",
             index: 0,
         })?;
-    let policy = GoalPolicy::new(normalizer, mlp, bounds).map_err(|_| LoadError::InvalidValue {
-        what: "normaliser",
-        index: 0,
-    })?;
+    let policy = GoalPolicy::new(normalizer, mlp, bounds)
+        .map_err(|_| LoadError::InvalidValue {
+            what: "normaliser",
+            index: 0,
+        })?
+        .with_goal_encoding(goal_space, meta.goal_encoding);
 
     let mut scratch = PolicyScratch::ZERO;
     scratch.input = meta.golden_input;

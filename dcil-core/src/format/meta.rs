@@ -2,7 +2,7 @@ use heapless::{String, Vec};
 use serde::{Deserialize, Serialize};
 
 use super::{LoadError, MAX_ACTION, MAX_GOAL, MAX_INPUT, MAX_REV_LEN, MAX_SKILLS, MAX_STATE};
-use crate::goal::GoalDim;
+use crate::goal::{GoalDim, GoalEncoding};
 
 /// Layer sizes: input `state + goal`, two hidden layers, `action` outputs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -64,6 +64,8 @@ pub struct Meta {
     pub arch: Arch,
     /// The goal projection (G entries).
     pub goal_space: Vec<GoalDim, MAX_GOAL>,
+    /// How the goal enters the policy input.
+    pub goal_encoding: GoalEncoding,
     /// Normaliser mean (S + G values).
     pub norm_mean: Vec<f32, MAX_INPUT>,
     /// Normaliser inverse standard deviation (S + G values, > 0).

@@ -34,7 +34,7 @@ pub use meta::{Arch, Meta, Provenance, SkillSpec};
 /// The first four bytes of every blob.
 pub const MAGIC: [u8; 4] = *b"DCIL";
 /// The format version this crate reads and writes. Every change of layout or of `Meta` bumps it.
-pub const FORMAT_VERSION: u16 = 1;
+pub const FORMAT_VERSION: u16 = 2;
 /// Bytes before the postcard-encoded metadata.
 pub const PREFIX_LEN: usize = 16;
 /// Upper bound on the encoded metadata (every vector at capacity, varints at their widest).

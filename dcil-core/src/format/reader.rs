@@ -6,7 +6,7 @@
 //! applies the same checks, with the same errors, as `Meta::validate` and the shape check.
 
 use super::{LoadError, MAX_REV_LEN, Provenance};
-use crate::goal::{GoalDim, GoalKind};
+use crate::goal::{GoalDim, GoalEncoding, GoalKind};
 use crate::skill::Skill;
 
 struct Reader<'a> {
@@ -97,6 +97,7 @@ pub(crate) struct TypedMeta<
     const N: usize,
 > {
     pub(crate) goal_space: [GoalDim; G],
+    pub(crate) goal_encoding: GoalEncoding,
     pub(crate) mean: [f32; IN],
     pub(crate) inv_std: [f32; IN],
     pub(crate) clip: f32,
@@ -162,6 +163,11 @@ pub(crate) fn read<
         }
         *d = GoalDim { index, kind };
     }
+    let goal_encoding = match r.u32()? {
+        0 => GoalEncoding::Absolute,
+        1 => GoalEncoding::Relative,
+        _ => return Err(LoadError::Decode),
+    };
     let mean = r.f32s::<IN>("normaliser mean")?;
     let inv_std = r.f32s::<IN>("normaliser inv_std")?;
     positive("normaliser inv_std", &inv_std)?;
@@ -249,6 +255,7 @@ pub(crate) fn read<
     }
     Ok(TypedMeta {
         goal_space,
+        goal_encoding,
         mean,
         inv_std,
         clip,

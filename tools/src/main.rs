@@ -237,7 +237,26 @@ fn demo(seed: u64, check: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), S
     }
 }
 
+/// A closed pipe (`dcil eval … | head`) ends the tool quietly, as other Unix tools do; any
+/// other panic is a bug and is reported in one line, without a backtrace.
+fn install_panic_hook() {
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("panic");
+        if msg.contains("Broken pipe") {
+            std::process::exit(141);
+        }
+        eprintln!("dcil: internal error: {msg} (please report it)");
+        std::process::exit(101);
+    }));
+}
+
 fn main() -> ExitCode {
+    install_panic_hook();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Version => {

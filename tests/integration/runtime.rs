@@ -185,23 +185,26 @@ fn controller_drives_the_simulated_car_as_the_trainer_evaluates() {
     assert_eq!(bits(&states), bits(&eval.states));
 }
 
+/// The controller settings of the firmware (`firmware/src/main.rs`): maze limits, no stale
+/// samples tolerated, straight ahead as the safe action.
+fn maze_config() -> ControllerConfig<3, 1> {
+    ControllerConfig {
+        limits: SensorLimits {
+            low: [0.0, 0.0, -7.0],
+            high: [5.0, 5.0, 7.0],
+        },
+        stale_budget: 0,
+        safe_action: [0.0],
+        timeout_rule: TimeoutRule::Continue,
+    }
+}
+
 /// Runs the controller on the simulated car until the chain ends; returns the states read
 /// and the chain events.
 fn sil_run<const HH1: usize, const HH2: usize, const NN: usize>(
     l: &LoadedPolicy<'_, 3, 2, 5, HH1, HH2, 1, NN>,
 ) -> (Vec<[f32; 3]>, Vec<dcil_core::ChainEvent>) {
-    let mut c = Controller::<'_, '_, 3, 2, 5, HH1, HH2, 1, NN, 8>::new(
-        l,
-        ControllerConfig {
-            limits: SensorLimits {
-                low: [0.0, 0.0, -7.0],
-                high: [5.0, 5.0, 7.0],
-            },
-            stale_budget: 0,
-            safe_action: [0.0],
-            timeout_rule: TimeoutRule::Continue,
-        },
-    );
+    let mut c = Controller::<'_, '_, 3, 2, 5, HH1, HH2, 1, NN, 8>::new(l, maze_config());
     let mut plant = MazePlant::new(*l.skills.initial_state());
     let mut states = Vec::new();
     let mut events = Vec::new();
@@ -225,18 +228,7 @@ fn host_trace(blob: &[u8]) -> String {
     use std::fmt::Write as _;
     let mut p = dcil_core::MlpParams::<5, 64, 64, 1>::ZERO;
     let l: LoadedPolicy<'_, 3, 2, 5, 64, 64, 1, 32> = format::load_into(blob, &mut p).unwrap();
-    let mut c = Controller::<'_, '_, 3, 2, 5, 64, 64, 1, 32, 8>::new(
-        &l,
-        ControllerConfig {
-            limits: SensorLimits {
-                low: [0.0, 0.0, -7.0],
-                high: [5.0, 5.0, 7.0],
-            },
-            stale_budget: 0,
-            safe_action: [0.0],
-            timeout_rule: TimeoutRule::Continue,
-        },
-    );
+    let mut c = Controller::<'_, '_, 3, 2, 5, 64, 64, 1, 32, 8>::new(&l, maze_config());
     let mut plant = MazePlant::new(*l.skills.initial_state());
     let mut hash = dcil_runtime::ActionHash::new();
     let mut out = String::new();

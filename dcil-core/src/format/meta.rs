@@ -188,14 +188,16 @@ impl Meta {
     }
 }
 
-fn finite(what: &'static str, xs: &[f32]) -> Result<(), LoadError> {
+/// The first non-finite value of `what`, as an error.
+pub(crate) fn finite(what: &'static str, xs: &[f32]) -> Result<(), LoadError> {
     match xs.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(LoadError::NonFinite { what, index }),
         None => Ok(()),
     }
 }
 
-fn positive(what: &'static str, xs: &[f32]) -> Result<(), LoadError> {
+/// The first value of `what` that is not positive, as an error.
+pub(crate) fn positive(what: &'static str, xs: &[f32]) -> Result<(), LoadError> {
     match xs.iter().position(|v| *v <= 0.0) {
         Some(index) => Err(LoadError::InvalidValue { what, index }),
         None => Ok(()),

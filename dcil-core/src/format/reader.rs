@@ -5,6 +5,7 @@
 //! 2.4 KB, several copies of it during serde decoding), so loading needs little stack. It
 //! applies the same checks, with the same errors, as `Meta::validate` and the shape check.
 
+use super::meta::{finite, positive};
 use super::{LoadError, MAX_REV_LEN, Provenance};
 use crate::goal::{GoalDim, GoalEncoding, GoalKind};
 use crate::skill::Skill;
@@ -70,20 +71,6 @@ impl<'a> Reader<'a> {
         }
         finite(what, &out)?;
         Ok(out)
-    }
-}
-
-fn finite(what: &'static str, xs: &[f32]) -> Result<(), LoadError> {
-    match xs.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(LoadError::NonFinite { what, index }),
-        None => Ok(()),
-    }
-}
-
-fn positive(what: &'static str, xs: &[f32]) -> Result<(), LoadError> {
-    match xs.iter().position(|v| *v <= 0.0) {
-        Some(index) => Err(LoadError::InvalidValue { what, index }),
-        None => Ok(()),
     }
 }
 

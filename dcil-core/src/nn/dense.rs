@@ -27,6 +27,12 @@ impl<'w, const I: usize, const O: usize> Dense<'w, I, O> {
     /// Writes `W·x + b` into `out` (no activation).
     #[inline]
     pub fn forward_into(&self, x: &[f32; I], out: &mut [f32; O]) {
-        kernel::affine_into(self.w.as_flattened(), self.b, x, out);
+        kernel::affine_fixed::<I, O, false>(self.w, self.b, x, out);
+    }
+
+    /// Writes `relu(W·x + b)` into `out`.
+    #[inline]
+    pub fn forward_relu_into(&self, x: &[f32; I], out: &mut [f32; O]) {
+        kernel::affine_fixed::<I, O, true>(self.w, self.b, x, out);
     }
 }

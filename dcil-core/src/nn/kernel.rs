@@ -52,6 +52,54 @@ pub fn affine_into(w: &[f32], b: &[f32], x: &[f32], out: &mut [f32]) {
 
 const BLOCK: usize = 8;
 
+/// [`affine_into`] for sizes known at compile time: the same arithmetic (so the same bits),
+/// but with the row stride a constant the compiler folds into load offsets instead of
+/// pointer arithmetic.
+/// With `RELU`, the activation is applied as each output is stored (the same bits as a
+/// separate pass, one pass less).
+#[inline]
+pub fn affine_fixed<const I: usize, const O: usize, const RELU: bool>(
+    w: &[[f32; I]; O],
+    b: &[f32; O],
+    x: &[f32; I],
+    out: &mut [f32; O],
+) {
+    let act = |v: f32| if RELU { super::activation::relu(v) } else { v };
+    let mut rows = w.chunks_exact(BLOCK);
+    let mut outs = out.chunks_exact_mut(BLOCK);
+    let mut biases = b.chunks_exact(BLOCK);
+    for ((rb, ob), bb) in (&mut rows).zip(&mut outs).zip(&mut biases) {
+        let ([r0, r1, r2, r3, r4, r5, r6, r7], &[b0, b1, b2, b3, b4, b5, b6, b7]) = (rb, bb) else {
+            continue;
+        };
+        // Eight scalars rather than an array, so the accumulators stay in registers.
+        let (mut a0, mut a1, mut a2, mut a3) = (b0, b1, b2, b3);
+        let (mut a4, mut a5, mut a6, mut a7) = (b4, b5, b6, b7);
+        for i in 0..I {
+            let xi = x[i];
+            a0 += r0[i] * xi;
+            a1 += r1[i] * xi;
+            a2 += r2[i] * xi;
+            a3 += r3[i] * xi;
+            a4 += r4[i] * xi;
+            a5 += r5[i] * xi;
+            a6 += r6[i] * xi;
+            a7 += r7[i] * xi;
+        }
+        for (o, a) in ob.iter_mut().zip([a0, a1, a2, a3, a4, a5, a6, a7]) {
+            *o = act(a);
+        }
+    }
+    for ((o, bias), row) in outs
+        .into_remainder()
+        .iter_mut()
+        .zip(biases.remainder())
+        .zip(rows.remainder())
+    {
+        *o = act(dot_from(*bias, row, x));
+    }
+}
+
 #[inline(always)]
 fn block8(out: &mut [f32], w: &[f32], b: &[f32], x: &[f32]) {
     let n = x.len();
@@ -148,6 +196,19 @@ mod tests {
             let want = dot_from(b[r], &w[r * n..(r + 1) * n], &x);
             assert_eq!(out[r].to_bits(), want.to_bits(), "row {r}");
         }
+    }
+
+    #[test]
+    fn fixed_size_kernel_equals_the_slice_kernel_bit_for_bit() {
+        let w: [[f32; 13]; 19] = core::array::from_fn(|r| {
+            core::array::from_fn(|k| libm::sinf((r * 13 + k) as f32 * 0.731) * 3.0)
+        });
+        let b: [f32; 19] = core::array::from_fn(|k| libm::cosf(k as f32) * 0.1);
+        let x: [f32; 13] = core::array::from_fn(|k| libm::sinf(k as f32 * 1.37 + 0.2) * 7.0);
+        let (mut a, mut c) = ([0.0f32; 19], [0.0f32; 19]);
+        affine_into(w.as_flattened(), &b, &x, &mut a);
+        affine_fixed::<13, 19, false>(&w, &b, &x, &mut c);
+        assert_eq!(a.map(f32::to_bits), c.map(f32::to_bits));
     }
 
     #[test]

@@ -1,5 +1,4 @@
 use super::Dense;
-use super::activation::relu_in_place;
 
 /// A multilayer perceptron `I → H1 → H2 → O` with ReLU hidden layers and a linear output.
 ///
@@ -64,10 +63,8 @@ impl<'w, const I: usize, const H1: usize, const H2: usize, const O: usize> Mlp<'
     /// Runs the network on `x`, keeping hidden activations in `scratch`, writing `out`.
     #[inline]
     pub fn forward_into(&self, x: &[f32; I], scratch: &mut MlpScratch<H1, H2>, out: &mut [f32; O]) {
-        self.l1.forward_into(x, &mut scratch.h1);
-        relu_in_place(&mut scratch.h1);
-        self.l2.forward_into(&scratch.h1, &mut scratch.h2);
-        relu_in_place(&mut scratch.h2);
+        self.l1.forward_relu_into(x, &mut scratch.h1);
+        self.l2.forward_relu_into(&scratch.h1, &mut scratch.h2);
         self.l3.forward_into(&scratch.h2, out);
     }
 }

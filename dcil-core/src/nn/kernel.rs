@@ -58,6 +58,10 @@ const BLOCK: usize = 8;
 /// With `RELU`, the activation is applied as each output is stored (the same bits as a
 /// separate pass, one pass less).
 #[inline]
+#[allow(
+    clippy::indexing_slicing,
+    reason = "i < I indexes [f32; I] arrays; the firmware's link-time check proves no panic path"
+)]
 pub fn affine_fixed<const I: usize, const O: usize, const RELU: bool>(
     w: &[[f32; I]; O],
     b: &[f32; O],

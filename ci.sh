@@ -73,16 +73,20 @@ qemu() {
     timeout 120 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -nographic -monitor none \
         -serial none -semihosting-config enable=on,target=native -icount shift=0 \
         -kernel "$elf" > "$out"
+    # The controller-only image (footprint) must run and exit 0 too.
+    timeout 60 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -nographic -monitor none \
+        -serial none -semihosting-config enable=on,target=native \
+        -kernel firmware/target/thumbv7em-none-eabihf/release/controller-only
     grep -E '^(event|ticks|skills reached|trace hash)' "$out" | diff - tests/expected/qemu/maze.trace
     echo "firmware trace identical to the host's ($(grep 'trace hash' "$out"))"
     grep -E '^(forward pass|stack)' "$out"
     local size
     size="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/host: //p')/bin/llvm-size"
     if [ -x "$size" ]; then
-        "$size" "$elf"
+        "$size" "$elf" firmware/target/thumbv7em-none-eabihf/release/controller-only
         echo "blob embedded: $(stat -c %s tests/data/policies/maze.dcil) bytes"
     fi
-    echo "1 passed, 0 failed"
+    echo "2 passed, 0 failed"
 }
 
 docs() {

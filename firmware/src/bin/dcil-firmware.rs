@@ -21,7 +21,7 @@ use dcil_runtime::{ActionHash, Controller, ControllerConfig, Mode, SensorLimits}
 struct Aligned<T: ?Sized>(T);
 
 /// The policy blob, 4-aligned so that its weight section is an aligned `[f32]` in flash.
-static BLOB: &Aligned<[u8]> = &Aligned(*include_bytes!("../../tests/data/policies/maze.dcil"));
+static BLOB: &Aligned<[u8]> = &Aligned(*include_bytes!("../../../tests/data/policies/maze.dcil"));
 
 type Loaded<'w> = LoadedPolicy<'w, 3, 2, 5, 64, 64, 1, 32>;
 

@@ -5,7 +5,7 @@ use dcil_core::{
     ChainEvent, ChainState, GoalPolicy, GoalSpace, PolicyScratch, SkillChain, TimeoutRule,
 };
 
-use crate::hal::{Actuator, Sensor};
+use crate::hal::{Actuator, Clock, Sensor};
 use crate::safety::{FaultKind, SensorLimits, clamp_action};
 use crate::trace::{Trace, TraceEntry};
 
@@ -298,6 +298,23 @@ impl<
         };
         self.tick = self.tick.wrapping_add(1);
         Ok(report)
+    }
+
+    /// [`Self::tick`] at the time `clock` reads. A clock error writes the safe action and is
+    /// a fault ([`FaultKind::ClockWentBack`] covers both a failing and a backwards clock).
+    pub fn tick_with_clock<Cl: Clock, Se: Sensor<S>, Ac: Actuator<A>>(
+        &mut self,
+        clock: &mut Cl,
+        sensor: &mut Se,
+        actuator: &mut Ac,
+    ) -> Result<TickReport<A>, RuntimeError<Se::Error, Ac::Error>> {
+        match clock.now_us() {
+            Ok(now) => self.tick(now, sensor, actuator),
+            Err(_) => {
+                let now = self.last_now.unwrap_or(0);
+                Err(self.fault(now, FaultKind::ClockWentBack, actuator))
+            }
+        }
     }
 
     fn actuator_failed<SE, AE>(&mut self, now_us: u64, e: AE) -> RuntimeError<SE, AE> {

@@ -16,3 +16,11 @@ pub trait Actuator<const A: usize> {
     /// Applies `action` (always finite and within the policy's bounds).
     fn write(&mut self, action: &[f32; A]) -> Result<(), Self::Error>;
 }
+
+/// A monotonic clock in microseconds.
+pub trait Clock {
+    /// The clock's error.
+    type Error: core::fmt::Debug;
+    /// The current time.
+    fn now_us(&mut self) -> Result<u64, Self::Error>;
+}

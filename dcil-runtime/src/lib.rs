@@ -21,6 +21,6 @@ pub mod safety;
 pub mod trace;
 
 pub use controller::{Controller, ControllerConfig, Mode, RuntimeError, TickReport};
-pub use hal::{Actuator, Sensor};
+pub use hal::{Actuator, Clock, Sensor};
 pub use safety::{FaultKind, SensorLimits};
 pub use trace::{ActionHash, Trace, TraceEntry};

@@ -118,6 +118,37 @@ fn stale_budget_then_fault() {
     );
 }
 
+struct FakeClock(Vec<Result<u64, ()>>);
+
+impl dcil_runtime::Clock for FakeClock {
+    type Error = ();
+    fn now_us(&mut self) -> Result<u64, ()> {
+        if self.0.is_empty() {
+            Err(())
+        } else {
+            self.0.remove(0)
+        }
+    }
+}
+
+#[test]
+fn a_failing_clock_is_a_fault() {
+    let blob = sample_blob();
+    let mut p = Params::ZERO;
+    let l = loaded(&mut p, &blob);
+    let mut c = Ctl::new(&l, cfg());
+    let mut s = Script(vec![Some([0.6, 0.5, 0.0]); 3], 0);
+    let mut a = Recorder::default();
+    let mut clock = FakeClock(vec![Ok(0), Ok(200), Err(())]);
+    assert!(c.tick_with_clock(&mut clock, &mut s, &mut a).is_ok());
+    assert!(c.tick_with_clock(&mut clock, &mut s, &mut a).is_ok());
+    assert_eq!(
+        c.tick_with_clock(&mut clock, &mut s, &mut a).unwrap_err(),
+        RuntimeError::Fault(FaultKind::ClockWentBack)
+    );
+    assert_eq!(a.0.last(), Some(&[0.0]));
+}
+
 #[test]
 fn time_going_backwards_is_a_fault() {
     let blob = sample_blob();

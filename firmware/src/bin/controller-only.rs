@@ -7,29 +7,15 @@
 
 use core::convert::Infallible;
 
-use cortex_m_rt::{ExceptionFrame, entry, exception};
+use cortex_m_rt::entry;
 use dcil_core::TimeoutRule;
-use dcil_core::format::{self, LoadedPolicy};
+use dcil_firmware::exit;
 use dcil_runtime::{Actuator, Controller, ControllerConfig, Sensor, SensorLimits};
-
-#[repr(C, align(4))]
-struct Aligned<T: ?Sized>(T);
-
-static BLOB: &Aligned<[u8]> = &Aligned(*include_bytes!("../../../tests/data/policies/maze.dcil"));
 
 /// Where a real board's state estimate would be: here a RAM word block.
 const STATE_REG: usize = 0x2000_f000;
 /// Where a real board's steering command would go.
 const STEER_REG: usize = 0x2000_f010;
-
-fn exit(code: u32) -> ! {
-    let block: [u32; 2] = [0x20026, code];
-    // SAFETY: semihosting call 0x20 with a valid parameter block.
-    unsafe { cortex_m_semihosting::syscall(0x20, &block) };
-    loop {
-        cortex_m::asm::wfi();
-    }
-}
 
 struct Regs;
 
@@ -55,24 +41,10 @@ impl Actuator<1> for Regs {
 
 #[entry]
 fn main() -> ! {
-    let bytes: &[u8] = &BLOB.0;
-    let Some((offset, count)) = format::weights_section(bytes) else {
-        exit(2)
+    let loaded = match dcil_firmware::load() {
+        Ok(l) => l,
+        Err(e) => exit(e as u32),
     };
-    let Some(section) = bytes.get(offset..offset + 4 * count) else {
-        exit(2)
-    };
-    if !(section.as_ptr() as usize).is_multiple_of(4) {
-        exit(3);
-    }
-    // SAFETY: 4-aligned (checked), 4·count bytes in flash for the whole program; the loader
-    // re-checks every value.
-    let weights: &'static [f32] =
-        unsafe { core::slice::from_raw_parts(section.as_ptr().cast::<f32>(), count) };
-    let Ok(loaded) = format::load_in_place::<3, 2, 5, 64, 64, 1, 32>(bytes, weights) else {
-        exit(2)
-    };
-    let loaded: LoadedPolicy<'static, 3, 2, 5, 64, 64, 1, 32> = loaded;
     let cfg = ControllerConfig {
         limits: SensorLimits {
             low: [0.0, 0.0, -7.0],
@@ -94,24 +66,4 @@ fn main() -> ! {
         let _ = ctl.tick(t * 200_000, &mut sensor, &mut regs);
     }
     exit(0)
-}
-
-#[exception]
-unsafe fn HardFault(_ef: &ExceptionFrame) -> ! {
-    exit(99)
-}
-
-#[panic_handler]
-fn panic(_: &core::panic::PanicInfo) -> ! {
-    unsafe extern "C" {
-        /// Deliberately undefined: referencing it fails the link if any panic path survives.
-        fn dcil_firmware_has_a_panic_path() -> !;
-    }
-    #[cfg(feature = "panic-check")]
-    // SAFETY: never linked; see above.
-    unsafe {
-        dcil_firmware_has_a_panic_path()
-    }
-    #[cfg(not(feature = "panic-check"))]
-    exit(101)
 }

@@ -10,30 +10,12 @@
 #![no_std]
 #![no_main]
 
-use cortex_m_rt::{ExceptionFrame, entry, exception};
+use cortex_m_rt::entry;
 use cortex_m_semihosting::hio;
 use dcil_core::TimeoutRule;
-use dcil_core::format::{self, LoadedPolicy};
+use dcil_firmware::exit;
 use dcil_runtime::plant::MazePlant;
 use dcil_runtime::{ActionHash, Controller, ControllerConfig, Mode, SensorLimits};
-
-#[repr(C, align(4))]
-struct Aligned<T: ?Sized>(T);
-
-/// The policy blob, 4-aligned so that its weight section is an aligned `[f32]` in flash.
-static BLOB: &Aligned<[u8]> = &Aligned(*include_bytes!("../../../tests/data/policies/maze.dcil"));
-
-type Loaded<'w> = LoadedPolicy<'w, 3, 2, 5, 64, 64, 1, 32>;
-
-/// Semihosting SYS_EXIT_EXTENDED: QEMU exits with `code`.
-fn exit(code: u32) -> ! {
-    let block: [u32; 2] = [0x20026, code];
-    // SAFETY: semihosting call 0x20 with a valid parameter block.
-    unsafe { cortex_m_semihosting::syscall(0x20, &block) };
-    loop {
-        cortex_m::asm::wfi();
-    }
-}
 
 /// MPS2 FPGAIO free-running counter (25 MHz); under `-icount shift=0` one tick is 40
 /// instructions.
@@ -124,26 +106,11 @@ fn event_line(out: &mut Out, tick: u32, e: &dcil_core::ChainEvent) {
 #[entry]
 fn main() -> ! {
     let mut out = Out(hio::hstdout().ok());
-    let bytes: &[u8] = &BLOB.0;
-    let Some((offset, count)) = format::weights_section(bytes) else {
-        out.s("blob refused\n");
-        exit(2)
-    };
-    let Some(section) = bytes.get(offset..offset + 4 * count) else {
-        exit(2)
-    };
-    if !(section.as_ptr() as usize).is_multiple_of(4) {
-        exit(3);
-    }
-    // SAFETY: `section` is 4-aligned (checked), 4·count bytes long, lives in flash for the whole
-    // program, and every bit pattern is a valid f32; the loader re-checks every value.
-    let weights: &'static [f32] =
-        unsafe { core::slice::from_raw_parts(section.as_ptr().cast::<f32>(), count) };
-    let loaded: Loaded<'static> = match format::load_in_place(bytes, weights) {
+    let loaded = match dcil_firmware::load() {
         Ok(l) => l,
-        Err(_) => {
+        Err(e) => {
             out.s("blob refused\n");
-            exit(2)
+            exit(e as u32)
         }
     };
 
@@ -204,24 +171,4 @@ fn main() -> ! {
     } else {
         1
     })
-}
-
-#[exception]
-unsafe fn HardFault(_ef: &ExceptionFrame) -> ! {
-    exit(99)
-}
-
-#[panic_handler]
-fn panic(_: &core::panic::PanicInfo) -> ! {
-    unsafe extern "C" {
-        /// Deliberately undefined: referencing it fails the link if any panic path survives.
-        fn dcil_firmware_has_a_panic_path() -> !;
-    }
-    #[cfg(feature = "panic-check")]
-    // SAFETY: never linked; see above.
-    unsafe {
-        dcil_firmware_has_a_panic_path()
-    }
-    #[cfg(not(feature = "panic-check"))]
-    exit(101)
 }

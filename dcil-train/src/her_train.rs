@@ -6,7 +6,7 @@
 use std::time::Instant;
 
 use dcil_core::{ActionBounds, GoalEncoding, GoalSpace};
-use rand_core::{Rng, SeedableRng};
+use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use crate::env::GoalTask;
@@ -269,6 +269,5 @@ where
         report.env_steps = step;
     }
     report.wall_seconds = t0.elapsed().as_secs_f64();
-    let _ = rng.next_u32();
     (sac, norm, report)
 }

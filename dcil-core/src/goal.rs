@@ -51,12 +51,6 @@ pub enum GoalEncoding {
     /// Position coordinates as `goal − p_G(state)` (flags as they are): the same manoeuvre looks
     /// the same wherever it happens.
     Relative,
-    /// As `Relative`, then the first two goal coordinates rotated into the frame of the heading
-    /// `state[heading]` (ahead, left): the same manoeuvre looks the same whatever the heading.
-    Egocentric {
-        /// Index of the heading angle in the state.
-        heading: u16,
-    },
 }
 
 /// A goal-space index that points outside the state.
@@ -148,10 +142,6 @@ impl<const S: usize, const G: usize> GoalSpace<S, G> {
         if enc == GoalEncoding::Absolute {
             return;
         }
-        let heading = match enc {
-            GoalEncoding::Egocentric { heading } => input.get(usize::from(heading)).copied(),
-            _ => None,
-        };
         let (s_part, g_part) = input.split_at_mut(S.min(input.len()));
         let mut state = [0.0; S];
         for (d, v) in state.iter_mut().zip(s_part.iter()) {
@@ -162,27 +152,6 @@ impl<const S: usize, const G: usize> GoalSpace<S, G> {
             if d.kind == GoalKind::Position {
                 *g -= pv;
             }
-        }
-        if let (Some(th), [dx, dy, ..]) = (heading, g_part) {
-            let (s, c) = (libm::sinf(th), libm::cosf(th));
-            let (x, y) = (*dx, *dy);
-            *dx = c * x + s * y;
-            *dy = c * y - s * x;
-        }
-    }
-
-    /// Whether `enc` can be applied here: an egocentric heading must index the state and the
-    /// first two goal coordinates must be positions.
-    pub fn supports(&self, enc: GoalEncoding) -> bool {
-        match enc {
-            GoalEncoding::Egocentric { heading } => {
-                usize::from(heading) < S
-                    && matches!(
-                        self.dims.as_slice(),
-                        [a, b, ..] if a.kind == GoalKind::Position && b.kind == GoalKind::Position
-                    )
-            }
-            _ => true,
         }
     }
 
@@ -251,17 +220,6 @@ mod tests {
         let mut y = [1.0, 1.0, 3.0, 1.0];
         f.encode_input(GoalEncoding::Relative, &mut y);
         assert_eq!(y, [1.0, 1.0, 2.0, 1.0]);
-    }
-
-    #[test]
-    fn egocentric_encoding_rotates_into_the_heading_frame() {
-        let gs = GoalSpace::<3, 2>::prefix();
-        // Car at (1, 1) heading +y; goal one unit ahead of it.
-        let mut x = [1.0, 1.0, core::f32::consts::FRAC_PI_2, 1.0, 2.0];
-        gs.encode_input(GoalEncoding::Egocentric { heading: 2 }, &mut x);
-        assert!((x[3] - 1.0).abs() < 1e-6 && x[4].abs() < 1e-6, "{x:?}");
-        assert!(gs.supports(GoalEncoding::Egocentric { heading: 2 }));
-        assert!(!gs.supports(GoalEncoding::Egocentric { heading: 3 }));
     }
 
     #[test]

@@ -129,8 +129,8 @@ pub struct GoalPolicy<
     normalizer: ObsNormalizer<IN>,
     mlp: Mlp<'w, IN, H1, H2, A>,
     bounds: ActionBounds<A>,
-    /// The goal space and encoding, when the goal is not given as it is.
-    goal_map: Option<(GoalSpace<S, G>, GoalEncoding)>,
+    /// The goal space, when the goal is encoded relative to p_G(state).
+    relative: Option<GoalSpace<S, G>>,
 }
 
 /// A normaliser that is not [valid](ObsNormalizer::is_valid).
@@ -161,19 +161,23 @@ impl<
             normalizer,
             mlp,
             bounds,
-            goal_map: None,
+            relative: None,
         })
     }
 
     /// The same policy with its goal input encoded as `encoding` in `space`.
     pub fn with_goal_encoding(mut self, space: GoalSpace<S, G>, encoding: GoalEncoding) -> Self {
-        self.goal_map = (encoding != GoalEncoding::Absolute).then_some((space, encoding));
+        self.relative = (encoding == GoalEncoding::Relative).then_some(space);
         self
     }
 
     /// How the goal enters the input.
     pub fn goal_encoding(&self) -> GoalEncoding {
-        self.goal_map.map_or(GoalEncoding::Absolute, |(_, e)| e)
+        if self.relative.is_some() {
+            GoalEncoding::Relative
+        } else {
+            GoalEncoding::Absolute
+        }
     }
 
     /// The normaliser.
@@ -213,8 +217,8 @@ impl<
     /// The same as [`Self::act_into`] on a raw input `[state, goal]` already placed in
     /// `scratch.input` (it is encoded in place).
     pub fn act_on_input(&self, scratch: &mut PolicyScratch<IN, H1, H2, A>, out: &mut [f32; A]) {
-        if let Some((space, enc)) = &self.goal_map {
-            space.encode_input(*enc, &mut scratch.input);
+        if let Some(space) = &self.relative {
+            space.encode_input(GoalEncoding::Relative, &mut scratch.input);
         }
         self.normalizer
             .normalize_into(&scratch.input, &mut scratch.normalized);

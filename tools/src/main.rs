@@ -37,8 +37,6 @@ enum EncodingArg {
     Absolute,
     /// goal − p_G(state) (the default).
     Relative,
-    /// goal − p_G(state) in the car's frame (ahead, left).
-    Egocentric,
 }
 
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
@@ -179,7 +177,6 @@ fn config(t: &TrainArgs, seed: u64, variant: Variant) -> (DcilConfig, SkillCut) 
     cfg.goal_encoding = match t.goal_encoding {
         EncodingArg::Absolute => dcil_core::GoalEncoding::Absolute,
         EncodingArg::Relative => dcil_core::GoalEncoding::Relative,
-        EncodingArg::Egocentric => dcil_core::GoalEncoding::Egocentric { heading: 2 },
     };
     cfg.sac.actor_lr = t.lr;
     cfg.sac.critic_lr = t.lr;

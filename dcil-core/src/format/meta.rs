@@ -139,20 +139,6 @@ impl Meta {
                 });
             }
         }
-        if let GoalEncoding::Egocentric { heading } = self.goal_encoding {
-            let positions = self
-                .goal_space
-                .iter()
-                .take(2)
-                .filter(|d| d.kind == crate::goal::GoalKind::Position)
-                .count();
-            if usize::from(heading) >= s || positions < 2 {
-                return Err(LoadError::InvalidValue {
-                    what: "goal encoding",
-                    index: 0,
-                });
-            }
-        }
         finite("normaliser mean", &self.norm_mean)?;
         finite("normaliser inv_std", &self.norm_inv_std)?;
         positive("normaliser inv_std", &self.norm_inv_std)?;

@@ -153,20 +153,8 @@ pub(crate) fn read<
     let goal_encoding = match r.u32()? {
         0 => GoalEncoding::Absolute,
         1 => GoalEncoding::Relative,
-        2 => GoalEncoding::Egocentric { heading: r.u16()? },
         _ => return Err(LoadError::Decode),
     };
-    let gs =
-        crate::goal::GoalSpace::<S, G>::new(goal_space).map_err(|e| LoadError::InvalidValue {
-            what: "goal space index",
-            index: e.goal_dim,
-        })?;
-    if !gs.supports(goal_encoding) {
-        return Err(LoadError::InvalidValue {
-            what: "goal encoding",
-            index: 0,
-        });
-    }
     let mean = r.f32s::<IN>("normaliser mean")?;
     let inv_std = r.f32s::<IN>("normaliser inv_std")?;
     positive("normaliser inv_std", &inv_std)?;

@@ -4,7 +4,15 @@
 )]
 //! # dcil-train
 //!
-//! The trainer: seeded, deterministic, allocation-free in its inner loops.
+//! The trainer: seeded, deterministic, allocation-free in its inner loops. In pipeline order:
+//!
+//! - [`demo`]: demonstrations, from a seeded kinodynamic RRT or CSV/JSON files.
+//! - [`skills`]: the "divide" step, equal-arc-length skills with budgets.
+//! - [`dcil`]: the "conquer" step, DCIL's training loop and the chained evaluation.
+//! - [`export`]: the trained actor, normaliser and skills as a dcil-core policy blob.
+//! - [`her_train`]: goal-conditioned SAC + HER on random goals (the engine's own test task).
+//!
+//! The pieces beneath them:
 //!
 //! - [`nn`]: trainable MLPs (batched forward/backward on matrixmultiply's GEMM), Adam, Polyak.
 //! - [`sac`]: Soft Actor-Critic with a squashed Gaussian actor, twin critics and target critics.

@@ -153,6 +153,8 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Print the default training configuration (every setting `train` uses).
+    Config,
     /// Print the tool version and the policy blob format version.
     Version,
 }
@@ -319,6 +321,18 @@ fn main() -> ExitCode {
             })
         }
         Command::Sweep(args) => sweep::run(&args),
+        Command::Config => {
+            let job = Job {
+                demo: DemoSource::Rrt(1),
+                cut: SkillCut::default(),
+                dcil: DcilConfig {
+                    seed: 1,
+                    ..DcilConfig::default()
+                },
+            };
+            println!("{job:#?}");
+            Ok(())
+        }
         Command::Inspect { policy, json } => inspect::inspect(&policy, json),
         Command::Eval { policy, json } => inspect::eval(&policy, json),
         Command::Demo { seed, check, out } => demo(seed, check, out),

@@ -129,6 +129,23 @@ fn corrupt_or_missing_files_get_a_one_line_error_and_a_failure_status() {
 }
 
 #[test]
+fn config_prints_the_defaults() {
+    let o = dcil(&["config"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    for key in [
+        "eps_dist",
+        "batch_size",
+        "overshoot",
+        "bonus",
+        "goal_encoding",
+        "gamma",
+    ] {
+        assert!(text.contains(key), "{key} missing from\n{text}");
+    }
+}
+
+#[test]
 fn demo_generates_a_loadable_csv() {
     let dir = tmp("demo");
     std::fs::create_dir_all(&dir).unwrap();

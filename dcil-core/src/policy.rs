@@ -59,6 +59,28 @@ impl<const A: usize> ActionBounds<A> {
         &self.high
     }
 
+    /// The middle of the bounds (the action a NaN maps to).
+    pub fn mid(&self) -> &[f32; A] {
+        &self.mid
+    }
+
+    /// Maps an action already in tanh space `[−1, 1]` onto the bounds:
+    /// `clamp(mid + half·t, low, high)`, NaN giving `mid` (the trainer's stochastic actions).
+    pub fn scale(&self, t: &[f32; A]) -> [f32; A] {
+        let mut out = [0.0; A];
+        for (((((o, t), l), h), m), hf) in out
+            .iter_mut()
+            .zip(t)
+            .zip(&self.low)
+            .zip(&self.high)
+            .zip(&self.mid)
+            .zip(&self.half)
+        {
+            *o = clamp_or_mid(m + hf * t, *l, *h, *m);
+        }
+        out
+    }
+
     /// Maps pre-activations `u` onto the bounds: `clamp(mid + half·tanh(u), low, high)`.
     /// A NaN pre-activation gives `mid`; the result is always finite and within bounds.
     pub fn squash(&self, u: &[f32; A], out: &mut [f32; A]) {
@@ -76,16 +98,20 @@ pub fn squash_slices(
     out: &mut [f32],
 ) {
     for (((((o, u), l), h), m), hf) in out.iter_mut().zip(u).zip(low).zip(high).zip(mid).zip(half) {
-        let a = m + hf * activation::tanh(*u);
-        *o = if a.is_nan() {
-            *m
-        } else if a < *l {
-            *l
-        } else if a > *h {
-            *h
-        } else {
-            a
-        };
+        *o = clamp_or_mid(m + hf * activation::tanh(*u), *l, *h, *m);
+    }
+}
+
+/// `a` clamped to `[l, h]`, or `m` when `a` is NaN (written out: `f32::clamp` can panic).
+fn clamp_or_mid(a: f32, l: f32, h: f32, m: f32) -> f32 {
+    if a.is_nan() {
+        m
+    } else if a < l {
+        l
+    } else if a > h {
+        h
+    } else {
+        a
     }
 }
 

@@ -114,14 +114,7 @@ impl<
     ) -> Self {
         let bounds = loaded.policy.bounds();
         let mut safe = cfg.safe_action;
-        let mid: [f32; A] = core::array::from_fn(|k| {
-            let (l, h) = (
-                bounds.low().get(k).copied().unwrap_or(0.0),
-                bounds.high().get(k).copied().unwrap_or(0.0),
-            );
-            0.5 * l + 0.5 * h
-        });
-        clamp_action(&mut safe, bounds.low(), bounds.high(), &mid);
+        clamp_action(&mut safe, bounds.low(), bounds.high(), bounds.mid());
         Self {
             policy: &loaded.policy,
             space: &loaded.goal_space,

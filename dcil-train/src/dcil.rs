@@ -176,6 +176,38 @@ where
     run
 }
 
+/// Chains a loaded blob's skills in `env` with its own policy (dcil-core's inference): the
+/// "trainer's evaluation of a blob" the runtime and the firmware are compared with.
+pub fn run_loaded<
+    E,
+    const S: usize,
+    const G: usize,
+    const IN: usize,
+    const H1: usize,
+    const H2: usize,
+    const A: usize,
+    const N: usize,
+>(
+    env: &mut E,
+    loaded: &dcil_core::format::LoadedPolicy<'_, S, G, IN, H1, H2, A, N>,
+) -> ChainRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
+    let mut scratch = dcil_core::PolicyScratch::ZERO;
+    run_chain(
+        env,
+        &loaded.skills,
+        &loaded.goal_space,
+        TimeoutRule::Continue,
+        |s, g| {
+            let mut a = [0.0; A];
+            loaded.policy.act_into(s, g, &mut scratch, &mut a);
+            a
+        },
+    )
+}
+
 /// One evaluation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct EvalPoint {

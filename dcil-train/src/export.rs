@@ -29,6 +29,22 @@ impl std::fmt::Display for ExportShapeError {
 
 impl std::error::Error for ExportShapeError {}
 
+/// The actor's weights in dcil-core's flat order, mean head only: all of layers 1 and 2, then
+/// the first `a` rows of the output layer (row-major) and their biases.
+fn mean_head(actor: &Mlp, a: usize) -> Vec<f32> {
+    let mut weights = Vec::with_capacity(actor.params().len());
+    for l in 0..2 {
+        let (w, b) = actor.layer(l);
+        weights.extend_from_slice(w);
+        weights.extend_from_slice(b);
+    }
+    let (w3, b3) = actor.layer(2);
+    let h2 = actor.sizes()[2];
+    weights.extend_from_slice(&w3[..a * h2]);
+    weights.extend_from_slice(&b3[..a]);
+    weights
+}
+
 /// Copies the actor's weights into dcil-core's parameters (mean head only).
 pub fn actor_params<const IN: usize, const H1: usize, const H2: usize, const A: usize>(
     actor: &Mlp,
@@ -41,16 +57,9 @@ pub fn actor_params<const IN: usize, const H1: usize, const H2: usize, const A: 
         });
     }
     let mut p = MlpParams::ZERO;
-    let (w1, b1) = actor.layer(0);
-    let (w2, b2) = actor.layer(1);
-    let (w3, b3) = actor.layer(2);
-    p.w1.as_flattened_mut().copy_from_slice(w1);
-    p.b1.copy_from_slice(b1);
-    p.w2.as_flattened_mut().copy_from_slice(w2);
-    p.b2.copy_from_slice(b2);
-    // Row-major: the first A rows of the output layer are the mean head.
-    p.w3.as_flattened_mut().copy_from_slice(&w3[..A * H2]);
-    p.b3.copy_from_slice(&b3[..A]);
+    for (d, v) in p.iter_mut().zip(mean_head(actor, A)) {
+        *d = v;
+    }
     Ok(p)
 }
 
@@ -183,16 +192,7 @@ pub fn policy_blob<const S: usize, const G: usize, const A: usize, const N: usiz
     }
     let hidden = [sizes[1], sizes[2]];
     let to16 = |v: usize, what| u16::try_from(v).map_err(|_| ExportError::Capacity(what));
-    // Mean head only: all of layers 1 and 2, the first A rows of layer 3.
-    let mut weights = Vec::with_capacity(sac.actor().params().len());
-    for l in 0..2 {
-        let (w, b) = sac.actor().layer(l);
-        weights.extend_from_slice(w);
-        weights.extend_from_slice(b);
-    }
-    let (w3, b3) = sac.actor().layer(2);
-    weights.extend_from_slice(&w3[..A * hidden[1]]);
-    weights.extend_from_slice(&b3[..A]);
+    let weights = mean_head(sac.actor(), A);
 
     let mut golden_input = vec![0.0f32; S + G];
     let first_goal = table.skills().first().map(|s| s.goal).unwrap_or([0.0; G]);

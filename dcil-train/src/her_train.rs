@@ -75,13 +75,7 @@ pub struct HerTrainReport {
 
 /// Maps a tanh-space action onto the bounds: `mid + half·a`, exact for [−1, 1].
 pub fn scale_action<const A: usize>(bounds: &ActionBounds<A>, a: &[f32; A]) -> [f32; A] {
-    let mut out = [0.0; A];
-    for (((o, a), l), h) in out.iter_mut().zip(a).zip(bounds.low()).zip(bounds.high()) {
-        let mid = 0.5 * l + 0.5 * h;
-        let half = 0.5 * (h - l);
-        *o = (mid + half * a).clamp(*l, *h);
-    }
-    out
+    bounds.scale(a)
 }
 
 /// Writes the policy input `[state, goal]` into `out`.

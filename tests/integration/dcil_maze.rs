@@ -1,5 +1,5 @@
+use dcil_core::MlpParams;
 use dcil_core::format::{self, LoadedPolicy};
-use dcil_core::{MlpParams, PolicyScratch, TimeoutRule};
 use dcil_train::dcil::{self, DcilConfig};
 use dcil_train::demo::{Demo, rrt_maze_demo};
 use dcil_train::env::{DubinsMaze, GoalEnv};
@@ -52,18 +52,7 @@ fn dcil_chains_a_short_maze_and_the_blob_replays_it_bit_for_bit() {
     let mut params = MlpParams::<5, 64, 64, 1>::ZERO;
     let loaded: LoadedPolicy<'_, 3, 2, 5, 64, 64, 1, 32> =
         format::load_into(&blob, &mut params).unwrap();
-    let mut scratch = PolicyScratch::ZERO;
-    let replay = dcil::run_chain(
-        &mut env,
-        &loaded.skills,
-        &loaded.goal_space,
-        TimeoutRule::Continue,
-        |s, g| {
-            let mut a = [0.0];
-            loaded.policy.act_into(s, g, &mut scratch, &mut a);
-            a
-        },
-    );
+    let replay = dcil::run_loaded(&mut env, &loaded);
     assert_eq!(replay.events, run.final_run.events);
     let bits = |r: &dcil::ChainRun<3>| -> Vec<[u32; 3]> {
         r.states.iter().map(|s| s.map(f32::to_bits)).collect()

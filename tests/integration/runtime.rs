@@ -196,27 +196,16 @@ fn controller_drives_the_simulated_car_as_the_trainer_evaluates() {
     let blob = sample_blob();
     let mut p = Params::ZERO;
     let l = loaded(&mut p, &blob);
-    let (states, events) = sil_run(&l);
+    let (states, reports, _) = sil_run(&l);
+    let events = events(&reports);
     // The trainer's evaluation of the same blob: dcil-train's chain runner with the policy.
-    let mut env = dcil_train::env::DubinsMaze::new();
-    let mut scratch = dcil_core::PolicyScratch::ZERO;
-    let eval = dcil_train::dcil::run_chain(
-        &mut env,
-        &l.skills,
-        &l.goal_space,
-        TimeoutRule::Continue,
-        |s, g| {
-            let mut a = [0.0];
-            l.policy.act_into(s, g, &mut scratch, &mut a);
-            a
-        },
-    );
+    let eval = dcil_train::dcil::run_loaded(&mut dcil_train::env::DubinsMaze::new(), &l);
     assert_eq!(events, eval.events);
     let bits = |v: &[[f32; 3]]| v.iter().map(|s| s.map(f32::to_bits)).collect::<Vec<_>>();
     assert_eq!(bits(&states), bits(&eval.states));
 }
 
-/// The controller settings of the firmware (`firmware/src/main.rs`): maze limits, no stale
+/// The controller settings of the firmware (`firmware/src/bin/dcil-firmware.rs`): maze limits, no stale
 /// samples tolerated, straight ahead as the safe action.
 fn maze_config() -> ControllerConfig<3, 1> {
     ControllerConfig {
@@ -230,44 +219,41 @@ fn maze_config() -> ControllerConfig<3, 1> {
     }
 }
 
-/// Runs the controller on the simulated car until the chain ends; returns the states read
-/// and the chain events.
+/// Runs the controller on the simulated car until the chain ends; returns the states read,
+/// the tick reports and the skills reached.
 fn sil_run<const HH1: usize, const HH2: usize, const NN: usize>(
     l: &LoadedPolicy<'_, 3, 2, 5, HH1, HH2, 1, NN>,
-) -> (Vec<[f32; 3]>, Vec<dcil_core::ChainEvent>) {
+) -> (Vec<[f32; 3]>, Vec<dcil_runtime::TickReport<1>>, usize) {
     let mut c = Controller::<'_, '_, 3, 2, 5, HH1, HH2, 1, NN, 8>::new(l, maze_config());
     let mut plant = MazePlant::new(*l.skills.initial_state());
-    let mut states = Vec::new();
-    let mut events = Vec::new();
+    let (mut states, mut reports) = (Vec::new(), Vec::new());
     for t in 0.. {
-        let s = plant.state;
+        states.push(plant.state);
         let mut sensor = plant;
         let r = c.tick(t * 200_000, &mut sensor, &mut plant).unwrap();
-        states.push(s);
-        events.extend(r.event);
+        reports.push(r);
         if matches!(r.mode, Mode::Done | Mode::Failed) {
             break;
         }
     }
-    (states, events)
+    (states, reports, c.skills_reached())
 }
 
-/// The lines the firmware prints for the committed policy (see `firmware/src/main.rs`), made
-/// on the host from the same controller, plant and hash: `ci.sh qemu` checks that the
-/// emulated Cortex-M4F prints exactly these.
+fn events(reports: &[dcil_runtime::TickReport<1>]) -> Vec<dcil_core::ChainEvent> {
+    reports.iter().filter_map(|r| r.event).collect()
+}
+
+/// The lines the firmware prints for the committed policy (see `firmware/src/bin/`), made on
+/// the host from the same controller, plant and hash: `ci.sh qemu` checks that the emulated
+/// Cortex-M4F prints exactly these.
 fn host_trace(blob: &[u8]) -> String {
     use std::fmt::Write as _;
     let mut p = dcil_core::MlpParams::<5, 64, 64, 1>::ZERO;
     let l: LoadedPolicy<'_, 3, 2, 5, 64, 64, 1, 32> = format::load_into(blob, &mut p).unwrap();
-    let mut c = Controller::<'_, '_, 3, 2, 5, 64, 64, 1, 32, 8>::new(&l, maze_config());
-    let mut plant = MazePlant::new(*l.skills.initial_state());
+    let (_, reports, reached) = sil_run(&l);
     let mut hash = dcil_runtime::ActionHash::new();
     let mut out = String::new();
-    let mut n = 0u64;
-    loop {
-        let mut sensor = plant;
-        let r = c.tick(n * 200_000, &mut sensor, &mut plant).unwrap();
-        n += 1;
+    for r in &reports {
         hash.add(&r.action);
         if let Some(e) = r.event {
             use dcil_core::ChainEvent::*;
@@ -280,12 +266,9 @@ fn host_trace(blob: &[u8]) -> String {
             };
             writeln!(out, "event tick {} {name} {a}", r.tick).unwrap();
         }
-        if matches!(r.mode, Mode::Done | Mode::Failed) {
-            break;
-        }
     }
-    writeln!(out, "ticks {n}").unwrap();
-    writeln!(out, "skills reached {}", c.skills_reached()).unwrap();
+    writeln!(out, "ticks {}", reports.len()).unwrap();
+    writeln!(out, "skills reached {reached}").unwrap();
     writeln!(out, "trace hash 0x{:016x}", hash.value()).unwrap();
     out
 }
@@ -301,20 +284,9 @@ fn the_committed_policy_gives_the_expected_trace_on_the_host() {
     // The controller and the trainer's chain runner agree on the committed policy too.
     let mut p = dcil_core::MlpParams::<5, 64, 64, 1>::ZERO;
     let l: LoadedPolicy<'_, 3, 2, 5, 64, 64, 1, 32> = format::load_into(&blob, &mut p).unwrap();
-    let (states, events) = sil_run(&l);
-    let mut env = dcil_train::env::DubinsMaze::new();
-    let mut scratch = dcil_core::PolicyScratch::ZERO;
-    let eval = dcil_train::dcil::run_chain(
-        &mut env,
-        &l.skills,
-        &l.goal_space,
-        TimeoutRule::Continue,
-        |s, g| {
-            let mut a = [0.0];
-            l.policy.act_into(s, g, &mut scratch, &mut a);
-            a
-        },
-    );
+    let (states, reports, _) = sil_run(&l);
+    let events = events(&reports);
+    let eval = dcil_train::dcil::run_loaded(&mut dcil_train::env::DubinsMaze::new(), &l);
     assert_eq!(events, eval.events);
     assert_eq!(states, eval.states);
     // The committed policy (demo 1, seed 1, 100k env steps) drives the car to the end of the

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use dcil_core::format::{self, BlobView, LoadedPolicy};
-use dcil_core::{GoalKind, MlpParams, PolicyScratch, TimeoutRule};
+use dcil_core::{GoalKind, MlpParams};
 use dcil_train::dcil;
 use dcil_train::env::DubinsMaze;
 
@@ -134,22 +134,8 @@ fn golden_check(bytes: &[u8], arch: format::Arch) -> Result<(), String> {
 /// Chains the blob's skills in the maze simulator from its initial state.
 pub fn eval(path: &Path, json: bool) -> Result<(), String> {
     let bytes = read(path)?;
-    let run = with_maze_policy(&bytes, |l| {
-        let mut env = DubinsMaze::new();
-        let mut scratch = PolicyScratch::ZERO;
-        dcil::run_chain(
-            &mut env,
-            &l.skills,
-            &l.goal_space,
-            TimeoutRule::Continue,
-            |s, g| {
-                let mut a = [0.0];
-                l.policy.act_into(s, g, &mut scratch, &mut a);
-                a
-            },
-        )
-    })
-    .map_err(|e| format!("{}: {e}", path.display()))?;
+    let run = with_maze_policy(&bytes, |l| dcil::run_loaded(&mut DubinsMaze::new(), l))
+        .map_err(|e| format!("{}: {e}", path.display()))?;
     let total = run
         .events
         .iter()

@@ -79,7 +79,9 @@ pub enum DemoErrorKind {
     },
     /// The JSON is malformed or has the wrong shape.
     Json(String),
-    /// The file extension is neither `.csv` nor `.json`.
+    /// The `.npy` file is not a 2-D array of f32 or f64 (or a value in it is bad).
+    Npy(String),
+    /// The file extension is not `.csv`, `.json` or `.npy`.
     UnknownFormat,
 }
 
@@ -111,8 +113,12 @@ impl fmt::Display for DemoError {
                 write!(f, ": {found} states, a demonstration needs at least {min}")
             }
             DemoErrorKind::Json(e) => write!(f, ": invalid JSON: {e}"),
+            DemoErrorKind::Npy(e) => write!(f, ": invalid .npy demonstration: {e}"),
             DemoErrorKind::UnknownFormat => {
-                write!(f, ": unknown demonstration format (use .csv or .json)")
+                write!(
+                    f,
+                    ": unknown demonstration format (use .csv, .json or .npy)"
+                )
             }
         }
     }
@@ -131,20 +137,85 @@ fn err(path: &Path, line: Option<usize>, kind: DemoErrorKind) -> DemoError {
     }
 }
 
-/// Reads a demonstration from a `.csv` or `.json` file.
+/// Reads a demonstration from a `.csv`, `.json` or NumPy `.npy` file.
 pub fn load<const S: usize>(path: &Path) -> Result<Demo<S>, DemoError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| err(path, None, DemoErrorKind::Io(e.to_string())))?;
-    match path
+    let ext = path
         .extension()
         .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        .as_deref()
-    {
-        Some("csv") => parse_csv(path, &text),
-        Some("json") => parse_json(path, &text),
-        _ => Err(err(path, None, DemoErrorKind::UnknownFormat)),
+        .map(str::to_ascii_lowercase);
+    if !matches!(ext.as_deref(), Some("csv" | "json" | "npy")) {
+        return Err(err(path, None, DemoErrorKind::UnknownFormat));
     }
+    let bytes =
+        std::fs::read(path).map_err(|e| err(path, None, DemoErrorKind::Io(e.to_string())))?;
+    if ext.as_deref() == Some("npy") {
+        return parse_npy(path, &bytes);
+    }
+    let text = String::from_utf8(bytes)
+        .map_err(|_| err(path, None, DemoErrorKind::Io("not UTF-8 text".into())))?;
+    if ext.as_deref() == Some("csv") {
+        parse_csv(path, &text)
+    } else {
+        parse_json(path, &text)
+    }
+}
+
+/// NumPy `.npy`: a 2-D array of shape (states, S), f32 or f64, C or Fortran order (what
+/// `np.save("demo.npy", states)` writes). Errors name the row.
+pub fn parse_npy<const S: usize>(path: &Path, bytes: &[u8]) -> Result<Demo<S>, DemoError> {
+    let bad = |m: String| err(path, None, DemoErrorKind::Npy(m));
+    let file = npyz::NpyFile::new(bytes).map_err(|e| bad(e.to_string()))?;
+    let shape = file.shape().to_vec();
+    let strides = file.strides().to_vec();
+    let (rows, cols) = match shape[..] {
+        [r, c] => (r, c),
+        [r] if S == 1 => (r, 1),
+        _ => return Err(bad(format!("shape {shape:?}, expected (states, {S})"))),
+    };
+    if cols != S as u64 {
+        return Err(err(
+            path,
+            None,
+            DemoErrorKind::WrongDimension {
+                expected: S,
+                found: usize::try_from(cols).unwrap_or(usize::MAX),
+            },
+        ));
+    }
+    let dtype = file.dtype().descr();
+    let flat: Vec<f64> = match file.try_data::<f64>() {
+        Ok(r) => r
+            .collect::<std::io::Result<Vec<f64>>>()
+            .map_err(|e| bad(e.to_string()))?,
+        Err(file) => match file.data::<f32>() {
+            Ok(r) => r
+                .collect::<std::io::Result<Vec<f32>>>()
+                .map_err(|e| bad(e.to_string()))?
+                .into_iter()
+                .map(f64::from)
+                .collect(),
+            Err(_) => return Err(bad(format!("dtype {dtype}, expected f32 or f64"))),
+        },
+    };
+    let (s0, s1) = (strides[0], strides.get(1).copied().unwrap_or(1));
+    let mut states = Vec::new();
+    for r in 0..rows {
+        let mut st = [0.0f32; S];
+        for (c, v) in st.iter_mut().enumerate() {
+            let i = usize::try_from(r * s0 + c as u64 * s1).unwrap_or(usize::MAX);
+            let x = flat
+                .get(i)
+                .copied()
+                .ok_or_else(|| bad("truncated data".into()))?;
+            // An f64 beyond f32's range would become infinite: refused like NaN.
+            *v = x as f32;
+            if !v.is_finite() {
+                return Err(bad(format!("row {}: NaN or infinite value", r + 1)));
+            }
+        }
+        states.push(st);
+    }
+    check_len(path, states)
 }
 
 fn check_len<const S: usize>(path: &Path, states: Vec<[f32; S]>) -> Result<Demo<S>, DemoError> {
@@ -496,6 +567,82 @@ mod tests {
         }
         assert_eq!(rrt_maze_demo(1, &RrtConfig::default()).unwrap(), d);
         assert_ne!(rrt_maze_demo(2, &RrtConfig::default()).unwrap(), d);
+    }
+
+    /// A .npy file as NumPy writes it (format 1.0): magic, header dict padded to 64 bytes.
+    fn npy(descr: &str, fortran: bool, shape: &str, data: &[u8]) -> Vec<u8> {
+        let mut h = format!(
+            "{{'descr': '{descr}', 'fortran_order': {}, 'shape': {shape}, }}",
+            if fortran { "True" } else { "False" }
+        );
+        while (10 + h.len() + 1) % 64 != 0 {
+            h.push(' ');
+        }
+        h.push('\n');
+        let mut b = b"\x93NUMPY\x01\x00".to_vec();
+        b.extend_from_slice(&u16::try_from(h.len()).unwrap().to_le_bytes());
+        b.extend_from_slice(h.as_bytes());
+        b.extend_from_slice(data);
+        b
+    }
+
+    #[test]
+    fn npy_files_load_in_either_order_and_precision() {
+        // Written by NumPy: np.save("rrt1.npy", np.loadtxt(demo --seed 1 CSV)), float64.
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/demos/rrt1.npy");
+        let d = load::<3>(&p).unwrap();
+        assert_eq!(d, rrt_maze_demo(1, &RrtConfig::default()).unwrap());
+        // f32 in Fortran order: columns first.
+        let cols: [f32; 6] = [0.0, 1.0, 10.0, 11.0, 0.5, 0.25];
+        let data: Vec<u8> = cols.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let b = npy("<f4", true, "(2, 3)", &data);
+        let d = parse_npy::<3>(Path::new("f.npy"), &b).unwrap();
+        assert_eq!(d.states, vec![[0.0, 10.0, 0.5], [1.0, 11.0, 0.25]]);
+    }
+
+    #[test]
+    fn bad_npy_files_are_refused_with_the_file_and_the_row() {
+        let f64s = |v: &[f64]| -> Vec<u8> { v.iter().flat_map(|x| x.to_le_bytes()).collect() };
+        let path = Path::new("bad.npy");
+        let e = parse_npy::<3>(
+            path,
+            &npy(
+                "<f8",
+                false,
+                "(2, 3)",
+                &f64s(&[0.0, 0.0, 0.0, 1.0, f64::NAN, 0.0]),
+            ),
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "bad.npy: invalid .npy demonstration: row 2: NaN or infinite value"
+        );
+        let e = parse_npy::<3>(path, &npy("<f8", false, "(2, 2)", &f64s(&[0.0; 4]))).unwrap_err();
+        assert_eq!(
+            e.kind,
+            DemoErrorKind::WrongDimension {
+                expected: 3,
+                found: 2
+            }
+        );
+        let e = parse_npy::<3>(path, &npy("<f8", false, "(6,)", &f64s(&[0.0; 6]))).unwrap_err();
+        assert!(e.to_string().contains("shape [6]"), "{e}");
+        let e = parse_npy::<3>(path, &npy("<i4", false, "(2, 3)", &[0; 24])).unwrap_err();
+        assert!(e.to_string().contains("expected f32 or f64"), "{e}");
+        let e = parse_npy::<3>(path, &npy("<f8", false, "(1, 3)", &f64s(&[0.0; 3]))).unwrap_err();
+        assert_eq!(
+            e.kind,
+            DemoErrorKind::TooFewStates {
+                found: 1,
+                min: MIN_STATES
+            }
+        );
+        let full = npy("<f8", false, "(2, 3)", &f64s(&[0.0; 6]));
+        for cut in [0, 5, 20, full.len() - 1] {
+            assert!(parse_npy::<3>(path, &full[..cut]).is_err(), "cut at {cut}");
+        }
+        assert!(parse_npy::<3>(path, b"not a numpy file at all").is_err());
     }
 
     fn write(name: &str, text: &str) -> PathBuf {

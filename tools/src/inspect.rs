@@ -131,6 +131,17 @@ fn golden_check(bytes: &[u8], arch: format::Arch) -> Result<(), String> {
     with_maze_policy(bytes, |_| ())
 }
 
+/// Skill goals with their success radii.
+pub type Goals = Vec<([f32; 2], f32)>;
+
+/// The blob's chained run in the maze and its skill goals with their success radii.
+pub fn maze_chain(bytes: &[u8]) -> Result<(dcil::ChainRun<3>, Goals), String> {
+    with_maze_policy(bytes, |l| {
+        let goals = l.skills.skills().iter().map(|s| (s.goal, s.eps)).collect();
+        (dcil::run_loaded(&mut DubinsMaze::new(), l), goals)
+    })
+}
+
 /// Chains the blob's skills in the maze simulator from its initial state.
 pub fn eval(path: &Path, json: bool) -> Result<(), String> {
     let bytes = read(path)?;

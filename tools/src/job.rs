@@ -8,10 +8,10 @@ use dcil_train::demo::{self, Demo};
 use dcil_train::env::{DubinsMaze, GoalEnv};
 use dcil_train::export;
 use dcil_train::skills::{self, SkillCut};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The paper's ablations.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Variant {
     /// Overshoot and chaining bonus.
@@ -135,8 +135,27 @@ pub fn run(
     let table = skills::table::<3, 2, { dcil_core::format::MAX_SKILLS }>(&demo, &sk)
         .map_err(|e| format!("skill table: {e:?}"))?;
     let n = sk.len();
+    tracing::info!(
+        demo = ?job.demo,
+        states = demo.states.len(),
+        skills = n,
+        seed = job.dcil.seed,
+        variant = variant.name(),
+        max_steps = job.dcil.max_steps,
+        "training"
+    );
     let mut progress = progress;
-    let run = dcil::train(&mut env, &sk, &table, &job.dcil, |p| progress(p, n));
+    let run = dcil::train(&mut env, &sk, &table, &job.dcil, |p| {
+        tracing::debug!(
+            env_steps = p.env_steps,
+            skills = p.skills_reached,
+            zone = p.max_zone,
+            train_success = p.train_success_rate,
+            critic_loss = p.last_update.critic_loss,
+            "evaluation"
+        );
+        progress(p, n)
+    });
     let config_hash =
         export::fnv1a(format!("{:?}{:?}{:?}", job.demo, job.cut, job.dcil).as_bytes());
     let blob = export::policy_blob(
@@ -181,9 +200,9 @@ pub fn run(
     })
 }
 
-/// Writes a run directory atomically: everything goes to a sibling temporary directory that is
-/// renamed into place at the end, so a directory named `out` is always complete.
-pub fn write_run_dir(out: &Path, job: &Job, o: &Outcome, force: bool) -> Result<(), String> {
+/// Refuses an existing non-empty run directory unless `force` (checked before a run starts, so
+/// a long run does not end in this error).
+pub fn check_out_dir(out: &Path, force: bool) -> Result<(), String> {
     if out.exists() {
         let empty = out
             .read_dir()
@@ -196,6 +215,19 @@ pub fn write_run_dir(out: &Path, job: &Job, o: &Outcome, force: bool) -> Result<
             ));
         }
     }
+    Ok(())
+}
+
+/// Writes a run directory atomically: everything goes to a sibling temporary directory that is
+/// renamed into place at the end, so a directory named `out` is always complete.
+pub fn write_run_dir(
+    out: &Path,
+    settings: &crate::settings::Settings,
+    job: &Job,
+    o: &Outcome,
+    force: bool,
+) -> Result<(), String> {
+    check_out_dir(out, force)?;
     let name = out.file_name().and_then(|n| n.to_str()).unwrap_or("run");
     let tmp = out.with_file_name(format!(".{name}.partial-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
@@ -227,7 +259,9 @@ pub fn write_run_dir(out: &Path, job: &Job, o: &Outcome, force: bool) -> Result<
         );
     }
     w("metrics.csv", csv.as_bytes())?;
+    w("config.toml", settings.to_toml().as_bytes())?;
     w("config.txt", format!("{job:#?}\n").as_bytes())?;
+    crate::plot::run_plots(&tmp, o)?;
     let mut s = o.summary.clone();
     s.out = Some(out.display().to_string());
     w(
@@ -242,5 +276,7 @@ pub fn write_run_dir(out: &Path, job: &Job, o: &Outcome, force: bool) -> Result<
     if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
     }
-    std::fs::rename(&tmp, out).map_err(|e| format!("{}: {e}", out.display()))
+    std::fs::rename(&tmp, out).map_err(|e| format!("{}: {e}", out.display()))?;
+    tracing::info!(dir = %out.display(), "run directory written");
+    Ok(())
 }

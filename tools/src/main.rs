@@ -2,117 +2,72 @@
 
 mod inspect;
 mod job;
+mod plot;
+mod settings;
 mod sweep;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use dcil_train::dcil::{Bonus, DcilConfig, Selection};
 use dcil_train::skills::SkillCut;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use job::{DemoSource, Job, Variant};
+use job::{DemoSource, Variant};
+use settings::{Settings, TrainArgs};
 
 /// Divide & Conquer Imitation Learning: from one state-only demonstration to a policy blob
 /// for a microcontroller.
 #[derive(Debug, Parser)]
 #[command(name = "dcil", version, about)]
 struct Cli {
+    /// Log more (-v: runs and files, -vv: every evaluation); `RUST_LOG` overrides.
+    #[arg(short, long, global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
     #[command(subcommand)]
     command: Command,
 }
 
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum BonusArg {
-    /// The paper: 1 + V'(s', g_{i+1}).
-    Paper,
-    /// The reference code (HEAD): r + 1 + tanh(V'(s') − V'(s_demo)).
-    Bounded,
-}
-
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum EncodingArg {
-    /// The goal as it is (the paper).
-    Absolute,
-    /// goal − p_G(state) (the default).
-    Relative,
-}
-
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum SelectionArg {
-    /// The paper: fitness-proportionate on the inverse success ratio.
-    Inverse,
-    /// The reference code in the maze: uniform.
-    Uniform,
-}
-
-/// Settings shared by `train` and `sweep`.
-#[derive(Debug, Clone, clap::Args)]
-struct TrainArgs {
-    /// Env steps at most.
-    #[arg(long, default_value_t = 100_000)]
-    max_steps: u64,
-    /// Chaining bonus form.
-    #[arg(long, value_enum, default_value_t = BonusArg::Paper)]
-    bonus: BonusArg,
-    /// Training skill selection.
-    #[arg(long, value_enum, default_value_t = SelectionArg::Inverse)]
-    selection: SelectionArg,
-    /// Store skill timeouts as terminal (the reference's HEAD) instead of bootstrapping.
-    #[arg(long)]
-    terminal_timeouts: bool,
-    /// Evaluate the chain every N env steps.
-    #[arg(long, default_value_t = 100)]
-    eval_every: u64,
-    /// Keep training after the first full chain.
-    #[arg(long)]
-    no_early_stop: bool,
-    /// Skill arc length ε_dist.
-    #[arg(long, default_value_t = 1.0)]
-    eps_dist: f32,
-    /// Critic hidden widths, comma-separated.
-    #[arg(long, value_delimiter = ',', default_value = "64,64")]
-    critic_hidden: Vec<usize>,
-    /// Fixed entropy coefficient α.
-    #[arg(long, default_value_t = 0.01)]
-    alpha: f32,
-    /// Discount γ.
-    #[arg(long, default_value_t = 0.99)]
-    gamma: f32,
-    /// How the goal enters the policy input.
-    #[arg(long, value_enum, default_value_t = EncodingArg::Relative)]
-    goal_encoding: EncodingArg,
-    /// Learning rate of the actor and the critics.
-    #[arg(long, default_value_t = 1e-3)]
-    lr: f32,
-    /// Fraction of each batch relabelled by HER.
-    #[arg(long, default_value_t = 0.5)]
-    her_fraction: f32,
+/// Logs go to stderr through tracing: warnings by default, more with -v, or as `RUST_LOG` says.
+fn init_logs(verbose: u8) {
+    let level = match verbose {
+        0 => "warn",
+        1 => "info",
+        _ => "debug",
+    };
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .try_init();
 }
 
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Train on the Dubins maze, evaluate the chain, export the policy blob.
     Train {
-        /// Training seed.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-        /// Seed of the RRT demonstration.
-        #[arg(long, default_value_t = 1, conflicts_with = "demo")]
-        demo_seed: u64,
-        /// Read the demonstration from a CSV or JSON file (one (x, y, θ) state per row).
+        /// Training seed [default: 1].
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Seed of the RRT demonstration [default: 1].
+        #[arg(long, conflicts_with = "demo")]
+        demo_seed: Option<u64>,
+        /// Read the demonstration from a CSV, JSON or NumPy .npy file (one (x, y, θ) state per
+        /// row).
         #[arg(long)]
         demo: Option<PathBuf>,
-        /// Run directory (policy.dcil, metrics.csv, summary.json, demo.csv, config.txt).
+        /// Run directory (policy.dcil, config.toml, metrics.csv, summary.json, demo.csv,
+        /// maze and learning plots).
         #[arg(long, default_value = "runs/latest")]
         out: PathBuf,
         /// Replace a non-empty run directory.
         #[arg(long)]
         force: bool,
-        /// Ablation.
-        #[arg(long, value_enum, default_value_t = Variant::Full)]
-        variant: Variant,
+        /// Ablation [default: full].
+        #[arg(long, value_enum)]
+        variant: Option<Variant>,
         /// Print a JSON summary as the last line of stdout.
         #[arg(long)]
         json: bool,
@@ -146,54 +101,26 @@ enum Command {
         /// RRT seed.
         #[arg(long, default_value_t = 1, conflicts_with = "check")]
         seed: u64,
-        /// Check this CSV or JSON file instead of generating one.
+        /// Check (and with --out, convert to CSV) this CSV, JSON or NumPy .npy file instead of
+        /// generating one.
         #[arg(long)]
         check: Option<PathBuf>,
         /// Write the demonstration here (CSV); stdout when absent.
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Print the default training configuration (every setting `train` uses).
-    Config,
+    /// Print the training configuration as TOML: the defaults, or a config file resolved over
+    /// them (a file to edit and pass to `train --config`).
+    Config {
+        /// Resolve this file over the defaults (and check it).
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+    },
+    /// Draw a run: the maze with the demonstration, the skill goals and the chained
+    /// trajectory, and the learning curves (PNG and SVG).
+    Plot(plot::PlotArgs),
     /// Print the tool version and the policy blob format version.
     Version,
-}
-
-fn config(t: &TrainArgs, seed: u64, variant: Variant) -> (DcilConfig, SkillCut) {
-    let mut cfg = DcilConfig {
-        seed,
-        max_steps: t.max_steps,
-        eval_every: t.eval_every,
-        stop_at_first_chain: !t.no_early_stop,
-        selection: match t.selection {
-            SelectionArg::Inverse => Selection::InverseSuccess { window: 20 },
-            SelectionArg::Uniform => Selection::Uniform,
-        },
-        ..DcilConfig::default()
-    };
-    cfg.her.terminal_timeouts = t.terminal_timeouts;
-    cfg.her.relabel_fraction = t.her_fraction;
-    cfg.sac.critic_hidden.clone_from(&t.critic_hidden);
-    cfg.sac.entropy = dcil_train::sac::EntropyCoef::Fixed(t.alpha);
-    cfg.sac.gamma = t.gamma;
-    cfg.goal_encoding = match t.goal_encoding {
-        EncodingArg::Absolute => dcil_core::GoalEncoding::Absolute,
-        EncodingArg::Relative => dcil_core::GoalEncoding::Relative,
-    };
-    cfg.sac.actor_lr = t.lr;
-    cfg.sac.critic_lr = t.lr;
-    let bonus = match t.bonus {
-        BonusArg::Paper => Bonus::Paper,
-        BonusArg::Bounded => Bonus::Bounded,
-    };
-    job::apply_variant(&mut cfg, variant, bonus);
-    (
-        cfg,
-        SkillCut {
-            eps_dist: t.eps_dist,
-            ..SkillCut::default()
-        },
-    )
 }
 
 fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
@@ -260,6 +187,7 @@ fn install_panic_hook() {
 fn main() -> ExitCode {
     install_panic_hook();
     let cli = Cli::parse();
+    init_logs(cli.verbose);
     let result = match cli.command {
         Command::Version => {
             println!(
@@ -281,23 +209,78 @@ fn main() -> ExitCode {
             quiet,
             train,
         } => {
-            let (dcil, cut) = config(&train, seed, variant);
-            let job = Job {
-                demo: demo.map_or(DemoSource::Rrt(demo_seed), DemoSource::File),
-                cut,
-                dcil,
-            };
-            let bar = progress_bar(train.max_steps, quiet || json);
-            let outcome = job::run(&job, variant, |p, n| {
-                bar.set_position(p.env_steps);
-                bar.set_message(format!(
-                    "chain {}/{n} zone {} train success {:.2}",
-                    p.skills_reached, p.max_zone, p.train_success_rate
-                ));
+            let settings = train.resolve().map(|mut s| {
+                if let Some(v) = seed {
+                    s.seed = v;
+                }
+                if let Some(v) = demo_seed {
+                    s.demo_seed = v;
+                    s.demo = None;
+                }
+                if demo.is_some() {
+                    s.demo = demo;
+                }
+                if let Some(v) = variant {
+                    s.variant = v;
+                }
+                s
             });
-            bar.finish_and_clear();
-            outcome.and_then(|o| {
-                job::write_run_dir(&out, &job, &o, force)?;
+            match settings {
+                Ok(s) => train_job(&s, &out, force, json, quiet),
+                Err(e) => Err(e),
+            }
+        }
+        Command::Sweep(args) => sweep::run(&args),
+        Command::Config { config } => {
+            let s = match config {
+                Some(p) => Settings::from_file(&p),
+                None => Ok(Settings::default()),
+            };
+            s.map(|s| {
+                print!(
+                    "# dcil train settings (dcil {}); pass a copy with `dcil train --config FILE`\n{}",
+                    env!("CARGO_PKG_VERSION"),
+                    s.to_toml()
+                );
+            })
+        }
+        Command::Plot(args) => plot::run(&args),
+        Command::Inspect { policy, json } => inspect::inspect(&policy, json),
+        Command::Eval { policy, json } => inspect::eval(&policy, json),
+        Command::Demo { seed, check, out } => demo(seed, check, out),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("dcil: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// `dcil train`: one job, its run directory, its report.
+fn train_job(
+    settings: &Settings,
+    out: &std::path::Path,
+    force: bool,
+    json: bool,
+    quiet: bool,
+) -> Result<(), String> {
+    job::check_out_dir(out, force)?;
+    let job = settings.job();
+    let variant = settings.variant;
+    {
+        let bar = progress_bar(settings.max_steps, quiet || json);
+        let outcome = job::run(&job, variant, |p, n| {
+            bar.set_position(p.env_steps);
+            bar.set_message(format!(
+                "chain {}/{n} zone {} train success {:.2}",
+                p.skills_reached, p.max_zone, p.train_success_rate
+            ));
+        });
+        bar.finish_and_clear();
+        outcome.and_then(|o| {
+                job::write_run_dir(out, settings, &job, &o, force)?;
                 let mut s = o.summary;
                 s.out = Some(out.display().to_string());
                 if !quiet || json {
@@ -319,29 +302,5 @@ fn main() -> ExitCode {
                 }
                 Ok(())
             })
-        }
-        Command::Sweep(args) => sweep::run(&args),
-        Command::Config => {
-            let job = Job {
-                demo: DemoSource::Rrt(1),
-                cut: SkillCut::default(),
-                dcil: DcilConfig {
-                    seed: 1,
-                    ..DcilConfig::default()
-                },
-            };
-            println!("{job:#?}");
-            Ok(())
-        }
-        Command::Inspect { policy, json } => inspect::inspect(&policy, json),
-        Command::Eval { policy, json } => inspect::eval(&policy, json),
-        Command::Demo { seed, check, out } => demo(seed, check, out),
-    };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("dcil: {e}");
-            ExitCode::FAILURE
-        }
     }
 }

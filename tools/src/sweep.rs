@@ -1,10 +1,17 @@
-//! `dcil sweep`: demonstrations × seeds × variants, run one after the other (each run uses
-//! both cores), with a summary table of chain success and time to the first full chain.
+//! `dcil sweep`: demonstrations × seeds × variants, one run after the other (each run uses
+//! both cores), with a summary table (mean ± std, Welch's t-test of each variant against full
+//! DCIL) and the paper's two sweep figures: the share of runs that chained the whole
+//! demonstration against env steps (the ablation figure, stars where Welch's test finds a
+//! difference from full DCIL at α = 0.05) and the max zone against env steps.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use crate::job::{self, DemoSource, Job, Variant};
+use statrs::distribution::{ContinuousCDF, StudentsT};
+
+use crate::job::{self, Variant};
+use crate::plot::{self, Curves, Series};
+use crate::settings::TrainArgs;
 
 /// Arguments of `dcil sweep`.
 #[derive(Debug, Clone, clap::Args)]
@@ -23,11 +30,14 @@ pub struct SweepArgs {
         default_value = "full,no-overshoot,no-bonus,neither"
     )]
     variants: Vec<Variant>,
-    /// Write one CSV row per run here.
-    #[arg(long, default_value = "runs/sweep.csv")]
-    csv: PathBuf,
+    /// Output directory: runs.csv (one row per run), curves.csv, summary.md and the figures.
+    #[arg(long, default_value = "runs/sweep")]
+    out: PathBuf,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
     #[command(flatten)]
-    train: crate::TrainArgs,
+    train: TrainArgs,
 }
 
 fn parse_set(s: &str) -> Result<Vec<u64>, String> {
@@ -60,6 +70,7 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
+/// Mean and sample standard deviation (0 for one value).
 fn mean_std(v: &[f64]) -> (f64, f64) {
     let n = v.len() as f64;
     let m = v.iter().sum::<f64>() / n;
@@ -71,29 +82,118 @@ fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, var.sqrt())
 }
 
-/// Runs the sweep and prints the table.
+/// Welch's unequal-variance t-test.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Welch {
+    /// t statistic (a − b).
+    pub t: f64,
+    /// Welch–Satterthwaite degrees of freedom.
+    pub dof: f64,
+    /// Two-sided p-value.
+    pub p: f64,
+}
+
+/// Welch's t-test of `a` against `b`; `None` with fewer than two samples on a side. Two
+/// constant samples give p = 1 when they are equal and p = 0 when they differ.
+pub fn welch(a: &[f64], b: &[f64]) -> Option<Welch> {
+    if a.len() < 2 || b.len() < 2 {
+        return None;
+    }
+    let (ma, sa) = mean_std(a);
+    let (mb, sb) = mean_std(b);
+    let (va, vb) = (sa * sa / a.len() as f64, sb * sb / b.len() as f64);
+    let se2 = va + vb;
+    if se2 == 0.0 {
+        let dof = (a.len() + b.len() - 2) as f64;
+        return Some(if ma == mb {
+            Welch {
+                t: 0.0,
+                dof,
+                p: 1.0,
+            }
+        } else {
+            Welch {
+                t: (ma - mb).signum() * f64::INFINITY,
+                dof,
+                p: 0.0,
+            }
+        });
+    }
+    let t = (ma - mb) / se2.sqrt();
+    let dof = se2 * se2 / (va * va / (a.len() - 1) as f64 + vb * vb / (b.len() - 1) as f64);
+    let p = StudentsT::new(0.0, 1.0, dof)
+        .map(|d| 2.0 * (1.0 - d.cdf(t.abs())))
+        .unwrap_or(f64::NAN);
+    Some(Welch { t, dof, p })
+}
+
+/// One finished run.
+struct Run {
+    variant: Variant,
+    summary: job::Summary,
+    /// (env steps, chained so far, max zone) at each evaluation.
+    evals: Vec<(u64, bool, u8)>,
+}
+
+impl Run {
+    /// (chained by `x`, max zone at the last evaluation at or before `x`); a run that stopped
+    /// at its first chain stays chained with its last zone.
+    fn at(&self, x: u64) -> (f64, f64) {
+        let chained = self
+            .summary
+            .env_steps_to_first_chain
+            .is_some_and(|c| c <= x);
+        let zone = self
+            .evals
+            .iter()
+            .take_while(|e| e.0 <= x)
+            .last()
+            .map_or(0.0, |e| f64::from(e.2));
+        (f64::from(u8::from(chained)), zone)
+    }
+}
+
+/// Runs the sweep, prints the table, writes the files.
 pub fn run(args: &SweepArgs) -> Result<(), String> {
     let demos = parse_set(&args.demos)?;
     let seeds = parse_set(&args.seeds)?;
+    let base = args.train.resolve()?;
+    if args.variants.is_empty() {
+        return Err("no variants".into());
+    }
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    let total = args.variants.len() * demos.len() * seeds.len();
+    let bar = crate::progress_bar(total as u64, args.quiet);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:30}] {pos}/{len} runs  {msg}",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
     let mut csv = String::from(
         "variant,demo,seed,chain_success,env_steps_to_first_chain,wall_seconds_to_first_chain,env_steps,wall_seconds,env_steps_per_second,skills_reached,skills_total,max_zone\n",
     );
-    let mut rows: Vec<(Variant, job::Summary)> = Vec::new();
-    let total = args.variants.len() * demos.len() * seeds.len();
+    let mut runs: Vec<Run> = Vec::new();
     for &v in &args.variants {
         for &d in &demos {
             for &s in &seeds {
-                let (dcil, cut) = crate::config(&args.train, s, v);
-                let j = Job {
-                    demo: DemoSource::Rrt(d),
-                    cut,
-                    dcil,
-                };
-                let o = job::run(&j, v, |_, _| {})?;
+                let mut st = base.clone();
+                (st.variant, st.demo_seed, st.seed, st.demo) = (v, d, s, None);
+                bar.set_message(format!("{} demo {d} seed {s}", v.name()));
+                let o = job::run(&st.job(), v, |_, _| {})?;
                 let m = &o.summary;
-                eprintln!(
-                    "[{}/{total}] {} demo {d} seed {s}: {} ({}/{} skills, zone {}), first chain {} in {:.1} s",
-                    rows.len() + 1,
+                tracing::info!(
+                    variant = v.name(),
+                    demo = d,
+                    seed = s,
+                    chained = m.chain_success,
+                    skills = m.skills_reached,
+                    zone = m.max_zone,
+                    "run finished"
+                );
+                bar.println(format!(
+                    "{} demo {d} seed {s}: {} ({}/{} skills, zone {}), first chain {}, {:.1} s",
                     v.name(),
                     if m.chain_success {
                         "chained"
@@ -105,8 +205,9 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                     m.max_zone,
                     m.env_steps_to_first_chain
                         .map_or("none".into(), |x| format!("at {x} steps")),
-                    m.wall_seconds_to_first_chain.unwrap_or(m.wall_seconds)
-                );
+                    m.wall_seconds
+                ));
+                bar.inc(1);
                 let opt = |x: Option<String>| x.unwrap_or_default();
                 let _ = writeln!(
                     csv,
@@ -122,62 +223,102 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                     m.skills_total,
                     m.max_zone
                 );
-                rows.push((v, o.summary));
+                runs.push(Run {
+                    variant: v,
+                    evals: o
+                        .evals
+                        .iter()
+                        .map(|e| (e.env_steps, e.chain_success, e.max_zone))
+                        .collect(),
+                    summary: o.summary,
+                });
             }
         }
     }
-    if let Some(p) = args.csv.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(p).map_err(|e| format!("{}: {e}", p.display()))?;
-    }
-    std::fs::write(&args.csv, csv).map_err(|e| format!("{}: {e}", args.csv.display()))?;
+    bar.finish_and_clear();
+    let write = |name: &str, text: &str| {
+        let p = args.out.join(name);
+        std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
+    };
+    write("runs.csv", &csv)?;
+    let table = summary_table(&args.variants, &runs, base.max_steps);
+    print!("{table}");
+    write("summary.md", &table)?;
+    let curves = figures(args, &runs, base.max_steps)?;
+    write("curves.csv", &curves)?;
     println!(
-        "| variant | runs | full chains | median env steps to first chain | median s to first chain | max zone (mean ± std) | skills chained (mean ± std) | env steps/s (median) |"
+        "(per-run rows: {}; figures: {})",
+        args.out.join("runs.csv").display(),
+        args.out.join("fig_ablation.png").display()
     );
-    println!("|---|---|---|---|---|---|---|---|");
-    for &v in &args.variants {
-        let r: Vec<&job::Summary> = rows
-            .iter()
-            .filter(|(x, _)| *x == v)
-            .map(|(_, s)| s)
-            .collect();
+    Ok(())
+}
+
+fn of(runs: &[Run], v: Variant) -> Vec<&Run> {
+    runs.iter().filter(|r| r.variant == v).collect()
+}
+
+fn skills_pct(r: &Run) -> f64 {
+    r.summary.skills_reached as f64 / r.summary.skills_total.max(1) as f64 * 100.0
+}
+
+fn summary_table(variants: &[Variant], runs: &[Run], max_steps: u64) -> String {
+    let mut t = String::from(
+        "| variant | runs | full chains | median env steps to first chain | median s to first chain | max zone (mean ± std) | skills chained (mean ± std) | env steps/s (median) | Welch vs full: skills chained (t, p) |\n|---|---|---|---|---|---|---|---|---|\n",
+    );
+    let full: Vec<f64> = of(runs, Variant::Full)
+        .into_iter()
+        .map(skills_pct)
+        .collect();
+    for &v in variants {
+        let r = of(runs, v);
         let chains = r
             .iter()
-            .filter(|s| s.env_steps_to_first_chain.is_some())
+            .filter(|s| s.summary.env_steps_to_first_chain.is_some())
             .count();
         // Runs without a chain count as "more than the cap", so the median is over all runs.
         let steps = median(
             r.iter()
                 .map(|s| {
-                    s.env_steps_to_first_chain
+                    s.summary
+                        .env_steps_to_first_chain
                         .map_or(f64::INFINITY, |x| x as f64)
                 })
                 .collect(),
         );
         let secs = median(
             r.iter()
-                .map(|s| s.wall_seconds_to_first_chain.unwrap_or(f64::INFINITY))
+                .map(|s| {
+                    s.summary
+                        .wall_seconds_to_first_chain
+                        .unwrap_or(f64::INFINITY)
+                })
                 .collect(),
         );
-        let (zm, zs) = mean_std(&r.iter().map(|s| f64::from(s.max_zone)).collect::<Vec<_>>());
-        let (km, ks) = mean_std(
+        let (zm, zs) = mean_std(
             &r.iter()
-                .map(|s| s.skills_reached as f64 / s.skills_total as f64 * 100.0)
+                .map(|s| f64::from(s.summary.max_zone))
                 .collect::<Vec<_>>(),
         );
-        let rate = median(r.iter().map(|s| s.env_steps_per_second).collect());
-        let fmt = |x: f64, p: usize| {
-            if x.is_finite() {
-                format!("{x:.p$}")
-            } else {
-                format!("> {}", args.train.max_steps)
-            }
+        let pct: Vec<f64> = r.iter().map(|s| skills_pct(s)).collect();
+        let (km, ks) = mean_std(&pct);
+        let rate = median(r.iter().map(|s| s.summary.env_steps_per_second).collect());
+        let welch_cell = if v == Variant::Full {
+            "—".to_string()
+        } else {
+            welch(&pct, &full).map_or("n < 2".into(), |w| format!("{:.2}, {:.3}", w.t, w.p))
         };
-        println!(
-            "| {} | {} | {} | {} | {} | {zm:.1} ± {zs:.1} | {km:.0}% ± {ks:.0}% | {rate:.0} |",
+        let _ = writeln!(
+            t,
+            "| {} | {} | {} | {} | {} | {zm:.1} ± {zs:.1} | {km:.0}% ± {ks:.0}% | {rate:.0} | {welch_cell} |",
             v.name(),
             r.len(),
             chains,
-            fmt(steps, 0),
+            if steps.is_finite() {
+                format!("{steps:.0}")
+            } else {
+                format!("> {max_steps}")
+            },
             if secs.is_finite() {
                 format!("{secs:.1}")
             } else {
@@ -185,8 +326,82 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             },
         );
     }
-    println!("(per-run rows: {})", args.csv.display());
-    Ok(())
+    t
+}
+
+/// The two sweep figures and their data as CSV.
+fn figures(args: &SweepArgs, runs: &[Run], max_steps: u64) -> Result<String, String> {
+    const POINTS: u64 = 100;
+    const CHECKS: u64 = 10;
+    let grid: Vec<u64> = (0..=POINTS).map(|k| k * max_steps / POINTS).collect();
+    let mut csv = String::from("variant,env_steps,share_chained,zone_mean,zone_std\n");
+    let (mut share, mut zones) = (Vec::new(), Vec::new());
+    let mut stars = Vec::new();
+    let full = of(runs, Variant::Full);
+    for (k, &v) in args.variants.iter().enumerate() {
+        let r = of(runs, v);
+        let (mut sp, mut zp, mut zb) = (Vec::new(), Vec::new(), Vec::new());
+        for &x in &grid {
+            let at: Vec<(f64, f64)> = r.iter().map(|run| run.at(x)).collect();
+            let (c, _) = mean_std(&at.iter().map(|a| a.0).collect::<Vec<_>>());
+            let (zm, zs) = mean_std(&at.iter().map(|a| a.1).collect::<Vec<_>>());
+            let _ = writeln!(csv, "{},{x},{c:.4},{zm:.3},{zs:.3}", v.name());
+            sp.push((x as f64, c));
+            zp.push((x as f64, zm));
+            zb.push(zs);
+        }
+        if v != Variant::Full && !full.is_empty() {
+            for j in 1..=CHECKS {
+                let x = j * max_steps / CHECKS;
+                let a: Vec<f64> = r.iter().map(|run| run.at(x).0).collect();
+                let b: Vec<f64> = full.iter().map(|run| run.at(x).0).collect();
+                if welch(&a, &b).is_some_and(|w| w.p < 0.05) {
+                    stars.push((x as f64, 1.02 + 0.03 * k as f64, k));
+                }
+            }
+        }
+        let label = format!("{} ({} runs)", v.name(), r.len());
+        share.push(Series {
+            label: label.clone(),
+            points: sp,
+            band: None,
+            color: k,
+        });
+        zones.push(Series {
+            label,
+            points: zp,
+            band: Some(zb),
+            color: k,
+        });
+    }
+    let n = runs.len();
+    plot::curve_figure(
+        &args.out.join("fig_ablation"),
+        &Curves {
+            title: format!(
+                "Share of runs that chained the whole demonstration ({n} runs; * Welch p < 0.05 vs full)"
+            ),
+            x_label: "env steps".into(),
+            y_label: "share of runs chained".into(),
+            y_max: 1.15,
+            x_max: max_steps as f64,
+            series: share,
+            stars,
+        },
+    )?;
+    plot::curve_figure(
+        &args.out.join("fig_zones"),
+        &Curves {
+            title: "Max zone reached by the chained policy (mean ± std)".into(),
+            x_label: "env steps".into(),
+            y_label: "max zone (of 23)".into(),
+            y_max: 24.0,
+            x_max: max_steps as f64,
+            series: zones,
+            stars: Vec::new(),
+        },
+    )?;
+    Ok(csv)
 }
 
 #[cfg(test)]
@@ -201,5 +416,25 @@ mod tests {
         assert!(parse_set("x").is_err());
         assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(vec![1.0, f64::INFINITY]), f64::INFINITY);
+    }
+
+    #[test]
+    fn welch_matches_scipy() {
+        // scipy.stats.ttest_ind(a, b, equal_var=False), scipy 1.x.
+        let w = welch(&[1.0, 2.0, 3.0, 4.0, 5.0], &[2.0, 4.0, 6.0, 8.0, 10.0]).unwrap();
+        assert!((w.t + 1.8973665961010275).abs() < 1e-12, "{w:?}");
+        assert!((w.dof - 5.882352941176471).abs() < 1e-12, "{w:?}");
+        assert!((w.p - 0.10753119493062728).abs() < 1e-9, "{w:?}");
+        let w = welch(&[0.2, 0.5, 0.9, 0.4], &[0.1, 0.15, 0.3, 0.2, 0.05, 0.12]).unwrap();
+        assert!((w.t - 2.28861801030544).abs() < 1e-12, "{w:?}");
+        assert!((w.dof - 3.3572741694845867).abs() < 1e-9, "{w:?}");
+        assert!((w.p - 0.09669107804164263).abs() < 1e-9, "{w:?}");
+    }
+
+    #[test]
+    fn welch_edge_cases() {
+        assert_eq!(welch(&[1.0], &[1.0, 2.0]), None);
+        assert_eq!(welch(&[1.0, 1.0], &[1.0, 1.0]).unwrap().p, 1.0);
+        assert_eq!(welch(&[1.0, 1.0], &[0.0, 0.0]).unwrap().p, 0.0);
     }
 }

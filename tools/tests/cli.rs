@@ -129,20 +129,239 @@ fn corrupt_or_missing_files_get_a_one_line_error_and_a_failure_status() {
 }
 
 #[test]
-fn config_prints_the_defaults() {
+fn config_prints_toml_that_reads_back() {
     let o = dcil(&["config"]);
     assert!(o.status.success());
     let text = String::from_utf8(o.stdout).unwrap();
     for key in [
         "eps_dist",
-        "batch_size",
-        "overshoot",
+        "variant",
         "bonus",
         "goal_encoding",
         "gamma",
+        "her_fraction",
     ] {
         assert!(text.contains(key), "{key} missing from\n{text}");
     }
+    let dir = tmp("config");
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("c.toml");
+    std::fs::write(&f, text.replace("gamma = 0.99", "gamma = 0.95")).unwrap();
+    let back = dcil(&["config", "--config", f.to_str().unwrap()]);
+    assert!(back.status.success());
+    assert!(String::from_utf8_lossy(&back.stdout).contains("gamma = 0.95"));
+}
+
+#[test]
+fn bad_config_files_name_the_key_and_leave_nothing_behind() {
+    let dir = tmp("badcfg");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("run");
+    for (text, needle) in [
+        (
+            "max_steps = 300\ngama = 0.9\n",
+            "c.toml:2: unknown field `gama`",
+        ),
+        ("gamma = 1.5\n", "`gamma`"),
+        ("variant = \"fast\"\n", "c.toml:1:"),
+        ("max_steps = [\n", "c.toml:"),
+    ] {
+        let f = dir.join("c.toml");
+        std::fs::write(&f, text).unwrap();
+        let o = dcil(&[
+            "train",
+            "--config",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(!o.status.success(), "{text}");
+        let err = String::from_utf8(o.stderr).unwrap();
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains(needle), "{needle} not in {err}");
+        assert!(!out.exists());
+    }
+    let o = dcil(&["train", "--config", "/no/such.toml"]);
+    assert!(!o.status.success());
+    let o = dcil(&[
+        "train",
+        "--her-fraction",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("`her_fraction`"));
+    // An output path that cannot be made fails without a partial directory.
+    let file = dir.join("file");
+    std::fs::write(&file, "x").unwrap();
+    let o = dcil(&[
+        "train",
+        "--max-steps",
+        "100",
+        "--out",
+        file.join("run").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        std::fs::read_dir(&dir).unwrap().all(|e| !e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .contains("partial"))
+    );
+}
+
+/// A PNG of the given width with some content, and an SVG document.
+fn assert_figure(stem: &Path, width: u32) {
+    let png = std::fs::read(stem.with_extension("png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{}", stem.display());
+    assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), width);
+    assert!(png.len() > 5_000, "{} is nearly empty", stem.display());
+    let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("</svg>") && svg.len() > 2_000);
+}
+
+#[test]
+fn train_from_a_config_file_writes_config_and_plots_and_plot_redraws_them() {
+    let dir = tmp("cfgtrain");
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("c.toml");
+    std::fs::write(&f, "max_steps = 300\nseed = 3\ndemo_seed = 2\n").unwrap();
+    let out = dir.join("run");
+    let o = dcil(&[
+        "train",
+        "--config",
+        f.to_str().unwrap(),
+        "--seed",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let cfg = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    // The file's values, the flag over the file.
+    assert!(
+        cfg.contains("max_steps = 300")
+            && cfg.contains("seed = 4")
+            && cfg.contains("demo_seed = 2"),
+        "{cfg}"
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        (s["seed"].as_u64(), s["demo"].as_str()),
+        (Some(4), Some("rrt:2"))
+    );
+    assert_figure(&out.join("maze"), 720);
+    assert_figure(&out.join("learning"), 800);
+    // The resolved config repeats the run: same blob.
+    let again = dir.join("again");
+    let o = dcil(&[
+        "train",
+        "--config",
+        out.join("config.toml").to_str().unwrap(),
+        "--out",
+        again.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success());
+    assert_eq!(
+        std::fs::read(out.join("policy.dcil")).unwrap(),
+        std::fs::read(again.join("policy.dcil")).unwrap()
+    );
+    // dcil plot redraws a run directory, and draws a bare blob with a demonstration.
+    let p = dir.join("plots");
+    let o = dcil(&["plot", out.to_str().unwrap(), "--out", p.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 4);
+    assert_figure(&p.join("maze"), 720);
+    assert_figure(&p.join("learning"), 800);
+    let npy = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/demos/rrt1.npy");
+    let b = dir.join("blob");
+    let o = dcil(&[
+        "plot",
+        policy().to_str().unwrap(),
+        "--demo",
+        npy.to_str().unwrap(),
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_figure(&b.join("maze"), 720);
+    let svg = std::fs::read_to_string(b.join("maze.svg")).unwrap();
+    assert!(
+        svg.contains("19 of 20 skills chained"),
+        "the title reports the chain"
+    );
+    let o = dcil(&["plot", "/no/such/run"]);
+    assert!(!o.status.success());
+    assert_eq!(String::from_utf8_lossy(&o.stderr).lines().count(), 1);
+}
+
+#[test]
+fn sweep_writes_the_table_the_rows_and_the_figures() {
+    let out = tmp("sweep");
+    let o = dcil(&[
+        "sweep",
+        "--demos",
+        "1",
+        "--seeds",
+        "1..2",
+        "--variants",
+        "full,no-bonus",
+        "--max-steps",
+        "200",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        table.contains("| full | 2 |") && table.contains("| no-bonus | 2 |"),
+        "{table}"
+    );
+    assert!(table.contains("Welch"));
+    let rows = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 5);
+    assert!(rows.lines().nth(1).unwrap().starts_with("full,1,1,"));
+    let curves = std::fs::read_to_string(out.join("curves.csv")).unwrap();
+    assert_eq!(curves.lines().count(), 1 + 2 * 101);
+    assert_eq!(
+        std::fs::read_to_string(out.join("summary.md")).unwrap(),
+        table
+            .lines()
+            .take(4)
+            .map(|l| format!("{l}\n"))
+            .collect::<String>()
+    );
+    assert_figure(&out.join("fig_ablation"), 800);
+    assert_figure(&out.join("fig_zones"), 800);
+}
+
+#[test]
+fn demo_imports_npy_and_version_reports_the_format() {
+    let dir = tmp("npy");
+    std::fs::create_dir_all(&dir).unwrap();
+    let npy = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/demos/rrt1.npy");
+    let csv = dir.join("from_npy.csv");
+    let o = dcil(&[
+        "demo",
+        "--check",
+        npy.to_str().unwrap(),
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rrt = dcil(&["demo", "--seed", "1"]);
+    assert_eq!(
+        std::fs::read(&csv).unwrap(),
+        rrt.stdout,
+        "the .npy fixture is RRT demo 1"
+    );
+    let v = dcil(&["version"]);
+    assert!(String::from_utf8_lossy(&v.stdout).contains("policy blob format 2"));
 }
 
 #[test]

@@ -192,7 +192,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                     zone = m.max_zone,
                     "run finished"
                 );
-                bar.println(format!(
+                let line = format!(
                     "{} demo {d} seed {s}: {} ({}/{} skills, zone {}), first chain {}, {:.1} s",
                     v.name(),
                     if m.chain_success {
@@ -206,7 +206,13 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                     m.env_steps_to_first_chain
                         .map_or("none".into(), |x| format!("at {x} steps")),
                     m.wall_seconds
-                ));
+                );
+                // Each run's line is a result: printed with or without the bar.
+                if bar.is_hidden() {
+                    eprintln!("{line}");
+                } else {
+                    bar.println(line);
+                }
                 bar.inc(1);
                 let opt = |x: Option<String>| x.unwrap_or_default();
                 let _ = writeln!(

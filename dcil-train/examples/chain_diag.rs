@@ -4,7 +4,7 @@
 //! It also prints the target critics' value of every skill start at the demonstrated heading
 //! and at ±0.25, ±0.5, ±0.75, ±1 rad from it: what the chaining bonus tells the previous skill
 //! about the heading to arrive with. `HER=0.2` sets the relabelled fraction.
-//! `cargo run --release -p dcil-train --example chain_diag -- DEMO SEED STEPS`
+//! `cargo run --release -p dcil-train --example chain_diag -- DEMO SEED STEPS [EPS_DIST]`
 #![allow(clippy::unwrap_used, missing_docs)]
 use dcil_core::ChainEvent;
 use dcil_train::dcil::{self, DcilConfig};
@@ -21,7 +21,11 @@ fn main() {
 
     let demo = dcil_train::demo::rrt_maze_demo(d, &Default::default()).unwrap();
     let mut env = DubinsMaze::new();
-    let sk = skills::extract(&demo, env.goal_space(), &Default::default()).unwrap();
+    let cut = skills::SkillCut {
+        eps_dist: a.get(3).map_or(1.0, |&e| e as f32),
+        ..Default::default()
+    };
+    let sk = skills::extract(&demo, env.goal_space(), &cut).unwrap();
     let table = skills::table::<3, 2, 32>(&demo, &sk).unwrap();
     let cfg = DcilConfig {
         seed,

@@ -289,12 +289,13 @@ fn the_committed_policy_gives_the_expected_trace_on_the_host() {
     let eval = dcil_train::dcil::run_loaded(&mut dcil_train::env::DubinsMaze::new(), &l);
     assert_eq!(events, eval.events);
     assert_eq!(states, eval.states);
-    // The committed policy (demo 1, seed 1, 100k env steps) drives the car to the end of the
-    // maze: zone 23, with 19 of its 20 skills reached.
+    // The committed policy (`dcil train`: demo 1, seed 1, first full chain at 37,500 env steps)
+    // drives the car through the whole maze: zone 23, all 10 skills reached.
     let last_zone = states
         .iter()
         .map(|s| dcil_core::maze::zone(s[0], s[1]))
         .max();
     assert_eq!(last_zone, Some(dcil_core::maze::LAST_ZONE));
-    assert_eq!(eval.skills_reached, 19);
+    assert_eq!(eval.skills_reached, 10);
+    assert!(eval.chain_success);
 }

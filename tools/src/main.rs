@@ -141,20 +141,21 @@ fn demo(seed: u64, check: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), S
         .clone()
         .map_or(DemoSource::Rrt(seed), DemoSource::File);
     let d = job::load_demo(&src)?;
-    let skills = dcil_train::skills::extract(
-        &d,
-        &dcil_core::GoalSpace::<3, 2>::prefix(),
-        &SkillCut::default(),
-    )
-    .map_err(|e| e.to_string())?;
+    let cut = SkillCut {
+        eps_dist: settings::DEFAULT_EPS_DIST,
+        ..SkillCut::default()
+    };
+    let skills = dcil_train::skills::extract(&d, &dcil_core::GoalSpace::<3, 2>::prefix(), &cut)
+        .map_err(|e| e.to_string())?;
     eprintln!(
-        "{}: {} states, arc length {:.2}, {} skills at eps_dist 1.0",
+        "{}: {} states, arc length {:.2}, {} skills at eps_dist {}",
         check
             .as_ref()
             .map_or(format!("rrt seed {seed}"), |p| p.display().to_string()),
         d.states.len(),
         d.arc_length_xy(),
-        skills.len()
+        skills.len(),
+        cut.eps_dist
     );
     match out {
         Some(p) => std::fs::write(&p, d.to_csv()).map_err(|e| format!("{}: {e}", p.display())),

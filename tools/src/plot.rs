@@ -292,13 +292,21 @@ pub fn curve_figure(stem: &Path, c: &Curves) -> Result<Vec<PathBuf>, String> {
 pub fn scene(blob: &[u8], demo: Option<&Demo<3>>, title: String) -> Result<MazeScene, String> {
     let (run, goals) = crate::inspect::maze_chain(blob)?;
     let starts: Vec<[f32; 3]> = match demo {
-        Some(d) => skills::extract(
-            d,
-            &dcil_core::GoalSpace::<3, 2>::prefix(),
-            &skills::SkillCut::default(),
-        )
-        .map(|sk| sk.iter().map(|s| s.start).collect())
-        .unwrap_or_default(),
+        // The blob does not record its cut: try the default and the paper's, keep the one
+        // whose goals are the blob's.
+        Some(d) => [crate::settings::DEFAULT_EPS_DIST, 1.0]
+            .iter()
+            .find_map(|&eps_dist| {
+                let cut = skills::SkillCut {
+                    eps_dist,
+                    ..skills::SkillCut::default()
+                };
+                let sk = skills::extract(d, &dcil_core::GoalSpace::<3, 2>::prefix(), &cut).ok()?;
+                let same =
+                    sk.len() == goals.len() && sk.iter().zip(&goals).all(|(s, g)| s.goal == g.0);
+                same.then(|| sk.iter().map(|s| s.start).collect())
+            })
+            .unwrap_or_default(),
         None => Vec::new(),
     };
     // Starts are only drawn when the demonstration's cut matches the blob's skills.

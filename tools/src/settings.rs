@@ -95,7 +95,7 @@ impl Default for Settings {
             max_steps: d.max_steps,
             eval_every: d.eval_every,
             early_stop: d.stop_at_first_chain,
-            eps_dist: SkillCut::default().eps_dist,
+            eps_dist: DEFAULT_EPS_DIST,
             bonus: BonusArg::Paper,
             selection: SelectionArg::Inverse,
             terminal_timeouts: d.her.terminal_timeouts,
@@ -108,6 +108,13 @@ impl Default for Settings {
         }
     }
 }
+
+/// The skill length of a job. The paper (and `SkillCut::default()`) cut the maze every 1.0 of
+/// arc; pieces of 2.0 leave a skill room to turn the heading the previous skill arrived with
+/// (the car turns on a 0.5 radius, and the chains broke where an arrival heading made the next
+/// 1.0 piece infeasible). RRT demonstrations 1–10, seed 1, 100k env steps: 0 of 10 runs
+/// chained at 1.0, 7 at 1.5, 8 at 2.0 (docs/results.md).
+pub const DEFAULT_EPS_DIST: f32 = 2.0;
 
 /// A setting that is out of its range.
 fn bad(key: &str, why: &str, value: impl std::fmt::Display) -> String {
@@ -241,7 +248,7 @@ pub struct TrainArgs {
     /// Keep training after the first full chain.
     #[arg(long)]
     pub no_early_stop: bool,
-    /// Skill arc length ε_dist [default: 1.0].
+    /// Skill arc length ε_dist [default: 2.0; the paper: 1.0].
     #[arg(long)]
     pub eps_dist: Option<f32>,
     /// Critic hidden widths, comma-separated [default: 64,64].
@@ -314,7 +321,13 @@ mod tests {
                 ..DcilConfig::default()
             }
         );
-        assert_eq!(job.cut, SkillCut::default());
+        assert_eq!(
+            job.cut,
+            SkillCut {
+                eps_dist: DEFAULT_EPS_DIST,
+                ..SkillCut::default()
+            }
+        );
     }
 
     #[test]

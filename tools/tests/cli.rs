@@ -93,11 +93,12 @@ fn inspect_and_eval_report_a_valid_blob() {
     let j = dcil(&["inspect", "--json", policy().to_str().unwrap()]);
     let v: serde_json::Value = serde_json::from_slice(&j.stdout).unwrap();
     assert_eq!(v["golden_check"], "ok");
-    assert_eq!(v["skills"].as_array().unwrap().len(), 20);
+    assert_eq!(v["skills"].as_array().unwrap().len(), 10);
     let e = dcil(&["eval", "--json", policy().to_str().unwrap()]);
     let v: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
     assert_eq!(v["max_zone"], 23);
-    assert_eq!(v["skills_reached"], 19);
+    assert_eq!(v["skills_reached"], 10);
+    assert_eq!(v["chain_success"], true);
 }
 
 #[test]
@@ -291,7 +292,7 @@ fn train_from_a_config_file_writes_config_and_plots_and_plot_redraws_them() {
     assert_figure(&b.join("maze"), 720);
     let svg = std::fs::read_to_string(b.join("maze.svg")).unwrap();
     assert!(
-        svg.contains("19 of 20 skills chained"),
+        svg.contains("10 of 10 skills chained"),
         "the title reports the chain"
     );
     let o = dcil(&["plot", "/no/such/run"]);

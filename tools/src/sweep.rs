@@ -36,6 +36,9 @@ pub struct SweepArgs {
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
+    /// Print the summary as one JSON array (one object per variant) instead of the table.
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     train: TrainArgs,
 }
@@ -247,16 +250,20 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
     };
     write("runs.csv", &csv)?;
-    let table = summary_table(&args.variants, &runs, base.max_steps);
-    print!("{table}");
+    let (table, json) = summary_table(&args.variants, &runs, base.max_steps);
     write("summary.md", &table)?;
     let curves = figures(args, &runs, base.max_steps)?;
     write("curves.csv", &curves)?;
-    println!(
-        "(per-run rows: {}; figures: {})",
-        args.out.join("runs.csv").display(),
-        args.out.join("fig_ablation.png").display()
-    );
+    if args.json {
+        println!("{}", serde_json::Value::Array(json));
+    } else {
+        print!("{table}");
+        println!(
+            "(per-run rows: {}; figures: {})",
+            args.out.join("runs.csv").display(),
+            args.out.join("fig_ablation.png").display()
+        );
+    }
     Ok(())
 }
 
@@ -268,7 +275,13 @@ fn skills_pct(r: &Run) -> f64 {
     r.summary.skills_reached as f64 / r.summary.skills_total.max(1) as f64 * 100.0
 }
 
-fn summary_table(variants: &[Variant], runs: &[Run], max_steps: u64) -> String {
+/// The summary as a Markdown table and as JSON (one object per variant).
+fn summary_table(
+    variants: &[Variant],
+    runs: &[Run],
+    max_steps: u64,
+) -> (String, Vec<serde_json::Value>) {
+    let mut json = Vec::new();
     let mut t = String::from(
         "| variant | runs | full chains | median env steps to first chain | median s to first chain | max zone (mean ± std) | skills chained (mean ± std) | env steps/s (median) | Welch vs full: skills chained (t, p) |\n|---|---|---|---|---|---|---|---|---|\n",
     );
@@ -309,11 +322,26 @@ fn summary_table(variants: &[Variant], runs: &[Run], max_steps: u64) -> String {
         let pct: Vec<f64> = r.iter().map(|s| skills_pct(s)).collect();
         let (km, ks) = mean_std(&pct);
         let rate = median(r.iter().map(|s| s.summary.env_steps_per_second).collect());
-        let welch_cell = if v == Variant::Full {
-            "—".to_string()
-        } else {
-            welch(&pct, &full).map_or("n < 2".into(), |w| format!("{:.2}, {:.3}", w.t, w.p))
+        let w = (v != Variant::Full).then(|| welch(&pct, &full)).flatten();
+        let welch_cell = match (v, w) {
+            (Variant::Full, _) => "—".to_string(),
+            (_, Some(w)) => format!("{:.2}, {:.3}", w.t, w.p),
+            (_, None) => "needs ≥ 2 runs of each".into(),
         };
+        let finite = |x: f64| x.is_finite().then_some(x);
+        json.push(serde_json::json!({
+            "variant": v.name(),
+            "runs": r.len(),
+            "full_chains": chains,
+            "median_env_steps_to_first_chain": finite(steps),
+            "median_seconds_to_first_chain": finite(secs),
+            "max_zone_mean": zm,
+            "max_zone_std": zs,
+            "skills_chained_pct_mean": km,
+            "skills_chained_pct_std": ks,
+            "env_steps_per_second_median": finite(rate),
+            "welch_vs_full": w.map(|w| serde_json::json!({"t": finite(w.t), "dof": w.dof, "p": w.p})),
+        }));
         let _ = writeln!(
             t,
             "| {} | {} | {} | {} | {} | {zm:.1} ± {zs:.1} | {km:.0}% ± {ks:.0}% | {rate:.0} | {welch_cell} |",
@@ -332,7 +360,7 @@ fn summary_table(variants: &[Variant], runs: &[Run], max_steps: u64) -> String {
             },
         );
     }
-    t
+    (t, json)
 }
 
 /// The two sweep figures and their data as CSV.

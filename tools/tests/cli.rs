@@ -339,6 +339,27 @@ fn sweep_writes_the_table_the_rows_and_the_figures() {
     );
     assert_figure(&out.join("fig_ablation"), 800);
     assert_figure(&out.join("fig_zones"), 800);
+    // --json: the same summary for scripts.
+    let o = dcil(&[
+        "sweep",
+        "--demos",
+        "2",
+        "--seeds",
+        "1",
+        "--variants",
+        "no-overshoot",
+        "--max-steps",
+        "100",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v[0]["variant"], "no-overshoot");
+    assert_eq!(v[0]["runs"], 1);
+    assert!(v[0]["welch_vs_full"].is_null());
 }
 
 #[test]

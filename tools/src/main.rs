@@ -226,7 +226,7 @@ fn main() -> ExitCode {
                 }
                 s
             });
-            match settings {
+            match settings.and_then(Settings::with_absolute_demo) {
                 Ok(s) => train_job(&s, &out, force, json, quiet),
                 Err(e) => Err(e),
             }

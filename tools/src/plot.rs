@@ -288,9 +288,15 @@ pub fn curve_figure(stem: &Path, c: &Curves) -> Result<Vec<PathBuf>, String> {
 }
 
 /// The maze scene of a blob: its skills, its chained run and, when known, the demonstration
-/// (which also gives the skill starts).
-pub fn scene(blob: &[u8], demo: Option<&Demo<3>>, title: String) -> Result<MazeScene, String> {
+/// (which also gives the skill starts). The title is `name` and what the chain reached.
+pub fn scene(blob: &[u8], demo: Option<&Demo<3>>, name: &str) -> Result<MazeScene, String> {
     let (run, goals) = crate::inspect::maze_chain(blob)?;
+    let title = format!(
+        "{name}: {} of {} skills chained, zone {}",
+        run.skills_reached,
+        goals.len(),
+        run.max_zone
+    );
     let starts: Vec<[f32; 3]> = match demo {
         // The blob does not record its cut: try the default and the paper's, keep the one
         // whose goals are the blob's.
@@ -368,11 +374,8 @@ pub fn learning_curves(points: &[CurvePoint], skills_total: usize, title: String
 /// The plots of a finished `dcil train`, into its (temporary) run directory.
 pub fn run_plots(dir: &Path, o: &Outcome) -> Result<(), String> {
     let s = &o.summary;
-    let title = format!(
-        "{} seed {}: {} of {} skills chained, zone {}",
-        s.demo, s.seed, s.skills_reached, s.skills_total, s.max_zone
-    );
-    maze_figure(&dir.join("maze"), &scene(&o.blob, Some(&o.demo), title)?)?;
+    let name = format!("{} seed {}", s.demo, s.seed);
+    maze_figure(&dir.join("maze"), &scene(&o.blob, Some(&o.demo), &name)?)?;
     let pts: Vec<CurvePoint> = o
         .evals
         .iter()
@@ -474,24 +477,9 @@ pub fn run(args: &PlotArgs) -> Result<(), String> {
     });
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let name = args.path.display().to_string();
-    let sc = scene(&blob, demo.as_ref(), String::new())
-        .map_err(|e| format!("{}: {e}", blob_path.display()))?;
-    let reached = {
-        let (run, goals) = crate::inspect::maze_chain(&blob)?;
-        format!(
-            "{} of {} skills chained, zone {}",
-            run.skills_reached,
-            goals.len(),
-            run.max_zone
-        )
-    };
-    let mut written = maze_figure(
-        &out.join("maze"),
-        &MazeScene {
-            title: format!("{name}: {reached}"),
-            ..sc
-        },
-    )?;
+    let sc =
+        scene(&blob, demo.as_ref(), &name).map_err(|e| format!("{}: {e}", blob_path.display()))?;
+    let mut written = maze_figure(&out.join("maze"), &sc)?;
     let metrics = args.path.join("metrics.csv");
     if is_dir && metrics.is_file() {
         let (pts, total) = read_metrics(&metrics)?;

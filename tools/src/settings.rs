@@ -123,9 +123,26 @@ fn bad(key: &str, why: &str, value: impl std::fmt::Display) -> String {
 
 impl Settings {
     /// Reads a TOML file over the defaults. Errors are one line: the file, the line, the key.
+    /// A relative `demo` path is relative to the file's directory.
     pub fn from_file(path: &Path) -> Result<Self, String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        Self::from_toml(&text).map_err(|e| format!("{}{e}", path.display()))
+        let mut s = Self::from_toml(&text).map_err(|e| format!("{}{e}", path.display()))?;
+        if let Some(d) = s.demo.as_mut().filter(|d| d.is_relative()) {
+            *d = path.parent().unwrap_or(Path::new("")).join(&*d);
+        }
+        Ok(s)
+    }
+
+    /// Makes the demonstration path absolute, so a run directory's `config.toml` names the
+    /// same file from anywhere; a missing file is refused here, before any training.
+    pub fn with_absolute_demo(mut self) -> Result<Self, String> {
+        if let Some(d) = &self.demo {
+            self.demo = Some(
+                std::fs::canonicalize(d)
+                    .map_err(|e| format!("config key `demo`: {}: {e}", d.display()))?,
+            );
+        }
+        Ok(self)
     }
 
     /// Parses TOML over the defaults; an error starts with `:LINE: `.

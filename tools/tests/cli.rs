@@ -184,6 +184,22 @@ fn bad_config_files_name_the_key_and_leave_nothing_behind() {
     }
     let o = dcil(&["train", "--config", "/no/such.toml"]);
     assert!(!o.status.success());
+    // A demonstration path in a config file is relative to the file; a missing one is refused
+    // before training.
+    std::fs::write(dir.join("c.toml"), "demo = \"missing.csv\"\n").unwrap();
+    let o = dcil(&[
+        "train",
+        "--config",
+        dir.join("c.toml").to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert!(
+        !o.status.success() && err.contains("`demo`") && err.contains("missing.csv"),
+        "{err}"
+    );
+    assert!(!out.exists());
     let o = dcil(&[
         "train",
         "--her-fraction",

@@ -113,7 +113,7 @@ impl Default for Settings {
 /// arc; pieces of 2.0 leave a skill room to turn the heading the previous skill arrived with
 /// (the car turns on a 0.5 radius, and the chains broke where an arrival heading made the next
 /// 1.0 piece infeasible). RRT demonstrations 1–10, seed 1, 100k env steps: 0 of 10 runs
-/// chained at 1.0, 7 at 1.5, 8 at 2.0 (docs/results.md).
+/// chained at 1.0, 7 at 1.5, 8 at 2.0, 3 at 2.5 (docs/results.md).
 pub const DEFAULT_EPS_DIST: f32 = 2.0;
 
 /// A setting that is out of its range.

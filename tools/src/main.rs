@@ -60,8 +60,9 @@ enum Command {
         demo: Option<PathBuf>,
         /// Run directory (policy.dcil, config.toml, metrics.csv, summary.json, demo.csv,
         /// maze and learning plots).
-        #[arg(long, default_value = "runs/latest")]
-        out: PathBuf,
+        /// [default: runs/latest, replaced by every run]
+        #[arg(long)]
+        out: Option<PathBuf>,
         /// Replace a non-empty run directory.
         #[arg(long)]
         force: bool,
@@ -227,7 +228,12 @@ fn main() -> ExitCode {
                 s
             });
             match settings.and_then(Settings::with_absolute_demo) {
-                Ok(s) => train_job(&s, &out, force, json, quiet),
+                // `runs/latest` is the latest run by name: each run replaces it. An explicit
+                // directory is only replaced with --force.
+                Ok(s) => match out {
+                    Some(out) => train_job(&s, &out, force, json, quiet),
+                    None => train_job(&s, std::path::Path::new("runs/latest"), true, json, quiet),
+                },
                 Err(e) => Err(e),
             }
         }

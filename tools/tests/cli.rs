@@ -79,6 +79,18 @@ fn train_writes_a_complete_run_directory_and_a_json_summary() {
     ]);
     assert!(!again.status.success());
     assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    // Without --out, each run replaces runs/latest.
+    let cwd = tmp("latest");
+    std::fs::create_dir_all(&cwd).unwrap();
+    for _ in 0..2 {
+        let o = Command::new(env!("CARGO_BIN_EXE_dcil"))
+            .args(["train", "--max-steps", "100", "--quiet"])
+            .current_dir(&cwd)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert!(cwd.join("runs/latest/policy.dcil").is_file());
 }
 
 #[test]

@@ -12,13 +12,8 @@ type Ctl<'t, 'w> = Controller<'t, 'w, S, G, IN, H1, H2, A, N, 16>;
 
 fn cfg() -> ControllerConfig<S, A> {
     ControllerConfig {
-        limits: SensorLimits {
-            low: [0.0, 0.0, -7.0],
-            high: [5.0, 5.0, 7.0],
-        },
         stale_budget: 2,
-        safe_action: [0.0],
-        timeout_rule: TimeoutRule::Continue,
+        ..maze_config()
     }
 }
 

@@ -145,8 +145,7 @@ pub fn maze_chain(bytes: &[u8]) -> Result<(dcil::ChainRun<3>, Goals), String> {
 /// Chains the blob's skills in the maze simulator from its initial state.
 pub fn eval(path: &Path, json: bool) -> Result<(), String> {
     let bytes = read(path)?;
-    let run = with_maze_policy(&bytes, |l| dcil::run_loaded(&mut DubinsMaze::new(), l))
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let (run, _) = maze_chain(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
     let total = run
         .events
         .iter()

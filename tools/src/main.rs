@@ -124,15 +124,18 @@ enum Command {
     Version,
 }
 
-fn progress_bar(total: u64, quiet: bool) -> ProgressBar {
+/// A bar counting `unit`s (hidden when `quiet`).
+fn progress_bar(total: u64, unit: &str, quiet: bool) -> ProgressBar {
     if quiet {
         return ProgressBar::hidden();
     }
     let bar = ProgressBar::new(total);
     bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} env steps  {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
+        ProgressStyle::with_template(&format!(
+            "{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {unit}  {{msg}}"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
     );
     bar
 }
@@ -277,7 +280,7 @@ fn train_job(
     let job = settings.job();
     let variant = settings.variant;
     {
-        let bar = progress_bar(settings.max_steps, quiet || json);
+        let bar = progress_bar(settings.max_steps, "env steps", quiet || json);
         let outcome = job::run(&job, variant, |p, n| {
             bar.set_position(p.env_steps);
             bar.set_message(format!(

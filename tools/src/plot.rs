@@ -9,7 +9,6 @@ use std::path::{Path, PathBuf};
 
 use dcil_core::maze;
 use dcil_train::demo::Demo;
-use dcil_train::skills;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -287,6 +286,21 @@ pub fn curve_figure(stem: &Path, c: &Curves) -> Result<Vec<PathBuf>, String> {
     png_and_svg!(stem, (800, 500), draw_curves, c)
 }
 
+/// The demonstrated start of every skill, whatever cut made them: skill 0 starts at the
+/// demonstration's first state, skill i at the state whose position is goal i − 1 (the cut
+/// takes both from the same state). `None` when the goals are not on this demonstration.
+fn skill_starts(demo: &Demo<3>, goals: &[([f32; 2], f32)]) -> Option<Vec<[f32; 3]>> {
+    let mut starts = vec![*demo.states.first()?];
+    let mut from = 0;
+    for (goal, _) in goals.iter().take(goals.len().saturating_sub(1)) {
+        from += demo.states[from..]
+            .iter()
+            .position(|s| s[..2] == goal[..])?;
+        starts.push(demo.states[from]);
+    }
+    Some(starts)
+}
+
 /// The maze scene of a blob: its skills, its chained run and, when known, the demonstration
 /// (which also gives the skill starts). The title is `name` and what the chain reached.
 pub fn scene(blob: &[u8], demo: Option<&Demo<3>>, name: &str) -> Result<MazeScene, String> {
@@ -297,33 +311,14 @@ pub fn scene(blob: &[u8], demo: Option<&Demo<3>>, name: &str) -> Result<MazeScen
         goals.len(),
         run.max_zone
     );
-    let starts: Vec<[f32; 3]> = match demo {
-        // The blob does not record its cut: try the default and the paper's, keep the one
-        // whose goals are the blob's.
-        Some(d) => [crate::settings::DEFAULT_EPS_DIST, 1.0]
-            .iter()
-            .find_map(|&eps_dist| {
-                let cut = skills::SkillCut {
-                    eps_dist,
-                    ..skills::SkillCut::default()
-                };
-                let sk = skills::extract(d, &dcil_core::GoalSpace::<3, 2>::prefix(), &cut).ok()?;
-                let same =
-                    sk.len() == goals.len() && sk.iter().zip(&goals).all(|(s, g)| s.goal == g.0);
-                same.then(|| sk.iter().map(|s| s.start).collect())
-            })
-            .unwrap_or_default(),
-        None => Vec::new(),
-    };
-    // Starts are only drawn when the demonstration's cut matches the blob's skills.
-    let starts_match = starts.len() == goals.len();
+    let starts = demo.and_then(|d| skill_starts(d, &goals));
     Ok(MazeScene {
         demo: demo.map(|d| d.states.clone()).unwrap_or_default(),
         skills: goals
             .iter()
             .enumerate()
             .map(|(i, &(goal, eps))| SkillMark {
-                start: starts_match.then(|| starts[i]),
+                start: starts.as_ref().map(|st| st[i]),
                 goal,
                 eps,
             })

@@ -3,7 +3,8 @@
 //! success from its demonstrated start.
 //! It also prints the target critics' value of every skill start at the demonstrated heading
 //! and at ±0.25, ±0.5, ±0.75, ±1 rad from it: what the chaining bonus tells the previous skill
-//! about the heading to arrive with. `HER=0.2` sets the relabelled fraction.
+//! about the heading to arrive with. `HER=0.2` sets the relabelled fraction, `SNAP=0` turns off
+//! [`HerConfig::snap_to_real_goal`](dcil_train::replay::HerConfig).
 //! `cargo run --release -p dcil-train --example chain_diag -- DEMO SEED STEPS [EPS_DIST]`
 #![allow(clippy::unwrap_used, missing_docs)]
 use dcil_core::ChainEvent;
@@ -32,6 +33,7 @@ fn main() {
         max_steps: steps,
         her: dcil_train::replay::HerConfig {
             relabel_fraction: std::env::var("HER").map_or(0.5, |v| v.parse().unwrap()),
+            snap_to_real_goal: std::env::var("SNAP").map_or(true, |v| v != "0"),
             ..Default::default()
         },
         ..Default::default()

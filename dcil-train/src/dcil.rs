@@ -83,6 +83,10 @@ pub struct DcilConfig {
     pub eval_timeout: TimeoutRule,
     /// How the goal enters the policy input.
     pub goal_encoding: GoalEncoding,
+    /// Polyak rate of an exponential moving average of the actor's parameters, updated after
+    /// every gradient step; when set, evaluations, checkpoints and the returned policy use the
+    /// average instead of the latest parameters (`None`: the latest).
+    pub actor_ema: Option<f32>,
     /// Seed of every random draw.
     pub seed: u64,
 }
@@ -101,6 +105,8 @@ impl Default for DcilConfig {
                 // (bang-bang circles) long enough to stall the sparse-reward skills.
                 entropy: crate::sac::EntropyCoef::Fixed(0.01),
                 entropy_in_target: false,
+                // Every DCIL reward is ≥ 0 (success 1, the bonus 1 + V' with V' clipped too).
+                value_floor: Some(0.0),
                 ..SacConfig::default()
             },
             her: HerConfig::default(),
@@ -120,6 +126,7 @@ impl Default for DcilConfig {
             // manoeuvre serve every skill. It took demo 1 from 11 to 19 of 20 skills chained at
             // 60k env steps (docs/results.md).
             goal_encoding: GoalEncoding::Relative,
+            actor_ema: None,
             seed: 0,
         }
     }
@@ -339,6 +346,8 @@ where
     let mut last_update = crate::sac::UpdateStats::default();
     // The best evaluated policy so far: (skills reached, env steps, actor parameters, norm).
     let mut best: Option<(usize, u64, Vec<f32>, RunningNorm)> = None;
+    let mut ema = cfg.actor_ema.map(|_| sac.actor().params().to_vec());
+    let mut live = vec![0.0f32; sac.actor().params().len()];
 
     let mut skill = select(&stats, &mut rng);
     env.reset_to(&skills[skill].start);
@@ -392,9 +401,18 @@ where
                     cfg.bonus, &cfg.her, &raw, skills, &codec, &norm, &mut sac, &mut batch,
                 );
                 last_update = sac.update(&batch, &mut rng);
+                if let (Some(e), Some(tau)) = (ema.as_mut(), cfg.actor_ema) {
+                    for (e, p) in e.iter_mut().zip(sac.actor().params()) {
+                        *e += tau * (p - *e);
+                    }
+                }
             }
         }
         if cfg.eval_every > 0 && step % cfg.eval_every == 0 {
+            if let Some(e) = &ema {
+                live.copy_from_slice(sac.actor().params());
+                sac.actor_mut().params_mut().copy_from_slice(e);
+            }
             let run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
             let p = EvalPoint {
                 env_steps: step,
@@ -418,6 +436,16 @@ where
                     norm.clone(),
                 ));
             }
+            if run.chain_success && first_chain.is_none() && cfg.stop_at_first_chain {
+                // The evaluated (averaged) parameters are the result: keep them loaded.
+                progress(&p);
+                evals.push(p);
+                first_chain = Some(step);
+                break;
+            }
+            if ema.is_some() {
+                sac.actor_mut().params_mut().copy_from_slice(&live);
+            }
             progress(&p);
             evals.push(p);
             // Evaluation moved the env: restart a training rollout.
@@ -427,13 +455,13 @@ where
             t = 0;
             if run.chain_success && first_chain.is_none() {
                 first_chain = Some(step);
-                if cfg.stop_at_first_chain {
-                    break;
-                }
             }
         }
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
+    if let Some(e) = &ema {
+        sac.actor_mut().params_mut().copy_from_slice(e);
+    }
     let mut final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
     let mut policy_from_step = env_steps;
     // Checkpoint selection by evaluation: keep the best chain seen, not the last weights.

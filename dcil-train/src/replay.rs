@@ -37,6 +37,11 @@ pub struct HerConfig {
     pub success_reward: f32,
     /// Treat time-limit truncations as terminal (the reference's HEAD) instead of bootstrapping.
     pub terminal_timeouts: bool,
+    /// A 'future' goal within the transition's own success radius of its real goal is replaced
+    /// by the real goal. Such a goal says nothing new (the episode reached the real goal there),
+    /// and relabelled it would teach the critic a plain success reward right next to a goal
+    /// whose real success earns DCIL's chaining bonus.
+    pub snap_to_real_goal: bool,
 }
 
 impl Default for HerConfig {
@@ -45,6 +50,7 @@ impl Default for HerConfig {
             relabel_fraction: 0.5,
             success_reward: 1.0,
             terminal_timeouts: false,
+            snap_to_real_goal: true,
         }
     }
 }
@@ -173,7 +179,7 @@ impl<const S: usize, const G: usize, const A: usize> ReplayBuffer<S, G, A> {
             let seq = oldest + below(rng, len as usize) as u64;
             let t = &self.data[(seq % self.cap as u64) as usize];
             let mut goal = t.goal;
-            let relabel = row < n_her;
+            let mut relabel = row < n_her;
             if relabel {
                 let end = match self.ep_end[(seq % self.cap as u64) as usize] {
                     u64::MAX => self.next - 1,
@@ -182,6 +188,9 @@ impl<const S: usize, const G: usize, const A: usize> ReplayBuffer<S, G, A> {
                 let future = seq + below(rng, (end - seq + 1) as usize) as u64;
                 let f = &self.data[(future % self.cap as u64) as usize];
                 goal = space.project(&f.next_state);
+                if her.snap_to_real_goal && space.reached(&goal, &t.goal, t.eps) {
+                    (goal, relabel) = (t.goal, false);
+                }
             }
             let achieved = space.project(&t.next_state);
             let success = space.reached(&achieved, &goal, t.eps);
@@ -247,6 +256,44 @@ mod tests {
             assert!(out.relabelled[i]);
         }
         assert!(out.success.iter().filter(|s| **s).count() > 300);
+    }
+
+    #[test]
+    fn future_goals_at_the_real_goal_snap_to_it() {
+        // One successful episode x = 0..4 aiming at 5 (reached by the last transition, whose
+        // next state is 5) with radius 1.5: future goals 4 and 5 lie within it.
+        let mut b = ReplayBuffer::<2, 2, 1>::new(100);
+        for x in 0..5 {
+            let mut t = tr(x as f32, 5.0);
+            t.eps = 1.5;
+            b.push(t);
+        }
+        b.end_episode();
+        let gs = GoalSpace::prefix();
+        let mut out = RawBatch::default();
+        for snap in [false, true] {
+            let her = HerConfig {
+                relabel_fraction: 1.0,
+                snap_to_real_goal: snap,
+                ..HerConfig::default()
+            };
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(6);
+            b.sample(1000, &her, &gs, &mut rng, &mut out);
+            let mut snapped = 0;
+            for i in 0..out.len() {
+                let g = out.goal[i][0];
+                if snap && g >= 3.5 {
+                    assert_eq!(g, 5.0, "a goal within the radius of the real one kept");
+                    assert!(!out.relabelled[i]);
+                    snapped += 1;
+                } else {
+                    assert!(out.relabelled[i], "goal {g} not relabelled");
+                }
+                let reached = (out.next_state[i][0] - g).abs() <= 1.5;
+                assert_eq!(out.success[i], reached);
+            }
+            assert_eq!(snapped > 300, snap, "{snapped} goals snapped");
+        }
     }
 
     #[test]

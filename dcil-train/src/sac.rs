@@ -49,6 +49,10 @@ pub struct SacConfig {
     pub entropy_in_target: bool,
     /// Bounds of the actor's log-std (SB3: −20, 2).
     pub log_std_bounds: (f32, f32),
+    /// A known lower bound of the returns (0 when no reward is negative): critic targets and
+    /// [`Sac::target_value`] are clipped to it, as HER's targets are clipped to the feasible
+    /// range, so an extrapolation error below it is not bootstrapped (`None`: no clip).
+    pub value_floor: Option<f32>,
 }
 
 impl Default for SacConfig {
@@ -68,6 +72,7 @@ impl Default for SacConfig {
             },
             entropy_in_target: true,
             log_std_bounds: (-20.0, 2.0),
+            value_floor: None,
         }
     }
 }
@@ -387,7 +392,8 @@ impl Sac {
         self.targets_forward(n);
         let [c0, c1] = &self.critics;
         for (b, o) in out.iter_mut().take(n).enumerate() {
-            *o = c0.target_work.output()[b].min(c1.target_work.output()[b]);
+            let v = c0.target_work.output()[b].min(c1.target_work.output()[b]);
+            *o = self.cfg.value_floor.map_or(v, |f| v.max(f));
         }
     }
 
@@ -458,8 +464,9 @@ impl Sac {
         let [c0, c1] = &self.critics;
         for b in 0..n {
             let q = c0.target_work.output()[b].min(c1.target_work.output()[b]);
-            self.w.y[b] =
+            let y =
                 batch.rew[b] + self.cfg.gamma * (1.0 - batch.done[b]) * (q - ent * self.w.logp[b]);
+            self.w.y[b] = self.cfg.value_floor.map_or(y, |f| y.max(f));
         }
         &self.w.y[..n]
     }

@@ -82,6 +82,13 @@ pub struct Settings {
     pub lr: f32,
     /// Fraction of each batch relabelled by HER.
     pub her_fraction: f32,
+    /// A HER goal within the success radius of the transition's real goal becomes the real
+    /// goal (so the chaining bonus is not contradicted next to a skill goal).
+    pub her_snap: bool,
+    /// Clip critic targets and the chaining bonus's value at 0, the least possible return.
+    pub value_floor: bool,
+    /// Polyak rate of the averaged actor that is evaluated and exported (0: the latest actor).
+    pub actor_ema: f32,
 }
 
 impl Default for Settings {
@@ -105,6 +112,9 @@ impl Default for Settings {
             gamma: d.sac.gamma,
             lr: d.sac.actor_lr,
             her_fraction: d.her.relabel_fraction,
+            her_snap: d.her.snap_to_real_goal,
+            value_floor: d.sac.value_floor.is_some(),
+            actor_ema: d.actor_ema.unwrap_or(0.0),
         }
     }
 }
@@ -192,6 +202,9 @@ impl Settings {
         if !(self.lr.is_finite() && self.lr > 0.0 && self.lr < 1.0) {
             return Err(bad("lr", "must be in (0, 1)", self.lr));
         }
+        if !(0.0..=1.0).contains(&self.actor_ema) {
+            return Err(bad("actor_ema", "must be in [0, 1]", self.actor_ema));
+        }
         if !(0.0..=1.0).contains(&self.her_fraction) {
             return Err(bad("her_fraction", "must be in [0, 1]", self.her_fraction));
         }
@@ -217,6 +230,9 @@ impl Settings {
         };
         cfg.her.terminal_timeouts = self.terminal_timeouts;
         cfg.her.relabel_fraction = self.her_fraction;
+        cfg.her.snap_to_real_goal = self.her_snap;
+        cfg.sac.value_floor = self.value_floor.then_some(0.0);
+        cfg.actor_ema = (self.actor_ema > 0.0).then_some(self.actor_ema);
         cfg.sac.critic_hidden.clone_from(&self.critic_hidden);
         cfg.sac.entropy = dcil_train::sac::EntropyCoef::Fixed(self.alpha);
         cfg.sac.gamma = self.gamma;
@@ -286,6 +302,16 @@ pub struct TrainArgs {
     /// Fraction of each batch relabelled by HER [default: 0.5].
     #[arg(long)]
     pub her_fraction: Option<f32>,
+    /// Snap HER goals within the success radius of the real goal to it [default: true].
+    #[arg(long, value_name = "BOOL")]
+    pub her_snap: Option<bool>,
+    /// Clip critic targets and the bonus's value at 0 [default: true].
+    #[arg(long, value_name = "BOOL")]
+    pub value_floor: Option<bool>,
+    /// Polyak rate of the averaged actor that is evaluated and exported; 0: the latest actor
+    /// [default: 0].
+    #[arg(long, value_name = "RATE")]
+    pub actor_ema: Option<f32>,
 }
 
 impl TrainArgs {
@@ -309,7 +335,10 @@ impl TrainArgs {
             gamma,
             goal_encoding,
             lr,
-            her_fraction
+            her_fraction,
+            her_snap,
+            value_floor,
+            actor_ema
         );
         s.terminal_timeouts |= self.terminal_timeouts;
         if self.no_early_stop {

@@ -733,6 +733,31 @@ mod tests {
     }
 
     #[test]
+    fn the_value_floor_clips_targets_and_values_from_below() {
+        let (mut sac, b) = setup(false);
+        // Target critics that say −100 everywhere: an extrapolation error below any return.
+        for c in &mut sac.critics {
+            if let Some(bias) = c.target.params_mut().last_mut() {
+                *bias -= 100.0;
+            }
+        }
+        let eps = noise(5);
+        let unclipped = sac.critic_targets(&b, &eps, 0.5).to_vec();
+        let mut v = vec![0.0; N];
+        sac.target_value(&b.next_obs, N, &mut v);
+        assert!(unclipped[0] < -90.0 && v.iter().all(|v| *v < -90.0));
+        sac.cfg.value_floor = Some(0.0);
+        let y = sac.critic_targets(&b, &eps, 0.5).to_vec();
+        for i in 0..N {
+            // Terminal rows keep their reward; bootstrapped ones stop at the floor.
+            let want = if b.done[i] == 1.0 { b.rew[i] } else { 0.0 };
+            assert_eq!(y[i], want, "row {i}");
+        }
+        sac.target_value(&b.next_obs, N, &mut v);
+        assert!(v.iter().all(|v| *v == 0.0), "{v:?}");
+    }
+
+    #[test]
     fn actor_gradient_matches_finite_differences() {
         let (mut sac, b) = setup(true);
         let eps = noise(4);

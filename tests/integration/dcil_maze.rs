@@ -93,3 +93,37 @@ fn same_seed_same_blob() {
     };
     assert_eq!(blob(), blob());
 }
+
+#[test]
+fn the_averaged_actor_is_the_one_evaluated_and_returned() {
+    use rand_core::SeedableRng;
+    let demo = short_demo(21);
+    let env = DubinsMaze::new();
+    let sk = skills::extract(&demo, env.goal_space(), &SkillCut::default()).unwrap();
+    let table = skills::table::<3, 2, 32>(&demo, &sk).unwrap();
+    let cfg = |ema| DcilConfig {
+        seed: 3,
+        max_steps: 1500,
+        eval_every: 500,
+        stop_at_first_chain: false,
+        actor_ema: ema,
+        ..DcilConfig::default()
+    };
+    let train = |c: &DcilConfig| dcil::train(&mut DubinsMaze::new(), &sk, &table, c, |_| {});
+    let (latest, full_rate) = (train(&cfg(None)), train(&cfg(Some(1.0))));
+    // Rate 1 averages nothing away: the latest actor, bit for bit.
+    assert_eq!(latest.sac.actor().params(), full_rate.sac.actor().params());
+    assert_eq!(latest.final_run, full_rate.final_run);
+    // Rate 0 never moves: the actor the trainer was initialised with (its first random draws).
+    let frozen = train(&cfg(Some(0.0)));
+    let c = cfg(None);
+    let init = dcil_train::sac::Sac::new(
+        c.sac.clone(),
+        5,
+        1,
+        c.batch_size,
+        &mut rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(c.seed),
+    );
+    assert_eq!(frozen.sac.actor().params(), init.actor().params());
+    assert_ne!(latest.sac.actor().params(), init.actor().params());
+}

@@ -390,6 +390,15 @@ mod tests {
         };
         let r = args.resolve().unwrap();
         assert_eq!((r.gamma, r.early_stop), (0.9, false));
+        // The training switches reach the trainer's config.
+        let s = Settings::from_toml("her_snap = false\nvalue_floor = false\nactor_ema = 0.01\n")
+            .unwrap();
+        let cfg = s.job().dcil;
+        assert!(!cfg.her.snap_to_real_goal);
+        assert_eq!((cfg.sac.value_floor, cfg.actor_ema), (None, Some(0.01)));
+        let d = Settings::default().job().dcil;
+        assert!(d.her.snap_to_real_goal);
+        assert_eq!((d.sac.value_floor, d.actor_ema), (Some(0.0), None));
     }
 
     #[test]
@@ -404,6 +413,8 @@ mod tests {
         assert!(e.starts_with(":1:") && e.contains("fast"), "{e}");
         let e = Settings::from_toml("max_steps = \"many\"\n").unwrap_err();
         assert!(e.starts_with(":1:"), "{e}");
+        let e = Settings::from_toml("actor_ema = 1.5\n").unwrap_err();
+        assert!(e.contains("`actor_ema`") && e.contains("1.5"), "{e}");
         let e = Settings::from_toml("critic_hidden = []\n").unwrap_err();
         assert!(e.contains("`critic_hidden`"), "{e}");
         assert!(!e.contains('\n'));

@@ -87,6 +87,10 @@ pub struct DcilConfig {
     /// every gradient step; when set, evaluations, checkpoints and the returned policy use the
     /// average instead of the latest parameters (`None`: the latest).
     pub actor_ema: Option<f32>,
+    /// Training rollouts of a skill whose windowed success ratio is at most 0.1 (the skills the
+    /// inverse-success selection weighs most) draw actions with the policy's std multiplied by
+    /// this (1: the policy's own noise; the default 3 is the one value tried).
+    pub explore_unsolved: f32,
     /// Seed of every random draw.
     pub seed: u64,
 }
@@ -127,6 +131,7 @@ impl Default for DcilConfig {
             // 60k env steps (docs/results.md).
             goal_encoding: GoalEncoding::Relative,
             actor_ema: None,
+            explore_unsolved: 3.0,
             seed: 0,
         }
     }
@@ -270,6 +275,12 @@ impl SkillStats {
         r.push_back(ok);
     }
 
+    /// Whether `skill`'s windowed success ratio is at most 0.1 (no attempt yet counts).
+    fn unsolved(&self, skill: usize) -> bool {
+        let r = &self.results[skill];
+        r.iter().filter(|x| **x).count() as f32 <= 0.1 * r.len() as f32
+    }
+
     /// Fitness-proportionate (roulette-wheel) selection on the inverse success ratio.
     fn select(&self, rng: &mut impl Rng) -> usize {
         let n = self.results.len();
@@ -365,7 +376,12 @@ where
             a.iter_mut()
                 .for_each(|v| *v = 2.0 * uniform_f32(&mut rng) - 1.0);
         } else {
-            sac.act_stochastic(&obs, &mut rng, &mut a);
+            let scale = if cfg.explore_unsolved != 1.0 && stats.unsolved(skill) {
+                cfg.explore_unsolved
+            } else {
+                1.0
+            };
+            sac.act_stochastic_scaled(&obs, &mut rng, scale, &mut a);
         }
         env.step(&scale_action(env.action_bounds(), &a));
         t += 1;

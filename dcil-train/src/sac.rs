@@ -363,6 +363,18 @@ impl Sac {
 
     /// A stochastic action `tanh(mean + std·ε)` for one normalised observation.
     pub fn act_stochastic(&mut self, obs: &[f32], rng: &mut impl Rng, out: &mut [f32]) {
+        self.act_stochastic_scaled(obs, rng, 1.0, out);
+    }
+
+    /// [`Self::act_stochastic`] with the policy's std multiplied by `scale` (exploration
+    /// beyond the policy's own; the actor's loss is unchanged).
+    pub fn act_stochastic_scaled(
+        &mut self,
+        obs: &[f32],
+        rng: &mut impl Rng,
+        scale: f32,
+        out: &mut [f32],
+    ) {
         let mut raw = [0.0f32; 16];
         let mut eps = [0.0f32; 8];
         let a = self.act_dim;
@@ -372,7 +384,7 @@ impl Sac {
         let (lo, hi) = self.cfg.log_std_bounds;
         for k in 0..a {
             let ls = raw[a + k].clamp(lo, hi);
-            out[k] = libm::tanhf(raw[k] + libm::expf(ls) * eps[k]);
+            out[k] = libm::tanhf(raw[k] + scale * libm::expf(ls) * eps[k]);
         }
     }
 

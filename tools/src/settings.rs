@@ -89,6 +89,8 @@ pub struct Settings {
     pub value_floor: bool,
     /// Polyak rate of the averaged actor that is evaluated and exported (0: the latest actor).
     pub actor_ema: f32,
+    /// Std multiplier of training rollouts for skills that succeed at most 10 % of the time.
+    pub explore_unsolved: f32,
 }
 
 impl Default for Settings {
@@ -115,6 +117,7 @@ impl Default for Settings {
             her_snap: d.her.snap_to_real_goal,
             value_floor: d.sac.value_floor.is_some(),
             actor_ema: d.actor_ema.unwrap_or(0.0),
+            explore_unsolved: d.explore_unsolved,
         }
     }
 }
@@ -202,6 +205,13 @@ impl Settings {
         if !(self.lr.is_finite() && self.lr > 0.0 && self.lr < 1.0) {
             return Err(bad("lr", "must be in (0, 1)", self.lr));
         }
+        if !(self.explore_unsolved.is_finite() && self.explore_unsolved > 0.0) {
+            return Err(bad(
+                "explore_unsolved",
+                "must be a positive number",
+                self.explore_unsolved,
+            ));
+        }
         if !(0.0..=1.0).contains(&self.actor_ema) {
             return Err(bad("actor_ema", "must be in [0, 1]", self.actor_ema));
         }
@@ -233,6 +243,7 @@ impl Settings {
         cfg.her.snap_to_real_goal = self.her_snap;
         cfg.sac.value_floor = self.value_floor.then_some(0.0);
         cfg.actor_ema = (self.actor_ema > 0.0).then_some(self.actor_ema);
+        cfg.explore_unsolved = self.explore_unsolved;
         cfg.sac.critic_hidden.clone_from(&self.critic_hidden);
         cfg.sac.entropy = dcil_train::sac::EntropyCoef::Fixed(self.alpha);
         cfg.sac.gamma = self.gamma;
@@ -312,6 +323,10 @@ pub struct TrainArgs {
     /// [default: 0].
     #[arg(long, value_name = "RATE")]
     pub actor_ema: Option<f32>,
+    /// Std multiplier of training rollouts for skills that succeed at most 10 % of the time
+    /// [default: 3].
+    #[arg(long, value_name = "FACTOR")]
+    pub explore_unsolved: Option<f32>,
 }
 
 impl TrainArgs {
@@ -338,7 +353,8 @@ impl TrainArgs {
             her_fraction,
             her_snap,
             value_floor,
-            actor_ema
+            actor_ema,
+            explore_unsolved
         );
         s.terminal_timeouts |= self.terminal_timeouts;
         if self.no_early_stop {

@@ -1,5 +1,5 @@
 //! `dcil sweep`: demonstrations × seeds × variants, one run after the other (each run uses
-//! both cores), with a summary table (mean ± std, Welch's t-test of each variant against full
+//! both cores) or `--jobs N` at a time, with a summary table (mean ± std, Welch's t-test of each variant against full
 //! DCIL) and the paper's two sweep figures: the share of runs that chained the whole
 //! demonstration against env steps (the ablation figure, stars where Welch's test finds a
 //! difference from full DCIL at α = 0.05) and the max zone against env steps.
@@ -33,6 +33,10 @@ pub struct SweepArgs {
     /// Output directory: runs.csv (one row per run), curves.csv, summary.md and the figures.
     #[arg(long, default_value = "runs/sweep")]
     out: PathBuf,
+    /// Runs at a time. Every run is deterministic, so the env-step figures do not depend on
+    /// this; wall times do (runs share the cores).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64))]
+    jobs: u64,
     /// No progress bar.
     #[arg(long)]
     quiet: bool,
@@ -170,72 +174,54 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     let mut csv = String::from(
         "variant,demo,seed,chain_success,env_steps_to_first_chain,wall_seconds_to_first_chain,env_steps,wall_seconds,env_steps_per_second,skills_reached,skills_total,max_zone\n",
     );
-    let mut runs: Vec<Run> = Vec::new();
+    let mut tasks: Vec<(Variant, u64, u64)> = Vec::with_capacity(total);
     for &v in &args.variants {
         for &d in &demos {
-            for &s in &seeds {
-                let mut st = base.clone();
-                (st.variant, st.demo_seed, st.seed, st.demo) = (v, d, s, None);
+            tasks.extend(seeds.iter().map(|&s| (v, d, s)));
+        }
+    }
+    // Workers take the next task in order; results are kept in task order, so runs.csv and
+    // the summary are the same whatever `--jobs` is.
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let failed = std::sync::atomic::AtomicBool::new(false);
+    let done: std::sync::Mutex<Vec<Option<Result<(String, Run), String>>>> =
+        std::sync::Mutex::new((0..tasks.len()).map(|_| None).collect());
+    let worker = || {
+        use std::sync::atomic::Ordering::SeqCst;
+        while !failed.load(SeqCst) {
+            let i = next.fetch_add(1, SeqCst);
+            let Some(&(v, d, s)) = tasks.get(i) else {
+                break;
+            };
+            let mut st = base.clone();
+            (st.variant, st.demo_seed, st.seed, st.demo) = (v, d, s, None);
+            if args.jobs == 1 {
                 bar.set_message(format!("{} demo {d} seed {s}", v.name()));
-                let o = job::run(&st.job(), v, |_, _| {})?;
-                let m = &o.summary;
-                tracing::info!(
-                    variant = v.name(),
-                    demo = d,
-                    seed = s,
-                    chained = m.chain_success,
-                    skills = m.skills_reached,
-                    zone = m.max_zone,
-                    "run finished"
-                );
-                let line = format!(
-                    "{} demo {d} seed {s}: {} ({}/{} skills, zone {}), first chain {}, {:.1} s",
-                    v.name(),
-                    if m.chain_success {
-                        "chained"
-                    } else {
-                        "not chained"
-                    },
-                    m.skills_reached,
-                    m.skills_total,
-                    m.max_zone,
-                    m.env_steps_to_first_chain
-                        .map_or("none".into(), |x| format!("at {x} steps")),
-                    m.wall_seconds
-                );
-                // Each run's line is a result: printed with or without the bar.
-                if bar.is_hidden() {
-                    eprintln!("{line}");
-                } else {
-                    bar.println(line);
-                }
-                bar.inc(1);
-                let opt = |x: Option<String>| x.unwrap_or_default();
-                let _ = writeln!(
-                    csv,
-                    "{},{d},{s},{},{},{},{},{:.3},{:.1},{},{},{}",
-                    v.name(),
-                    m.chain_success as u8,
-                    opt(m.env_steps_to_first_chain.map(|x| x.to_string())),
-                    opt(m.wall_seconds_to_first_chain.map(|x| format!("{x:.3}"))),
-                    m.env_steps,
-                    m.wall_seconds,
-                    m.env_steps_per_second,
-                    m.skills_reached,
-                    m.skills_total,
-                    m.max_zone
-                );
-                runs.push(Run {
-                    variant: v,
-                    evals: o
-                        .evals
-                        .iter()
-                        .map(|e| (e.env_steps, e.chain_success, e.max_zone))
-                        .collect(),
-                    summary: o.summary,
-                });
+            }
+            let r = job::run(&st.job(), v, |_, _| {}).map(|o| finished(&bar, v, d, s, o));
+            failed.fetch_or(r.is_err(), SeqCst);
+            if let Ok(mut slots) = done.lock() {
+                slots[i] = Some(r);
             }
         }
+    };
+    std::thread::scope(|sc| {
+        for _ in 1..args.jobs {
+            sc.spawn(worker);
+        }
+        worker();
+    });
+    let mut runs: Vec<Run> = Vec::new();
+    let slots = done
+        .into_inner()
+        .map_err(|_| "a sweep worker panicked".to_string())?;
+    for slot in slots.into_iter().flatten() {
+        let (row, run) = slot?;
+        csv.push_str(&row);
+        runs.push(run);
+    }
+    if runs.len() < tasks.len() {
+        return Err("a sweep worker stopped early".into());
     }
     bar.finish_and_clear();
     let write = |name: &str, text: &str| {
@@ -258,6 +244,72 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         );
     }
     Ok(())
+}
+
+/// Reports one finished run (its line, the bar) and returns its runs.csv row and record.
+fn finished(
+    bar: &indicatif::ProgressBar,
+    v: Variant,
+    d: u64,
+    s: u64,
+    o: job::Outcome,
+) -> (String, Run) {
+    let m = &o.summary;
+    tracing::info!(
+        variant = v.name(),
+        demo = d,
+        seed = s,
+        chained = m.chain_success,
+        skills = m.skills_reached,
+        zone = m.max_zone,
+        "run finished"
+    );
+    let line = format!(
+        "{} demo {d} seed {s}: {} ({}/{} skills, zone {}), first chain {}, {:.1} s",
+        v.name(),
+        if m.chain_success {
+            "chained"
+        } else {
+            "not chained"
+        },
+        m.skills_reached,
+        m.skills_total,
+        m.max_zone,
+        m.env_steps_to_first_chain
+            .map_or("none".into(), |x| format!("at {x} steps")),
+        m.wall_seconds
+    );
+    // Each run's line is a result: printed with or without the bar.
+    if bar.is_hidden() {
+        eprintln!("{line}");
+    } else {
+        bar.println(line);
+    }
+    bar.inc(1);
+    let opt = |x: Option<String>| x.unwrap_or_default();
+    let row = format!(
+        "{},{d},{s},{},{},{},{},{:.3},{:.1},{},{},{}\n",
+        v.name(),
+        m.chain_success as u8,
+        opt(m.env_steps_to_first_chain.map(|x| x.to_string())),
+        opt(m.wall_seconds_to_first_chain.map(|x| format!("{x:.3}"))),
+        m.env_steps,
+        m.wall_seconds,
+        m.env_steps_per_second,
+        m.skills_reached,
+        m.skills_total,
+        m.max_zone
+    );
+    let run = Run {
+        variant: v,
+        evals: o
+            .evals
+            .iter()
+            .map(|e| (e.env_steps, e.chain_success, e.max_zone))
+            .collect(),
+        summary: o.summary,
+    };
+    (row, run)
 }
 
 fn of(runs: &[Run], v: Variant) -> Vec<&Run> {

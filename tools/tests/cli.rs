@@ -367,6 +367,39 @@ fn sweep_writes_the_table_the_rows_and_the_figures() {
     );
     assert_figure(&out.join("fig_ablation"), 800);
     assert_figure(&out.join("fig_zones"), 800);
+    // --jobs 2: the same rows in the same order, but for the wall times.
+    let par = tmp("sweep-jobs");
+    let o = dcil(&[
+        "sweep",
+        "--demos",
+        "1",
+        "--seeds",
+        "1..2",
+        "--variants",
+        "full,no-bonus",
+        "--max-steps",
+        "200",
+        "--out",
+        par.to_str().unwrap(),
+        "--quiet",
+        "--jobs",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let steps_only = |csv: &str| -> Vec<String> {
+        csv.lines()
+            .map(|l| {
+                l.split(',')
+                    .enumerate()
+                    .filter(|(i, _)| ![5, 7, 8].contains(i))
+                    .map(|(_, f)| f)
+                    .collect::<Vec<_>>()
+                    .join(",")
+            })
+            .collect()
+    };
+    let par_rows = std::fs::read_to_string(par.join("runs.csv")).unwrap();
+    assert_eq!(steps_only(&par_rows), steps_only(&rows));
     // --json: the same summary for scripts.
     let o = dcil(&[
         "sweep",

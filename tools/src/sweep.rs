@@ -184,7 +184,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     // the summary are the same whatever `--jobs` is.
     let next = std::sync::atomic::AtomicUsize::new(0);
     let failed = std::sync::atomic::AtomicBool::new(false);
-    let done: std::sync::Mutex<Vec<Option<Result<(String, Run), String>>>> =
+    let done: std::sync::Mutex<Vec<Option<Finished>>> =
         std::sync::Mutex::new((0..tasks.len()).map(|_| None).collect());
     let worker = || {
         use std::sync::atomic::Ordering::SeqCst;
@@ -245,6 +245,9 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// A finished run's runs.csv row and record, or why it failed.
+type Finished = Result<(String, Run), String>;
 
 /// Reports one finished run (its line, the bar) and returns its runs.csv row and record.
 fn finished(

@@ -91,6 +91,9 @@ pub struct DcilConfig {
     /// inverse-success selection weighs most) draw actions with the policy's std multiplied by
     /// this (1: the policy's own noise; the default 3 is the one value tried).
     pub explore_unsolved: f32,
+    /// A skill still unsolved after this many attempts in a row explores with twice
+    /// `explore_unsolved` (0: never).
+    pub explore_double_after: u32,
     /// Seed of every random draw.
     pub seed: u64,
 }
@@ -132,6 +135,7 @@ impl Default for DcilConfig {
             goal_encoding: GoalEncoding::Relative,
             actor_ema: None,
             explore_unsolved: 3.0,
+            explore_double_after: 0,
             seed: 0,
         }
     }
@@ -264,6 +268,8 @@ pub struct DcilRun<const S: usize> {
 struct SkillStats {
     window: usize,
     results: Vec<std::collections::VecDeque<bool>>,
+    /// Attempts in a row that ended with the skill unsolved.
+    unsolved_run: Vec<u32>,
 }
 
 impl SkillStats {
@@ -273,6 +279,11 @@ impl SkillStats {
             r.pop_front();
         }
         r.push_back(ok);
+        self.unsolved_run[skill] = if self.unsolved(skill) {
+            self.unsolved_run[skill].saturating_add(1)
+        } else {
+            0
+        };
     }
 
     /// Whether `skill`'s windowed success ratio is at most 0.1 (no attempt yet counts).
@@ -344,6 +355,7 @@ where
             Selection::Uniform => 1,
         },
         results: vec![Default::default(); n_skills],
+        unsolved_run: vec![0; n_skills],
     };
     let select = |stats: &SkillStats, rng: &mut Xoshiro256PlusPlus| match cfg.selection {
         Selection::InverseSuccess { .. } => stats.select(rng),
@@ -377,7 +389,9 @@ where
                 .for_each(|v| *v = 2.0 * uniform_f32(&mut rng) - 1.0);
         } else {
             let scale = if cfg.explore_unsolved != 1.0 && stats.unsolved(skill) {
-                cfg.explore_unsolved
+                let stuck = cfg.explore_double_after > 0
+                    && stats.unsolved_run[skill] >= cfg.explore_double_after;
+                cfg.explore_unsolved * if stuck { 2.0 } else { 1.0 }
             } else {
                 1.0
             };
@@ -597,5 +611,36 @@ impl BonusWork {
                 Bonus::Off => batch.rew[i],
             };
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SkillStats;
+
+    #[test]
+    fn unsolved_skills_and_their_runs_of_attempts() {
+        let mut st = SkillStats {
+            window: 10,
+            results: vec![Default::default(); 2],
+            unsolved_run: vec![0; 2],
+        };
+        // No attempt yet counts as unsolved; a run of failures grows the count.
+        assert!(st.unsolved(0));
+        for _ in 0..25 {
+            st.record(0, false);
+        }
+        assert_eq!(st.unsolved_run[0], 25);
+        // One success in a window of 10 is still ≤ 10 %: unsolved, the run goes on.
+        st.record(0, true);
+        assert!(st.unsolved(0));
+        assert_eq!(st.unsolved_run[0], 26);
+        // Two in the window are 20 %: solved, and the run starts again.
+        st.record(0, true);
+        assert!(!st.unsolved(0));
+        assert_eq!(st.unsolved_run[0], 0);
+        // The other skill is untouched.
+        assert_eq!(st.unsolved_run[1], 0);
+        assert!(st.unsolved(1));
     }
 }

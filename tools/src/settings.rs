@@ -91,6 +91,8 @@ pub struct Settings {
     pub actor_ema: f32,
     /// Std multiplier of training rollouts for skills that succeed at most 10 % of the time.
     pub explore_unsolved: f32,
+    /// A skill unsolved after this many attempts in a row explores with twice that (0: never).
+    pub explore_double_after: u32,
 }
 
 impl Default for Settings {
@@ -118,6 +120,7 @@ impl Default for Settings {
             value_floor: d.sac.value_floor.is_some(),
             actor_ema: d.actor_ema.unwrap_or(0.0),
             explore_unsolved: d.explore_unsolved,
+            explore_double_after: d.explore_double_after,
         }
     }
 }
@@ -244,6 +247,7 @@ impl Settings {
         cfg.sac.value_floor = self.value_floor.then_some(0.0);
         cfg.actor_ema = (self.actor_ema > 0.0).then_some(self.actor_ema);
         cfg.explore_unsolved = self.explore_unsolved;
+        cfg.explore_double_after = self.explore_double_after;
         cfg.sac.critic_hidden.clone_from(&self.critic_hidden);
         cfg.sac.entropy = dcil_train::sac::EntropyCoef::Fixed(self.alpha);
         cfg.sac.gamma = self.gamma;
@@ -327,6 +331,10 @@ pub struct TrainArgs {
     /// [default: 3].
     #[arg(long, value_name = "FACTOR")]
     pub explore_unsolved: Option<f32>,
+    /// A skill unsolved after this many attempts in a row explores with twice
+    /// `--explore-unsolved` [default: 0, never].
+    #[arg(long, value_name = "ATTEMPTS")]
+    pub explore_double_after: Option<u32>,
 }
 
 impl TrainArgs {
@@ -354,7 +362,8 @@ impl TrainArgs {
             her_snap,
             value_floor,
             actor_ema,
-            explore_unsolved
+            explore_unsolved,
+            explore_double_after
         );
         s.terminal_timeouts |= self.terminal_timeouts;
         if self.no_early_stop {

@@ -92,7 +92,8 @@ pub struct DcilConfig {
     /// this (1: the policy's own noise; the default 3 is the one value tried).
     pub explore_unsolved: f32,
     /// A skill still unsolved after this many attempts in a row explores with twice
-    /// `explore_unsolved` (0: never).
+    /// `explore_unsolved` (0: never). The default 200 leaves every run whose skills get solved
+    /// sooner bit for bit as it was, and frees the skills that stay stuck.
     pub explore_double_after: u32,
     /// Seed of every random draw.
     pub seed: u64,
@@ -135,7 +136,7 @@ impl Default for DcilConfig {
             goal_encoding: GoalEncoding::Relative,
             actor_ema: None,
             explore_unsolved: 3.0,
-            explore_double_after: 0,
+            explore_double_after: 200,
             seed: 0,
         }
     }

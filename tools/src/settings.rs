@@ -332,7 +332,7 @@ pub struct TrainArgs {
     #[arg(long, value_name = "FACTOR")]
     pub explore_unsolved: Option<f32>,
     /// A skill unsolved after this many attempts in a row explores with twice
-    /// `--explore-unsolved` [default: 0, never].
+    /// `--explore-unsolved`; 0: never [default: 200].
     #[arg(long, value_name = "ATTEMPTS")]
     pub explore_double_after: Option<u32>,
 }
@@ -422,6 +422,7 @@ mod tests {
         assert!(!cfg.her.snap_to_real_goal);
         assert_eq!((cfg.sac.value_floor, cfg.actor_ema), (None, Some(0.01)));
         let d = Settings::default().job().dcil;
+        assert_eq!(d.explore_double_after, 200);
         assert!(d.her.snap_to_real_goal);
         assert_eq!((d.sac.value_floor, d.actor_ema), (Some(0.0), None));
     }

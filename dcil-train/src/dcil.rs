@@ -266,6 +266,10 @@ pub struct DcilRun<const S: usize> {
     pub policy_from_step: u64,
 }
 
+/// A skill at or below this windowed success ratio gets the selection's top weight and the
+/// extra exploration.
+const UNSOLVED_RATIO: f32 = 0.1;
+
 struct SkillStats {
     window: usize,
     results: Vec<std::collections::VecDeque<bool>>,
@@ -287,10 +291,27 @@ impl SkillStats {
         };
     }
 
-    /// Whether `skill`'s windowed success ratio is at most 0.1 (no attempt yet counts).
-    fn unsolved(&self, skill: usize) -> bool {
+    /// `skill`'s success ratio over its window (`None` before its first attempt).
+    fn ratio(&self, skill: usize) -> Option<f32> {
         let r = &self.results[skill];
-        r.iter().filter(|x| **x).count() as f32 <= 0.1 * r.len() as f32
+        (!r.is_empty()).then(|| r.iter().filter(|x| **x).count() as f32 / r.len() as f32)
+    }
+
+    /// Whether `skill`'s windowed success ratio is at most [`UNSOLVED_RATIO`] (no attempt yet
+    /// counts).
+    fn unsolved(&self, skill: usize) -> bool {
+        self.ratio(skill).is_none_or(|r| r <= UNSOLVED_RATIO)
+    }
+
+    /// The std multiplier of a training rollout of `skill` (`DcilConfig::explore_unsolved`,
+    /// doubled after `explore_double_after` unsolved attempts in a row).
+    fn explore_scale(&self, skill: usize, cfg: &DcilConfig) -> f32 {
+        if cfg.explore_unsolved == 1.0 || !self.unsolved(skill) {
+            return 1.0;
+        }
+        let stuck =
+            cfg.explore_double_after > 0 && self.unsolved_run[skill] >= cfg.explore_double_after;
+        cfg.explore_unsolved * if stuck { 2.0 } else { 1.0 }
     }
 
     /// Fitness-proportionate (roulette-wheel) selection on the inverse success ratio.
@@ -299,12 +320,10 @@ impl SkillStats {
         if self.results.iter().any(|r| r.is_empty()) {
             return crate::rng::below(rng, n);
         }
-        let w: Vec<f32> = self
-            .results
-            .iter()
-            .map(|r| {
-                let sr = r.iter().filter(|x| **x).count() as f32 / r.len() as f32;
-                if sr <= 0.1 { 10.0 } else { 1.0 / sr }
+        let w: Vec<f32> = (0..n)
+            .map(|i| match self.ratio(i) {
+                Some(sr) if sr > UNSOLVED_RATIO => 1.0 / sr,
+                _ => 10.0,
             })
             .collect();
         let total: f32 = w.iter().sum();
@@ -371,10 +390,11 @@ where
     // The best evaluated policy so far: (skills reached, env steps, actor parameters, norm).
     let mut best: Option<(usize, u64, Vec<f32>, RunningNorm)> = None;
     let mut ema = cfg.actor_ema.map(|_| sac.actor().params().to_vec());
-    let mut live = vec![0.0f32; sac.actor().params().len()];
 
     let mut skill = select(&stats, &mut rng);
     env.reset_to(&skills[skill].start);
+    // The stats only change when a rollout ends, so a rollout's noise is set at its start.
+    let mut scale = stats.explore_scale(skill, cfg);
     let mut t = 0u32;
     let mut env_steps = 0;
     for step in 1..=cfg.max_steps {
@@ -389,13 +409,6 @@ where
             a.iter_mut()
                 .for_each(|v| *v = 2.0 * uniform_f32(&mut rng) - 1.0);
         } else {
-            let scale = if cfg.explore_unsolved != 1.0 && stats.unsolved(skill) {
-                let stuck = cfg.explore_double_after > 0
-                    && stats.unsolved_run[skill] >= cfg.explore_double_after;
-                cfg.explore_unsolved * if stuck { 2.0 } else { 1.0 }
-            } else {
-                1.0
-            };
             sac.act_stochastic_scaled(&obs, &mut rng, scale, &mut a);
         }
         env.step(&scale_action(env.action_bounds(), &a));
@@ -423,6 +436,7 @@ where
                 skill = select(&stats, &mut rng);
                 env.reset_to(&skills[skill].start);
             }
+            scale = stats.explore_scale(skill, cfg);
         }
         if step > cfg.learning_starts {
             for _ in 0..cfg.gradient_steps {
@@ -440,9 +454,9 @@ where
             }
         }
         if cfg.eval_every > 0 && step % cfg.eval_every == 0 {
-            if let Some(e) = &ema {
-                live.copy_from_slice(sac.actor().params());
-                sac.actor_mut().params_mut().copy_from_slice(e);
+            // With an averaged actor, the average is what is evaluated and kept.
+            if let Some(e) = ema.as_mut() {
+                sac.actor_mut().params_mut().swap_with_slice(e);
             }
             let run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
             let p = EvalPoint {
@@ -467,15 +481,8 @@ where
                     norm.clone(),
                 ));
             }
-            if run.chain_success && first_chain.is_none() && cfg.stop_at_first_chain {
-                // The evaluated (averaged) parameters are the result: keep them loaded.
-                progress(&p);
-                evals.push(p);
-                first_chain = Some(step);
-                break;
-            }
-            if ema.is_some() {
-                sac.actor_mut().params_mut().copy_from_slice(&live);
+            if let Some(e) = ema.as_mut() {
+                sac.actor_mut().params_mut().swap_with_slice(e);
             }
             progress(&p);
             evals.push(p);
@@ -483,13 +490,18 @@ where
             buffer.end_episode();
             skill = select(&stats, &mut rng);
             env.reset_to(&skills[skill].start);
+            scale = stats.explore_scale(skill, cfg);
             t = 0;
             if run.chain_success && first_chain.is_none() {
                 first_chain = Some(step);
+                if cfg.stop_at_first_chain {
+                    break;
+                }
             }
         }
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
+    // The returned policy is the average (at a first chain, the one just evaluated).
     if let Some(e) = &ema {
         sac.actor_mut().params_mut().copy_from_slice(e);
     }

@@ -77,6 +77,11 @@ impl Default for SacConfig {
     }
 }
 
+/// `v` clipped from below at `floor` ([`SacConfig::value_floor`]).
+fn floored(floor: Option<f32>, v: f32) -> f32 {
+    floor.map_or(v, |f| v.max(f))
+}
+
 /// A batch of transitions; observations are already normalised, actions are in [−1, 1].
 #[derive(Debug, Clone)]
 pub struct Batch {
@@ -405,7 +410,7 @@ impl Sac {
         let [c0, c1] = &self.critics;
         for (b, o) in out.iter_mut().take(n).enumerate() {
             let v = c0.target_work.output()[b].min(c1.target_work.output()[b]);
-            *o = self.cfg.value_floor.map_or(v, |f| v.max(f));
+            *o = floored(self.cfg.value_floor, v);
         }
     }
 
@@ -478,7 +483,7 @@ impl Sac {
             let q = c0.target_work.output()[b].min(c1.target_work.output()[b]);
             let y =
                 batch.rew[b] + self.cfg.gamma * (1.0 - batch.done[b]) * (q - ent * self.w.logp[b]);
-            self.w.y[b] = self.cfg.value_floor.map_or(y, |f| y.max(f));
+            self.w.y[b] = floored(self.cfg.value_floor, y);
         }
         &self.w.y[..n]
     }

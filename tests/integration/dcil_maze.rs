@@ -1,10 +1,10 @@
-use dcil_core::MlpParams;
 use dcil_core::format::{self, LoadedPolicy};
+use dcil_core::{GoalSpace, MlpParams, SkillTable};
 use dcil_train::dcil::{self, DcilConfig};
 use dcil_train::demo::{Demo, rrt_maze_demo};
 use dcil_train::env::{DubinsMaze, GoalEnv};
 use dcil_train::export;
-use dcil_train::skills::{self, SkillCut};
+use dcil_train::skills::{self, DemoSkill, SkillCut};
 
 /// The first `n` states of demonstration 1: the maze's bottom corridor.
 fn short_demo(n: usize) -> Demo<3> {
@@ -13,13 +13,19 @@ fn short_demo(n: usize) -> Demo<3> {
     d
 }
 
+/// The skills (the paper's cut) of [`short_demo`]`(n)`, and their dcil-core table.
+fn short_skills(n: usize) -> (Vec<DemoSkill<3, 2>>, SkillTable<3, 2, 32>) {
+    let demo = short_demo(n);
+    let sk = skills::extract(&demo, &GoalSpace::prefix(), &SkillCut::default()).unwrap();
+    let table = skills::table(&demo, &sk).unwrap();
+    (sk, table)
+}
+
 #[test]
 fn dcil_chains_a_short_maze_and_the_blob_replays_it_bit_for_bit() {
-    let demo = short_demo(31);
     let mut env = DubinsMaze::new();
-    let sk = skills::extract(&demo, env.goal_space(), &SkillCut::default()).unwrap();
+    let (sk, table) = short_skills(31);
     assert_eq!(sk.len(), 3);
-    let table = skills::table::<3, 2, 32>(&demo, &sk).unwrap();
     let cfg = DcilConfig {
         seed: 1,
         max_steps: 30_000,
@@ -66,10 +72,8 @@ fn dcil_chains_a_short_maze_and_the_blob_replays_it_bit_for_bit() {
 
 #[test]
 fn same_seed_same_blob() {
-    let demo = short_demo(21);
     let env = DubinsMaze::new();
-    let sk = skills::extract(&demo, env.goal_space(), &SkillCut::default()).unwrap();
-    let table = skills::table::<3, 2, 32>(&demo, &sk).unwrap();
+    let (sk, table) = short_skills(21);
     let cfg = DcilConfig {
         seed: 5,
         max_steps: 1500,
@@ -97,10 +101,7 @@ fn same_seed_same_blob() {
 #[test]
 fn the_averaged_actor_is_the_one_evaluated_and_returned() {
     use rand_core::SeedableRng;
-    let demo = short_demo(21);
-    let env = DubinsMaze::new();
-    let sk = skills::extract(&demo, env.goal_space(), &SkillCut::default()).unwrap();
-    let table = skills::table::<3, 2, 32>(&demo, &sk).unwrap();
+    let (sk, table) = short_skills(21);
     let cfg = |ema| DcilConfig {
         seed: 3,
         max_steps: 1500,

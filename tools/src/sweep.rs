@@ -211,6 +211,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         }
         worker();
     });
+    // Workers stop early only after a failed run, whose error is returned here.
     let mut runs: Vec<Run> = Vec::new();
     let slots = done
         .into_inner()
@@ -219,9 +220,6 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         let (row, run) = slot?;
         csv.push_str(&row);
         runs.push(run);
-    }
-    if runs.len() < tasks.len() {
-        return Err("a sweep worker stopped early".into());
     }
     bar.finish_and_clear();
     let write = |name: &str, text: &str| {

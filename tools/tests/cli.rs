@@ -330,21 +330,27 @@ fn train_from_a_config_file_writes_config_and_plots_and_plot_redraws_them() {
 
 #[test]
 fn sweep_writes_the_table_the_rows_and_the_figures() {
+    // Demo 1, seeds 1–2, full and no-bonus, 200 env steps each, into `out`.
+    let small_sweep = |out: &Path, extra: &[&str]| {
+        let mut args = vec![
+            "sweep",
+            "--demos",
+            "1",
+            "--seeds",
+            "1..2",
+            "--variants",
+            "full,no-bonus",
+            "--max-steps",
+            "200",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        dcil(&args)
+    };
     let out = tmp("sweep");
-    let o = dcil(&[
-        "sweep",
-        "--demos",
-        "1",
-        "--seeds",
-        "1..2",
-        "--variants",
-        "full,no-bonus",
-        "--max-steps",
-        "200",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = small_sweep(&out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let table = String::from_utf8(o.stdout).unwrap();
     assert!(
@@ -369,22 +375,7 @@ fn sweep_writes_the_table_the_rows_and_the_figures() {
     assert_figure(&out.join("fig_zones"), 800);
     // --jobs 2: the same rows in the same order, but for the wall times.
     let par = tmp("sweep-jobs");
-    let o = dcil(&[
-        "sweep",
-        "--demos",
-        "1",
-        "--seeds",
-        "1..2",
-        "--variants",
-        "full,no-bonus",
-        "--max-steps",
-        "200",
-        "--out",
-        par.to_str().unwrap(),
-        "--quiet",
-        "--jobs",
-        "2",
-    ]);
+    let o = small_sweep(&par, &["--jobs", "2"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let steps_only = |csv: &str| -> Vec<String> {
         csv.lines()

@@ -95,6 +95,11 @@ pub struct DcilConfig {
     /// `explore_unsolved` (0: never). The default 200 leaves every run whose skills get solved
     /// sooner bit for bit as it was, and frees the skills that stay stuck.
     pub explore_double_after: u32,
+    /// Also explore (as an unsolved skill) a solved skill whose successes do not lead on: the
+    /// next skill, entered by overshoot from where this one ends, succeeded in at most 10 % of
+    /// the last window of such entries while it is itself solved. This is the chain's own
+    /// failure mode — a goal reached with a heading from which the next goal is out of reach.
+    pub explore_links: bool,
     /// Seed of every random draw.
     pub seed: u64,
 }
@@ -137,6 +142,7 @@ impl Default for DcilConfig {
             actor_ema: None,
             explore_unsolved: 3.0,
             explore_double_after: 200,
+            explore_links: true,
             seed: 0,
         }
     }
@@ -275,20 +281,57 @@ struct SkillStats {
     results: Vec<std::collections::VecDeque<bool>>,
     /// Attempts in a row that ended with the skill unsolved.
     unsolved_run: Vec<u32>,
+    /// Per skill i: the outcomes of skill i + 1 entered by overshoot from skill i's success.
+    links: Vec<std::collections::VecDeque<bool>>,
+    /// Entries in a row after which skill i's link was broken.
+    broken_run: Vec<u32>,
+}
+
+fn push_window(r: &mut std::collections::VecDeque<bool>, window: usize, ok: bool) {
+    if r.len() == window {
+        r.pop_front();
+    }
+    r.push_back(ok);
 }
 
 impl SkillStats {
-    fn record(&mut self, skill: usize, ok: bool) {
-        let r = &mut self.results[skill];
-        if r.len() == self.window {
-            r.pop_front();
+    fn new(n: usize, window: usize) -> Self {
+        Self {
+            window,
+            results: vec![Default::default(); n],
+            unsolved_run: vec![0; n],
+            links: vec![Default::default(); n],
+            broken_run: vec![0; n],
         }
-        r.push_back(ok);
+    }
+
+    fn record(&mut self, skill: usize, ok: bool) {
+        push_window(&mut self.results[skill], self.window, ok);
         self.unsolved_run[skill] = if self.unsolved(skill) {
             self.unsolved_run[skill].saturating_add(1)
         } else {
             0
         };
+    }
+
+    /// Records the outcome of an attempt at `skill + 1` entered by overshoot from `skill`.
+    fn record_link(&mut self, skill: usize, ok: bool) {
+        push_window(&mut self.links[skill], self.window, ok);
+        self.broken_run[skill] = if self.link_broken(skill) {
+            self.broken_run[skill].saturating_add(1)
+        } else {
+            0
+        };
+    }
+
+    /// Whether `skill`'s successes fail to lead on: a full window of overshoot entries into
+    /// the next skill at most [`UNSOLVED_RATIO`] successful while the next skill is solved.
+    fn link_broken(&self, skill: usize) -> bool {
+        let l = &self.links[skill];
+        l.len() == self.window
+            && l.iter().filter(|x| **x).count() as f32 <= UNSOLVED_RATIO * l.len() as f32
+            && skill + 1 < self.results.len()
+            && !self.unsolved(skill + 1)
     }
 
     /// `skill`'s success ratio over its window (`None` before its first attempt).
@@ -306,11 +349,14 @@ impl SkillStats {
     /// The std multiplier of a training rollout of `skill` (`DcilConfig::explore_unsolved`,
     /// doubled after `explore_double_after` unsolved attempts in a row).
     fn explore_scale(&self, skill: usize, cfg: &DcilConfig) -> f32 {
-        if cfg.explore_unsolved == 1.0 || !self.unsolved(skill) {
+        let run = if self.unsolved(skill) {
+            self.unsolved_run[skill]
+        } else if cfg.explore_links && self.link_broken(skill) {
+            self.broken_run[skill]
+        } else {
             return 1.0;
-        }
-        let stuck =
-            cfg.explore_double_after > 0 && self.unsolved_run[skill] >= cfg.explore_double_after;
+        };
+        let stuck = cfg.explore_double_after > 0 && run >= cfg.explore_double_after;
         cfg.explore_unsolved * if stuck { 2.0 } else { 1.0 }
     }
 
@@ -369,14 +415,13 @@ where
         space,
         encoding: cfg.goal_encoding,
     };
-    let mut stats = SkillStats {
-        window: match cfg.selection {
+    let mut stats = SkillStats::new(
+        n_skills,
+        match cfg.selection {
             Selection::InverseSuccess { window } => window.max(1),
             Selection::Uniform => 1,
         },
-        results: vec![Default::default(); n_skills],
-        unsolved_run: vec![0; n_skills],
-    };
+    );
     let select = |stats: &SkillStats, rng: &mut Xoshiro256PlusPlus| match cfg.selection {
         Selection::InverseSuccess { .. } => stats.select(rng),
         Selection::Uniform => crate::rng::below(rng, n_skills),
@@ -395,6 +440,8 @@ where
     env.reset_to(&skills[skill].start);
     // The stats only change when a rollout ends, so a rollout's noise is set at its start.
     let mut scale = stats.explore_scale(skill, cfg);
+    // Whether the current rollout was entered by overshoot (from skill − 1's success).
+    let mut overshot = false;
     let mut t = 0u32;
     let mut env_steps = 0;
     for step in 1..=cfg.max_steps {
@@ -427,10 +474,14 @@ where
         if success || timeout {
             buffer.end_episode();
             stats.record(skill, success);
+            if overshot {
+                stats.record_link(skill - 1, success);
+            }
             attempts += 1;
             successes += u32::from(success);
             t = 0;
-            if success && cfg.overshoot && skill + 1 < n_skills {
+            overshot = success && cfg.overshoot && skill + 1 < n_skills;
+            if overshot {
                 skill += 1;
             } else {
                 skill = select(&stats, &mut rng);
@@ -491,6 +542,7 @@ where
             skill = select(&stats, &mut rng);
             env.reset_to(&skills[skill].start);
             scale = stats.explore_scale(skill, cfg);
+            overshot = false;
             t = 0;
             if run.chain_success && first_chain.is_none() {
                 first_chain = Some(step);
@@ -633,11 +685,7 @@ mod tests {
 
     #[test]
     fn unsolved_skills_and_their_runs_of_attempts() {
-        let mut st = SkillStats {
-            window: 10,
-            results: vec![Default::default(); 2],
-            unsolved_run: vec![0; 2],
-        };
+        let mut st = SkillStats::new(2, 10);
         // No attempt yet counts as unsolved; a run of failures grows the count.
         assert!(st.unsolved(0));
         for _ in 0..25 {
@@ -655,5 +703,46 @@ mod tests {
         // The other skill is untouched.
         assert_eq!(st.unsolved_run[1], 0);
         assert!(st.unsolved(1));
+    }
+
+    #[test]
+    fn a_link_is_broken_when_the_next_skill_works_but_not_from_this_ones_end() {
+        let cfg = super::DcilConfig::default();
+        let mut st = SkillStats::new(2, 10);
+        // Skill 1 solved from its own start.
+        for _ in 0..10 {
+            st.record(1, true);
+        }
+        assert_eq!(st.explore_scale(0, &cfg), cfg.explore_unsolved);
+        for _ in 0..10 {
+            st.record(0, true);
+        }
+        assert_eq!(st.explore_scale(0, &cfg), 1.0);
+        // Nine failed entries are not yet a full window; the tenth is.
+        for k in 0..10 {
+            assert!(!st.link_broken(0), "entry {k}");
+            st.record_link(0, false);
+        }
+        assert!(st.link_broken(0));
+        assert_eq!(st.explore_scale(0, &cfg), cfg.explore_unsolved);
+        let off = super::DcilConfig {
+            explore_links: false,
+            ..cfg.clone()
+        };
+        assert_eq!(st.explore_scale(0, &off), 1.0);
+        // The link does not count while the next skill is unsolved on its own.
+        for _ in 0..10 {
+            st.record(1, false);
+        }
+        assert!(!st.link_broken(0));
+        // Two successes in the window mend it.
+        for _ in 0..10 {
+            st.record(1, true);
+        }
+        st.record_link(0, true);
+        assert!(st.link_broken(0));
+        st.record_link(0, true);
+        assert!(!st.link_broken(0));
+        assert_eq!(st.broken_run[0], 0);
     }
 }

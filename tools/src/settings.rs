@@ -93,6 +93,9 @@ pub struct Settings {
     pub explore_unsolved: f32,
     /// A skill unsolved after this many attempts in a row explores with twice that (0: never).
     pub explore_double_after: u32,
+    /// Explore a solved skill whose successes do not lead on (the next skill, solved from its
+    /// own start, fails from where this one ends).
+    pub explore_links: bool,
 }
 
 impl Default for Settings {
@@ -121,6 +124,7 @@ impl Default for Settings {
             actor_ema: d.actor_ema.unwrap_or(0.0),
             explore_unsolved: d.explore_unsolved,
             explore_double_after: d.explore_double_after,
+            explore_links: d.explore_links,
         }
     }
 }
@@ -248,6 +252,7 @@ impl Settings {
         cfg.actor_ema = (self.actor_ema > 0.0).then_some(self.actor_ema);
         cfg.explore_unsolved = self.explore_unsolved;
         cfg.explore_double_after = self.explore_double_after;
+        cfg.explore_links = self.explore_links;
         cfg.sac.critic_hidden.clone_from(&self.critic_hidden);
         cfg.sac.entropy = dcil_train::sac::EntropyCoef::Fixed(self.alpha);
         cfg.sac.gamma = self.gamma;
@@ -335,6 +340,10 @@ pub struct TrainArgs {
     /// `--explore-unsolved`; 0: never [default: 200].
     #[arg(long, value_name = "ATTEMPTS")]
     pub explore_double_after: Option<u32>,
+    /// Explore a solved skill whose successes do not lead on: the next skill, solved from its
+    /// own start, fails from where this one ends [default: true].
+    #[arg(long, value_name = "BOOL")]
+    pub explore_links: Option<bool>,
 }
 
 impl TrainArgs {
@@ -363,7 +372,8 @@ impl TrainArgs {
             value_floor,
             actor_ema,
             explore_unsolved,
-            explore_double_after
+            explore_double_after,
+            explore_links
         );
         s.terminal_timeouts |= self.terminal_timeouts;
         if self.no_early_stop {

@@ -43,6 +43,11 @@ pub struct SweepArgs {
     /// Print the summary as one JSON array (one object per variant) instead of the table.
     #[arg(long)]
     json: bool,
+    /// Keep the runs already recorded in OUT/runs.jsonl with the same settings and run only
+    /// the others: a stopped sweep goes on where it stopped, and the runs.jsonl files of
+    /// sweeps run elsewhere combine by concatenation. Without it, runs.jsonl starts empty.
+    #[arg(long)]
+    resume: bool,
     #[command(flatten)]
     train: TrainArgs,
 }
@@ -134,22 +139,56 @@ pub fn welch(a: &[f64], b: &[f64]) -> Option<Welch> {
     Some(Welch { t, dof, p })
 }
 
-/// One finished run.
+/// One finished run, as recorded (one JSON line of runs.jsonl) and summarised.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct Run {
     variant: Variant,
-    summary: job::Summary,
+    demo: u64,
+    seed: u64,
+    /// The run's resolved settings (TOML), which a resumed sweep must match to reuse it.
+    settings: String,
+    chain_success: bool,
+    env_steps: u64,
+    env_steps_to_first_chain: Option<u64>,
+    wall_seconds_to_first_chain: Option<f64>,
+    wall_seconds: f64,
+    env_steps_per_second: f64,
+    skills_reached: usize,
+    skills_total: usize,
+    max_zone: u8,
     /// (env steps, chained so far, max zone) at each evaluation.
     evals: Vec<(u64, bool, u8)>,
 }
 
 impl Run {
+    fn new(v: Variant, d: u64, s: u64, settings: String, o: &job::Outcome) -> Self {
+        let m = &o.summary;
+        Self {
+            variant: v,
+            demo: d,
+            seed: s,
+            settings,
+            chain_success: m.chain_success,
+            env_steps: m.env_steps,
+            env_steps_to_first_chain: m.env_steps_to_first_chain,
+            wall_seconds_to_first_chain: m.wall_seconds_to_first_chain,
+            wall_seconds: m.wall_seconds,
+            env_steps_per_second: m.env_steps_per_second,
+            skills_reached: m.skills_reached,
+            skills_total: m.skills_total,
+            max_zone: m.max_zone,
+            evals: o
+                .evals
+                .iter()
+                .map(|e| (e.env_steps, e.chain_success, e.max_zone))
+                .collect(),
+        }
+    }
+
     /// (chained by `x`, max zone at the last evaluation at or before `x`); a run that stopped
     /// at its first chain stays chained with its last zone.
     fn at(&self, x: u64) -> (f64, f64) {
-        let chained = self
-            .summary
-            .env_steps_to_first_chain
-            .is_some_and(|c| c <= x);
+        let chained = self.env_steps_to_first_chain.is_some_and(|c| c <= x);
         let zone = self
             .evals
             .iter()
@@ -158,6 +197,66 @@ impl Run {
             .map_or(0.0, |e| f64::from(e.2));
         (f64::from(u8::from(chained)), zone)
     }
+
+    /// The run's line on stderr.
+    fn line(&self, reused: bool) -> String {
+        format!(
+            "{} demo {} seed {}: {} ({}/{} skills, zone {}), first chain {}, {:.1} s{}",
+            self.variant.name(),
+            self.demo,
+            self.seed,
+            if self.chain_success {
+                "chained"
+            } else {
+                "not chained"
+            },
+            self.skills_reached,
+            self.skills_total,
+            self.max_zone,
+            self.env_steps_to_first_chain
+                .map_or("none".into(), |x| format!("at {x} steps")),
+            self.wall_seconds,
+            if reused { " (recorded earlier)" } else { "" }
+        )
+    }
+
+    /// The run's runs.csv row.
+    fn row(&self) -> String {
+        let opt = |x: Option<String>| x.unwrap_or_default();
+        format!(
+            "{},{},{},{},{},{},{},{:.3},{:.1},{},{},{}\n",
+            self.variant.name(),
+            self.demo,
+            self.seed,
+            u8::from(self.chain_success),
+            opt(self.env_steps_to_first_chain.map(|x| x.to_string())),
+            opt(self.wall_seconds_to_first_chain.map(|x| format!("{x:.3}"))),
+            self.env_steps,
+            self.wall_seconds,
+            self.env_steps_per_second,
+            self.skills_reached,
+            self.skills_total,
+            self.max_zone
+        )
+    }
+}
+
+/// The runs recorded in `path` (empty when it does not exist); a line that is not a record is
+/// an error naming the file and the line.
+fn load_records(path: &std::path::Path) -> Result<Vec<Run>, String> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(format!("{}: {e}", path.display())),
+    };
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            serde_json::from_str(l)
+                .map_err(|e| format!("{}, line {}: not a run record: {e}", path.display(), i + 1))
+        })
+        .collect()
 }
 
 /// Runs the sweep, prints the table, writes the files.
@@ -180,12 +279,40 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             tasks.extend(seeds.iter().map(|&s| (v, d, s)));
         }
     }
+    let records = args.out.join("runs.jsonl");
+    let earlier = if args.resume {
+        load_records(&records)?
+    } else {
+        Vec::new()
+    };
+    let log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .truncate(false)
+        .open(&records)
+        .and_then(|f| {
+            if !args.resume {
+                f.set_len(0)?;
+            }
+            Ok(f)
+        })
+        .map_err(|e| format!("{}: {e}", records.display()))?;
+    let log = std::sync::Mutex::new(log);
     // Workers take the next task in order; results are kept in task order, so runs.csv and
     // the summary are the same whatever `--jobs` is.
     let next = std::sync::atomic::AtomicUsize::new(0);
     let failed = std::sync::atomic::AtomicBool::new(false);
-    let done: std::sync::Mutex<Vec<Option<Finished>>> =
+    let done: std::sync::Mutex<Vec<Option<Result<Run, String>>>> =
         std::sync::Mutex::new((0..tasks.len()).map(|_| None).collect());
+    let report = |line: String| {
+        // Each run's line is a result: printed with or without the bar.
+        if bar.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            bar.println(line);
+        }
+        bar.inc(1);
+    };
     let worker = || {
         use std::sync::atomic::Ordering::SeqCst;
         while !failed.load(SeqCst) {
@@ -195,10 +322,39 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             };
             let mut st = base.clone();
             (st.variant, st.demo_seed, st.seed, st.demo) = (v, d, s, None);
-            if args.jobs == 1 {
-                bar.set_message(format!("{} demo {d} seed {s}", v.name()));
-            }
-            let r = job::run(&st.job(), v, |_, _| {}).map(|o| finished(&bar, v, d, s, o));
+            let settings = st.to_toml();
+            // The latest record of the same run with the same settings is reused.
+            let known = earlier.iter().rev().find(|r| {
+                (r.variant, r.demo, r.seed) == (v, d, s) && r.settings == settings
+            });
+            let r = if let Some(r) = known {
+                report(r.line(true));
+                Ok(r.clone())
+            } else {
+                if args.jobs == 1 {
+                    bar.set_message(format!("{} demo {d} seed {s}", v.name()));
+                }
+                job::run(&st.job(), v, |_, _| {}).and_then(|o| {
+                    let run = Run::new(v, d, s, settings, &o);
+                    tracing::info!(
+                        variant = v.name(),
+                        demo = d,
+                        seed = s,
+                        chained = run.chain_success,
+                        skills = run.skills_reached,
+                        zone = run.max_zone,
+                        "run finished"
+                    );
+                    let json = serde_json::to_string(&run).map_err(|e| e.to_string())?;
+                    // Recorded as soon as it finishes, so a stopped sweep loses no run.
+                    let mut f = log.lock().map_err(|_| "a sweep worker panicked".to_string())?;
+                    use std::io::Write as _;
+                    writeln!(f, "{json}").map_err(|e| format!("{}: {e}", records.display()))?;
+                    drop(f);
+                    report(run.line(false));
+                    Ok(run)
+                })
+            };
             failed.fetch_or(r.is_err(), SeqCst);
             if let Ok(mut slots) = done.lock() {
                 slots[i] = Some(r);
@@ -217,8 +373,8 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         .into_inner()
         .map_err(|_| "a sweep worker panicked".to_string())?;
     for slot in slots.into_iter().flatten() {
-        let (row, run) = slot?;
-        csv.push_str(&row);
+        let run = slot?;
+        csv.push_str(&run.row());
         runs.push(run);
     }
     bar.finish_and_clear();
@@ -244,81 +400,12 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// A finished run's runs.csv row and record, or why it failed.
-type Finished = Result<(String, Run), String>;
-
-/// Reports one finished run (its line, the bar) and returns its runs.csv row and record.
-fn finished(
-    bar: &indicatif::ProgressBar,
-    v: Variant,
-    d: u64,
-    s: u64,
-    o: job::Outcome,
-) -> (String, Run) {
-    let m = &o.summary;
-    tracing::info!(
-        variant = v.name(),
-        demo = d,
-        seed = s,
-        chained = m.chain_success,
-        skills = m.skills_reached,
-        zone = m.max_zone,
-        "run finished"
-    );
-    let line = format!(
-        "{} demo {d} seed {s}: {} ({}/{} skills, zone {}), first chain {}, {:.1} s",
-        v.name(),
-        if m.chain_success {
-            "chained"
-        } else {
-            "not chained"
-        },
-        m.skills_reached,
-        m.skills_total,
-        m.max_zone,
-        m.env_steps_to_first_chain
-            .map_or("none".into(), |x| format!("at {x} steps")),
-        m.wall_seconds
-    );
-    // Each run's line is a result: printed with or without the bar.
-    if bar.is_hidden() {
-        eprintln!("{line}");
-    } else {
-        bar.println(line);
-    }
-    bar.inc(1);
-    let opt = |x: Option<String>| x.unwrap_or_default();
-    let row = format!(
-        "{},{d},{s},{},{},{},{},{:.3},{:.1},{},{},{}\n",
-        v.name(),
-        m.chain_success as u8,
-        opt(m.env_steps_to_first_chain.map(|x| x.to_string())),
-        opt(m.wall_seconds_to_first_chain.map(|x| format!("{x:.3}"))),
-        m.env_steps,
-        m.wall_seconds,
-        m.env_steps_per_second,
-        m.skills_reached,
-        m.skills_total,
-        m.max_zone
-    );
-    let run = Run {
-        variant: v,
-        evals: o
-            .evals
-            .iter()
-            .map(|e| (e.env_steps, e.chain_success, e.max_zone))
-            .collect(),
-        summary: o.summary,
-    };
-    (row, run)
-}
-
 fn of(runs: &[Run], v: Variant) -> Vec<&Run> {
     runs.iter().filter(|r| r.variant == v).collect()
 }
 
 fn skills_pct(r: &Run) -> f64 {
-    r.summary.skills_reached as f64 / r.summary.skills_total.max(1) as f64 * 100.0
+    r.skills_reached as f64 / r.skills_total.max(1) as f64 * 100.0
 }
 
 /// The summary as a Markdown table and as JSON (one object per variant).
@@ -339,14 +426,13 @@ fn summary_table(
         let r = of(runs, v);
         let chains = r
             .iter()
-            .filter(|s| s.summary.env_steps_to_first_chain.is_some())
+            .filter(|s| s.env_steps_to_first_chain.is_some())
             .count();
         // Runs without a chain count as "more than the cap", so the median is over all runs.
         let steps = median(
             r.iter()
                 .map(|s| {
-                    s.summary
-                        .env_steps_to_first_chain
+                    s.env_steps_to_first_chain
                         .map_or(f64::INFINITY, |x| x as f64)
                 })
                 .collect(),
@@ -354,20 +440,19 @@ fn summary_table(
         let secs = median(
             r.iter()
                 .map(|s| {
-                    s.summary
-                        .wall_seconds_to_first_chain
+                    s.wall_seconds_to_first_chain
                         .unwrap_or(f64::INFINITY)
                 })
                 .collect(),
         );
         let (zm, zs) = mean_std(
             &r.iter()
-                .map(|s| f64::from(s.summary.max_zone))
+                .map(|s| f64::from(s.max_zone))
                 .collect::<Vec<_>>(),
         );
         let pct: Vec<f64> = r.iter().map(|s| skills_pct(s)).collect();
         let (km, ks) = mean_std(&pct);
-        let rate = median(r.iter().map(|s| s.summary.env_steps_per_second).collect());
+        let rate = median(r.iter().map(|s| s.env_steps_per_second).collect());
         let w = (v != Variant::Full).then(|| welch(&pct, &full)).flatten();
         let welch_cell = match (v, w) {
             (Variant::Full, _) => "—".to_string(),

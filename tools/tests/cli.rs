@@ -391,6 +391,28 @@ fn sweep_writes_the_table_the_rows_and_the_figures() {
     };
     let par_rows = std::fs::read_to_string(par.join("runs.csv")).unwrap();
     assert_eq!(steps_only(&par_rows), steps_only(&rows));
+    // --resume: the recorded runs are reused (the same rows, wall times included); a record
+    // of other settings is not.
+    let records = std::fs::read_to_string(out.join("runs.jsonl")).unwrap();
+    assert_eq!(records.lines().count(), 4);
+    let o = small_sweep(&out, &["--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.matches("(recorded earlier)").count(), 4, "{err}");
+    assert_eq!(std::fs::read_to_string(out.join("runs.csv")).unwrap(), rows);
+    let o = small_sweep(&out, &["--resume", "--alpha", "0.02"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("(recorded earlier)"));
+    assert_eq!(
+        std::fs::read_to_string(out.join("runs.jsonl")).unwrap().lines().count(),
+        8
+    );
+    // A damaged record is refused with the file and the line.
+    std::fs::write(out.join("runs.jsonl"), format!("{records}{{not json\n")).unwrap();
+    let o = small_sweep(&out, &["--resume"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("runs.jsonl, line 5"), "{err}");
     // --json: the same summary for scripts.
     let o = dcil(&[
         "sweep",

@@ -345,11 +345,13 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                         zone = run.max_zone,
                         "run finished"
                     );
-                    let json = serde_json::to_string(&run).map_err(|e| e.to_string())?;
-                    // Recorded as soon as it finishes, so a stopped sweep loses no run.
+                    let mut json = serde_json::to_string(&run).map_err(|e| e.to_string())?;
+                    json.push('\n');
+                    // Recorded as soon as it finishes, in one write, so a stopped sweep loses
+                    // no finished run and leaves no half line.
                     let mut f = log.lock().map_err(|_| "a sweep worker panicked".to_string())?;
-                    use std::io::Write as _;
-                    writeln!(f, "{json}").map_err(|e| format!("{}: {e}", records.display()))?;
+                    std::io::Write::write_all(&mut *f, json.as_bytes())
+                        .map_err(|e| format!("{}: {e}", records.display()))?;
                     drop(f);
                     report(run.line(false));
                     Ok(run)

@@ -349,6 +349,10 @@ impl SkillStats {
     /// The std multiplier of a training rollout of `skill` (`DcilConfig::explore_unsolved`,
     /// doubled after `explore_double_after` unsolved attempts in a row).
     fn explore_scale(&self, skill: usize, cfg: &DcilConfig) -> f32 {
+        // A factor of 1 is "the policy's own noise", doubled or not.
+        if cfg.explore_unsolved == 1.0 {
+            return 1.0;
+        }
         let run = if self.unsolved(skill) {
             self.unsolved_run[skill]
         } else if cfg.explore_links && self.link_broken(skill) {
@@ -730,6 +734,18 @@ mod tests {
             ..cfg.clone()
         };
         assert_eq!(st.explore_scale(0, &off), 1.0);
+        // A factor of 1 stays the policy's own noise, even once stuck.
+        let one = super::DcilConfig {
+            explore_unsolved: 1.0,
+            explore_double_after: 1,
+            ..cfg.clone()
+        };
+        assert_eq!(st.explore_scale(0, &one), 1.0);
+        let stuck = super::DcilConfig {
+            explore_double_after: 1,
+            ..cfg.clone()
+        };
+        assert_eq!(st.explore_scale(0, &stuck), 2.0 * cfg.explore_unsolved);
         // The link does not count while the next skill is unsolved on its own.
         for _ in 0..10 {
             st.record(1, false);

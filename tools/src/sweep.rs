@@ -324,9 +324,10 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             (st.variant, st.demo_seed, st.seed, st.demo) = (v, d, s, None);
             let settings = st.to_toml();
             // The latest record of the same run with the same settings is reused.
-            let known = earlier.iter().rev().find(|r| {
-                (r.variant, r.demo, r.seed) == (v, d, s) && r.settings == settings
-            });
+            let known = earlier
+                .iter()
+                .rev()
+                .find(|r| (r.variant, r.demo, r.seed) == (v, d, s) && r.settings == settings);
             let r = if let Some(r) = known {
                 report(r.line(true));
                 Ok(r.clone())
@@ -349,7 +350,9 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                     json.push('\n');
                     // Recorded as soon as it finishes, in one write, so a stopped sweep loses
                     // no finished run and leaves no half line.
-                    let mut f = log.lock().map_err(|_| "a sweep worker panicked".to_string())?;
+                    let mut f = log
+                        .lock()
+                        .map_err(|_| "a sweep worker panicked".to_string())?;
                     std::io::Write::write_all(&mut *f, json.as_bytes())
                         .map_err(|e| format!("{}: {e}", records.display()))?;
                     drop(f);
@@ -441,17 +444,10 @@ fn summary_table(
         );
         let secs = median(
             r.iter()
-                .map(|s| {
-                    s.wall_seconds_to_first_chain
-                        .unwrap_or(f64::INFINITY)
-                })
+                .map(|s| s.wall_seconds_to_first_chain.unwrap_or(f64::INFINITY))
                 .collect(),
         );
-        let (zm, zs) = mean_std(
-            &r.iter()
-                .map(|s| f64::from(s.max_zone))
-                .collect::<Vec<_>>(),
-        );
+        let (zm, zs) = mean_std(&r.iter().map(|s| f64::from(s.max_zone)).collect::<Vec<_>>());
         let pct: Vec<f64> = r.iter().map(|s| skills_pct(s)).collect();
         let (km, ks) = mean_std(&pct);
         let rate = median(r.iter().map(|s| s.env_steps_per_second).collect());

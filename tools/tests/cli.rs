@@ -404,7 +404,10 @@ fn sweep_writes_the_table_the_rows_and_the_figures() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(!String::from_utf8_lossy(&o.stderr).contains("(recorded earlier)"));
     assert_eq!(
-        std::fs::read_to_string(out.join("runs.jsonl")).unwrap().lines().count(),
+        std::fs::read_to_string(out.join("runs.jsonl"))
+            .unwrap()
+            .lines()
+            .count(),
         8
     );
     // A damaged record is refused with the file and the line.

@@ -294,6 +294,16 @@ fn push_window(r: &mut std::collections::VecDeque<bool>, window: usize, ok: bool
     r.push_back(ok);
 }
 
+/// The share of successes in `r` (`None` when empty).
+fn share(r: &std::collections::VecDeque<bool>) -> Option<f32> {
+    (!r.is_empty()).then(|| r.iter().filter(|x| **x).count() as f32 / r.len() as f32)
+}
+
+/// A run of outcomes in a row that met a condition: one longer, or over.
+fn extend_run(run: &mut u32, still: bool) {
+    *run = if still { run.saturating_add(1) } else { 0 };
+}
+
 impl SkillStats {
     fn new(n: usize, window: usize) -> Self {
         Self {
@@ -307,21 +317,15 @@ impl SkillStats {
 
     fn record(&mut self, skill: usize, ok: bool) {
         push_window(&mut self.results[skill], self.window, ok);
-        self.unsolved_run[skill] = if self.unsolved(skill) {
-            self.unsolved_run[skill].saturating_add(1)
-        } else {
-            0
-        };
+        let still = self.unsolved(skill);
+        extend_run(&mut self.unsolved_run[skill], still);
     }
 
     /// Records the outcome of an attempt at `skill + 1` entered by overshoot from `skill`.
     fn record_link(&mut self, skill: usize, ok: bool) {
         push_window(&mut self.links[skill], self.window, ok);
-        self.broken_run[skill] = if self.link_broken(skill) {
-            self.broken_run[skill].saturating_add(1)
-        } else {
-            0
-        };
+        let still = self.link_broken(skill);
+        extend_run(&mut self.broken_run[skill], still);
     }
 
     /// Whether `skill`'s successes fail to lead on: a full window of overshoot entries into
@@ -329,15 +333,14 @@ impl SkillStats {
     fn link_broken(&self, skill: usize) -> bool {
         let l = &self.links[skill];
         l.len() == self.window
-            && l.iter().filter(|x| **x).count() as f32 <= UNSOLVED_RATIO * l.len() as f32
+            && share(l).is_some_and(|r| r <= UNSOLVED_RATIO)
             && skill + 1 < self.results.len()
             && !self.unsolved(skill + 1)
     }
 
     /// `skill`'s success ratio over its window (`None` before its first attempt).
     fn ratio(&self, skill: usize) -> Option<f32> {
-        let r = &self.results[skill];
-        (!r.is_empty()).then(|| r.iter().filter(|x| **x).count() as f32 / r.len() as f32)
+        share(&self.results[skill])
     }
 
     /// Whether `skill`'s windowed success ratio is at most [`UNSOLVED_RATIO`] (no attempt yet
@@ -438,7 +441,10 @@ where
     let mut last_update = crate::sac::UpdateStats::default();
     // The best evaluated policy so far: (skills reached, env steps, actor parameters, norm).
     let mut best: Option<(usize, u64, Vec<f32>, RunningNorm)> = None;
-    let mut ema = cfg.actor_ema.map(|_| sac.actor().params().to_vec());
+    // The averaged actor: (its rate, its parameters).
+    let mut ema = cfg
+        .actor_ema
+        .map(|tau| (tau, sac.actor().params().to_vec()));
 
     let mut skill = select(&stats, &mut rng);
     env.reset_to(&skills[skill].start);
@@ -501,16 +507,16 @@ where
                     cfg.bonus, &cfg.her, &raw, skills, &codec, &norm, &mut sac, &mut batch,
                 );
                 last_update = sac.update(&batch, &mut rng);
-                if let (Some(e), Some(tau)) = (ema.as_mut(), cfg.actor_ema) {
+                if let Some((tau, e)) = ema.as_mut() {
                     for (e, p) in e.iter_mut().zip(sac.actor().params()) {
-                        *e += tau * (p - *e);
+                        *e += *tau * (p - *e);
                     }
                 }
             }
         }
         if cfg.eval_every > 0 && step % cfg.eval_every == 0 {
             // With an averaged actor, the average is what is evaluated and kept.
-            if let Some(e) = ema.as_mut() {
+            if let Some((_, e)) = ema.as_mut() {
                 sac.actor_mut().params_mut().swap_with_slice(e);
             }
             let run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
@@ -536,7 +542,7 @@ where
                     norm.clone(),
                 ));
             }
-            if let Some(e) = ema.as_mut() {
+            if let Some((_, e)) = ema.as_mut() {
                 sac.actor_mut().params_mut().swap_with_slice(e);
             }
             progress(&p);
@@ -558,7 +564,7 @@ where
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
     // The returned policy is the average (at a first chain, the one just evaluated).
-    if let Some(e) = &ema {
+    if let Some((_, e)) = &ema {
         sac.actor_mut().params_mut().copy_from_slice(e);
     }
     let mut final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);

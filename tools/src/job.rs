@@ -56,8 +56,8 @@ pub struct Job {
     pub dcil: DcilConfig,
 }
 
-/// The summary printed as JSON.
-#[derive(Debug, Clone, Serialize)]
+/// The summary printed as JSON (and kept in a sweep's records).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {
     /// The final chained evaluation reached the last goal.
     pub chain_success: bool,
@@ -85,7 +85,7 @@ pub struct Summary {
     /// The demonstration ("rrt:D" or the file).
     pub demo: String,
     /// Which ablation.
-    pub variant: &'static str,
+    pub variant: Variant,
     /// The run directory, when one was written.
     pub out: Option<String>,
 }
@@ -189,7 +189,7 @@ pub fn run(
             DemoSource::Rrt(s) => format!("rrt:{s}"),
             DemoSource::File(p) => p.display().to_string(),
         },
-        variant: variant.name(),
+        variant,
         out: None,
     };
     Ok(Outcome {

@@ -142,53 +142,37 @@ pub fn welch(a: &[f64], b: &[f64]) -> Option<Welch> {
 /// One finished run, as recorded (one JSON line of runs.jsonl) and summarised.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct Run {
-    variant: Variant,
+    /// The RRT demonstration's seed (the summary names the demonstration as text).
     demo: u64,
-    seed: u64,
-    /// The run's resolved settings (TOML), which a resumed sweep must match to reuse it.
+    /// The run's resolved settings (TOML; seeds and variant included), which a resumed sweep
+    /// must match to reuse the run.
     settings: String,
-    chain_success: bool,
-    env_steps: u64,
-    env_steps_to_first_chain: Option<u64>,
-    wall_seconds_to_first_chain: Option<f64>,
-    wall_seconds: f64,
-    env_steps_per_second: f64,
-    skills_reached: usize,
-    skills_total: usize,
-    max_zone: u8,
+    summary: job::Summary,
     /// (env steps, chained so far, max zone) at each evaluation.
     evals: Vec<(u64, bool, u8)>,
 }
 
 impl Run {
-    fn new(v: Variant, d: u64, s: u64, settings: String, o: &job::Outcome) -> Self {
-        let m = &o.summary;
+    fn new(demo: u64, settings: String, o: job::Outcome) -> Self {
         Self {
-            variant: v,
-            demo: d,
-            seed: s,
+            demo,
             settings,
-            chain_success: m.chain_success,
-            env_steps: m.env_steps,
-            env_steps_to_first_chain: m.env_steps_to_first_chain,
-            wall_seconds_to_first_chain: m.wall_seconds_to_first_chain,
-            wall_seconds: m.wall_seconds,
-            env_steps_per_second: m.env_steps_per_second,
-            skills_reached: m.skills_reached,
-            skills_total: m.skills_total,
-            max_zone: m.max_zone,
             evals: o
                 .evals
                 .iter()
                 .map(|e| (e.env_steps, e.chain_success, e.max_zone))
                 .collect(),
+            summary: o.summary,
         }
     }
 
     /// (chained by `x`, max zone at the last evaluation at or before `x`); a run that stopped
     /// at its first chain stays chained with its last zone.
     fn at(&self, x: u64) -> (f64, f64) {
-        let chained = self.env_steps_to_first_chain.is_some_and(|c| c <= x);
+        let chained = self
+            .summary
+            .env_steps_to_first_chain
+            .is_some_and(|c| c <= x);
         let zone = self
             .evals
             .iter()
@@ -200,43 +184,45 @@ impl Run {
 
     /// The run's line on stderr.
     fn line(&self, reused: bool) -> String {
+        let m = &self.summary;
         format!(
             "{} demo {} seed {}: {} ({}/{} skills, zone {}), first chain {}, {:.1} s{}",
-            self.variant.name(),
+            m.variant.name(),
             self.demo,
-            self.seed,
-            if self.chain_success {
+            m.seed,
+            if m.chain_success {
                 "chained"
             } else {
                 "not chained"
             },
-            self.skills_reached,
-            self.skills_total,
-            self.max_zone,
-            self.env_steps_to_first_chain
+            m.skills_reached,
+            m.skills_total,
+            m.max_zone,
+            m.env_steps_to_first_chain
                 .map_or("none".into(), |x| format!("at {x} steps")),
-            self.wall_seconds,
+            m.wall_seconds,
             if reused { " (recorded earlier)" } else { "" }
         )
     }
 
     /// The run's runs.csv row.
     fn row(&self) -> String {
+        let m = &self.summary;
         let opt = |x: Option<String>| x.unwrap_or_default();
         format!(
             "{},{},{},{},{},{},{},{:.3},{:.1},{},{},{}\n",
-            self.variant.name(),
+            m.variant.name(),
             self.demo,
-            self.seed,
-            u8::from(self.chain_success),
-            opt(self.env_steps_to_first_chain.map(|x| x.to_string())),
-            opt(self.wall_seconds_to_first_chain.map(|x| format!("{x:.3}"))),
-            self.env_steps,
-            self.wall_seconds,
-            self.env_steps_per_second,
-            self.skills_reached,
-            self.skills_total,
-            self.max_zone
+            m.seed,
+            u8::from(m.chain_success),
+            opt(m.env_steps_to_first_chain.map(|x| x.to_string())),
+            opt(m.wall_seconds_to_first_chain.map(|x| format!("{x:.3}"))),
+            m.env_steps,
+            m.wall_seconds,
+            m.env_steps_per_second,
+            m.skills_reached,
+            m.skills_total,
+            m.max_zone
         )
     }
 }
@@ -285,18 +271,15 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     } else {
         Vec::new()
     };
-    let log = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .truncate(false)
-        .open(&records)
-        .and_then(|f| {
-            if !args.resume {
-                f.set_len(0)?;
-            }
-            Ok(f)
-        })
-        .map_err(|e| format!("{}: {e}", records.display()))?;
+    let log = if args.resume {
+        std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&records)
+    } else {
+        std::fs::File::create(&records)
+    }
+    .map_err(|e| format!("{}: {e}", records.display()))?;
     let log = std::sync::Mutex::new(log);
     // Workers take the next task in order; results are kept in task order, so runs.csv and
     // the summary are the same whatever `--jobs` is.
@@ -323,11 +306,8 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             let mut st = base.clone();
             (st.variant, st.demo_seed, st.seed, st.demo) = (v, d, s, None);
             let settings = st.to_toml();
-            // The latest record of the same run with the same settings is reused.
-            let known = earlier
-                .iter()
-                .rev()
-                .find(|r| (r.variant, r.demo, r.seed) == (v, d, s) && r.settings == settings);
+            // The latest record with the same settings (seeds and variant included) is reused.
+            let known = earlier.iter().rev().find(|r| r.settings == settings);
             let r = if let Some(r) = known {
                 report(r.line(true));
                 Ok(r.clone())
@@ -336,14 +316,14 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                     bar.set_message(format!("{} demo {d} seed {s}", v.name()));
                 }
                 job::run(&st.job(), v, |_, _| {}).and_then(|o| {
-                    let run = Run::new(v, d, s, settings, &o);
+                    let run = Run::new(d, settings, o);
                     tracing::info!(
                         variant = v.name(),
                         demo = d,
                         seed = s,
-                        chained = run.chain_success,
-                        skills = run.skills_reached,
-                        zone = run.max_zone,
+                        chained = run.summary.chain_success,
+                        skills = run.summary.skills_reached,
+                        zone = run.summary.max_zone,
                         "run finished"
                     );
                     let mut json = serde_json::to_string(&run).map_err(|e| e.to_string())?;
@@ -406,11 +386,11 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
 }
 
 fn of(runs: &[Run], v: Variant) -> Vec<&Run> {
-    runs.iter().filter(|r| r.variant == v).collect()
+    runs.iter().filter(|r| r.summary.variant == v).collect()
 }
 
 fn skills_pct(r: &Run) -> f64 {
-    r.skills_reached as f64 / r.skills_total.max(1) as f64 * 100.0
+    r.summary.skills_reached as f64 / r.summary.skills_total.max(1) as f64 * 100.0
 }
 
 /// The summary as a Markdown table and as JSON (one object per variant).
@@ -431,26 +411,35 @@ fn summary_table(
         let r = of(runs, v);
         let chains = r
             .iter()
-            .filter(|s| s.env_steps_to_first_chain.is_some())
+            .filter(|s| s.summary.env_steps_to_first_chain.is_some())
             .count();
         // Runs without a chain count as "more than the cap", so the median is over all runs.
         let steps = median(
             r.iter()
                 .map(|s| {
-                    s.env_steps_to_first_chain
+                    s.summary
+                        .env_steps_to_first_chain
                         .map_or(f64::INFINITY, |x| x as f64)
                 })
                 .collect(),
         );
         let secs = median(
             r.iter()
-                .map(|s| s.wall_seconds_to_first_chain.unwrap_or(f64::INFINITY))
+                .map(|s| {
+                    s.summary
+                        .wall_seconds_to_first_chain
+                        .unwrap_or(f64::INFINITY)
+                })
                 .collect(),
         );
-        let (zm, zs) = mean_std(&r.iter().map(|s| f64::from(s.max_zone)).collect::<Vec<_>>());
+        let (zm, zs) = mean_std(
+            &r.iter()
+                .map(|s| f64::from(s.summary.max_zone))
+                .collect::<Vec<_>>(),
+        );
         let pct: Vec<f64> = r.iter().map(|s| skills_pct(s)).collect();
         let (km, ks) = mean_std(&pct);
-        let rate = median(r.iter().map(|s| s.env_steps_per_second).collect());
+        let rate = median(r.iter().map(|s| s.summary.env_steps_per_second).collect());
         let w = (v != Variant::Full).then(|| welch(&pct, &full)).flatten();
         let welch_cell = match (v, w) {
             (Variant::Full, _) => "—".to_string(),

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # dcil's checks, cheapest first. `bash ci.sh all` is what CI runs (through .ci/run);
 # `bash ci.sh STAGE` runs one stage: setup fmt clippy nostd test qemu docs.
+# `bash ci.sh policy` (not part of `all`) re-makes the committed maze policy.
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -45,6 +46,7 @@ nostd() {
     done
     for t in thumbv7em-none-eabihf thumbv6m-none-eabi; do
         cargo build --locked --release -p dcil-runtime --target "$t"
+        cargo build --locked --release -p dcil-maze --target "$t"
     done
     # No dependency of the core may switch on std or alloc.
     local leaks
@@ -84,14 +86,26 @@ qemu() {
     size="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/host: //p')/bin/llvm-size"
     if [ -x "$size" ]; then
         "$size" "$elf" firmware/target/thumbv7em-none-eabihf/release/controller-only
-        echo "blob embedded: $(stat -c %s tests/data/policies/maze.dcil) bytes"
+        echo "blob embedded: $(stat -c %s envs/maze/data/policy.dcil) bytes"
     fi
     echo "2 passed, 0 failed"
 }
 
 docs() {
     stage docs
-    RUSTDOCFLAGS="-D warnings" cargo doc --locked --no-deps -p dcil-core
+    RUSTDOCFLAGS="-D warnings" cargo doc --locked --no-deps -p dcil-core -p dcil-runtime -p dcil-maze
+}
+
+# The committed maze policy (envs/maze/data/policy.dcil, embedded by the firmware and loaded by
+# the host tests) and the settings that made it: `dcil train` at the defaults. Then the host
+# test prints the expected firmware trace if it changed (tests/expected/qemu/maze.trace).
+policy() {
+    stage policy
+    local run=target/committed-policy
+    cargo run --locked --release -p dcil-tools -- train --out "$run" --force --quiet
+    cp "$run/policy.dcil" envs/maze/data/policy.dcil
+    cp "$run/config.toml" envs/maze/data/policy.toml
+    cargo run --locked --release -p dcil-tools -- inspect envs/maze/data/policy.dcil | head -3
 }
 
 case "${1:-all}" in
@@ -102,6 +116,7 @@ case "${1:-all}" in
     test) tests ;;
     qemu) qemu ;;
     docs) docs ;;
+    policy) policy ;;
     all) setup; fmt; clippy; nostd; tests; qemu; docs ;;
-    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|qemu|docs]"; exit 2 ;;
+    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|qemu|docs|policy]"; exit 2 ;;
 esac

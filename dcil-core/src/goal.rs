@@ -42,8 +42,10 @@ impl GoalDim {
     }
 }
 
-/// How the goal enters the policy's input `[state, goal]`.
+/// How the goal enters the policy's input `[state, goal]`. (Serde names are for settings
+/// files; the blob stores the variant index.)
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum GoalEncoding {
     /// The goal as it is (the paper, the reference code).
     #[default]
@@ -51,6 +53,18 @@ pub enum GoalEncoding {
     /// Position coordinates as `goal − p_G(state)` (flags as they are): the same manoeuvre looks
     /// the same wherever it happens.
     Relative,
+}
+
+impl core::str::FromStr for GoalEncoding {
+    type Err = &'static str;
+    /// `absolute` or `relative`, as settings files spell them.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "absolute" => Ok(Self::Absolute),
+            "relative" => Ok(Self::Relative),
+            _ => Err("expected `absolute` or `relative`"),
+        }
+    }
 }
 
 /// A goal-space index that points outside the state.

@@ -17,7 +17,7 @@
 //! - [`goal`]: the goal projection p_G (state → goal), the goal distance and the success test.
 //! - [`policy`]: the goal-conditioned policy: normalise → MLP → tanh → scale to the action bounds
 //!   (SAC's deterministic action).
-//! - [`skill`]: the skill table extracted from one demonstration.
+//! - [`skill`]: skills (start, goal, radius, budget) and the table a chain runs.
 //! - [`chain`]: the skill-chain state machine that runs the skills one after the other.
 //! - [`format`]: the versioned, CRC-protected policy blob (`docs/format.md`).
 //!
@@ -30,7 +30,6 @@
 pub mod chain;
 pub mod format;
 pub mod goal;
-pub mod maze;
 pub mod nn;
 pub mod policy;
 pub mod skill;

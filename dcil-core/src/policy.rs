@@ -23,6 +23,14 @@ pub struct BoundsError {
 }
 
 impl<const A: usize> ActionBounds<A> {
+    /// `[−1, 1]` on every coordinate (mid 0, half 1: the scale is exact).
+    pub const UNIT: Self = Self {
+        low: [-1.0; A],
+        high: [1.0; A],
+        mid: [0.0; A],
+        half: [1.0; A],
+    };
+
     /// Bounds `low[i] < high[i]`, all finite, with `high − low` finite.
     pub fn new(low: [f32; A], high: [f32; A]) -> Result<Self, BoundsError> {
         let mut mid = [0.0; A];

@@ -1,8 +1,15 @@
-//! The skill table extracted from one demonstration (the "divide" step's output).
+//! Skills: the "divide" step's output, and what the chain and the blob carry.
+//!
+//! One [`Skill`] is the whole concept: where the demonstration was when the skill starts (the
+//! state training resets to), the goal it must reach, the success radius and the time budget.
+//! A [`SkillTable`] is the ordered, validated list a chain runs; the chain starts where skill 0
+//! starts.
 
-/// One skill: reach `goal` within `eps`, in at most `budget` control steps.
+/// One skill: from `start`, reach `goal` within `eps` in at most `budget` control steps.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Skill<const G: usize> {
+pub struct Skill<const S: usize, const G: usize> {
+    /// The demonstrated state where the skill starts (training resets here).
+    pub start: [f32; S],
     /// The skill-goal g_i.
     pub goal: [f32; G],
     /// Success radius ε_success.
@@ -21,10 +28,10 @@ pub enum SkillError {
         /// The capacity `N`.
         capacity: usize,
     },
-    /// A goal or the initial state holds NaN or an infinity.
+    /// A start or a goal holds NaN or an infinity.
     NonFinite {
-        /// The skill index, or `None` for the initial state.
-        skill: Option<usize>,
+        /// The skill index.
+        skill: usize,
     },
     /// `eps` is not finite and positive.
     BadTolerance {
@@ -38,26 +45,34 @@ pub enum SkillError {
     },
 }
 
-/// Up to `N` skills over `G`-dimensional goals, plus the demonstration's initial state (`S`).
+impl core::fmt::Display for SkillError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Empty => write!(f, "no skills"),
+            Self::TooMany { capacity } => write!(f, "more than {capacity} skills"),
+            Self::NonFinite { skill } => write!(f, "skill {skill}: NaN or infinite start or goal"),
+            Self::BadTolerance { skill } => write!(f, "skill {skill}: eps must be > 0"),
+            Self::ZeroBudget { skill } => write!(f, "skill {skill}: budget must be >= 1"),
+        }
+    }
+}
+
+/// Up to `N` skills over `S`-dimensional states and `G`-dimensional goals, in chain order.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SkillTable<const S: usize, const G: usize, const N: usize> {
+    /// Skill 0's start, kept apart so that reading it cannot fail.
     initial_state: [f32; S],
-    skills: heapless::Vec<Skill<G>, N>,
+    skills: heapless::Vec<Skill<S, G>, N>,
 }
 
 impl<const S: usize, const G: usize, const N: usize> SkillTable<S, G, N> {
     /// A validated table: at least one skill, finite values, `eps > 0`, budgets >= 1.
-    pub fn new(initial_state: [f32; S], skills: &[Skill<G>]) -> Result<Self, SkillError> {
-        if skills.is_empty() {
-            return Err(SkillError::Empty);
-        }
-        if !initial_state.iter().all(|v| v.is_finite()) {
-            return Err(SkillError::NonFinite { skill: None });
-        }
+    pub fn new(skills: &[Skill<S, G>]) -> Result<Self, SkillError> {
+        let first = skills.first().ok_or(SkillError::Empty)?;
         let mut table = heapless::Vec::new();
         for (i, s) in skills.iter().enumerate() {
-            if !s.goal.iter().all(|v| v.is_finite()) {
-                return Err(SkillError::NonFinite { skill: Some(i) });
+            if !(s.start.iter().chain(&s.goal)).all(|v| v.is_finite()) {
+                return Err(SkillError::NonFinite { skill: i });
             }
             if !(s.eps.is_finite() && s.eps > 0.0) {
                 return Err(SkillError::BadTolerance { skill: i });
@@ -70,18 +85,18 @@ impl<const S: usize, const G: usize, const N: usize> SkillTable<S, G, N> {
                 .map_err(|_| SkillError::TooMany { capacity: N })?;
         }
         Ok(Self {
-            initial_state,
+            initial_state: first.start,
             skills: table,
         })
     }
 
-    /// The demonstration's first state, where a chained run starts.
+    /// Where a chained run starts: skill 0's start.
     pub fn initial_state(&self) -> &[f32; S] {
         &self.initial_state
     }
 
     /// The skills, in chain order (never empty).
-    pub fn skills(&self) -> &[Skill<G>] {
+    pub fn skills(&self) -> &[Skill<S, G>] {
         &self.skills
     }
 
@@ -96,11 +111,11 @@ impl<const S: usize, const G: usize, const N: usize> SkillTable<S, G, N> {
     }
 
     /// Skill `i`, if it exists.
-    pub fn get(&self, i: usize) -> Option<&Skill<G>> {
+    pub fn get(&self, i: usize) -> Option<&Skill<S, G>> {
         self.skills.get(i)
     }
 
-    /// Σ T_i, the longest a chain can run (saturating).
+    /// Σ T_i, the longest a chain can run.
     pub fn total_budget(&self) -> u64 {
         self.skills.iter().map(|s| u64::from(s.budget)).sum()
     }
@@ -110,8 +125,9 @@ impl<const S: usize, const G: usize, const N: usize> SkillTable<S, G, N> {
 mod tests {
     use super::*;
 
-    fn sk(x: f32, budget: u32) -> Skill<2> {
+    fn sk(x: f32, budget: u32) -> Skill<3, 2> {
         Skill {
+            start: [x - 1.0, 0.0, 0.0],
             goal: [x, 0.0],
             eps: 0.1,
             budget,
@@ -121,35 +137,38 @@ mod tests {
     #[test]
     fn validates() {
         assert_eq!(
-            SkillTable::<3, 2, 4>::new([0.0; 3], &[]).unwrap_err(),
+            SkillTable::<3, 2, 4>::new(&[]).unwrap_err(),
             SkillError::Empty
         );
         let five = [sk(1.0, 3); 5];
         assert_eq!(
-            SkillTable::<3, 2, 4>::new([0.0; 3], &five).unwrap_err(),
+            SkillTable::<3, 2, 4>::new(&five).unwrap_err(),
             SkillError::TooMany { capacity: 4 }
         );
         assert_eq!(
-            SkillTable::<3, 2, 4>::new([0.0; 3], &[sk(1.0, 0)]).unwrap_err(),
+            SkillTable::<3, 2, 4>::new(&[sk(1.0, 0)]).unwrap_err(),
             SkillError::ZeroBudget { skill: 0 }
         );
         assert_eq!(
-            SkillTable::<3, 2, 4>::new([0.0; 3], &[sk(1.0, 1), sk(f32::NAN, 1)]).unwrap_err(),
-            SkillError::NonFinite { skill: Some(1) }
+            SkillTable::<3, 2, 4>::new(&[sk(1.0, 1), sk(f32::NAN, 1)]).unwrap_err(),
+            SkillError::NonFinite { skill: 1 }
         );
+        let mut bad_start = sk(1.0, 1);
+        bad_start.start[2] = f32::INFINITY;
         assert_eq!(
-            SkillTable::<3, 2, 4>::new([f32::INFINITY, 0.0, 0.0], &[sk(1.0, 1)]).unwrap_err(),
-            SkillError::NonFinite { skill: None }
+            SkillTable::<3, 2, 4>::new(&[bad_start]).unwrap_err(),
+            SkillError::NonFinite { skill: 0 }
         );
         let mut bad = sk(1.0, 1);
         bad.eps = 0.0;
         assert_eq!(
-            SkillTable::<3, 2, 4>::new([0.0; 3], &[bad]).unwrap_err(),
+            SkillTable::<3, 2, 4>::new(&[bad]).unwrap_err(),
             SkillError::BadTolerance { skill: 0 }
         );
-        let t = SkillTable::<3, 2, 4>::new([0.5; 3], &[sk(1.0, 3), sk(2.0, 4)]).unwrap();
+        let t = SkillTable::<3, 2, 4>::new(&[sk(1.0, 3), sk(2.0, 4)]).unwrap();
         assert_eq!(t.len(), 2);
         assert_eq!(t.total_budget(), 7);
-        assert_eq!(t.initial_state(), &[0.5; 3]);
+        assert_eq!(t.initial_state(), &[0.0; 3]);
+        assert_eq!(t.get(1).map(|s| s.start), Some([1.0, 0.0, 0.0]));
     }
 }

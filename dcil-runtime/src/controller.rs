@@ -23,7 +23,8 @@ pub struct ControllerConfig<const S: usize, const A: usize> {
     pub timeout_rule: TimeoutRule,
 }
 
-/// The controller's mode.
+/// The controller's mode: the chain's state, unless a fault overrides it
+/// ([`Controller::mode`] derives it; nothing stores it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Mode {
     /// Not ticked yet: the chain starts on the first fresh sample.
@@ -87,7 +88,8 @@ pub struct Controller<
     safe: [f32; A],
     scratch: PolicyScratch<IN, H1, H2, A>,
     state: [f32; S],
-    mode: Mode,
+    /// The latched fault; only [`Controller::reset`] clears it.
+    fault: Option<FaultKind>,
     tick: u32,
     stale: u32,
     last_now: Option<u64>,
@@ -123,7 +125,7 @@ impl<
             safe,
             scratch: PolicyScratch::ZERO,
             state: [0.0; S],
-            mode: Mode::Ready,
+            fault: None,
             tick: 0,
             stale: 0,
             last_now: None,
@@ -131,9 +133,15 @@ impl<
         }
     }
 
-    /// The mode.
+    /// The mode: the fault if one is latched, else the chain's state.
     pub fn mode(&self) -> Mode {
-        self.mode
+        match (self.fault, self.chain.state()) {
+            (Some(kind), _) => Mode::Fault(kind),
+            (None, ChainState::Idle) => Mode::Ready,
+            (None, ChainState::Running { .. }) => Mode::Running,
+            (None, ChainState::Done) => Mode::Done,
+            (None, ChainState::Failed { .. }) => Mode::Failed,
+        }
     }
     /// The last fresh state.
     pub fn state(&self) -> &[f32; S] {
@@ -155,7 +163,7 @@ impl<
     /// Back to `Ready` (clears faults, the chain and the stale count; keeps the trace).
     pub fn reset(&mut self) {
         self.chain.reset();
-        self.mode = Mode::Ready;
+        self.fault = None;
         self.stale = 0;
         self.last_now = None;
     }
@@ -184,7 +192,7 @@ impl<
         kind: FaultKind,
         act: &mut impl Actuator<A>,
     ) -> RuntimeError<SE, AE> {
-        self.mode = Mode::Fault(kind);
+        self.fault = Some(kind);
         // Best effort: the actuator may be what failed.
         let _ = act.write(&self.safe);
         self.record(now_us, None, None, self.safe, Some(kind));
@@ -199,7 +207,7 @@ impl<
         sensor: &mut Se,
         actuator: &mut Ac,
     ) -> Result<TickReport<A>, RuntimeError<Se::Error, Ac::Error>> {
-        if let Mode::Fault(kind) = self.mode {
+        if let Some(kind) = self.fault {
             let _ = actuator.write(&self.safe);
             return Err(RuntimeError::Fault(kind));
         }
@@ -234,7 +242,7 @@ impl<
                 skill: None,
                 event: None,
                 action: self.safe,
-                mode: self.mode,
+                mode: self.mode(),
                 stale: true,
             };
             self.tick = self.tick.wrapping_add(1);
@@ -250,9 +258,8 @@ impl<
         self.state = fresh;
 
         let mut event = None;
-        if self.mode == Mode::Ready {
+        if self.chain.state() == ChainState::Idle {
             event = Some(self.chain.start());
-            self.mode = Mode::Running;
         }
         let step = self.chain.step(&self.space.project(&self.state));
         event = step.event.or(event);
@@ -269,13 +276,7 @@ impl<
                 );
                 (u8::try_from(i).ok(), a)
             }
-            None => {
-                self.mode = match self.chain.state() {
-                    ChainState::Done => Mode::Done,
-                    _ => Mode::Failed,
-                };
-                (None, self.safe)
-            }
+            None => (None, self.safe),
         };
         if let Err(e) = actuator.write(&action) {
             return Err(self.actuator_failed(now_us, e));
@@ -286,7 +287,7 @@ impl<
             skill,
             event,
             action,
-            mode: self.mode,
+            mode: self.mode(),
             stale: false,
         };
         self.tick = self.tick.wrapping_add(1);

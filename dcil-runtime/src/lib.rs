@@ -12,11 +12,12 @@
 //!
 //! One [`Controller::tick`] = read the sensor → check it ([`safety`]) → project it to the goal
 //! space → step dcil-core's skill chain → run the policy → clamp → write the actuator. Time
-//! comes in as an argument; the [`hal`] traits plug the controller into real firmware.
+//! comes in as an argument; the [`hal`] traits plug the controller into real firmware, or into
+//! an environment crate's simulated plant for simulation in the loop. The runtime knows no
+//! environment.
 
 pub mod controller;
 pub mod hal;
-pub mod plant;
 pub mod safety;
 pub mod trace;
 

@@ -97,16 +97,16 @@ fn main() {
     println!("|---|---|---|---|---|---|");
     for hidden in [[64usize, 64], [256, 256], [400, 300]] {
         let cfg = SacConfig {
-            actor_hidden: hidden,
+            batch_size: BATCH,
             critic_hidden: hidden.to_vec(),
             entropy: EntropyCoef::Auto {
                 init: 0.1,
                 target: None,
             },
-            ..SacConfig::default()
+            ..SacConfig::sb3()
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
-        let mut sac = Sac::new(cfg, OBS, ACT, BATCH, &mut rng);
+        let mut sac = Sac::new(cfg, OBS, ACT, hidden, &mut rng);
         let mut batch = Batch::new(BATCH, OBS, ACT);
         batch.n = BATCH;
         for (i, v) in batch.obs.iter_mut().enumerate() {

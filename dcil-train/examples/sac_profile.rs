@@ -13,12 +13,12 @@ fn main() {
         args.get(1).copied().unwrap_or(2000),
     );
     let cfg = SacConfig {
-        actor_hidden: [h, h],
+        batch_size: 256,
         critic_hidden: vec![h, h],
-        ..SacConfig::default()
+        ..SacConfig::sb3()
     };
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(1);
-    let mut sac = Sac::new(cfg, 5, 1, 256, &mut rng);
+    let mut sac = Sac::new(cfg, 5, 1, [h, h], &mut rng);
     let mut b = Batch::new(256, 5, 1);
     b.n = 256;
     for (i, v) in b.obs.iter_mut().enumerate() {

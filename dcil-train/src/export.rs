@@ -76,11 +76,11 @@ mod tests {
     fn trainer_and_core_deterministic_actions_are_bit_identical() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
         let cfg = SacConfig {
-            actor_hidden: [32, 24],
+            batch_size: 4,
             critic_hidden: vec![16],
-            ..SacConfig::default()
+            ..SacConfig::sb3()
         };
-        let mut sac = Sac::new(cfg, 5, 2, 4, &mut rng);
+        let mut sac = Sac::new(cfg, 5, 2, [32, 24], &mut rng);
         let mut norm = RunningNorm::new(5, 10.0);
         for k in 0..50 {
             norm.update(&[k as f32 * 0.1, 2.0, (k as f32).sin(), 1.0, -(k as f32)]);
@@ -112,12 +112,12 @@ mod tests {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
         let sac = Sac::new(
             SacConfig {
-                actor_hidden: [8, 8],
-                ..SacConfig::default()
+                batch_size: 4,
+                ..SacConfig::sb3()
             },
             5,
             1,
-            4,
+            [8, 8],
             &mut rng,
         );
         let e = actor_params::<5, 8, 16, 1>(sac.actor()).unwrap_err();
@@ -196,8 +196,8 @@ pub fn policy_blob<const S: usize, const G: usize, const A: usize, const N: usiz
 
     let mut golden_input = vec![0.0f32; S + G];
     let first_goal = table.skills().first().map(|s| s.goal).unwrap_or([0.0; G]);
-    crate::her_train::policy_input(table.initial_state(), &first_goal, &mut golden_input);
-    let codec = crate::her_train::InputCodec {
+    crate::codec::policy_input(table.initial_state(), &first_goal, &mut golden_input);
+    let codec = crate::codec::InputCodec {
         space: *space,
         encoding,
     };
@@ -216,6 +216,7 @@ pub fn policy_blob<const S: usize, const G: usize, const A: usize, const N: usiz
     let mut skills = heapless::Vec::new();
     for s in table.skills() {
         let spec = SkillSpec {
+            start: vec(&s.start, "state dimensions")?,
             goal: vec(&s.goal, "goal dimensions")?,
             eps: s.eps,
             budget: s.budget,
@@ -242,7 +243,6 @@ pub fn policy_blob<const S: usize, const G: usize, const A: usize, const N: usiz
         norm_clip: norm.clip(),
         action_low: vec(bounds.low(), "action dimensions")?,
         action_high: vec(bounds.high(), "action dimensions")?,
-        initial_state: vec(table.initial_state(), "state dimensions")?,
         skills,
         golden_input: vec(&golden_input, "inputs")?,
         golden_output: vec(&golden_output, "action dimensions")?,

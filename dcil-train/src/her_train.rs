@@ -5,10 +5,11 @@
 
 use std::time::Instant;
 
-use dcil_core::{ActionBounds, GoalEncoding, GoalSpace};
+use dcil_core::GoalEncoding;
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+use crate::codec::{InputCodec, fill_batch, policy_input};
 use crate::env::GoalTask;
 use crate::norm::RunningNorm;
 use crate::replay::{HerConfig, RawBatch, ReplayBuffer, Transition};
@@ -22,14 +23,6 @@ pub struct HerTrainConfig {
     pub sac: SacConfig,
     /// Relabelling and reward settings.
     pub her: HerConfig,
-    /// Batch size.
-    pub batch_size: usize,
-    /// Gradient steps per env step.
-    pub gradient_steps: usize,
-    /// Env steps of uniform random actions before learning starts.
-    pub learning_starts: u64,
-    /// Replay capacity in transitions.
-    pub buffer_size: usize,
     /// Env steps in all.
     pub total_steps: u64,
     /// Evaluate every this many env steps.
@@ -45,12 +38,11 @@ pub struct HerTrainConfig {
 impl Default for HerTrainConfig {
     fn default() -> Self {
         Self {
-            sac: SacConfig::default(),
+            sac: SacConfig {
+                learning_starts: 1000,
+                ..SacConfig::sb3()
+            },
             her: HerConfig::default(),
-            batch_size: 256,
-            gradient_steps: 1,
-            learning_starts: 1000,
-            buffer_size: 1_000_000,
             total_steps: 20_000,
             eval_every: 1000,
             eval_episodes: 100,
@@ -71,60 +63,6 @@ pub struct HerTrainReport {
     pub gradient_steps: u64,
     /// Wall-clock seconds.
     pub wall_seconds: f64,
-}
-
-/// Maps a tanh-space action onto the bounds: `mid + half·a`, exact for [−1, 1].
-pub fn scale_action<const A: usize>(bounds: &ActionBounds<A>, a: &[f32; A]) -> [f32; A] {
-    bounds.scale(a)
-}
-
-/// Writes the policy input `[state, goal]` into `out`.
-pub fn policy_input<const S: usize, const G: usize>(
-    state: &[f32; S],
-    goal: &[f32; G],
-    out: &mut [f32],
-) {
-    out[..S].copy_from_slice(state);
-    out[S..S + G].copy_from_slice(goal);
-}
-
-/// How `(state, goal)` becomes the policy's raw input: `[state, goal]` with the goal encoded
-/// (dcil-core's [`GoalSpace::encode_input`], what the exported policy does).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct InputCodec<const S: usize, const G: usize> {
-    /// The goal space.
-    pub space: GoalSpace<S, G>,
-    /// The goal encoding.
-    pub encoding: GoalEncoding,
-}
-
-impl<const S: usize, const G: usize> InputCodec<S, G> {
-    /// Writes the encoded input of `(state, goal)` into `out` (`S + G` values).
-    pub fn write(&self, state: &[f32; S], goal: &[f32; G], out: &mut [f32]) {
-        policy_input(state, goal, out);
-        self.space.encode_input(self.encoding, out);
-    }
-}
-
-/// Normalises a raw batch into `batch` (observation: the encoded `[state, goal]`).
-pub fn fill_batch<const S: usize, const G: usize, const A: usize>(
-    raw: &RawBatch<S, G, A>,
-    codec: &InputCodec<S, G>,
-    norm: &RunningNorm,
-    batch: &mut Batch,
-) {
-    let od = S + G;
-    let mut x = vec![0.0f32; od];
-    batch.n = raw.len();
-    for i in 0..raw.len() {
-        codec.write(&raw.state[i], &raw.goal[i], &mut x);
-        norm.normalize(&x, &mut batch.obs[i * od..(i + 1) * od]);
-        codec.write(&raw.next_state[i], &raw.goal[i], &mut x);
-        norm.normalize(&x, &mut batch.next_obs[i * od..(i + 1) * od]);
-        batch.act[i * A..(i + 1) * A].copy_from_slice(&raw.action[i]);
-        batch.rew[i] = raw.reward[i];
-        batch.done[i] = if raw.done[i] { 1.0 } else { 0.0 };
-    }
 }
 
 /// Deterministic success rate over `episodes` seeded (start, goal) pairs.
@@ -157,7 +95,7 @@ where
             norm.normalize(&x, &mut obs);
             let mut a = [0.0; A];
             sac.act_deterministic(&obs, &mut a);
-            let act = scale_action(env.action_bounds(), &a);
+            let act = env.action_bounds().scale(&a);
             env.step(&act);
         }
         if env
@@ -181,11 +119,12 @@ where
     let t0 = Instant::now();
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(cfg.seed);
     let od = S + G;
-    let mut sac = Sac::new(cfg.sac.clone(), od, A, cfg.batch_size, &mut rng);
+    let sc = &cfg.sac;
+    let mut sac = Sac::new(sc.clone(), od, A, E::POLICY_HIDDEN, &mut rng);
     let mut norm = RunningNorm::new(od, cfg.norm_clip);
-    let mut buffer = ReplayBuffer::<S, G, A>::new(cfg.buffer_size);
+    let mut buffer = ReplayBuffer::<S, G, A>::new(sc.buffer_size);
     let mut raw = RawBatch::default();
-    let mut batch = Batch::new(cfg.batch_size, od, A);
+    let mut batch = Batch::new(sc.batch_size, od, A);
     let mut x = vec![0.0f32; od];
     let mut obs = vec![0.0f32; od];
     let mut report = HerTrainReport {
@@ -206,13 +145,13 @@ where
         norm.update(&x);
         norm.normalize(&x, &mut obs);
         let mut a = [0.0f32; A];
-        if step <= cfg.learning_starts {
+        if step <= sc.learning_starts {
             a.iter_mut()
                 .for_each(|v| *v = 2.0 * uniform_f32(&mut rng) - 1.0);
         } else {
             sac.act_stochastic(&obs, &mut rng, &mut a);
         }
-        env.step(&scale_action(env.action_bounds(), &a));
+        env.step(&env.action_bounds().scale(&a));
         t += 1;
         let success = env.goal_space().reached(&env.achieved(), &goal, eps);
         let timeout = !success && t >= env.episode_len();
@@ -232,10 +171,10 @@ where
             env.reset_to(&start);
             t = 0;
         }
-        if step > cfg.learning_starts {
-            for _ in 0..cfg.gradient_steps {
+        if step > sc.learning_starts {
+            for _ in 0..sc.gradient_steps {
                 buffer.sample(
-                    cfg.batch_size,
+                    sc.batch_size,
                     &cfg.her,
                     env.goal_space(),
                     &mut rng,

@@ -6,9 +6,11 @@
 //!
 //! The trainer: seeded, deterministic, allocation-free in its inner loops. In pipeline order:
 //!
-//! - [`demo`]: demonstrations, from a seeded kinodynamic RRT or CSV/JSON files.
+//! - [`config`]: the one training configuration (every setting, in sections).
+//! - [`demo`]: state-only demonstrations and their files (CSV, JSON, `.npy`).
 //! - [`skills`]: the "divide" step, equal-arc-length skills with budgets.
-//! - [`dcil`]: the "conquer" step, DCIL's training loop and the chained evaluation.
+//! - [`dcil`]: the "conquer" step, DCIL's training loop.
+//! - [`chain_eval`]: the chained evaluation, of the trainer's policy or of a loaded blob.
 //! - [`export`]: the trained actor, normaliser and skills as a dcil-core policy blob.
 //! - [`her_train`]: goal-conditioned SAC + HER on random goals (the engine's own test task).
 //!
@@ -17,10 +19,14 @@
 //! - [`nn`]: trainable MLPs (batched forward/backward on matrixmultiply's GEMM), Adam, Polyak.
 //! - [`sac`]: Soft Actor-Critic with a squashed Gaussian actor, twin critics and target critics.
 //! - [`replay`]: an episode-aware replay buffer with HER 'future' relabelling.
-//! - [`env`]: the goal-conditioned environment trait and the environments.
+//! - [`codec`]: how `(state, goal)` becomes the networks' normalised input.
+//! - [`env`]: what an environment gives the trainer (environments are crates of their own).
 //! - [`norm`]: running observation normalisation, frozen into dcil-core's normaliser on export.
 //! - [`rng`]: the seeded random draws everything uses.
 
+pub mod chain_eval;
+pub mod codec;
+pub mod config;
 pub mod dcil;
 pub mod demo;
 pub mod env;

@@ -29,7 +29,8 @@ pub struct Transition<const S: usize, const G: usize, const A: usize> {
 }
 
 /// How batches are drawn.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct HerConfig {
     /// Fraction of each batch relabelled with a future achieved goal (the paper: 0.5).
     pub relabel_fraction: f32,

@@ -15,26 +15,32 @@
 //! substeps each), the paper's "length of the sub-trajectory in time steps".
 
 use dcil_core::{GoalSpace, Skill, SkillTable};
+use serde::{Deserialize, Serialize};
 
 use crate::demo::Demo;
 
-/// One extracted skill.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DemoSkill<const S: usize, const G: usize> {
-    /// Where training resets for this skill (a demonstration state, heading included).
-    pub start: [f32; S],
-    /// The skill-goal.
-    pub goal: [f32; G],
-    /// Success radius.
-    pub eps: f32,
-    /// Budget in env steps.
-    pub budget: u32,
-    /// Demonstration indices `[first, last]` of the piece.
-    pub demo_range: (usize, usize),
+/// The skills cut from a demonstration, with the demonstration indices `[first, last]` each
+/// covers (for figures and diagnostics; the skill itself is dcil-core's [`Skill`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cut<const S: usize, const G: usize> {
+    /// The skills, in chain order (never empty).
+    pub skills: Vec<Skill<S, G>>,
+    /// `ranges[i]`: the demonstration indices of skill i's piece.
+    pub ranges: Vec<(usize, usize)>,
+}
+
+impl<const S: usize, const G: usize> Cut<S, G> {
+    /// The skills as the table a chain runs and a blob stores.
+    pub fn table<const N: usize>(
+        &self,
+    ) -> Result<SkillTable<S, G, N>, dcil_core::skill::SkillError> {
+        SkillTable::new(&self.skills)
+    }
 }
 
 /// Parameters of the cut.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct SkillCut {
     /// Arc length of a skill, ε_dist.
     pub eps_dist: f32,
@@ -47,9 +53,12 @@ pub struct SkillCut {
 }
 
 impl Default for SkillCut {
+    /// Pieces of 2.0 of arc, where the paper cuts the maze every 1.0: a 2.0 piece leaves a
+    /// skill room to turn the heading the previous one arrived with (the car turns on a 0.5
+    /// radius). `docs/maze.md` and `docs/results.md` give the measurements.
     fn default() -> Self {
         Self {
-            eps_dist: 1.0,
+            eps_dist: 2.0,
             beta: 1.25,
             samples_per_step: 1.0,
             eps_success: 0.1,
@@ -89,7 +98,7 @@ pub fn extract<const S: usize, const G: usize>(
     demo: &Demo<S>,
     space: &GoalSpace<S, G>,
     cut: &SkillCut,
-) -> Result<Vec<DemoSkill<S, G>>, CutError> {
+) -> Result<Cut<S, G>, CutError> {
     for (name, v) in [
         ("eps_dist", cut.eps_dist),
         ("beta", cut.beta),
@@ -102,19 +111,20 @@ pub fn extract<const S: usize, const G: usize>(
     }
     let goals: Vec<[f32; G]> = demo.states.iter().map(|s| space.project(s)).collect();
     let budget = |k: usize| ((cut.beta * k as f32 / cut.samples_per_step).floor() as u32).max(1);
-    let mut skills: Vec<DemoSkill<S, G>> = Vec::new();
+    let mut skills: Vec<Skill<S, G>> = Vec::new();
+    let mut ranges: Vec<(usize, usize)> = Vec::new();
     let (mut first, mut acc) = (0usize, 0.0f32);
     let threshold = cut.eps_dist * (1.0 - 1e-5);
     for j in 1..goals.len() {
         acc += space.distance(&goals[j - 1], &goals[j]);
         if acc >= threshold {
-            skills.push(DemoSkill {
+            skills.push(Skill {
                 start: demo.states[first],
                 goal: goals[j],
                 eps: cut.eps_success,
                 budget: budget(j - first),
-                demo_range: (first, j),
             });
+            ranges.push((first, j));
             first = j;
             acc = 0.0;
         }
@@ -122,19 +132,19 @@ pub fn extract<const S: usize, const G: usize>(
     let last = goals.len() - 1;
     if first < last {
         if acc < cut.eps_success && !skills.is_empty() {
-            if let Some(prev) = skills.last_mut() {
+            if let (Some(prev), Some(range)) = (skills.last_mut(), ranges.last_mut()) {
                 prev.goal = goals[last];
-                prev.budget = budget(last - prev.demo_range.0);
-                prev.demo_range.1 = last;
+                prev.budget = budget(last - range.0);
+                range.1 = last;
             }
         } else if acc > 0.0 {
-            skills.push(DemoSkill {
+            skills.push(Skill {
                 start: demo.states[first],
                 goal: goals[last],
                 eps: cut.eps_success,
                 budget: budget(last - first),
-                demo_range: (first, last),
             });
+            ranges.push((first, last));
         }
     }
     if skills.is_empty() {
@@ -143,23 +153,7 @@ pub fn extract<const S: usize, const G: usize>(
     if skills.len() > dcil_core::format::MAX_SKILLS {
         return Err(CutError::TooManySkills(skills.len()));
     }
-    Ok(skills)
-}
-
-/// The skills as dcil-core's table (what the chain and the blob use).
-pub fn table<const S: usize, const G: usize, const N: usize>(
-    demo: &Demo<S>,
-    skills: &[DemoSkill<S, G>],
-) -> Result<SkillTable<S, G, N>, dcil_core::skill::SkillError> {
-    let list: Vec<Skill<G>> = skills
-        .iter()
-        .map(|s| Skill {
-            goal: s.goal,
-            eps: s.eps,
-            budget: s.budget,
-        })
-        .collect();
-    SkillTable::new(demo.states[0], &list)
+    Ok(Cut { skills, ranges })
 }
 
 #[cfg(test)]
@@ -172,16 +166,22 @@ mod tests {
         }
     }
 
+    /// The paper's cut: pieces of 1.0.
+    fn paper() -> SkillCut {
+        SkillCut {
+            eps_dist: 1.0,
+            ..SkillCut::default()
+        }
+    }
+
     #[test]
     fn equal_arc_pieces_with_reference_budgets() {
         // 0 .. 2.5 in steps of 0.1: pieces end at 1.0, 2.0, then the 0.5 rest.
         let d = straight(26, 0.1);
-        let s = extract(&d, &GoalSpace::<3, 2>::prefix(), &SkillCut::default()).unwrap();
+        let c = extract(&d, &GoalSpace::<3, 2>::prefix(), &paper()).unwrap();
+        assert_eq!(c.ranges, vec![(0, 10), (10, 20), (20, 25)]);
+        let s = c.skills;
         assert_eq!(s.len(), 3);
-        assert_eq!(
-            s.iter().map(|k| k.demo_range).collect::<Vec<_>>(),
-            vec![(0, 10), (10, 20), (20, 25)]
-        );
         assert!((s[0].goal[0] - 1.0).abs() < 1e-5 && (s[1].goal[0] - 2.0).abs() < 1e-5);
         assert_eq!(
             s.iter().map(|k| k.budget).collect::<Vec<_>>(),
@@ -196,9 +196,11 @@ mod tests {
         let d = straight(21, 0.1);
         let cut = SkillCut {
             samples_per_step: 2.0,
-            ..SkillCut::default()
+            ..paper()
         };
-        let s = extract(&d, &GoalSpace::<3, 2>::prefix(), &cut).unwrap();
+        let s = extract(&d, &GoalSpace::<3, 2>::prefix(), &cut)
+            .unwrap()
+            .skills;
         assert_eq!(s.iter().map(|k| k.budget).collect::<Vec<_>>(), vec![6, 6]);
     }
 
@@ -208,9 +210,10 @@ mod tests {
         let mut states = d.states;
         states[21][0] = 2.05;
         let d = Demo { states };
-        let s = extract(&d, &GoalSpace::<3, 2>::prefix(), &SkillCut::default()).unwrap();
+        let c = extract(&d, &GoalSpace::<3, 2>::prefix(), &paper()).unwrap();
+        assert_eq!(c.ranges[1], (10, 21));
+        let s = c.skills;
         assert_eq!(s.len(), 2);
-        assert_eq!(s[1].demo_range, (10, 21));
         assert_eq!(s[1].goal[0], 2.05);
         assert_eq!(s[1].budget, 13);
     }
@@ -221,12 +224,12 @@ mod tests {
             states: vec![[1.0, 1.0, 0.0]; 5],
         };
         assert_eq!(
-            extract(&still, &GoalSpace::<3, 2>::prefix(), &SkillCut::default()).unwrap_err(),
+            extract(&still, &GoalSpace::<3, 2>::prefix(), &paper()).unwrap_err(),
             CutError::NoMotion
         );
         let cut = SkillCut {
             eps_dist: 0.0,
-            ..SkillCut::default()
+            ..paper()
         };
         assert_eq!(
             extract(&straight(5, 0.1), &GoalSpace::<3, 2>::prefix(), &cut).unwrap_err(),
@@ -234,26 +237,11 @@ mod tests {
         );
         let cut = SkillCut {
             eps_dist: 0.05,
-            ..SkillCut::default()
+            ..paper()
         };
         assert!(matches!(
             extract(&straight(100, 0.1), &GoalSpace::<3, 2>::prefix(), &cut).unwrap_err(),
             CutError::TooManySkills(_)
         ));
-    }
-
-    #[test]
-    fn rrt_demos_give_about_twenty_skills() {
-        for seed in 1..=3 {
-            let d = crate::demo::rrt_maze_demo(seed, &Default::default()).unwrap();
-            let s = extract(&d, &GoalSpace::<3, 2>::prefix(), &SkillCut::default()).unwrap();
-            assert!(
-                (15..=24).contains(&s.len()),
-                "seed {seed}: {} skills",
-                s.len()
-            );
-            let t = table::<3, 2, 32>(&d, &s).unwrap();
-            assert_eq!(t.len(), s.len());
-        }
     }
 }

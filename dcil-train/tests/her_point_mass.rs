@@ -8,7 +8,9 @@ use dcil_train::sac::{EntropyCoef, SacConfig};
 fn config(seed: u64, total_steps: u64) -> HerTrainConfig {
     HerTrainConfig {
         sac: SacConfig {
-            actor_hidden: [64, 64],
+            batch_size: 128,
+            learning_starts: 500,
+            buffer_size: 100_000,
             critic_hidden: vec![64, 64],
             actor_lr: 1e-3,
             critic_lr: 1e-3,
@@ -18,11 +20,8 @@ fn config(seed: u64, total_steps: u64) -> HerTrainConfig {
                 init: 0.1,
                 target: None,
             },
-            ..SacConfig::default()
+            ..SacConfig::sb3()
         },
-        batch_size: 128,
-        learning_starts: 500,
-        buffer_size: 100_000,
         total_steps,
         eval_every: 1000,
         eval_episodes: 200,

@@ -4,16 +4,17 @@ use proptest::prelude::*;
 const CAP: usize = 8;
 
 fn table(budgets: &[u32]) -> SkillTable<3, 2, CAP> {
-    let skills: Vec<Skill<2>> = budgets
+    let skills: Vec<Skill<3, 2>> = budgets
         .iter()
         .enumerate()
         .map(|(i, b)| Skill {
+            start: [i as f32 - 1.0, 0.0, 0.0],
             goal: [i as f32, 0.0],
             eps: 0.1,
             budget: *b,
         })
         .collect();
-    SkillTable::new([0.0; 3], &skills).unwrap()
+    SkillTable::new(&skills).unwrap()
 }
 
 /// Input on each tick: `Some(k)` puts the robot on skill k's goal, `None` far from every goal.

@@ -1,6 +1,37 @@
-use dcil_core::format::{self, BlobView, LoadError, LoadedPolicy};
+use dcil_core::format::{self, BlobView, LoadError, LoadedPolicy, Meta, MetaView};
 use dcil_core::{MlpParams, TimeoutRule};
 use dcil_tests::*;
+
+/// The view decodes every field the encoder wrote.
+fn assert_view_is(view: &MetaView<'_>, m: &Meta) {
+    let v = |r: format::F32s<'_>| r.iter().collect::<Vec<f32>>();
+    assert_eq!(view.arch, m.arch);
+    assert_eq!(&view.goal_space[..], &m.goal_space[..]);
+    assert_eq!(view.goal_encoding, m.goal_encoding);
+    assert_eq!(v(view.norm_mean), &m.norm_mean[..]);
+    assert_eq!(v(view.norm_inv_std), &m.norm_inv_std[..]);
+    assert_eq!(view.norm_clip, m.norm_clip);
+    assert_eq!(v(view.action_low), &m.action_low[..]);
+    assert_eq!(v(view.action_high), &m.action_high[..]);
+    assert_eq!(view.skill_count(), m.skills.len());
+    for (got, want) in view.skills().zip(&m.skills) {
+        assert_eq!(v(got.start), &want.start[..]);
+        assert_eq!(v(got.goal), &want.goal[..]);
+        assert_eq!((got.eps, got.budget), (want.eps, want.budget));
+    }
+    assert_eq!(view.skills().count(), m.skills.len());
+    assert_eq!(v(view.golden_input), &m.golden_input[..]);
+    assert_eq!(v(view.golden_output), &m.golden_output[..]);
+    assert_eq!(view.seed, m.provenance.seed);
+    assert_eq!(view.config_hash, m.provenance.config_hash);
+    assert_eq!(view.code_rev, m.provenance.code_rev.as_str());
+}
+
+/// The metadata bytes of a blob.
+fn meta_bytes(blob: &[u8]) -> &[u8] {
+    let len = u32::from_le_bytes(blob[8..12].try_into().unwrap()) as usize;
+    &blob[16..16 + len]
+}
 
 type Loaded<'w> = LoadedPolicy<'w, S, G, IN, H1, H2, A, N>;
 
@@ -15,7 +46,7 @@ fn round_trip_reproduces_weights_meta_and_actions() {
     let meta = meta(&p);
     let blob = encode(&meta, &flat_weights(&p));
     let view = BlobView::parse(&blob).unwrap();
-    assert_eq!(view.meta(), &meta);
+    assert_view_is(view.meta(), &meta);
     assert_eq!(view.weights_offset() % 4, 0);
     assert_eq!(view.weights().collect::<Vec<_>>(), flat_weights(&p));
 
@@ -24,6 +55,10 @@ fn round_trip_reproduces_weights_meta_and_actions() {
     assert_eq!(loaded.provenance, meta.provenance);
     assert_eq!(loaded.skills.len(), 4);
     assert_eq!(loaded.skills.initial_state(), &[0.6, 0.5, -0.18]);
+    assert_eq!(
+        loaded.skills.get(2).map(|s| s.start),
+        Some([2.93, 0.29, 0.2])
+    );
     let reference = policy(&p);
     for k in 0..50 {
         let x = [
@@ -230,6 +265,45 @@ fn the_encoder_refuses_what_the_loader_would() {
         format::encode_into(&meta(&p), &flat_weights(&p), &mut small).unwrap_err(),
         format::EncodeError::BufferTooSmall { .. }
     ));
+}
+
+#[test]
+fn varints_must_be_canonical_and_fit_their_type() {
+    let blob = sample_blob();
+    let meta = meta_bytes(&blob);
+    assert!(MetaView::parse(meta).is_ok());
+    // arch.state = 3 written in two bytes (0x83 0x00) is the same number, encoded longer.
+    let mut long = vec![0x83, 0x00];
+    long.extend_from_slice(&meta[1..]);
+    assert_eq!(MetaView::parse(&long).unwrap_err(), LoadError::Decode);
+    // The seed (42, one byte before the 9-byte config hash, the length and the 40-byte code
+    // revision) as a 10-byte varint: u64::MAX fits, one bit more does not.
+    let at = meta.len() - 40 - 1 - 9 - 1;
+    assert_eq!(meta[at], 42);
+    let with_seed = |seed: &[u8]| {
+        let mut m = meta[..at].to_vec();
+        m.extend_from_slice(seed);
+        m.extend_from_slice(&meta[at + 1..]);
+        m
+    };
+    let max = with_seed(&[0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0x01]);
+    assert_eq!(MetaView::parse(&max).unwrap().seed, u64::MAX);
+    let over = with_seed(&[0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0x03]);
+    assert_eq!(MetaView::parse(&over).unwrap_err(), LoadError::Decode);
+    let eleven = with_seed(&[
+        0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0x81, 0x00,
+    ]);
+    assert_eq!(MetaView::parse(&eleven).unwrap_err(), LoadError::Decode);
+}
+
+#[test]
+fn an_older_format_says_how_to_re_create_the_blob() {
+    let mut b = sample_blob();
+    b[4..6].copy_from_slice(&2u16.to_le_bytes());
+    reseal(&mut b);
+    let e = load(&b).unwrap_err();
+    assert_eq!(e, LoadError::UnsupportedVersion { found: 2 });
+    assert!(e.to_string().contains("dcil train --config"), "{e}");
 }
 
 #[test]

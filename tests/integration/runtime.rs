@@ -1,10 +1,12 @@
 use dcil_core::TimeoutRule;
 use dcil_core::format::{self, LoadedPolicy};
-use dcil_runtime::plant::MazePlant;
+use dcil_maze::MazePlant;
+use dcil_maze::env::DubinsMaze;
 use dcil_runtime::{
     Actuator, Controller, ControllerConfig, FaultKind, Mode, RuntimeError, Sensor, SensorLimits,
 };
 use dcil_tests::*;
+use dcil_train::chain_eval;
 use proptest::prelude::*;
 
 type Loaded<'w> = LoadedPolicy<'w, S, G, IN, H1, H2, A, N>;
@@ -194,7 +196,7 @@ fn controller_drives_the_simulated_car_as_the_trainer_evaluates() {
     let (states, reports, _) = sil_run(&l);
     let events = events(&reports);
     // The trainer's evaluation of the same blob: dcil-train's chain runner with the policy.
-    let eval = dcil_train::dcil::run_loaded(&mut dcil_train::env::DubinsMaze::new(), &l);
+    let eval = chain_eval::run_loaded(&mut DubinsMaze::new(), &l);
     assert_eq!(events, eval.events);
     let bits = |v: &[[f32; 3]]| v.iter().map(|s| s.map(f32::to_bits)).collect::<Vec<_>>();
     assert_eq!(bits(&states), bits(&eval.states));
@@ -204,10 +206,7 @@ fn controller_drives_the_simulated_car_as_the_trainer_evaluates() {
 /// samples tolerated, straight ahead as the safe action.
 fn maze_config() -> ControllerConfig<3, 1> {
     ControllerConfig {
-        limits: SensorLimits {
-            low: [0.0, 0.0, -7.0],
-            high: [5.0, 5.0, 7.0],
-        },
+        limits: dcil_maze::policy::sensor_limits(),
         stale_budget: 0,
         safe_action: [0.0],
         timeout_rule: TimeoutRule::Continue,
@@ -243,8 +242,8 @@ fn events(reports: &[dcil_runtime::TickReport<1>]) -> Vec<dcil_core::ChainEvent>
 /// Cortex-M4F prints exactly these.
 fn host_trace(blob: &[u8]) -> String {
     use std::fmt::Write as _;
-    let mut p = dcil_core::MlpParams::<5, 64, 64, 1>::ZERO;
-    let l: LoadedPolicy<'_, 3, 2, 5, 64, 64, 1, 32> = format::load_into(blob, &mut p).unwrap();
+    let mut p = dcil_maze::policy::Params::ZERO;
+    let l = dcil_maze::policy::load_into(blob, &mut p).unwrap();
     let (_, reports, reached) = sil_run(&l);
     let mut hash = dcil_runtime::ActionHash::new();
     let mut out = String::new();
@@ -271,26 +270,26 @@ fn host_trace(blob: &[u8]) -> String {
 #[test]
 fn the_committed_policy_gives_the_expected_trace_on_the_host() {
     let dir = env!("CARGO_MANIFEST_DIR");
-    let blob = std::fs::read(format!("{dir}/data/policies/maze.dcil")).unwrap();
-    let got = host_trace(&blob);
+    let blob = &dcil_maze::committed::BLOB.0;
+    let got = host_trace(blob);
     let want =
         std::fs::read_to_string(format!("{dir}/expected/qemu/maze.trace")).unwrap_or_default();
     assert_eq!(got, want, "tests/expected/qemu/maze.trace must be:\n{got}");
     // The controller and the trainer's chain runner agree on the committed policy too.
-    let mut p = dcil_core::MlpParams::<5, 64, 64, 1>::ZERO;
-    let l: LoadedPolicy<'_, 3, 2, 5, 64, 64, 1, 32> = format::load_into(&blob, &mut p).unwrap();
+    let mut p = dcil_maze::policy::Params::ZERO;
+    let l = dcil_maze::policy::load_into(blob, &mut p).unwrap();
     let (states, reports, _) = sil_run(&l);
     let events = events(&reports);
-    let eval = dcil_train::dcil::run_loaded(&mut dcil_train::env::DubinsMaze::new(), &l);
+    let eval = chain_eval::run_loaded(&mut DubinsMaze::new(), &l);
     assert_eq!(events, eval.events);
     assert_eq!(states, eval.states);
-    // The committed policy (`dcil train`: demo 1, seed 1, first full chain at 37,500 env steps)
-    // drives the car through the whole maze: zone 23, all 10 skills reached.
+    // The committed policy (`dcil train` at the defaults: demo 1, seed 1) drives the car
+    // through the whole maze: zone 23, all 10 skills reached.
     let last_zone = states
         .iter()
-        .map(|s| dcil_core::maze::zone(s[0], s[1]))
+        .map(|s| dcil_maze::dynamics::zone(s[0], s[1]))
         .max();
-    assert_eq!(last_zone, Some(dcil_core::maze::LAST_ZONE));
+    assert_eq!(last_zone, Some(dcil_maze::dynamics::LAST_ZONE));
     assert_eq!(eval.skills_reached, 10);
     assert!(eval.chain_success);
 }

@@ -90,11 +90,16 @@ pub fn meta(p: &Params) -> Meta {
         norm_clip: n.clip,
         action_low: heapless::Vec::from_slice(b.low()).unwrap(),
         action_high: heapless::Vec::from_slice(b.high()).unwrap(),
-        initial_state: heapless::Vec::from_slice(&[0.6, 0.5, -0.18]).unwrap(),
         skills: skills
             .iter()
             .enumerate()
             .map(|(i, (x, y))| SkillSpec {
+                // Skill 0 starts at the demonstration's start; skill i at goal i − 1.
+                start: heapless::Vec::from_slice(&match i {
+                    0 => [0.6, 0.5, -0.18],
+                    _ => [skills[i - 1].0, skills[i - 1].1, 0.1 * i as f32],
+                })
+                .unwrap(),
                 goal: heapless::Vec::from_slice(&[*x, *y]).unwrap(),
                 eps: 0.1,
                 budget: 13 + 2 * (i as u32 % 2),
@@ -167,8 +172,8 @@ pub fn worked_example_blob() -> Vec<u8> {
         norm_clip: n.clip,
         action_low: heapless::Vec::from_slice(b.low()).unwrap(),
         action_high: heapless::Vec::from_slice(b.high()).unwrap(),
-        initial_state: heapless::Vec::from_slice(&[0.6, 0.5, 0.0]).unwrap(),
         skills: heapless::Vec::from_slice(&[SkillSpec {
+            start: heapless::Vec::from_slice(&[0.6, 0.5, 0.0]).unwrap(),
             goal: heapless::Vec::from_slice(&[1.0, 0.5]).unwrap(),
             eps: 0.1,
             budget: 13,

@@ -1,20 +1,29 @@
 //! The `dcil` command line tool.
 
-mod inspect;
+//!
+//! Data flows one way: flags ([`args`]) → configuration ([`config_file`], dcil-train's
+//! `TrainConfig`) → job ([`job`]) → outcome → run directory ([`rundir`]) and figures
+//! ([`figures`] → [`plot`]); [`sweep`] runs many jobs, [`blob`] reads blobs.
+
+mod args;
+mod blob;
+mod config_file;
+mod figures;
 mod job;
 mod plot;
-mod settings;
+mod rundir;
 mod sweep;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use dcil_maze::policy::{self, STATE_NAMES};
+use dcil_train::config::TrainConfig;
 use dcil_train::skills::SkillCut;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use job::{DemoSource, Variant};
-use settings::{Settings, TrainArgs};
+use args::TrainArgs;
 
 /// Divide & Conquer Imitation Learning: from one state-only demonstration to a policy blob
 /// for a microcontroller.
@@ -48,16 +57,6 @@ fn init_logs(verbose: u8) {
 enum Command {
     /// Train on the Dubins maze, evaluate the chain, export the policy blob.
     Train {
-        /// Training seed [default: 1].
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Seed of the RRT demonstration [default: 1].
-        #[arg(long, conflicts_with = "demo")]
-        demo_seed: Option<u64>,
-        /// Read the demonstration from a CSV, JSON or NumPy .npy file (one (x, y, θ) state per
-        /// row).
-        #[arg(long)]
-        demo: Option<PathBuf>,
         /// Run directory (policy.dcil, config.toml, metrics.csv, summary.json, demo.csv,
         /// maze and learning plots).
         /// [default: runs/latest, replaced by every run]
@@ -66,9 +65,6 @@ enum Command {
         /// Replace a non-empty run directory.
         #[arg(long)]
         force: bool,
-        /// Ablation [default: full].
-        #[arg(long, value_enum)]
-        variant: Option<Variant>,
         /// Print a JSON summary as the last line of stdout.
         #[arg(long)]
         json: bool,
@@ -119,7 +115,7 @@ enum Command {
     },
     /// Draw a run: the maze with the demonstration, the skill goals and the chained
     /// trajectory, and the learning curves (PNG and SVG).
-    Plot(plot::PlotArgs),
+    Plot(figures::PlotArgs),
     /// Print the tool version and the policy blob format version.
     Version,
 }
@@ -141,30 +137,27 @@ fn progress_bar(total: u64, unit: &str, quiet: bool) -> ProgressBar {
 }
 
 fn demo(seed: u64, check: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), String> {
-    let src = check
-        .clone()
-        .map_or(DemoSource::Rrt(seed), DemoSource::File);
-    let d = job::load_demo(&src)?;
-    let cut = SkillCut {
-        eps_dist: settings::DEFAULT_EPS_DIST,
-        ..SkillCut::default()
-    };
-    let skills = dcil_train::skills::extract(&d, &dcil_core::GoalSpace::<3, 2>::prefix(), &cut)
-        .map_err(|e| e.to_string())?;
+    let mut c = TrainConfig::default();
+    (c.env.demo_seed, c.env.demo) = (seed, check.clone());
+    let d = job::load_demo(&c)?;
+    let cut = SkillCut::default();
+    let skills = dcil_train::skills::extract(&d, &policy::goal_space(), &cut)
+        .map_err(|e| format!("{}: {e}", job::demo_name(&c)))?;
     eprintln!(
         "{}: {} states, arc length {:.2}, {} skills at eps_dist {}",
         check
             .as_ref()
             .map_or(format!("rrt seed {seed}"), |p| p.display().to_string()),
         d.states.len(),
-        d.arc_length_xy(),
-        skills.len(),
+        d.arc_length(&policy::goal_space()),
+        skills.skills.len(),
         cut.eps_dist
     );
+    let csv = d.to_csv(&STATE_NAMES);
     match out {
-        Some(p) => std::fs::write(&p, d.to_csv()).map_err(|e| format!("{}: {e}", p.display())),
+        Some(p) => std::fs::write(&p, csv).map_err(|e| format!("{}: {e}", p.display())),
         None if check.is_none() => {
-            print!("{}", d.to_csv());
+            print!("{csv}");
             Ok(())
         }
         None => Ok(()),
@@ -204,59 +197,34 @@ fn main() -> ExitCode {
             Ok(())
         }
         Command::Train {
-            seed,
-            demo_seed,
-            demo,
             out,
             force,
-            variant,
             json,
             quiet,
             train,
-        } => {
-            let settings = train.resolve().map(|mut s| {
-                if let Some(v) = seed {
-                    s.seed = v;
-                }
-                if let Some(v) = demo_seed {
-                    s.demo_seed = v;
-                    s.demo = None;
-                }
-                if demo.is_some() {
-                    s.demo = demo;
-                }
-                if let Some(v) = variant {
-                    s.variant = v;
-                }
-                s
-            });
-            match settings.and_then(Settings::with_absolute_demo) {
-                // `runs/latest` is the latest run by name: each run replaces it. An explicit
-                // directory is only replaced with --force.
-                Ok(s) => match out {
-                    Some(out) => train_job(&s, &out, force, json, quiet),
-                    None => train_job(&s, std::path::Path::new("runs/latest"), true, json, quiet),
-                },
-                Err(e) => Err(e),
-            }
-        }
+        } => train.resolve().and_then(|c| match out {
+            Some(out) => train_job(&c, &out, force, json, quiet),
+            // `runs/latest` is the latest run by name: each run replaces it. An explicit
+            // directory is only replaced with --force.
+            None => train_job(&c, std::path::Path::new("runs/latest"), true, json, quiet),
+        }),
         Command::Sweep(args) => sweep::run(&args),
         Command::Config { config } => {
-            let s = match config {
-                Some(p) => Settings::from_file(&p),
-                None => Ok(Settings::default()),
+            let c = match config {
+                Some(p) => config_file::read(&p),
+                None => Ok(TrainConfig::default()),
             };
-            s.map(|s| {
+            c.map(|c| {
                 print!(
                     "# dcil train settings (dcil {}); pass a copy with `dcil train --config FILE`\n{}",
                     env!("CARGO_PKG_VERSION"),
-                    s.to_toml()
+                    config_file::to_toml(&c)
                 );
             })
         }
-        Command::Plot(args) => plot::run(&args),
-        Command::Inspect { policy, json } => inspect::inspect(&policy, json),
-        Command::Eval { policy, json } => inspect::eval(&policy, json),
+        Command::Plot(args) => figures::run(&args),
+        Command::Inspect { policy, json } => blob::inspect(&policy, json),
+        Command::Eval { policy, json } => blob::eval(&policy, json),
         Command::Demo { seed, check, out } => demo(seed, check, out),
     };
     match result {
@@ -270,47 +238,47 @@ fn main() -> ExitCode {
 
 /// `dcil train`: one job, its run directory, its report.
 fn train_job(
-    settings: &Settings,
+    config: &TrainConfig,
     out: &std::path::Path,
     force: bool,
     json: bool,
     quiet: bool,
 ) -> Result<(), String> {
-    job::check_out_dir(out, force)?;
-    let job = settings.job();
-    let variant = settings.variant;
-    {
-        let bar = progress_bar(settings.max_steps, "env steps", quiet || json);
-        let outcome = job::run(&job, variant, |p, n| {
-            bar.set_position(p.env_steps);
-            bar.set_message(format!(
-                "chain {}/{n} zone {} train success {:.2}",
-                p.skills_reached, p.max_zone, p.train_success_rate
-            ));
-        });
-        bar.finish_and_clear();
-        outcome.and_then(|o| {
-                job::write_run_dir(out, settings, &job, &o, force)?;
-                let mut s = o.summary;
-                s.out = Some(out.display().to_string());
-                if !quiet || json {
-                    eprintln!(
-                        "{}: {} of {} skills chained, zone {}, {} env steps in {:.1} s ({:.0}/s), first chain at {}; wrote {}",
-                        if s.chain_success { "chained" } else { "not chained" },
-                        s.skills_reached,
-                        s.skills_total,
-                        s.max_zone,
-                        s.env_steps,
-                        s.wall_seconds,
-                        s.env_steps_per_second,
-                        s.env_steps_to_first_chain.map_or("none".into(), |v| format!("{v} env steps")),
-                        out.join("policy.dcil").display()
-                    );
-                }
-                if json {
-                    println!("{}", serde_json::to_string(&s).map_err(|e| e.to_string())?);
-                }
-                Ok(())
-            })
+    rundir::check_out_dir(out, force)?;
+    let bar = progress_bar(config.dcil.max_steps, "env steps", quiet || json);
+    let outcome = job::run(config, |p, n| {
+        bar.set_position(p.env_steps);
+        bar.set_message(format!(
+            "chain {}/{n} zone {} train success {:.2}",
+            p.skills_reached, p.max_zone, p.train_success_rate
+        ));
+    });
+    bar.finish_and_clear();
+    let o = outcome?;
+    rundir::write(out, config, &o, force)?;
+    let mut s = o.summary;
+    s.out = Some(out.display().to_string());
+    if !quiet || json {
+        eprintln!(
+            "{}: {} of {} skills chained, zone {}, {} env steps in {:.1} s ({:.0}/s), first chain at {}; wrote {}",
+            if s.chain_success {
+                "chained"
+            } else {
+                "not chained"
+            },
+            s.skills_reached,
+            s.skills_total,
+            s.max_zone,
+            s.env_steps,
+            s.wall_seconds,
+            s.env_steps_per_second,
+            s.env_steps_to_first_chain
+                .map_or("none".into(), |v| format!("{v} env steps")),
+            out.join("policy.dcil").display()
+        );
     }
+    if json {
+        println!("{}", serde_json::to_string(&s).map_err(|e| e.to_string())?);
+    }
+    Ok(())
 }

@@ -7,11 +7,14 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+use dcil_train::config::Variant;
 use statrs::distribution::{ContinuousCDF, StudentsT};
+use statrs::statistics::{Data, Median, Statistics};
 
-use crate::job::{self, Variant};
+use crate::args::TrainArgs;
+use crate::config_file;
+use crate::job;
 use crate::plot::{self, Curves, Series};
-use crate::settings::TrainArgs;
 
 /// Arguments of `dcil sweep`.
 #[derive(Debug, Clone, clap::Args)]
@@ -22,10 +25,9 @@ pub struct SweepArgs {
     /// Training seeds, same syntax.
     #[arg(long, default_value = "1..3")]
     seeds: String,
-    /// Variants, comma-separated.
+    /// Variants, comma-separated: full, no-overshoot, no-bonus, neither.
     #[arg(
         long,
-        value_enum,
         value_delimiter = ',',
         default_value = "full,no-overshoot,no-bonus,neither"
     )]
@@ -69,29 +71,18 @@ fn parse_set(s: &str) -> Result<Vec<u64>, String> {
         .collect()
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
+/// The median (statrs); +inf counts as a value, so runs "beyond the cap" still count.
+fn median(v: Vec<f64>) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
+    Data::new(v).median()
 }
 
-/// Mean and sample standard deviation (0 for one value).
+/// Mean and sample standard deviation (statrs; 0 for one value).
 fn mean_std(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let m = v.iter().sum::<f64>() / n;
-    let var = if v.len() > 1 {
-        v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    (m, var.sqrt())
+    let std = if v.len() > 1 { v.std_dev() } else { 0.0 };
+    (v.mean(), std)
 }
 
 /// Welch's unequal-variance t-test.
@@ -249,6 +240,19 @@ fn load_records(path: &std::path::Path) -> Result<Vec<Run>, String> {
 pub fn run(args: &SweepArgs) -> Result<(), String> {
     let demos = parse_set(&args.demos)?;
     let seeds = parse_set(&args.seeds)?;
+    let t = &args.train;
+    for (set, flag, instead) in [
+        (t.seed.is_some(), "--seed", "--seeds"),
+        (t.demo_seed.is_some(), "--demo-seed", "--demos"),
+        (t.demo.is_some(), "--demo", "--demos"),
+        (t.variant.is_some(), "--variant", "--variants"),
+    ] {
+        if set {
+            return Err(format!(
+                "{flag} is not a sweep flag (a sweep sets it per run: use {instead})"
+            ));
+        }
+    }
     let base = args.train.resolve()?;
     if args.variants.is_empty() {
         return Err("no variants".into());
@@ -304,8 +308,8 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                 break;
             };
             let mut st = base.clone();
-            (st.variant, st.demo_seed, st.seed, st.demo) = (v, d, s, None);
-            let settings = st.to_toml();
+            (st.ablation, st.env.demo_seed, st.seed, st.env.demo) = (v.ablation(), d, s, None);
+            let settings = config_file::to_toml(&st);
             // The latest record with the same settings (seeds and variant included) is reused.
             let known = earlier.iter().rev().find(|r| r.settings == settings);
             let r = if let Some(r) = known {
@@ -315,7 +319,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                 if args.jobs == 1 {
                     bar.set_message(format!("{} demo {d} seed {s}", v.name()));
                 }
-                job::run(&st.job(), v, |_, _| {}).and_then(|o| {
+                job::run(&st, |_, _| {}).and_then(|o| {
                     let run = Run::new(d, settings, o);
                     tracing::info!(
                         variant = v.name(),
@@ -368,9 +372,9 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
     };
     write("runs.csv", &csv)?;
-    let (table, json) = summary_table(&args.variants, &runs, base.max_steps);
+    let (table, json) = summary_table(&args.variants, &runs, base.dcil.max_steps);
     write("summary.md", &table)?;
-    let curves = figures(args, &runs, base.max_steps)?;
+    let curves = figures(args, &runs, base.dcil.max_steps)?;
     write("curves.csv", &curves)?;
     if args.json {
         println!("{}", serde_json::Value::Array(json));

@@ -1,8 +1,11 @@
+use serde::{Deserialize, Serialize};
+
 use crate::goal::GoalSpace;
 use crate::skill::{Skill, SkillTable};
 
 /// What the chain does when a skill's budget runs out without reaching its goal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum TimeoutRule {
     /// Go on with the next skill from wherever the robot is (the paper's evaluation).
     #[default]
@@ -66,11 +69,11 @@ pub enum ChainEvent {
 
 /// What one step asks of the controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Step<'t, const G: usize> {
+pub struct Step<'t, const S: usize, const G: usize> {
     /// The transition taken on this step, if any.
     pub event: Option<ChainEvent>,
     /// The skill to act for on this tick (index and skill), or `None` when not running.
-    pub active: Option<(usize, &'t Skill<G>)>,
+    pub active: Option<(usize, &'t Skill<S, G>)>,
 }
 
 /// A start index beyond the table.
@@ -80,6 +83,17 @@ pub struct NoSuchSkill {
     pub skill: usize,
     /// The number of skills.
     pub len: usize,
+}
+
+/// What the machine reacts to: the rows of the transition table.
+#[derive(Debug, Clone, Copy)]
+enum Input<'a, const G: usize> {
+    /// `start()` / `start_at(i)`, `i` already checked against the table.
+    Start(usize),
+    /// `reset()`.
+    Reset,
+    /// One control tick with the achieved goal of the state read at it.
+    Tick(&'a [f32; G]),
 }
 
 /// The skill-chain state machine over a borrowed table and goal space.
@@ -135,9 +149,8 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
 
     /// Starts (or restarts) the chain at skill 0.
     pub fn start(&mut self) -> ChainEvent {
-        self.state = ChainState::Running { skill: 0, ticks: 0 };
-        self.reached = 0;
-        ChainEvent::Started { skill: 0 }
+        self.apply(Input::Start(0))
+            .unwrap_or(ChainEvent::Started { skill: 0 })
     }
 
     /// Starts (or restarts) the chain at `skill`, as training does when it resets to a skill's
@@ -149,70 +162,75 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
                 len: self.table.len(),
             });
         }
-        self.state = ChainState::Running { skill, ticks: 0 };
-        self.reached = 0;
-        Ok(ChainEvent::Started { skill })
+        Ok(self
+            .apply(Input::Start(skill))
+            .unwrap_or(ChainEvent::Started { skill }))
     }
 
     /// Back to `Idle`.
     pub fn reset(&mut self) {
-        self.state = ChainState::Idle;
-        self.reached = 0;
+        self.apply(Input::Reset);
     }
 
     /// One control tick, given the achieved goal of the state read at this tick.
-    pub fn step(&mut self, achieved: &[f32; G]) -> Step<'t, G> {
-        let ChainState::Running { skill, ticks } = self.state else {
-            return Step {
-                event: None,
-                active: None,
-            };
-        };
-        let Some(current) = self.table.get(skill) else {
-            // Unreachable by construction (indices come from the table); fail closed.
-            self.state = ChainState::Failed { skill };
-            return Step {
-                event: Some(ChainEvent::ChainFailed { skill }),
-                active: None,
-            };
-        };
-        let last = skill + 1 >= self.table.len();
-        let event = if self.space.reached(achieved, &current.goal, current.eps) {
-            self.reached += 1;
-            if last {
-                self.state = ChainState::Done;
-                Some(ChainEvent::ChainDone {
-                    reached: self.reached,
-                })
-            } else {
-                self.state = ChainState::Running {
-                    skill: skill + 1,
-                    ticks: 0,
-                };
-                Some(ChainEvent::SkillReached { skill, ticks })
-            }
-        } else if ticks >= current.budget {
-            if last || self.rule == TimeoutRule::Stop {
-                self.state = ChainState::Failed { skill };
-                Some(ChainEvent::ChainFailed { skill })
-            } else {
-                self.state = ChainState::Running {
-                    skill: skill + 1,
-                    ticks: 0,
-                };
-                Some(ChainEvent::SkillTimedOut { skill })
-            }
-        } else {
-            None
-        };
-        let active = match &mut self.state {
-            ChainState::Running { skill, ticks } => {
-                *ticks = ticks.saturating_add(1);
-                self.table.get(*skill).map(|s| (*skill, s))
-            }
+    pub fn step(&mut self, achieved: &[f32; G]) -> Step<'t, S, G> {
+        let event = self.apply(Input::Tick(achieved));
+        let active = match self.state {
+            ChainState::Running { skill, .. } => self.table.get(skill).map(|s| (skill, s)),
             _ => None,
         };
         Step { event, active }
+    }
+
+    /// Takes the transition for `input` and counts the goals reached: the only place the
+    /// state changes.
+    fn apply(&mut self, input: Input<'_, G>) -> Option<ChainEvent> {
+        let (next, event) = self.transition(input);
+        self.reached = match (input, event) {
+            (Input::Reset, _) | (_, Some(ChainEvent::Started { .. })) => 0,
+            (_, Some(ChainEvent::SkillReached { .. })) => self.reached.saturating_add(1),
+            (_, Some(ChainEvent::ChainDone { reached })) => reached,
+            _ => self.reached,
+        };
+        self.state = next;
+        event
+    }
+
+    /// The transition table of the module docs, as a function of (state, input). A tick that
+    /// leaves the chain running also counts the action it asks for (`ticks + 1`).
+    fn transition(&self, input: Input<'_, G>) -> (ChainState, Option<ChainEvent>) {
+        use ChainState::{Done, Failed, Idle, Running};
+        let running = |skill: usize, ticks: u32| Running { skill, ticks };
+        match (self.state, input) {
+            (_, Input::Start(skill)) => (running(skill, 0), Some(ChainEvent::Started { skill })),
+            (_, Input::Reset) => (Idle, None),
+            (Idle | Done | Failed { .. }, Input::Tick(_)) => (self.state, None),
+            (Running { skill, ticks }, Input::Tick(achieved)) => {
+                // Indices come from the table, so `None` cannot happen; it fails closed.
+                let Some(current) = self.table.get(skill) else {
+                    return (Failed { skill }, Some(ChainEvent::ChainFailed { skill }));
+                };
+                let last = skill + 1 >= self.table.len();
+                if self.space.reached(achieved, &current.goal, current.eps) {
+                    if last {
+                        let reached = self.reached + 1;
+                        (Done, Some(ChainEvent::ChainDone { reached }))
+                    } else {
+                        let event = ChainEvent::SkillReached { skill, ticks };
+                        (running(skill + 1, 1), Some(event))
+                    }
+                } else if ticks >= current.budget {
+                    if last || self.rule == TimeoutRule::Stop {
+                        (Failed { skill }, Some(ChainEvent::ChainFailed { skill }))
+                    } else {
+                        let event = ChainEvent::SkillTimedOut { skill };
+                        (running(skill + 1, 1), Some(event))
+                    }
+                } else {
+                    (running(skill, ticks.saturating_add(1)), None)
+                }
+            }
+        }
     }
 }
 
@@ -222,11 +240,12 @@ mod tests {
 
     fn table() -> SkillTable<3, 2, 4> {
         let s = |x: f32, budget| Skill {
+            start: [x - 1.0, 0.0, 0.0],
             goal: [x, 0.0],
             eps: 0.1,
             budget,
         };
-        SkillTable::new([0.0; 3], &[s(1.0, 2), s(2.0, 3), s(3.0, 1)]).unwrap()
+        SkillTable::new(&[s(1.0, 2), s(2.0, 3), s(3.0, 1)]).unwrap()
     }
 
     #[test]

@@ -1,5 +1,6 @@
 use super::{
-    EncodeError, FORMAT_VERSION, LoadError, MAGIC, MAX_META_LEN, Meta, PREFIX_LEN, crc::crc32,
+    EncodeError, FORMAT_VERSION, LoadError, MAGIC, MAX_META_LEN, Meta, MetaView, PREFIX_LEN,
+    crc::crc32,
 };
 
 /// A blob whose structure, CRC, metadata and weights have been checked: every weight is
@@ -7,7 +8,7 @@ use super::{
 /// loaders, which can run the policy.
 #[derive(Debug, Clone)]
 pub struct BlobView<'a> {
-    meta: Meta,
+    meta: MetaView<'a>,
     weights: &'a [u8],
     weights_offset: usize,
     crc: u32,
@@ -70,14 +71,20 @@ pub(crate) fn frame(bytes: &[u8]) -> Result<Frame<'_>, LoadError> {
     }
     let meta_len = u32_at(bytes, 8) as usize;
     let weight_count = u32_at(bytes, 12) as usize;
-    let weights_offset = PREFIX_LEN + meta_len + padding(meta_len);
+    // Checked: on a 32-bit target a declared length near u32::MAX must not wrap.
+    let too_long = LoadError::Truncated {
+        needed: usize::MAX,
+        found,
+    };
+    let weights_offset = PREFIX_LEN
+        .checked_add(meta_len)
+        .and_then(|n| n.checked_add(padding(meta_len)))
+        .ok_or(too_long)?;
     let expected = weight_count
         .checked_mul(4)
-        .and_then(|w| w.checked_add(weights_offset + 4))
-        .ok_or(LoadError::Truncated {
-            needed: usize::MAX,
-            found,
-        })?;
+        .and_then(|w| w.checked_add(weights_offset))
+        .and_then(|w| w.checked_add(4))
+        .ok_or(too_long)?;
     if found < expected {
         return Err(LoadError::Truncated {
             needed: expected,
@@ -121,18 +128,13 @@ pub(crate) fn first_non_finite(weights: &[u8]) -> Option<usize> {
 }
 
 impl<'a> BlobView<'a> {
-    /// Checks `bytes` and decodes the metadata into a [`Meta`] (host tools; the typed loaders
-    /// read the metadata straight into the compiled policy type instead). Checks run in this
-    /// order: the frame (prefix, magic, version, flags, lengths, CRC, padding), metadata
-    /// decoding and validation, weight count and finiteness.
+    /// Checks `bytes` and decodes the metadata with [`MetaView::parse`], whatever the layer
+    /// sizes (the typed loaders also compare them with the compiled policy type). Checks run in
+    /// this order: the frame (prefix, magic, version, flags, lengths, CRC, padding), the
+    /// metadata, the weight count and finiteness.
     pub fn parse(bytes: &'a [u8]) -> Result<Self, LoadError> {
         let f = frame(bytes)?;
-        let (meta, rest) =
-            postcard::take_from_bytes::<Meta>(f.meta).map_err(|_| LoadError::Decode)?;
-        if !rest.is_empty() {
-            return Err(LoadError::Decode);
-        }
-        meta.validate()?;
+        let meta = MetaView::parse(f.meta)?;
         let expected_count = meta.arch.param_count();
         if f.weight_count != expected_count {
             return Err(LoadError::ShapeMismatch {
@@ -156,7 +158,7 @@ impl<'a> BlobView<'a> {
     }
 
     /// The decoded, validated metadata.
-    pub fn meta(&self) -> &Meta {
+    pub fn meta(&self) -> &MetaView<'a> {
         &self.meta
     }
 
@@ -216,11 +218,10 @@ pub const fn max_encoded_len(weight_count: usize) -> usize {
     PREFIX_LEN + MAX_META_LEN + 3 + 4 * weight_count + 4
 }
 
-/// Writes a blob into `out` and returns its length. `meta` and `weights` must pass the same
-/// checks as loading ([`EncodeError::Invalid`] otherwise); the golden vector is the caller's
-/// responsibility and is checked on load.
+/// Writes a blob into `out` and returns its length. What it wrote must pass the loader's checks
+/// ([`EncodeError::Invalid`] otherwise: the metadata is re-read with [`MetaView::parse`]); the
+/// golden vector is the caller's responsibility and is checked on load.
 pub fn encode_into(meta: &Meta, weights: &[f32], out: &mut [u8]) -> Result<usize, EncodeError> {
-    meta.validate().map_err(EncodeError::Invalid)?;
     let expected = meta.arch.param_count();
     if weights.len() != expected {
         return Err(EncodeError::Invalid(LoadError::ShapeMismatch {
@@ -240,9 +241,9 @@ pub fn encode_into(meta: &Meta, weights: &[f32], out: &mut [u8]) -> Result<usize
         needed: max_encoded_len(weights.len()),
     };
     let meta_area = out.get_mut(PREFIX_LEN..).ok_or(too_small)?;
-    let meta_len = postcard::to_slice(meta, meta_area)
-        .map_err(|_| too_small)?
-        .len();
+    let written = postcard::to_slice(meta, meta_area).map_err(|_| too_small)?;
+    MetaView::parse(written).map_err(EncodeError::Invalid)?;
+    let meta_len = written.len();
     let weights_offset = PREFIX_LEN + meta_len + padding(meta_len);
     let total = weights_offset + 4 * weights.len() + 4;
     if out.len() < total {

@@ -41,7 +41,7 @@ pub enum LoadError {
         /// The CRC of the content.
         computed: u32,
     },
-    /// The metadata is not valid postcard for this version's `Meta`.
+    /// The metadata is not canonical postcard for this version's `Meta`.
     Decode,
     /// A size in the blob differs from the compiled policy type.
     ShapeMismatch {
@@ -95,6 +95,13 @@ impl fmt::Display for LoadError {
                 )
             }
             Self::BadMagic { found } => write!(f, "not a dcil policy blob (magic {found:02x?})"),
+            Self::UnsupportedVersion { found } if found < super::FORMAT_VERSION => write!(
+                f,
+                "format version {found} is older than this build's {} (version 3 stores every \
+                 skill's start); re-create it with `dcil train --config RUN/config.toml`, \
+                 which repeats its run bit for bit",
+                super::FORMAT_VERSION
+            ),
             Self::UnsupportedVersion { found } => write!(
                 f,
                 "unsupported format version {found} (this build reads {})",

@@ -1,10 +1,12 @@
+//! The typed loaders: a blob, checked by the one metadata decoder ([`MetaView`]), read into
+//! the compiled policy type.
+
 use super::blob::{Frame, first_non_finite, frame};
-use super::reader::{self, TypedMeta};
-use super::{LoadError, Provenance};
+use super::{F32s, LoadError, MetaView, Provenance};
 use crate::goal::GoalSpace;
 use crate::nn::{Mlp, MlpParams, ObsNormalizer};
 use crate::policy::{ActionBounds, GoalPolicy, PolicyScratch};
-use crate::skill::SkillTable;
+use crate::skill::{Skill, SkillTable};
 
 /// A policy loaded from a blob and checked, golden vector included. Nothing in it can fail.
 #[derive(Debug, Clone)]
@@ -22,7 +24,7 @@ pub struct LoadedPolicy<
     pub policy: GoalPolicy<'w, S, G, IN, H1, H2, A>,
     /// The goal projection.
     pub goal_space: GoalSpace<S, G>,
-    /// The skills and the initial state.
+    /// The skills (a chained run starts at skill 0's start).
     pub skills: SkillTable<S, G, N>,
     /// Where the blob came from.
     pub provenance: Provenance,
@@ -45,7 +47,7 @@ pub fn load_into<
     blob: &[u8],
     params: &'w mut MlpParams<IN, H1, H2, A>,
 ) -> Result<LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, LoadError> {
-    let (f, meta) = checked::<S, G, IN, H1, H2, A, N>(blob)?;
+    let (f, meta) = checked::<S, G, IN, H1, H2, A>(blob)?;
     params
         .fill_from_le_bytes(f.weights)
         .map_err(|e| LoadError::ShapeMismatch {
@@ -54,7 +56,7 @@ pub fn load_into<
             found: e.found,
         })?;
     let params: &'w MlpParams<IN, H1, H2, A> = params;
-    finish(meta, f.crc, params.view())
+    finish(&meta, f.crc, params.view())
 }
 
 /// Loads a blob whose weights the caller already holds as `f32` (for example the blob's own
@@ -73,7 +75,7 @@ pub fn load_in_place<
     blob: &[u8],
     weights: &'w [f32],
 ) -> Result<LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, LoadError> {
-    let (f, meta) = checked::<S, G, IN, H1, H2, A, N>(blob)?;
+    let (f, meta) = checked::<S, G, IN, H1, H2, A>(blob)?;
     if weights.len() != f.weight_count {
         return Err(LoadError::WeightViewMismatch {
             index: f.weight_count,
@@ -90,10 +92,11 @@ pub fn load_in_place<
     let mlp = Mlp::from_flat(weights).map_err(|_| LoadError::WeightViewMismatch {
         index: f.weight_count,
     })?;
-    finish(meta, f.crc, mlp)
+    finish(&meta, f.crc, mlp)
 }
 
-/// The frame, the metadata read into the compiled sizes, and the weights' count and values.
+/// The frame, the metadata with its sizes compared with the compiled ones, and the weights'
+/// count and values.
 fn checked<
     const S: usize,
     const G: usize,
@@ -101,12 +104,28 @@ fn checked<
     const H1: usize,
     const H2: usize,
     const A: usize,
-    const N: usize,
 >(
     blob: &[u8],
-) -> Result<(Frame<'_>, TypedMeta<S, G, IN, A, N>), LoadError> {
+) -> Result<(Frame<'_>, MetaView<'_>), LoadError> {
     let f = frame(blob)?;
-    let meta = reader::read::<S, G, IN, H1, H2, A, N>(f.meta)?;
+    let meta = MetaView::parse(f.meta)?;
+    let a = meta.arch;
+    for (what, expected, found) in [
+        ("state dimension", S, usize::from(a.state)),
+        ("goal dimension", G, usize::from(a.goal)),
+        ("hidden width 1", H1, usize::from(a.hidden[0])),
+        ("hidden width 2", H2, usize::from(a.hidden[1])),
+        ("action dimension", A, usize::from(a.action)),
+        ("policy input", IN, a.input()),
+    ] {
+        if expected != found {
+            return Err(LoadError::ShapeMismatch {
+                what,
+                expected,
+                found,
+            });
+        }
+    }
     let expected = Mlp::<IN, H1, H2, A>::PARAM_COUNT;
     if f.weight_count != expected {
         return Err(LoadError::ShapeMismatch {
@@ -124,6 +143,16 @@ fn checked<
     Ok((f, meta))
 }
 
+/// `run` as `[f32; K]`; the sizes were compared with the compiled ones, so this only fails if
+/// a caller's `IN` is not `S + G`.
+fn array<const K: usize>(what: &'static str, run: F32s<'_>) -> Result<[f32; K], LoadError> {
+    run.to_array().ok_or(LoadError::ShapeMismatch {
+        what,
+        expected: K,
+        found: run.len(),
+    })
+}
+
 fn finish<
     'w,
     const S: usize,
@@ -134,28 +163,54 @@ fn finish<
     const A: usize,
     const N: usize,
 >(
-    meta: TypedMeta<S, G, IN, A, N>,
+    meta: &MetaView<'_>,
     crc: u32,
     mlp: Mlp<'w, IN, H1, H2, A>,
 ) -> Result<LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, LoadError> {
     let normalizer = ObsNormalizer {
-        mean: meta.mean,
-        inv_std: meta.inv_std,
-        clip: meta.clip,
+        mean: array("normaliser mean", meta.norm_mean)?,
+        inv_std: array("normaliser inv_std", meta.norm_inv_std)?,
+        clip: meta.norm_clip,
     };
-    let bounds = ActionBounds::new(meta.low, meta.high).map_err(|e| LoadError::InvalidValue {
+    let bounds = ActionBounds::new(
+        array("action low", meta.action_low)?,
+        array("action high", meta.action_high)?,
+    )
+    .map_err(|e| LoadError::InvalidValue {
         what: "action bounds (low < high)",
         index: e.index,
     })?;
-    let goal_space = GoalSpace::new(meta.goal_space).map_err(|e| LoadError::InvalidValue {
+    let mut dims = [crate::goal::GoalDim::position(0); G];
+    if meta.goal_space.len() != G {
+        return Err(LoadError::ShapeMismatch {
+            what: "goal space",
+            expected: G,
+            found: meta.goal_space.len(),
+        });
+    }
+    dims.copy_from_slice(&meta.goal_space);
+    let goal_space = GoalSpace::new(dims).map_err(|e| LoadError::InvalidValue {
         what: "goal space index",
         index: e.goal_dim,
     })?;
-    let skills =
-        SkillTable::new(meta.initial_state, &meta.skills).map_err(|_| LoadError::InvalidValue {
-            what: "skill table",
-            index: 0,
+    let mut skills = heapless::Vec::<Skill<S, G>, N>::new();
+    for s in meta.skills() {
+        let skill = Skill {
+            start: array("skill start", s.start)?,
+            goal: array("skill goal", s.goal)?,
+            eps: s.eps,
+            budget: s.budget,
+        };
+        skills.push(skill).map_err(|_| LoadError::ShapeMismatch {
+            what: "skill capacity",
+            expected: N,
+            found: meta.skill_count(),
         })?;
+    }
+    let skills = SkillTable::new(&skills).map_err(|_| LoadError::InvalidValue {
+        what: "skill table",
+        index: 0,
+    })?;
     let policy = GoalPolicy::new(normalizer, mlp, bounds)
         .map_err(|_| LoadError::InvalidValue {
             what: "normaliser",
@@ -164,10 +219,10 @@ fn finish<
         .with_goal_encoding(goal_space, meta.goal_encoding);
 
     let mut scratch = PolicyScratch::ZERO;
-    scratch.input = meta.golden_input;
+    scratch.input = array("golden input", meta.golden_input)?;
     let mut out = [0.0; A];
     policy.act_on_input(&mut scratch, &mut out);
-    for (index, (got, want)) in out.iter().zip(&meta.golden_output).enumerate() {
+    for (index, (got, want)) in out.iter().zip(meta.golden_output.iter()).enumerate() {
         if got.to_bits() != want.to_bits() {
             return Err(LoadError::GoldenMismatch {
                 index,
@@ -176,11 +231,16 @@ fn finish<
             });
         }
     }
+    let code_rev = heapless::String::try_from(meta.code_rev).map_err(|_| LoadError::Decode)?;
     Ok(LoadedPolicy {
         policy,
         goal_space,
         skills,
-        provenance: meta.provenance,
+        provenance: Provenance {
+            seed: meta.seed,
+            config_hash: meta.config_hash,
+            code_rev,
+        },
         crc,
     })
 }

@@ -7,34 +7,36 @@
 //! 6       2     flags, u16 LE, must be 0
 //! 8       4     meta_len, u32 LE: length of the postcard-encoded Meta
 //! 12      4     weight_count, u32 LE: number of f32 weights
-//! 16      m     Meta, postcard (layer sizes, goal space, normaliser, action bounds, skills,
-//!               golden vector, provenance)
+//! 16      m     Meta, postcard (layer sizes, goal space, normaliser, action bounds, skills
+//!               with their starts, golden vector, provenance)
 //! ..      0-3   zero padding so that the weights start at a multiple of 4
 //! W       4·n   weights, f32 little-endian, order w1 b1 w2 b2 w3 b3 (row-major)
 //! end-4   4     CRC-32 (IEEE) of every byte before it, u32 LE
 //! ```
 //!
-//! The full specification, with a worked example, is `docs/format.md`. Loading
-//! ([`load_into`], [`load_in_place`]) validates everything once and re-computes the golden
-//! vector; a policy that loads cannot fail afterwards.
+//! The full specification, with a worked example, is `docs/format.md`. The metadata has one
+//! decoder, [`MetaView::parse`]; loading ([`load_into`], [`load_in_place`]) runs it, compares
+//! the sizes with the compiled policy type and re-computes the golden vector, so a policy that
+//! loads cannot fail afterwards.
 
 mod blob;
 mod crc;
 mod error;
 mod load;
 mod meta;
-mod reader;
+mod view;
 
 pub use blob::{BlobView, encode_into, max_encoded_len, weights_section};
 pub use crc::crc32;
 pub use error::{EncodeError, LoadError};
 pub use load::{LoadedPolicy, load_in_place, load_into};
 pub use meta::{Arch, Meta, Provenance, SkillSpec};
+pub use view::{F32s, MetaView, SkillView};
 
 /// The first four bytes of every blob.
 pub const MAGIC: [u8; 4] = *b"DCIL";
 /// The format version this crate reads and writes. Every change of layout or of `Meta` bumps it.
-pub const FORMAT_VERSION: u16 = 2;
+pub const FORMAT_VERSION: u16 = 3;
 /// Bytes before the postcard-encoded metadata.
 pub const PREFIX_LEN: usize = 16;
 /// Upper bound on the encoded metadata (every vector at capacity, varints at their widest).

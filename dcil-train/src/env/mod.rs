@@ -1,13 +1,13 @@
-//! Goal-conditioned environments.
+//! What an environment gives the trainer. An environment lives in its own crate (the maze is
+//! `dcil-maze`) and implements [`GoalEnv`]; the trainer is generic over it. The point mass here
+//! is the engine's own test task.
 //!
 //! Shapes are const generics (`S` state, `G` goal, `A` action), the same as dcil-core's, so a
 //! state can go straight into dcil-core's goal projection and policy. Stepping allocates
 //! nothing.
 
-mod dubins;
 mod point_mass;
 
-pub use dubins::DubinsMaze;
 pub use point_mass::PointMass;
 
 use dcil_core::{ActionBounds, GoalSpace};
@@ -15,6 +15,10 @@ use rand_core::Rng;
 
 /// An environment that can be put in any state (DCIL's reset assumption) and stepped.
 pub trait GoalEnv<const S: usize, const G: usize, const A: usize> {
+    /// The actor's two hidden widths: the environment's deployed policy shape, so the trained
+    /// actor is the one its device type loads.
+    const POLICY_HIDDEN: [usize; 2];
+
     /// The goal projection and distance (dcil-core's, so training and deployment agree).
     fn goal_space(&self) -> &GoalSpace<S, G>;
     /// The action bounds the policy's tanh output is mapped onto.

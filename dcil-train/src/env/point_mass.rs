@@ -28,15 +28,14 @@ impl PointMass {
         Self {
             state: [0.0; 2],
             space: GoalSpace::prefix(),
-            bounds: match ActionBounds::new([-1.0; 2], [1.0; 2]) {
-                Ok(b) => b,
-                Err(_) => unreachable!("[-1, 1] is a valid bound"),
-            },
+            bounds: ActionBounds::UNIT,
         }
     }
 }
 
 impl GoalEnv<2, 2, 2> for PointMass {
+    const POLICY_HIDDEN: [usize; 2] = [64, 64];
+
     fn goal_space(&self) -> &GoalSpace<2, 2> {
         &self.space
     }

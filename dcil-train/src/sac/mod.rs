@@ -12,186 +12,21 @@ use rand_core::Rng;
 use crate::nn::{Adam, Mlp, MlpWork, polyak};
 use crate::rng::fill_normal;
 
-/// How the entropy coefficient α is set.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum EntropyCoef {
-    /// A constant α (the DCIL reference uses 0.01–0.2).
-    Fixed(f32),
-    /// α tuned so that the policy entropy tracks `target` (default −dim(A)), starting at `init`.
-    Auto {
-        /// Initial α.
-        init: f32,
-        /// Target entropy; `None` means −dim(A).
-        target: Option<f32>,
-    },
-}
+mod batch;
+mod config;
+mod critic;
 
-/// SAC hyper-parameters.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SacConfig {
-    /// Actor hidden widths (two layers: the deployable policy shape).
-    pub actor_hidden: [usize; 2],
-    /// Critic hidden widths.
-    pub critic_hidden: Vec<usize>,
-    /// Discount γ.
-    pub gamma: f32,
-    /// Polyak coefficient τ.
-    pub tau: f32,
-    /// Actor learning rate.
-    pub actor_lr: f32,
-    /// Critic learning rate.
-    pub critic_lr: f32,
-    /// Learning rate of log α (when tuned).
-    pub alpha_lr: f32,
-    /// Entropy coefficient.
-    pub entropy: EntropyCoef,
-    /// Whether the critic target includes `−α·log π(a'|s')` (SB3: yes; DCIL reference: no).
-    pub entropy_in_target: bool,
-    /// Bounds of the actor's log-std (SB3: −20, 2).
-    pub log_std_bounds: (f32, f32),
-    /// A known lower bound of the returns (0 when no reward is negative): critic targets and
-    /// [`Sac::target_value`] are clipped to it, as HER's targets are clipped to the feasible
-    /// range, so an extrapolation error below it is not bootstrapped (`None`: no clip).
-    pub value_floor: Option<f32>,
-}
+pub use batch::{Batch, UpdateStats};
+pub use config::{EntropyCoef, SacConfig};
+use critic::CriticSlot;
 
-impl Default for SacConfig {
-    /// Stable-Baselines3's SAC defaults.
-    fn default() -> Self {
-        Self {
-            actor_hidden: [256, 256],
-            critic_hidden: vec![256, 256],
-            gamma: 0.99,
-            tau: 0.005,
-            actor_lr: 3e-4,
-            critic_lr: 3e-4,
-            alpha_lr: 3e-4,
-            entropy: EntropyCoef::Auto {
-                init: 1.0,
-                target: None,
-            },
-            entropy_in_target: true,
-            log_std_bounds: (-20.0, 2.0),
-            value_floor: None,
-        }
-    }
-}
-
-/// `v` clipped from below at `floor` ([`SacConfig::value_floor`]).
-fn floored(floor: Option<f32>, v: f32) -> f32 {
-    floor.map_or(v, |f| v.max(f))
-}
-
-/// A batch of transitions; observations are already normalised, actions are in [−1, 1].
-#[derive(Debug, Clone)]
-pub struct Batch {
-    /// Rows in use.
-    pub n: usize,
-    /// Observation width.
-    pub obs_dim: usize,
-    /// Action width.
-    pub act_dim: usize,
-    /// `n × obs_dim`.
-    pub obs: Vec<f32>,
-    /// `n × act_dim`, tanh space.
-    pub act: Vec<f32>,
-    /// Rewards (after any reward transform).
-    pub rew: Vec<f32>,
-    /// `n × obs_dim`.
-    pub next_obs: Vec<f32>,
-    /// 1.0 where the transition is terminal (no bootstrap), else 0.0.
-    pub done: Vec<f32>,
-}
-
-impl Batch {
-    /// An empty batch with room for `capacity` rows.
-    pub fn new(capacity: usize, obs_dim: usize, act_dim: usize) -> Self {
-        Self {
-            n: 0,
-            obs_dim,
-            act_dim,
-            obs: vec![0.0; capacity * obs_dim],
-            act: vec![0.0; capacity * act_dim],
-            rew: vec![0.0; capacity],
-            next_obs: vec![0.0; capacity * obs_dim],
-            done: vec![0.0; capacity],
-        }
-    }
-}
-
-/// What one update measured.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct UpdateStats {
-    /// ½ Σ_j mean (Q_j − y)².
-    pub critic_loss: f32,
-    /// mean (α·log π − min_j Q_j).
-    pub actor_loss: f32,
-    /// α used in this update.
-    pub alpha: f32,
-    /// Mean log π of the sampled actions.
-    pub mean_log_prob: f32,
-    /// Mean of Q_1 on the batch.
-    pub mean_q: f32,
-}
-
-/// One critic with everything it owns: the two run on the two cores with no shared state.
-#[derive(Debug, Clone)]
-struct CriticSlot {
-    net: Mlp,
-    target: Mlp,
-    opt: Adam,
-    work: MlpWork,
-    target_work: MlpWork,
-    grads: Vec<f32>,
-    dq: Vec<f32>,
-    d_act: Vec<f32>,
-}
-
-impl CriticSlot {
-    fn new(net: Mlp, lr: f32, n: usize, act_dim: usize) -> Self {
-        Self {
-            opt: Adam::new(net.params().len(), lr),
-            work: net.work(n),
-            target_work: net.work(n),
-            grads: vec![0.0; net.params().len()],
-            dq: vec![0.0; n],
-            d_act: vec![0.0; n * act_dim],
-            target: net.clone(),
-            net,
-        }
-    }
-
-    /// ½ mean (Q(s, a) − y)² and its gradient into `grads`.
-    fn loss_grad(&mut self, q_in: &[f32], y: &[f32], n: usize, grads: &mut [f32]) -> f32 {
-        self.net.forward(q_in, n, &mut self.work);
-        let mut loss = 0.0f64;
-        for b in 0..n {
-            let e = self.work.output()[b] - y[b];
-            loss += f64::from(e * e);
-            self.dq[b] = e / n as f32;
-        }
-        self.net
-            .backward(q_in, n, &mut self.work, &self.dq, Some(grads), None);
-        (0.5 * loss / n as f64) as f32
-    }
-
-    /// One Adam step on the critic loss; returns the loss.
-    fn update(&mut self, q_in: &[f32], y: &[f32], n: usize) -> f32 {
-        let mut grads = std::mem::take(&mut self.grads);
-        let loss = self.loss_grad(q_in, y, n, &mut grads);
-        self.opt.step(self.net.params_mut(), &grads);
-        self.grads = grads;
-        loss
-    }
-
-    /// d(scale·Q)/d(action) for the rows where `mine[b]`, zero elsewhere, into `d_act`.
-    fn action_grad(&mut self, q_in: &[f32], n: usize, mine: &[bool], scale: f32, obs_dim: usize) {
-        for b in 0..n {
-            self.dq[b] = if mine[b] { scale } else { 0.0 };
-        }
-        let d = Some((&mut self.d_act[..], obs_dim));
-        self.net
-            .backward(q_in, n, &mut self.work, &self.dq, None, d);
+/// `v` clipped from below at `floor` ([`SacConfig::value_floor`]; `-inf` leaves it, NaN
+/// included, as it is).
+fn floored(floor: f32, v: f32) -> f32 {
+    if floor == f32::NEG_INFINITY {
+        v
+    } else {
+        v.max(floor)
     }
 }
 
@@ -249,24 +84,21 @@ fn fill_q_in(q_in: &mut [f32], obs: &[f32], act: &[f32], n: usize, od: usize, ad
 }
 
 impl Sac {
-    /// Fresh networks for `obs_dim` inputs and `act_dim` actions, batches up to `batch_cap`.
+    /// Fresh networks for `obs_dim` inputs and `act_dim` actions, an actor with two hidden
+    /// layers of `actor_hidden` units, batches up to `cfg.batch_size`.
     pub fn new(
         cfg: SacConfig,
         obs_dim: usize,
         act_dim: usize,
-        batch_cap: usize,
+        actor_hidden: [usize; 2],
         rng: &mut impl Rng,
     ) -> Self {
+        let batch_cap = cfg.batch_size;
         assert!(
             (1..=8).contains(&act_dim),
             "SAC supports 1 to 8 action dimensions"
         );
-        let actor_sizes = [
-            obs_dim,
-            cfg.actor_hidden[0],
-            cfg.actor_hidden[1],
-            2 * act_dim,
-        ];
+        let actor_sizes = [obs_dim, actor_hidden[0], actor_hidden[1], 2 * act_dim];
         let mut critic_sizes = vec![obs_dim + act_dim];
         critic_sizes.extend(&cfg.critic_hidden);
         critic_sizes.push(1);
@@ -624,12 +456,12 @@ mod tests {
     fn setup(entropy_in_target: bool) -> (Sac, Batch) {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
         let cfg = SacConfig {
-            actor_hidden: [8, 8],
+            batch_size: N,
             critic_hidden: vec![8, 8],
             entropy_in_target,
-            ..SacConfig::default()
+            ..SacConfig::sb3()
         };
-        let sac = Sac::new(cfg, OD, AD, N, &mut rng);
+        let sac = Sac::new(cfg, OD, AD, [8, 8], &mut rng);
         let mut b = Batch::new(N, OD, AD);
         b.n = N;
         for (k, v) in b.obs.iter_mut().enumerate() {
@@ -763,7 +595,7 @@ mod tests {
         let mut v = vec![0.0; N];
         sac.target_value(&b.next_obs, N, &mut v);
         assert!(unclipped[0] < -90.0 && v.iter().all(|v| *v < -90.0));
-        sac.cfg.value_floor = Some(0.0);
+        sac.cfg.value_floor = 0.0;
         let y = sac.critic_targets(&b, &eps, 0.5).to_vec();
         for i in 0..N {
             // Terminal rows keep their reward; bootstrapped ones stop at the floor.
@@ -810,13 +642,13 @@ mod tests {
         let mut fixed = Sac::new(
             SacConfig {
                 entropy: EntropyCoef::Fixed(0.05),
-                actor_hidden: [8, 8],
+                batch_size: N,
                 critic_hidden: vec![8],
-                ..SacConfig::default()
+                ..SacConfig::sb3()
             },
             OD,
             AD,
-            N,
+            [8, 8],
             &mut rng,
         );
         fixed.update(&b, &mut rng);

@@ -2,10 +2,11 @@
 
 use std::path::Path;
 
-use dcil_core::format::{self, BlobView, LoadedPolicy};
-use dcil_core::{GoalKind, MlpParams};
-use dcil_train::dcil;
-use dcil_train::env::DubinsMaze;
+use dcil_core::format::{self, BlobView};
+use dcil_core::{GoalKind, Skill};
+use dcil_maze::env::DubinsMaze;
+use dcil_maze::policy::{self, ACTION, GOAL, HIDDEN, Params, STATE};
+use dcil_train::chain_eval::{self, ChainRun};
 
 fn read(path: &Path) -> Result<Vec<u8>, String> {
     std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))
@@ -20,8 +21,14 @@ pub fn inspect(path: &Path, json: bool) -> Result<(), String> {
     let m = view.meta();
     // The golden vector needs the compiled sizes: check it where this tool has them.
     let golden = golden_check(&bytes, m.arch);
+    let list = |r: format::F32s<'_>| r.iter().collect::<Vec<f32>>();
     if json {
-        let skills: Vec<_> = m.skills.iter().map(|s| serde_json::json!({"goal": s.goal.as_slice(), "eps": s.eps, "budget": s.budget})).collect();
+        let skills: Vec<_> = m
+            .skills()
+            .map(|s| {
+                serde_json::json!({"start": list(s.start), "goal": list(s.goal), "eps": s.eps, "budget": s.budget})
+            })
+            .collect();
         let v = serde_json::json!({
             "file": path.display().to_string(),
             "bytes": bytes.len(),
@@ -30,11 +37,10 @@ pub fn inspect(path: &Path, json: bool) -> Result<(), String> {
             "arch": {"state": m.arch.state, "goal": m.arch.goal, "hidden": m.arch.hidden, "action": m.arch.action},
             "weights": view.weight_count(),
             "weights_offset": view.weights_offset(),
-            "normaliser": {"mean": m.norm_mean.as_slice(), "inv_std": m.norm_inv_std.as_slice(), "clip": m.norm_clip},
-            "action_bounds": {"low": m.action_low.as_slice(), "high": m.action_high.as_slice()},
-            "initial_state": m.initial_state.as_slice(),
+            "normaliser": {"mean": list(m.norm_mean), "inv_std": list(m.norm_inv_std), "clip": m.norm_clip},
+            "action_bounds": {"low": list(m.action_low), "high": list(m.action_high)},
             "skills": skills,
-            "provenance": {"seed": m.provenance.seed, "config_hash": format!("{:#018x}", m.provenance.config_hash), "code_rev": m.provenance.code_rev.as_str()},
+            "provenance": {"seed": m.seed, "config_hash": format!("{:#018x}", m.config_hash), "code_rev": m.code_rev},
             "golden_check": golden.as_ref().map(|_| "ok").unwrap_or_else(|e| e.as_str()),
         });
         println!("{v}");
@@ -60,48 +66,45 @@ pub fn inspect(path: &Path, json: bool) -> Result<(), String> {
             .goal_space
             .iter()
             .map(|d| {
-                format!(
-                    "s[{}]{}",
-                    d.index,
-                    if d.kind == GoalKind::Flag {
-                        " (flag)"
-                    } else {
-                        ""
-                    }
-                )
+                let flag = if d.kind == GoalKind::Flag {
+                    " (flag)"
+                } else {
+                    ""
+                };
+                format!("s[{}]{flag}", d.index)
             })
             .collect();
         println!("goal     p_G = ({})", dims.join(", "));
-        println!("norm     mean {:?}", m.norm_mean.as_slice());
+        println!("norm     mean {:?}", list(m.norm_mean));
         println!(
             "         inv_std {:?}, clip {}",
-            m.norm_inv_std.as_slice(),
+            list(m.norm_inv_std),
             m.norm_clip
         );
         println!(
             "actions  low {:?} high {:?}",
-            m.action_low.as_slice(),
-            m.action_high.as_slice()
+            list(m.action_low),
+            list(m.action_high)
         );
-        println!("start    {:?}", m.initial_state.as_slice());
-        println!("skills   {}:", m.skills.len());
-        for (i, s) in m.skills.iter().enumerate() {
+        println!("skills   {}:", m.skill_count());
+        for (i, s) in m.skills().enumerate() {
             println!(
-                "  {i:>2}  goal {:?}  eps {}  budget {}",
-                s.goal.as_slice(),
+                "  {i:>2}  start {:?}  goal {:?}  eps {}  budget {}",
+                list(s.start),
+                list(s.goal),
                 s.eps,
                 s.budget
             );
         }
         println!(
             "origin   seed {}, config {:#018x}, code {}",
-            m.provenance.seed, m.provenance.config_hash, m.provenance.code_rev
+            m.seed, m.config_hash, m.code_rev
         );
         match &golden {
             Ok(()) => println!(
                 "golden   {:?} -> {:?}: reproduced bit for bit",
-                m.golden_input.as_slice(),
-                m.golden_output.as_slice()
+                list(m.golden_input),
+                list(m.golden_output)
             ),
             Err(e) => println!("golden   {e}"),
         }
@@ -109,53 +112,52 @@ pub fn inspect(path: &Path, json: bool) -> Result<(), String> {
     golden.map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Loads a blob of the shapes this tool is built for (the maze: 3 + 2 inputs, 1 action,
-/// hidden 64 × 64) and runs `f` on it.
+/// Loads a blob as the maze's device policy and runs `f` on it.
 fn with_maze_policy<T>(
     bytes: &[u8],
-    f: impl FnOnce(&LoadedPolicy<'_, 3, 2, 5, 64, 64, 1, 32>) -> T,
+    f: impl FnOnce(&policy::Loaded<'_>) -> T,
 ) -> Result<T, String> {
-    let mut p = MlpParams::<5, 64, 64, 1>::ZERO;
-    let l =
-        format::load_into::<3, 2, 5, 64, 64, 1, 32>(bytes, &mut p).map_err(|e| e.to_string())?;
+    let mut p = Params::ZERO;
+    let l = policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
     Ok(f(&l))
 }
 
 fn golden_check(bytes: &[u8], arch: format::Arch) -> Result<(), String> {
-    if (arch.state, arch.goal, arch.hidden, arch.action) != (3, 2, [64, 64], 1) {
+    let shape = (
+        usize::from(arch.state),
+        usize::from(arch.goal),
+        [usize::from(arch.hidden[0]), usize::from(arch.hidden[1])],
+        usize::from(arch.action),
+    );
+    if shape != (STATE, GOAL, HIDDEN, ACTION) {
         return Err(format!(
-            "not re-computed: this tool runs maze policies (3 + 2 inputs, hidden [64, 64], 1 action), the blob is {} + {} -> {:?} -> {}",
+            "not re-computed: this tool runs maze policies ({STATE} + {GOAL} inputs, hidden {HIDDEN:?}, {ACTION} action), the blob is {} + {} -> {:?} -> {}",
             arch.state, arch.goal, arch.hidden, arch.action
         ));
     }
     with_maze_policy(bytes, |_| ())
 }
 
-/// Skill goals with their success radii.
-pub type Goals = Vec<([f32; 2], f32)>;
-
-/// The blob's chained run in the maze and its skill goals with their success radii.
-pub fn maze_chain(bytes: &[u8]) -> Result<(dcil::ChainRun<3>, Goals), String> {
+/// The blob's chained run in the maze and its skills.
+pub fn maze_chain(bytes: &[u8]) -> Result<(ChainRun<STATE>, Vec<Skill<STATE, GOAL>>), String> {
     with_maze_policy(bytes, |l| {
-        let goals = l.skills.skills().iter().map(|s| (s.goal, s.eps)).collect();
-        (dcil::run_loaded(&mut DubinsMaze::new(), l), goals)
+        let skills = l.skills.skills().to_vec();
+        (chain_eval::run_loaded(&mut DubinsMaze::new(), l), skills)
     })
 }
 
-/// Chains the blob's skills in the maze simulator from its initial state.
+/// Chains the blob's skills in the maze simulator from skill 0's start.
 pub fn eval(path: &Path, json: bool) -> Result<(), String> {
     let bytes = read(path)?;
-    let (run, _) = maze_chain(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-    let total = run
-        .events
-        .iter()
-        .filter(|e| !matches!(e, dcil_core::ChainEvent::Started { .. }))
-        .count();
+    let (run, skills) = maze_chain(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+    let total = skills.len();
+    let strict = run.chain_success && run.skills_reached == total;
     if json {
         println!(
             "{}",
             serde_json::json!({
-                "chain_success": run.chain_success, "skills_reached": run.skills_reached, "skills_total": total,
+                "chain_success": run.chain_success, "chain_strict": strict,
+                "skills_reached": run.skills_reached, "skills_total": total,
                 "max_zone": run.max_zone, "ticks": run.states.len(),
             })
         );

@@ -5,12 +5,14 @@
 //! and at ±0.25, ±0.5, ±0.75, ±1 rad from it: what the chaining bonus tells the previous skill
 //! about the heading to arrive with. `HER=0.2` sets the relabelled fraction, `SNAP=0` turns off
 //! [`HerConfig::snap_to_real_goal`](dcil_train::replay::HerConfig).
-//! `cargo run --release -p dcil-train --example chain_diag -- DEMO SEED STEPS [EPS_DIST]`
+//! `cargo run --release -p dcil-maze --features train --example chain_diag -- DEMO SEED STEPS [EPS_DIST]`
 #![allow(clippy::unwrap_used, missing_docs)]
 use dcil_core::ChainEvent;
-use dcil_train::dcil::{self, DcilConfig};
-use dcil_train::env::{DubinsMaze, GoalEnv};
-use dcil_train::her_train::InputCodec;
+use dcil_maze::env::DubinsMaze;
+use dcil_train::codec::InputCodec;
+use dcil_train::config::TrainConfig;
+use dcil_train::dcil;
+use dcil_train::env::GoalEnv;
 use dcil_train::skills;
 
 fn main() {
@@ -20,26 +22,22 @@ fn main() {
         .collect();
     let (d, seed, steps) = (a[0] as u64, a[1] as u64, a[2] as u64);
 
-    let demo = dcil_train::demo::rrt_maze_demo(d, &Default::default()).unwrap();
+    let demo = dcil_maze::rrt::demo(d, &Default::default()).unwrap();
     let mut env = DubinsMaze::new();
-    let cut = skills::SkillCut {
-        eps_dist: a.get(3).map_or(1.0, |&e| e as f32),
-        ..Default::default()
-    };
-    let sk = skills::extract(&demo, env.goal_space(), &cut).unwrap();
-    let table = skills::table::<3, 2, 32>(&demo, &sk).unwrap();
-    let cfg = DcilConfig {
+    let mut cfg = TrainConfig {
         seed,
-        max_steps: steps,
-        her: dcil_train::replay::HerConfig {
-            relabel_fraction: std::env::var("HER").map_or(0.5, |v| v.parse().unwrap()),
-            snap_to_real_goal: std::env::var("SNAP").map_or(true, |v| v != "0"),
-            ..Default::default()
-        },
-        ..Default::default()
+        ..TrainConfig::default()
     };
+    cfg.dcil.max_steps = steps;
+    cfg.skills.eps_dist = a.get(3).map_or(cfg.skills.eps_dist, |&e| e as f32);
+    cfg.her.relabel_fraction = std::env::var("HER").map_or(0.5, |v| v.parse().unwrap());
+    cfg.her.snap_to_real_goal = std::env::var("SNAP").map_or(true, |v| v != "0");
+    let sk = skills::extract(&demo, env.goal_space(), &cfg.skills)
+        .unwrap()
+        .skills;
+    let table = dcil_core::SkillTable::<3, 2, 32>::new(&sk).unwrap();
     let mut last = 0;
-    let mut run = dcil::train(&mut env, &sk, &table, &cfg, |p| {
+    let mut run = dcil::train(&mut env, &table, &cfg, |p| {
         if p.env_steps >= last + 5000 {
             last = p.env_steps;
             println!(
@@ -79,7 +77,7 @@ fn main() {
     }
     let codec = InputCodec {
         space: *env.goal_space(),
-        encoding: cfg.goal_encoding,
+        encoding: cfg.dcil.goal_encoding,
     };
     let bounds = *env.action_bounds();
     let mut x = vec![0.0; 5];
@@ -93,7 +91,7 @@ fn main() {
             run.norm.normalize(&x, &mut o);
             let mut a = [0.0f32; 1];
             run.sac.act_deterministic(&o, &mut a);
-            env.step(&dcil_train::her_train::scale_action(&bounds, &a));
+            env.step(&bounds.scale(&a));
             if env.goal_space().reached(&env.achieved(), &s.goal, s.eps) {
                 ok = true;
                 break;

@@ -1,6 +1,6 @@
 //! The Dubins maze of the DCIL paper, exactly as the authors' code defines it (geometry,
-//! dynamics, collision rule, zones), as `no_std` code shared by the trainer, the host
-//! simulation-in-the-loop tests and the firmware. See `docs/maze.md`.
+//! dynamics, collision rule, zones), shared by the trainer, the host simulation-in-the-loop
+//! tests and the firmware. See `docs/maze.md`.
 //!
 //! - State (x, y, θ); action: one steering rate in [−1, 1] rad/s; constant speed 0.5.
 //! - One control step = two explicit-Euler substeps of dt = 0.2 with the same action; the

@@ -3,11 +3,11 @@
 fn main() {
     for seed in 1..=10 {
         let t = std::time::Instant::now();
-        let d = dcil_train::demo::rrt_maze_demo(seed, &Default::default()).unwrap();
+        let d = dcil_maze::rrt::demo(seed, &Default::default()).unwrap();
         println!(
             "seed {seed}: {} states, arc {:.1}, {:.2} s",
             d.states.len(),
-            d.arc_length_xy(),
+            d.arc_length(&dcil_maze::policy::goal_space()),
             t.elapsed().as_secs_f64()
         );
     }

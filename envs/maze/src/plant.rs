@@ -1,11 +1,11 @@
-//! The simulated Dubins-maze car as a sensor and an actuator, for simulation in the loop on
-//! the host and on the microcontroller (dcil-core's `maze` dynamics, shared with training).
+//! The simulated car as a sensor and an actuator, for simulation in the loop on the host and
+//! on the microcontroller (the same [`dynamics`] as training).
 
 use core::convert::Infallible;
 
-use dcil_core::maze;
+use dcil_runtime::{Actuator, Sensor};
 
-use crate::hal::{Actuator, Sensor};
+use crate::dynamics;
 
 /// A simulated car: the sensor reads its state, the actuator steps it one control step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -32,7 +32,7 @@ impl Sensor<3> for MazePlant {
 impl Actuator<1> for MazePlant {
     type Error = Infallible;
     fn write(&mut self, action: &[f32; 1]) -> Result<(), Infallible> {
-        maze::step(&mut self.state, action[0]);
+        dynamics::step(&mut self.state, action[0]);
         Ok(())
     }
 }

@@ -1,0 +1,117 @@
+//! Chained evaluation: the skills run one after the other through dcil-core's
+//! [`SkillChain`], as the exported blob runs them on the device. The trainer evaluates its
+//! deterministic policy this way, and the tools and tests run a loaded blob the same way.
+
+use dcil_core::{ChainEvent, ChainState, GoalSpace, SkillChain, SkillTable, TimeoutRule};
+
+use crate::codec::InputCodec;
+use crate::env::GoalEnv;
+use crate::norm::RunningNorm;
+use crate::sac::Sac;
+
+/// One chained run of the skills.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainRun<const S: usize> {
+    /// Every state read by the controller, in order (the initial state first).
+    pub states: Vec<[f32; S]>,
+    /// The chain's events.
+    pub events: Vec<ChainEvent>,
+    /// Skills whose goal was reached.
+    pub skills_reached: usize,
+    /// Whether the last skill's goal was reached.
+    pub chain_success: bool,
+    /// Highest zone of any state (0 when the task has no zones).
+    pub max_zone: u8,
+}
+
+/// Chains the skills of `table` from its initial state: one tick reads the state, steps the
+/// chain, and applies `policy(state, goal)` scaled to the action bounds.
+pub fn run_chain<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    space: &GoalSpace<S, G>,
+    rule: TimeoutRule,
+    mut policy: impl FnMut(&[f32; S], &[f32; G]) -> [f32; A],
+) -> ChainRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
+    env.reset_to(table.initial_state());
+    let mut chain = SkillChain::new(table, space, rule);
+    let mut run = ChainRun {
+        states: Vec::new(),
+        events: vec![chain.start()],
+        skills_reached: 0,
+        chain_success: false,
+        max_zone: 0,
+    };
+    loop {
+        let s = *env.state();
+        run.states.push(s);
+        run.max_zone = run.max_zone.max(env.zone(&s).unwrap_or(0));
+        let step = chain.step(&space.project(&s));
+        run.events.extend(step.event);
+        let Some((_, skill)) = step.active else { break };
+        let a = policy(&s, &skill.goal);
+        env.step(&a);
+    }
+    run.skills_reached = chain.reached_count();
+    run.chain_success = chain.state() == ChainState::Done;
+    run
+}
+
+/// Chains a loaded blob's skills in `env` with its own policy (dcil-core's inference): the
+/// "trainer's evaluation of a blob" the runtime and the firmware are compared with.
+pub fn run_loaded<
+    E,
+    const S: usize,
+    const G: usize,
+    const IN: usize,
+    const H1: usize,
+    const H2: usize,
+    const A: usize,
+    const N: usize,
+>(
+    env: &mut E,
+    loaded: &dcil_core::format::LoadedPolicy<'_, S, G, IN, H1, H2, A, N>,
+) -> ChainRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
+    let mut scratch = dcil_core::PolicyScratch::ZERO;
+    run_chain(
+        env,
+        &loaded.skills,
+        &loaded.goal_space,
+        TimeoutRule::Continue,
+        |s, g| {
+            let mut a = [0.0; A];
+            loaded.policy.act_into(s, g, &mut scratch, &mut a);
+            a
+        },
+    )
+}
+
+/// The chained run of the trainer's deterministic policy (bit for bit the exported one).
+pub fn evaluate<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    codec: &InputCodec<S, G>,
+    rule: TimeoutRule,
+    sac: &mut Sac,
+    norm: &RunningNorm,
+) -> ChainRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
+    let bounds = *env.action_bounds();
+    let mut x = vec![0.0f32; S + G];
+    let mut obs = vec![0.0f32; S + G];
+    run_chain(env, table, &codec.space, rule, |s, g| {
+        codec.write(s, g, &mut x);
+        norm.normalize(&x, &mut obs);
+        let mut a = [0.0f32; A];
+        sac.act_deterministic(&obs, &mut a);
+        bounds.scale(&a)
+    })
+}

@@ -1,0 +1,417 @@
+//! The one training configuration: every setting of a DCIL run, in sections (environment,
+//! skills, SAC, HER, DCIL, ablation). It is what a TOML file holds (every section and key
+//! optional: what is left out keeps its default), what the command line's flags override, what
+//! a run directory's `config.toml` repeats, and what the blob's config hash is computed from
+//! (its canonical postcard encoding).
+//!
+//! Each section's `Default` is the one place its defaults are written.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::dcil::DcilConfig;
+use crate::replay::HerConfig;
+use crate::sac::{EntropyCoef, SacConfig};
+use crate::skills::SkillCut;
+
+/// Every setting of a training run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Seed of every random draw of training.
+    pub seed: u64,
+    /// The environment and its demonstration.
+    pub env: EnvConfig,
+    /// The "divide" step.
+    pub skills: SkillCut,
+    /// SAC and its replay.
+    pub sac: SacConfig,
+    /// Hindsight relabelling and rewards.
+    pub her: HerConfig,
+    /// DCIL's loop: skill selection, exploration, the chaining bonus's form, evaluation.
+    pub dcil: DcilConfig,
+    /// The paper's ablation switches.
+    pub ablation: Ablation,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            seed: 1,
+            env: EnvConfig::default(),
+            skills: SkillCut::default(),
+            sac: SacConfig::default(),
+            her: HerConfig::default(),
+            dcil: DcilConfig::default(),
+            ablation: Ablation::default(),
+        }
+    }
+}
+
+/// The environments dcil trains on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EnvName {
+    /// The Dubins maze of the paper (`dcil-maze`).
+    #[default]
+    Maze,
+}
+
+/// The environment and where its demonstration comes from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EnvConfig {
+    /// Which environment.
+    pub name: EnvName,
+    /// Seed of the environment's own demonstration (the maze's RRT); unused with `demo`.
+    pub demo_seed: u64,
+    /// A demonstration file (CSV, JSON or `.npy`) instead.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub demo: Option<PathBuf>,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            name: EnvName::Maze,
+            demo_seed: 1,
+            demo: None,
+        }
+    }
+}
+
+/// The paper's two contributions, each of which an ablation turns off.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Ablation {
+    /// On success, go straight on to the next skill from where the robot is.
+    pub overshoot: bool,
+    /// Real successes of non-final skills earn the chaining bonus
+    /// ([`DcilConfig::bonus`] says which form).
+    pub chaining_bonus: bool,
+}
+
+impl Default for Ablation {
+    fn default() -> Self {
+        Variant::Full.ablation()
+    }
+}
+
+impl Ablation {
+    /// The variant these switches are.
+    pub fn variant(&self) -> Variant {
+        match (self.overshoot, self.chaining_bonus) {
+            (true, true) => Variant::Full,
+            (false, true) => Variant::NoOvershoot,
+            (true, false) => Variant::NoBonus,
+            (false, false) => Variant::Neither,
+        }
+    }
+}
+
+/// The paper's ablations by name (Figure 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Variant {
+    /// Overshoot and chaining bonus.
+    Full,
+    /// Chaining bonus only.
+    NoOvershoot,
+    /// Overshoot only.
+    NoBonus,
+    /// Neither.
+    Neither,
+}
+
+impl Variant {
+    /// Every variant, in the paper's order.
+    pub const ALL: [Self; 4] = [Self::Full, Self::NoOvershoot, Self::NoBonus, Self::Neither];
+
+    /// The variant's name as in settings and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Full => "full",
+            Self::NoOvershoot => "no-overshoot",
+            Self::NoBonus => "no-bonus",
+            Self::Neither => "neither",
+        }
+    }
+
+    /// Its switches.
+    pub fn ablation(self) -> Ablation {
+        Ablation {
+            overshoot: matches!(self, Self::Full | Self::NoBonus),
+            chaining_bonus: matches!(self, Self::Full | Self::NoOvershoot),
+        }
+    }
+}
+
+/// `FromStr` for the settings' enums by their serde names (`"no-bonus"`), so a flag parses a
+/// value as the TOML file spells it.
+macro_rules! from_serde_name {
+    ($($t:ty),*) => {$(
+        impl std::str::FromStr for $t {
+            type Err = String;
+            fn from_str(s: &str) -> Result<Self, String> {
+                use serde::de::IntoDeserializer;
+                let d: serde::de::value::StrDeserializer<'_, serde::de::value::Error> =
+                    s.into_deserializer();
+                Self::deserialize(d).map_err(|e| e.to_string())
+            }
+        }
+    )*};
+}
+
+from_serde_name!(
+    Variant,
+    EnvName,
+    crate::dcil::BonusForm,
+    crate::dcil::Selection
+);
+
+/// A setting no run can use: the key (`section.name`), the value and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConfigError {
+    /// The key, as in the TOML file.
+    pub key: &'static str,
+    /// The value given.
+    pub value: String,
+    /// The rule it breaks.
+    pub why: &'static str,
+}
+
+impl std::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "`{}` = {}: {}", self.key, self.value, self.why)
+    }
+}
+
+impl std::error::Error for ConfigError {}
+
+/// A check of one value.
+fn check<T: std::fmt::Debug>(
+    key: &'static str,
+    value: T,
+    ok: impl FnOnce(&T) -> bool,
+    why: &'static str,
+) -> Result<(), ConfigError> {
+    if ok(&value) {
+        Ok(())
+    } else {
+        Err(ConfigError {
+            key,
+            value: format!("{value:?}"),
+            why,
+        })
+    }
+}
+
+fn positive(v: &f32) -> bool {
+    v.is_finite() && *v > 0.0
+}
+
+fn unit_open(v: &f32) -> bool {
+    *v > 0.0 && *v < 1.0
+}
+
+impl TrainConfig {
+    /// Refuses values no run can use, naming the key.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if let Some(d) = &self.env.demo {
+            check("env.demo", d, |d| d.to_str().is_some(), "must be UTF-8")?;
+        }
+        let k = &self.skills;
+        check(
+            "skills.eps_dist",
+            k.eps_dist,
+            positive,
+            "must be a positive length",
+        )?;
+        check("skills.beta", k.beta, positive, "must be positive")?;
+        check(
+            "skills.samples_per_step",
+            k.samples_per_step,
+            positive,
+            "must be positive",
+        )?;
+        check(
+            "skills.eps_success",
+            k.eps_success,
+            positive,
+            "must be positive",
+        )?;
+        let s = &self.sac;
+        check(
+            "sac.batch_size",
+            s.batch_size,
+            |&b| (1..=65_536).contains(&b),
+            "must be in 1..=65536",
+        )?;
+        check(
+            "sac.buffer_size",
+            s.buffer_size,
+            |&b| b >= s.batch_size && b <= 100_000_000,
+            "must be at least sac.batch_size and at most 1e8",
+        )?;
+        check(
+            "sac.gradient_steps",
+            s.gradient_steps,
+            |&g| (1..=64).contains(&g),
+            "must be in 1..=64",
+        )?;
+        check(
+            "sac.critic_hidden",
+            &s.critic_hidden,
+            |h| !h.is_empty() && h.iter().all(|w| (1..=4096).contains(w)),
+            "must be one or more widths in 1..=4096",
+        )?;
+        check("sac.gamma", s.gamma, unit_open, "must be in (0, 1)")?;
+        check(
+            "sac.tau",
+            s.tau,
+            |t| *t > 0.0 && *t <= 1.0,
+            "must be in (0, 1]",
+        )?;
+        check("sac.actor_lr", s.actor_lr, unit_open, "must be in (0, 1)")?;
+        check("sac.critic_lr", s.critic_lr, unit_open, "must be in (0, 1)")?;
+        check("sac.alpha_lr", s.alpha_lr, unit_open, "must be in (0, 1)")?;
+        match s.entropy {
+            EntropyCoef::Fixed(a) => check(
+                "sac.entropy.fixed",
+                a,
+                |a| a.is_finite() && *a >= 0.0,
+                "must be ≥ 0",
+            )?,
+            EntropyCoef::Auto { init, target } => {
+                check("sac.entropy.auto.init", init, positive, "must be positive")?;
+                check(
+                    "sac.entropy.auto.target",
+                    target,
+                    |t| t.is_none_or(f32::is_finite),
+                    "must be finite",
+                )?;
+            }
+        }
+        check(
+            "sac.log_std_bounds",
+            s.log_std_bounds,
+            |(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi,
+            "must be two finite numbers, low < high",
+        )?;
+        check(
+            "sac.value_floor",
+            s.value_floor,
+            |v| !v.is_nan() && *v != f32::INFINITY,
+            "must be a number or -inf (no floor)",
+        )?;
+        let h = &self.her;
+        check(
+            "her.relabel_fraction",
+            h.relabel_fraction,
+            |f| (0.0..=1.0).contains(f),
+            "must be in [0, 1]",
+        )?;
+        check(
+            "her.success_reward",
+            h.success_reward,
+            |r| r.is_finite(),
+            "must be finite",
+        )?;
+        let d = &self.dcil;
+        check(
+            "dcil.max_steps",
+            d.max_steps,
+            |&m| m >= 1,
+            "must be at least 1",
+        )?;
+        check(
+            "dcil.eval_every",
+            d.eval_every,
+            |&e| e >= 1,
+            "must be at least 1",
+        )?;
+        check(
+            "dcil.selection_window",
+            d.selection_window,
+            |&w| (1..=100_000).contains(&w),
+            "must be in 1..=100000",
+        )?;
+        check("dcil.norm_clip", d.norm_clip, positive, "must be positive")?;
+        check(
+            "dcil.actor_ema",
+            d.actor_ema,
+            |e| (0.0..=1.0).contains(e),
+            "must be in [0, 1]",
+        )?;
+        check(
+            "dcil.explore_unsolved",
+            d.explore_unsolved,
+            positive,
+            "must be a positive number",
+        )?;
+        Ok(())
+    }
+
+    /// A 64-bit FNV-1a hash of the canonical (postcard) encoding: equal settings, equal hash.
+    pub fn hash(&self) -> u64 {
+        // Every field serialises (a demo path is checked to be UTF-8 by `validate`).
+        let bytes = postcard::to_allocvec(self).unwrap_or_default();
+        crate::export::fnv1a(&bytes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn enums_parse_by_their_settings_names() {
+        assert_eq!("no-bonus".parse::<Variant>(), Ok(Variant::NoBonus));
+        let e = "fast".parse::<Variant>().unwrap_err();
+        assert!(e.contains("full") && e.contains("neither"), "{e}");
+        assert_eq!(
+            "uniform".parse::<crate::dcil::Selection>(),
+            Ok(crate::dcil::Selection::Uniform)
+        );
+    }
+
+    #[test]
+    fn variants_and_switches_are_one_to_one() {
+        for v in Variant::ALL {
+            assert_eq!(v.ablation().variant(), v);
+        }
+        assert_eq!(Ablation::default().variant(), Variant::Full);
+    }
+
+    #[test]
+    fn the_defaults_are_valid_and_the_hash_follows_every_field() {
+        let d = TrainConfig::default();
+        d.validate().unwrap();
+        assert_eq!(d.hash(), TrainConfig::default().hash());
+        let mut e = d.clone();
+        e.sac.tau = 0.01;
+        assert_ne!(e.hash(), d.hash());
+        let mut e = d.clone();
+        e.env.demo = Some("a.csv".into());
+        assert_ne!(e.hash(), d.hash());
+    }
+
+    #[test]
+    fn bad_values_name_their_key() {
+        let mut c = TrainConfig::default();
+        c.sac.gamma = 1.5;
+        let e = c.validate().unwrap_err();
+        assert_eq!(e.key, "sac.gamma");
+        assert_eq!(e.to_string(), "`sac.gamma` = 1.5: must be in (0, 1)");
+        let mut c = TrainConfig::default();
+        c.dcil.eval_every = 0;
+        assert_eq!(c.validate().unwrap_err().key, "dcil.eval_every");
+        let mut c = TrainConfig::default();
+        c.sac.buffer_size = 10;
+        assert_eq!(c.validate().unwrap_err().key, "sac.buffer_size");
+        let mut c = TrainConfig::default();
+        c.sac.entropy = EntropyCoef::Fixed(f32::NAN);
+        assert_eq!(c.validate().unwrap_err().key, "sac.entropy.fixed");
+    }
+}

@@ -1,0 +1,105 @@
+//! SAC's settings.
+
+use serde::{Deserialize, Serialize};
+
+/// How the entropy coefficient α is set.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub enum EntropyCoef {
+    /// A constant α (the DCIL reference uses 0.01–0.2).
+    Fixed(f32),
+    /// α tuned so that the policy entropy tracks `target` (default −dim(A)), starting at `init`.
+    Auto {
+        /// Initial α.
+        init: f32,
+        /// Target entropy; `None` means −dim(A).
+        target: Option<f32>,
+    },
+}
+
+/// SAC hyper-parameters, with the replay settings that go with them (as Stable-Baselines3's
+/// `SAC` takes them). The actor's widths are not here: they are the environment's deployed
+/// policy shape ([`crate::env::GoalEnv::POLICY_HIDDEN`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SacConfig {
+    /// Transitions per gradient step.
+    pub batch_size: usize,
+    /// Replay capacity in transitions.
+    pub buffer_size: usize,
+    /// Env steps of uniform random actions before learning starts.
+    pub learning_starts: u64,
+    /// Gradient steps per env step.
+    pub gradient_steps: usize,
+    /// Critic hidden widths.
+    pub critic_hidden: Vec<usize>,
+    /// Discount γ.
+    pub gamma: f32,
+    /// Polyak coefficient τ.
+    pub tau: f32,
+    /// Actor learning rate.
+    pub actor_lr: f32,
+    /// Critic learning rate.
+    pub critic_lr: f32,
+    /// Learning rate of log α (when tuned).
+    pub alpha_lr: f32,
+    /// Entropy coefficient.
+    pub entropy: EntropyCoef,
+    /// Whether the critic target includes `−α·log π(a'|s')` (SB3: yes; DCIL reference: no).
+    pub entropy_in_target: bool,
+    /// Bounds of the actor's log-std (SB3: −20, 2).
+    pub log_std_bounds: (f32, f32),
+    /// A known lower bound of the returns (0 when no reward is negative): critic targets and
+    /// [`Sac::target_value`](super::Sac::target_value) are clipped to it, as HER's targets are
+    /// clipped to the feasible range, so an extrapolation error below it is not bootstrapped
+    /// (`-inf`: no clip).
+    pub value_floor: f32,
+}
+
+impl Default for SacConfig {
+    /// DCIL's settings: [64, 64] critics, learning rates 1e-3, a small fixed α with no entropy
+    /// term in the critic target (the reference code's choice; automatic tuning from α = 1
+    /// makes the steering saturate long enough to stall the sparse-reward skills), and a value
+    /// floor of 0, since every DCIL reward is ≥ 0. `docs/maze.md` gives each one's source.
+    fn default() -> Self {
+        Self {
+            entropy: EntropyCoef::Fixed(0.01),
+            entropy_in_target: false,
+            value_floor: 0.0,
+            batch_size: 256,
+            buffer_size: 1_000_000,
+            learning_starts: 1000,
+            gradient_steps: 1,
+            critic_hidden: vec![64, 64],
+            actor_lr: 1e-3,
+            critic_lr: 1e-3,
+            alpha_lr: 1e-3,
+            ..Self::sb3()
+        }
+    }
+}
+
+impl SacConfig {
+    /// Stable-Baselines3's SAC defaults (the engine's own tests).
+    pub fn sb3() -> Self {
+        Self {
+            batch_size: 256,
+            buffer_size: 1_000_000,
+            learning_starts: 100,
+            gradient_steps: 1,
+            critic_hidden: vec![256, 256],
+            gamma: 0.99,
+            tau: 0.005,
+            actor_lr: 3e-4,
+            critic_lr: 3e-4,
+            alpha_lr: 3e-4,
+            entropy: EntropyCoef::Auto {
+                init: 1.0,
+                target: None,
+            },
+            entropy_in_target: true,
+            log_std_bounds: (-20.0, 2.0),
+            value_floor: f32::NEG_INFINITY,
+        }
+    }
+}

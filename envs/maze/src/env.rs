@@ -1,0 +1,124 @@
+//! The maze as the trainer's environment.
+
+use dcil_core::{ActionBounds, GoalSpace};
+use dcil_train::env::GoalEnv;
+
+use crate::dynamics as maze;
+use crate::policy::{self, ACTION, GOAL, STATE};
+
+/// The Dubins maze ([`crate::dynamics`]): state (x, y, θ), goal (x, y), one steering action in
+/// [−1, 1].
+#[derive(Debug, Clone)]
+pub struct DubinsMaze {
+    state: [f32; STATE],
+    space: GoalSpace<STATE, GOAL>,
+    bounds: ActionBounds<ACTION>,
+}
+
+impl Default for DubinsMaze {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl DubinsMaze {
+    /// A car at the demonstrations' start, heading along +x.
+    pub fn new() -> Self {
+        Self {
+            state: [maze::START_XY[0], maze::START_XY[1], 0.0],
+            space: policy::goal_space(),
+            bounds: policy::action_bounds(),
+        }
+    }
+}
+
+impl GoalEnv<STATE, GOAL, ACTION> for DubinsMaze {
+    const POLICY_HIDDEN: [usize; 2] = policy::HIDDEN;
+
+    fn goal_space(&self) -> &GoalSpace<STATE, GOAL> {
+        &self.space
+    }
+    fn action_bounds(&self) -> &ActionBounds<ACTION> {
+        &self.bounds
+    }
+    fn reset_to(&mut self, state: &[f32; STATE]) {
+        self.state = *state;
+    }
+    fn step(&mut self, action: &[f32; ACTION]) {
+        maze::step(&mut self.state, action[0]);
+    }
+    fn state(&self) -> &[f32; STATE] {
+        &self.state
+    }
+    fn zone(&self, state: &[f32; STATE]) -> Option<u8> {
+        Some(maze::zone(state[0], state[1]))
+    }
+}
+
+/// Why a demonstration cannot be a trajectory of the car.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BadDemo {
+    /// The state's index (0-based).
+    pub index: usize,
+    /// What is wrong with it.
+    pub why: &'static str,
+}
+
+impl std::fmt::Display for BadDemo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "state {} (row {}): {}",
+            self.index,
+            self.index + 1,
+            self.why
+        )
+    }
+}
+
+impl std::error::Error for BadDemo {}
+
+/// Checks a demonstration against the maze: every state inside the open box, in no wall, with
+/// |θ| within the dynamics' bound.
+pub fn check_demo(demo: &dcil_train::demo::Demo<STATE>) -> Result<(), BadDemo> {
+    for (index, s) in demo.states.iter().enumerate() {
+        let [x, y, th] = *s;
+        let why = if !(x > 0.0 && x < maze::SIZE && y > 0.0 && y < maze::SIZE) {
+            "outside the maze (0, 5)²"
+        } else if maze::wall_distance(x, y) <= 0.0 {
+            "inside a wall"
+        } else if th.abs() > maze::THETA_MAX {
+            "heading beyond ±2π"
+        } else {
+            continue;
+        };
+        return Err(BadDemo { index, why });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dcil_train::demo::Demo;
+
+    #[test]
+    fn demonstrations_outside_the_maze_or_in_a_wall_are_refused() {
+        let ok = Demo {
+            states: vec![[0.6, 0.5, 0.0], [0.7, 0.5, 0.0]],
+        };
+        assert_eq!(check_demo(&ok), Ok(()));
+        let out = Demo {
+            states: vec![[0.6, 0.5, 0.0], [6.0, 0.5, 0.0]],
+        };
+        assert_eq!(check_demo(&out).unwrap_err().index, 1);
+        let wall = Demo {
+            states: vec![[1.5, 1.0, 0.0], [0.7, 0.5, 0.0]],
+        };
+        assert_eq!(check_demo(&wall).unwrap_err().why, "inside a wall");
+        let spun = Demo {
+            states: vec![[0.6, 0.5, 7.0], [0.7, 0.5, 0.0]],
+        };
+        assert!(check_demo(&spun).unwrap_err().to_string().contains("row 1"));
+    }
+}

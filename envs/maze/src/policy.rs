@@ -1,0 +1,83 @@
+//! The maze's deployed policy, named once: every user of the shape (firmware, tools, tests,
+//! the trainer's actor widths) refers to these.
+
+use dcil_core::format::{self, LoadError, LoadedPolicy};
+use dcil_core::{ActionBounds, GoalSpace, MlpParams};
+use dcil_runtime::SensorLimits;
+
+use crate::dynamics;
+
+/// State (x, y, θ).
+pub const STATE: usize = 3;
+/// Goal (x, y).
+pub const GOAL: usize = 2;
+/// The state's coordinates by name (CSV headers).
+pub const STATE_NAMES: [&str; STATE] = ["x", "y", "theta"];
+/// Policy input `[state, goal]`.
+pub const INPUT: usize = STATE + GOAL;
+/// The actor's hidden widths on the device (and so in training).
+pub const HIDDEN: [usize; 2] = [64, 64];
+/// One steering action.
+pub const ACTION: usize = 1;
+/// Skill capacity of the device's table.
+pub const SKILLS: usize = format::MAX_SKILLS;
+
+/// The actor's weights in RAM.
+pub type Params = MlpParams<INPUT, { HIDDEN[0] }, { HIDDEN[1] }, ACTION>;
+/// A loaded maze policy.
+pub type Loaded<'w> =
+    LoadedPolicy<'w, STATE, GOAL, INPUT, { HIDDEN[0] }, { HIDDEN[1] }, ACTION, SKILLS>;
+/// The controller over a maze policy, with a trace of the last `D` ticks.
+pub type Controller<'t, 'w, const D: usize> = dcil_runtime::Controller<
+    't,
+    'w,
+    STATE,
+    GOAL,
+    INPUT,
+    { HIDDEN[0] },
+    { HIDDEN[1] },
+    ACTION,
+    SKILLS,
+    D,
+>;
+
+/// Loads a maze blob with its weights decoded into `params`.
+pub fn load_into<'w>(blob: &[u8], params: &'w mut Params) -> Result<Loaded<'w>, LoadError> {
+    format::load_into(blob, params)
+}
+
+/// Loads a maze blob whose weights the caller holds as `f32` (in place, from flash).
+pub fn load_in_place<'w>(blob: &[u8], weights: &'w [f32]) -> Result<Loaded<'w>, LoadError> {
+    format::load_in_place(blob, weights)
+}
+
+/// p_G: the car's (x, y).
+pub fn goal_space() -> GoalSpace<STATE, GOAL> {
+    GoalSpace::prefix()
+}
+
+/// Steering in [−1, 1] rad/s ([`dynamics::MAX_STEER`] is 1).
+pub const fn action_bounds() -> ActionBounds<ACTION> {
+    ActionBounds::UNIT
+}
+
+/// The range a real car's state can take: inside the maze, |θ| within the dynamics' bound
+/// with a margin for sensor noise.
+pub const fn sensor_limits() -> SensorLimits<STATE> {
+    SensorLimits {
+        low: [0.0, 0.0, -7.0],
+        high: [dynamics::SIZE, dynamics::SIZE, 7.0],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_bounds_are_the_cars_steering_range() {
+        let b = super::action_bounds();
+        assert_eq!(b.low(), &[-super::dynamics::MAX_STEER]);
+        assert_eq!(b.high(), &[super::dynamics::MAX_STEER]);
+        let exact = dcil_core::ActionBounds::new([-1.0], [1.0]).unwrap();
+        assert_eq!(b, exact);
+    }
+}

@@ -1,0 +1,237 @@
+//! The training flags: partial overrides of the one training configuration
+//! ([`TrainConfig`]), as ripgrep's low-level arguments are of its high-level ones. Every key of
+//! the configuration that a user sets often has a flag; each flag is one line below, naming
+//! the key it sets. A few high-level flags (`--variant`, `--alpha`, `--lr`, `--demo`) set
+//! several keys or a key's variant.
+//!
+//! An invalid value is reported in the words the user typed: `--gamma 1.5: must be in (0, 1)`
+//! for a flag, `my.toml: `sac.gamma` = 1.5: …` for a file.
+
+use std::path::{Path, PathBuf};
+
+use dcil_train::config::{ConfigError, TrainConfig, Variant};
+use dcil_train::sac::EntropyCoef;
+
+use crate::config_file;
+
+/// Declares the low-level flags: `flag: type => key.path;`, each with its help text.
+macro_rules! overrides {
+    ($( $(#[$attr:meta])* $flag:ident : $ty:ty => $($key:ident).+ ; )*) => {
+        /// Flags that override the config file (absent flags leave it alone).
+        #[derive(Debug, Clone, Default, clap::Args)]
+        pub struct TrainArgs {
+            /// A TOML config file (`dcil config` prints every key with its default).
+            #[arg(long, value_name = "FILE")]
+            pub config: Option<PathBuf>,
+            /// Training seed [key: seed].
+            #[arg(long)]
+            pub seed: Option<u64>,
+            /// Seed of the RRT demonstration [key: env.demo_seed].
+            #[arg(long, conflicts_with = "demo")]
+            pub demo_seed: Option<u64>,
+            /// A demonstration file (CSV, JSON or NumPy .npy, one (x, y, θ) state per row)
+            /// [key: env.demo].
+            #[arg(long)]
+            pub demo: Option<PathBuf>,
+            /// The ablation: full, no-overshoot, no-bonus or neither [keys: ablation.*].
+            #[arg(long)]
+            pub variant: Option<Variant>,
+            /// Fixed entropy coefficient α [key: sac.entropy = { fixed = α }].
+            #[arg(long, allow_hyphen_values = true)]
+            pub alpha: Option<f32>,
+            /// Learning rate of the actor and the critics [keys: sac.actor_lr, sac.critic_lr].
+            #[arg(long, allow_hyphen_values = true)]
+            pub lr: Option<f32>,
+            $(
+                $(#[$attr])*
+                #[arg(long, allow_hyphen_values = true)]
+                pub $flag: Option<$ty>,
+            )*
+        }
+
+        impl TrainArgs {
+            /// Sets the keys these flags name; returns `(key, flag)` for each one set.
+            fn apply(&self, c: &mut TrainConfig) -> Vec<(&'static str, String)> {
+                let mut set = Vec::new();
+                $(
+                    if let Some(v) = &self.$flag {
+                        c.$($key).+ = v.clone();
+                        set.push((stringify!($($key).+), flag(stringify!($flag), v)));
+                    }
+                )*
+                set
+            }
+        }
+    };
+}
+
+/// `--name VALUE` as the user wrote it.
+fn flag(name: &str, value: &impl std::fmt::Debug) -> String {
+    format!("--{} {value:?}", name.replace('_', "-"))
+        .replace('"', "")
+        .replace(['[', ']'], "")
+}
+
+overrides! {
+    /// Env steps at most [key: dcil.max_steps].
+    max_steps: u64 => dcil.max_steps;
+    /// Evaluate the chain every N env steps [key: dcil.eval_every].
+    eval_every: u64 => dcil.eval_every;
+    /// Stop at the first full chain [key: dcil.early_stop].
+    #[arg(value_name = "BOOL")]
+    early_stop: bool => dcil.early_stop;
+    /// Skill arc length ε_dist; the paper's is 1.0 [key: skills.eps_dist].
+    eps_dist: f32 => skills.eps_dist;
+    /// Budget slack β [key: skills.beta].
+    beta: f32 => skills.beta;
+    /// Success radius of every skill [key: skills.eps_success].
+    eps_success: f32 => skills.eps_success;
+    /// Chaining bonus form: paper or bounded [key: dcil.bonus].
+    bonus: dcil_train::dcil::BonusForm => dcil.bonus;
+    /// Training skill selection: inverse or uniform [key: dcil.selection].
+    selection: dcil_train::dcil::Selection => dcil.selection;
+    /// Window of the skills' success ratios [key: dcil.selection_window].
+    selection_window: usize => dcil.selection_window;
+    /// How the goal enters the policy input: relative or absolute [key: dcil.goal_encoding].
+    goal_encoding: dcil_core::GoalEncoding => dcil.goal_encoding;
+    /// Store skill timeouts as terminal (the reference's HEAD) [key: her.terminal_timeouts].
+    #[arg(value_name = "BOOL")]
+    terminal_timeouts: bool => her.terminal_timeouts;
+    /// Fraction of each batch relabelled by HER [key: her.relabel_fraction].
+    her_fraction: f32 => her.relabel_fraction;
+    /// Snap HER goals within the success radius of the real goal to it [key: her.snap_to_real_goal].
+    #[arg(value_name = "BOOL")]
+    her_snap: bool => her.snap_to_real_goal;
+    /// Critic hidden widths, comma-separated [key: sac.critic_hidden].
+    #[arg(value_delimiter = ',', num_args = 1)]
+    critic_hidden: Vec<usize> => sac.critic_hidden;
+    /// Discount γ [key: sac.gamma].
+    gamma: f32 => sac.gamma;
+    /// Polyak rate τ of the target critics [key: sac.tau].
+    tau: f32 => sac.tau;
+    /// Actor learning rate [key: sac.actor_lr].
+    actor_lr: f32 => sac.actor_lr;
+    /// Critic learning rate [key: sac.critic_lr].
+    critic_lr: f32 => sac.critic_lr;
+    /// Transitions per gradient step [key: sac.batch_size].
+    batch_size: usize => sac.batch_size;
+    /// Replay capacity [key: sac.buffer_size].
+    buffer_size: usize => sac.buffer_size;
+    /// Env steps of random actions before learning [key: sac.learning_starts].
+    learning_starts: u64 => sac.learning_starts;
+    /// Gradient steps per env step [key: sac.gradient_steps].
+    gradient_steps: usize => sac.gradient_steps;
+    /// Lower bound of critic targets and of the bonus's value; -inf: none [key: sac.value_floor].
+    value_floor: f32 => sac.value_floor;
+    /// Polyak rate of the averaged actor that is evaluated and exported; 0: the latest actor
+    /// [key: dcil.actor_ema].
+    actor_ema: f32 => dcil.actor_ema;
+    /// Std multiplier of training rollouts for skills that succeed at most 10 % of the time
+    /// [key: dcil.explore_unsolved].
+    explore_unsolved: f32 => dcil.explore_unsolved;
+    /// A skill unsolved after this many attempts in a row explores with twice
+    /// `--explore-unsolved`; 0: never [key: dcil.explore_double_after].
+    explore_double_after: u32 => dcil.explore_double_after;
+    /// Explore a solved skill whose successes do not lead on [key: dcil.explore_links].
+    #[arg(value_name = "BOOL")]
+    explore_links: bool => dcil.explore_links;
+}
+
+impl TrainArgs {
+    /// The defaults, then the config file, then these flags; validated, with the demonstration
+    /// path made absolute (a missing file is refused here, before any training).
+    pub fn resolve(&self) -> Result<TrainConfig, String> {
+        let mut c = match &self.config {
+            Some(p) => config_file::read(p)?,
+            None => TrainConfig::default(),
+        };
+        let mut set = self.apply(&mut c);
+        if let Some(v) = self.seed {
+            c.seed = v;
+            set.push(("seed", format!("--seed {v}")));
+        }
+        if let Some(v) = self.demo_seed {
+            (c.env.demo_seed, c.env.demo) = (v, None);
+            set.push(("env.demo_seed", format!("--demo-seed {v}")));
+        }
+        if let Some(d) = &self.demo {
+            c.env.demo = Some(d.clone());
+            set.push(("env.demo", format!("--demo {}", d.display())));
+        }
+        if let Some(v) = self.variant {
+            c.ablation = v.ablation();
+        }
+        if let Some(a) = self.alpha {
+            c.sac.entropy = EntropyCoef::Fixed(a);
+            set.push(("sac.entropy.fixed", format!("--alpha {a}")));
+        }
+        if let Some(lr) = self.lr {
+            (c.sac.actor_lr, c.sac.critic_lr) = (lr, lr);
+            set.push(("sac.actor_lr", format!("--lr {lr}")));
+            set.push(("sac.critic_lr", format!("--lr {lr}")));
+        }
+        c.validate()
+            .map_err(|e| in_users_words(&e, &set, self.config.as_deref()))?;
+        config_file::absolute_demo(c).map_err(|e| match set.iter().find(|s| s.0 == "env.demo") {
+            Some((_, f)) => format!("{f}: {e}"),
+            None => e,
+        })
+    }
+}
+
+/// A validation error as the flag or the file that set the value.
+fn in_users_words(e: &ConfigError, set: &[(&'static str, String)], file: Option<&Path>) -> String {
+    match (set.iter().rev().find(|s| s.0 == e.key), file) {
+        (Some((_, f)), _) => format!("{f}: {}", e.why),
+        (None, Some(p)) => format!("{}: {e}", p.display()),
+        (None, None) => e.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_set_their_keys_and_errors_name_the_flag() {
+        let a = TrainArgs {
+            gamma: Some(0.9),
+            early_stop: Some(false),
+            critic_hidden: Some(vec![32, 32]),
+            variant: Some(Variant::NoBonus),
+            ..TrainArgs::default()
+        };
+        let c = a.resolve().unwrap();
+        assert_eq!((c.sac.gamma, c.dcil.early_stop), (0.9, false));
+        assert_eq!(c.sac.critic_hidden, vec![32, 32]);
+        assert_eq!(c.ablation.variant(), Variant::NoBonus);
+        let e = TrainArgs {
+            gamma: Some(-0.1),
+            ..TrainArgs::default()
+        }
+        .resolve()
+        .unwrap_err();
+        assert_eq!(e, "--gamma -0.1: must be in (0, 1)");
+        let e = TrainArgs {
+            max_steps: Some(0),
+            ..TrainArgs::default()
+        }
+        .resolve()
+        .unwrap_err();
+        assert_eq!(e, "--max-steps 0: must be at least 1");
+        let e = TrainArgs {
+            lr: Some(2.0),
+            ..TrainArgs::default()
+        }
+        .resolve()
+        .unwrap_err();
+        assert_eq!(e, "--lr 2: must be in (0, 1)");
+        let e = TrainArgs {
+            critic_hidden: Some(vec![]),
+            ..TrainArgs::default()
+        }
+        .resolve()
+        .unwrap_err();
+        assert!(e.starts_with("--critic-hidden"), "{e}");
+    }
+}

@@ -1,0 +1,176 @@
+//! The figures of a run: the data for [`plot`](crate::plot) from a blob (its skills and its
+//! chained run in the maze), a demonstration and a learning curve; `dcil plot` redraws them
+//! from a run directory or a blob.
+
+use std::path::{Path, PathBuf};
+
+use dcil_maze::policy::{STATE, STATE_NAMES};
+use dcil_train::demo::Demo;
+
+use crate::plot::{self, CurvePoint, MazeScene};
+
+/// The maze scene of a blob: its skills (starts and goals), its chained run and, when known,
+/// the demonstration. The title is `name` and what the chain reached.
+pub fn scene(blob: &[u8], demo: Option<&Demo<STATE>>, name: &str) -> Result<MazeScene, String> {
+    let (run, skills) = crate::blob::maze_chain(blob)?;
+    let title = format!(
+        "{name}: {} of {} skills chained, zone {}",
+        run.skills_reached,
+        skills.len(),
+        run.max_zone
+    );
+    Ok(MazeScene {
+        demo: demo.map(|d| d.states.clone()).unwrap_or_default(),
+        skills,
+        trajectory: run.states,
+        title,
+    })
+}
+
+/// The maze figure and the learning curves of a run, into `dir`.
+pub fn write_run_figures(
+    dir: &Path,
+    blob: &[u8],
+    demo: &Demo<STATE>,
+    curve: &[CurvePoint],
+    skills_total: usize,
+    name: &str,
+) -> Result<Vec<PathBuf>, String> {
+    let mut written = plot::maze_figure(&dir.join("maze"), &scene(blob, Some(demo), name)?)?;
+    written.extend(plot::curve_figure(
+        &dir.join("learning"),
+        &plot::learning_curves(curve, skills_total, name.to_owned()),
+    )?);
+    Ok(written)
+}
+
+/// Arguments of `dcil plot`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PlotArgs {
+    /// A run directory of `dcil train` (policy.dcil, demo.csv, metrics.csv) or a policy blob.
+    path: PathBuf,
+    /// The demonstration to draw (CSV, JSON or .npy) [default: the run directory's demo.csv].
+    #[arg(long)]
+    demo: Option<PathBuf>,
+    /// Where the figures go [default: the run directory, or `plots` for a blob].
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// One row of a run directory's metrics.csv, as far as the curves need it.
+#[derive(Debug, serde::Deserialize)]
+struct MetricsRow {
+    env_steps: f64,
+    skills_reached: f64,
+    skills_total: usize,
+    max_zone: f64,
+}
+
+/// Reads the learning curve of a run directory's metrics.csv (columns by name).
+pub fn read_metrics(path: &Path) -> Result<(Vec<CurvePoint>, usize), String> {
+    let mut r = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut pts = Vec::new();
+    let mut total = 0;
+    for row in r.deserialize::<MetricsRow>() {
+        let row = row.map_err(|e| {
+            let line = e
+                .position()
+                .map_or(String::new(), |p| format!(":{}", p.line()));
+            format!("{}{line}: {e}", path.display())
+        })?;
+        if ![row.env_steps, row.skills_reached, row.max_zone]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            return Err(format!("{}: a value is not finite", path.display()));
+        }
+        pts.push(CurvePoint {
+            env_steps: row.env_steps,
+            skills: row.skills_reached,
+            zone: row.max_zone,
+        });
+        total = row.skills_total;
+    }
+    Ok((pts, total))
+}
+
+/// `dcil plot`.
+pub fn run(args: &PlotArgs) -> Result<(), String> {
+    let is_dir = args.path.is_dir();
+    let blob_path = if is_dir {
+        args.path.join("policy.dcil")
+    } else {
+        args.path.clone()
+    };
+    let blob = std::fs::read(&blob_path).map_err(|e| format!("{}: {e}", blob_path.display()))?;
+    let demo_path = args.demo.clone().or_else(|| {
+        is_dir
+            .then(|| args.path.join("demo.csv"))
+            .filter(|p| p.is_file())
+    });
+    let demo = demo_path
+        .as_deref()
+        .map(|p| dcil_train::demo::load(p, &STATE_NAMES))
+        .transpose()
+        .map_err(|e| e.to_string())?;
+    let out = args.out.clone().unwrap_or_else(|| {
+        if is_dir {
+            args.path.clone()
+        } else {
+            PathBuf::from("plots")
+        }
+    });
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let name = args.path.display().to_string();
+    let sc =
+        scene(&blob, demo.as_ref(), &name).map_err(|e| format!("{}: {e}", blob_path.display()))?;
+    let mut written = plot::maze_figure(&out.join("maze"), &sc)?;
+    let metrics = args.path.join("metrics.csv");
+    if is_dir && metrics.is_file() {
+        let (pts, total) = read_metrics(&metrics)?;
+        written.extend(plot::curve_figure(
+            &out.join("learning"),
+            &plot::learning_curves(&pts, total, name),
+        )?);
+    }
+    for p in written {
+        println!("{}", p.display());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn metrics_rows_parse_by_name_and_bad_rows_name_the_line() {
+        let d = std::env::temp_dir().join(format!("dcil-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let p = d.join("metrics.csv");
+        std::fs::write(
+            &p,
+            "max_zone,env_steps,skills_reached,skills_total\n3,100,2,20\n6,200,4,20\n",
+        )
+        .unwrap();
+        let (pts, total) = read_metrics(&p).unwrap();
+        assert_eq!(total, 20);
+        assert_eq!(
+            pts[1],
+            CurvePoint {
+                env_steps: 200.0,
+                skills: 4.0,
+                zone: 6.0
+            }
+        );
+        std::fs::write(
+            &p,
+            "env_steps,skills_reached,skills_total,max_zone\n100,x,20,3\n",
+        )
+        .unwrap();
+        assert!(read_metrics(&p).unwrap_err().contains("metrics.csv:2:"));
+        std::fs::write(&p, "steps\n1\n").unwrap();
+        assert!(read_metrics(&p).unwrap_err().contains("env_steps"));
+        let _ = std::fs::remove_dir_all(&d);
+    }
+}

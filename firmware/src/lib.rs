@@ -3,16 +3,12 @@
 #![no_std]
 
 use cortex_m_rt::{ExceptionFrame, exception};
-use dcil_core::format::{self, LoadedPolicy};
+use dcil_core::format;
+use dcil_maze::committed::BLOB;
+use dcil_maze::policy;
 
-#[repr(C, align(4))]
-struct Aligned<T: ?Sized>(T);
-
-/// The policy blob, 4-aligned so that its weight section is an aligned `[f32]` in flash.
-static BLOB: &Aligned<[u8]> = &Aligned(*include_bytes!("../../tests/data/policies/maze.dcil"));
-
-/// The maze policy type of the embedded blob.
-pub type Loaded = LoadedPolicy<'static, 3, 2, 5, 64, 64, 1, 32>;
+/// The maze policy type of the embedded blob (the committed maze policy, `dcil_maze::committed`).
+pub type Loaded = policy::Loaded<'static>;
 
 /// Why the embedded blob could not be loaded (the image's exit status).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -39,7 +35,7 @@ pub fn load() -> Result<Loaded, LoadFailure> {
     // program, and every bit pattern is a valid f32; the loader re-checks every value.
     let weights: &'static [f32] =
         unsafe { core::slice::from_raw_parts(section.as_ptr().cast::<f32>(), count) };
-    format::load_in_place(bytes, weights).map_err(|_| LoadFailure::Refused)
+    policy::load_in_place(bytes, weights).map_err(|_| LoadFailure::Refused)
 }
 
 /// Semihosting SYS_EXIT_EXTENDED: QEMU exits with `code`.

@@ -65,11 +65,16 @@ macro_rules! overrides {
     };
 }
 
-/// `--name VALUE` as the user wrote it.
+/// `--name VALUE` as the user would write it: a whole float without `.0`, a list with commas.
 fn flag(name: &str, value: &impl std::fmt::Debug) -> String {
-    format!("--{} {value:?}", name.replace('_', "-"))
-        .replace('"', "")
-        .replace(['[', ']'], "")
+    let v = format!("{value:?}")
+        .replace(['"', '[', ']'], "")
+        .replace(", ", ",");
+    let v = match v.strip_suffix(".0") {
+        Some(whole) if v.parse::<f64>().is_ok() => whole.to_owned(),
+        _ => v,
+    };
+    format!("--{} {v}", name.replace('_', "-"))
 }
 
 overrides! {
@@ -172,9 +177,11 @@ impl TrainArgs {
         }
         c.validate()
             .map_err(|e| in_users_words(&e, &set, self.config.as_deref()))?;
-        config_file::absolute_demo(c).map_err(|e| match set.iter().find(|s| s.0 == "env.demo") {
-            Some((_, f)) => format!("{f}: {e}"),
-            None => e,
+        let from_flag = set.iter().find(|s| s.0 == "env.demo").map(|s| s.1.clone());
+        config_file::absolute_demo(c).map_err(|e| match (from_flag, &self.config) {
+            (Some(f), _) => format!("{f}: {}", e.split_once(": ").map_or(e.as_str(), |x| x.1)),
+            (None, Some(p)) => format!("{}: {e}", p.display()),
+            (None, None) => e,
         })
     }
 }

@@ -43,7 +43,9 @@ pub fn to_toml(c: &TrainConfig) -> String {
 /// file from anywhere; a missing file is refused here, before any training.
 pub fn absolute_demo(mut c: TrainConfig) -> Result<TrainConfig, String> {
     if let Some(d) = &c.env.demo {
-        c.env.demo = Some(std::fs::canonicalize(d).map_err(|e| format!("{}: {e}", d.display()))?);
+        let abs = std::fs::canonicalize(d)
+            .map_err(|e| format!("`env.demo` = \"{}\": {e}", d.display()))?;
+        c.env.demo = Some(abs);
     }
     Ok(c)
 }

@@ -18,7 +18,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 fn policy() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/policies/maze.dcil")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../envs/maze/data/policy.dcil")
 }
 
 #[test]
@@ -56,7 +56,7 @@ fn train_writes_a_complete_run_directory_and_a_json_summary() {
         "metrics.csv",
         "summary.json",
         "demo.csv",
-        "config.txt",
+        "config.toml",
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
@@ -106,6 +106,12 @@ fn inspect_and_eval_report_a_valid_blob() {
     let v: serde_json::Value = serde_json::from_slice(&j.stdout).unwrap();
     assert_eq!(v["golden_check"], "ok");
     assert_eq!(v["skills"].as_array().unwrap().len(), 10);
+    // Skill 0 starts where the demonstration does; every skill has its start.
+    assert_eq!(v["skills"][0]["start"].as_array().unwrap().len(), 3);
+    assert_eq!(
+        v["skills"][0]["start"][0].as_f64(),
+        Some(0.6000000238418579)
+    );
     let e = dcil(&["eval", "--json", policy().to_str().unwrap()]);
     let v: serde_json::Value = serde_json::from_slice(&e.stdout).unwrap();
     assert_eq!(v["max_zone"], 23);
@@ -147,12 +153,16 @@ fn config_prints_toml_that_reads_back() {
     assert!(o.status.success());
     let text = String::from_utf8(o.stdout).unwrap();
     for key in [
+        "[skills]",
         "eps_dist",
-        "variant",
+        "[ablation]",
+        "chaining_bonus",
         "bonus",
         "goal_encoding",
+        "[sac]",
         "gamma",
-        "her_fraction",
+        "batch_size",
+        "relabel_fraction",
     ] {
         assert!(text.contains(key), "{key} missing from\n{text}");
     }
@@ -172,12 +182,16 @@ fn bad_config_files_name_the_key_and_leave_nothing_behind() {
     let out = dir.join("run");
     for (text, needle) in [
         (
-            "max_steps = 300\ngama = 0.9\n",
-            "c.toml:2: unknown field `gama`",
+            "[sac]\nbatch_size = 64\ngama = 0.9\n",
+            "c.toml:3: unknown field `gama`",
         ),
-        ("gamma = 1.5\n", "`gamma`"),
-        ("variant = \"fast\"\n", "c.toml:1:"),
-        ("max_steps = [\n", "c.toml:"),
+        (
+            "[sac]\ngamma = 1.5\n",
+            "`sac.gamma` = 1.5: must be in (0, 1)",
+        ),
+        ("[dcil]\nbonus = \"fast\"\n", "c.toml:2:"),
+        ("variant = \"full\"\n", "c.toml:1: unknown field `variant`"),
+        ("[dcil]\nmax_steps = [\n", "c.toml:"),
     ] {
         let f = dir.join("c.toml");
         std::fs::write(&f, text).unwrap();
@@ -198,7 +212,7 @@ fn bad_config_files_name_the_key_and_leave_nothing_behind() {
     assert!(!o.status.success());
     // A demonstration path in a config file is relative to the file; a missing one is refused
     // before training.
-    std::fs::write(dir.join("c.toml"), "demo = \"missing.csv\"\n").unwrap();
+    std::fs::write(dir.join("c.toml"), "[env]\ndemo = \"missing.csv\"\n").unwrap();
     let o = dcil(&[
         "train",
         "--config",
@@ -208,7 +222,7 @@ fn bad_config_files_name_the_key_and_leave_nothing_behind() {
     ]);
     let err = String::from_utf8(o.stderr).unwrap();
     assert!(
-        !o.status.success() && err.contains("`demo`") && err.contains("missing.csv"),
+        !o.status.success() && err.contains("`env.demo`") && err.contains("missing.csv"),
         "{err}"
     );
     assert!(!out.exists());
@@ -219,7 +233,17 @@ fn bad_config_files_name_the_key_and_leave_nothing_behind() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("`her_fraction`"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--her-fraction 2: must be in [0, 1]"), "{err}");
+    // Every key is a flag or a file key, negative numbers included, and errors use the flag.
+    let o = dcil(&["train", "--gamma", "-0.1", "--out", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--gamma -0.1: must be in (0, 1)"), "{err}");
+    let o = dcil(&["train", "--batch-size", "0", "--out", out.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--batch-size 0"));
+    let o = dcil(&["train", "--eval-every", "0", "--out", out.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--eval-every 0: must be at least 1"));
+    assert!(!out.exists());
     // An output path that cannot be made fails without a partial directory.
     let file = dir.join("file");
     std::fs::write(&file, "x").unwrap();
@@ -255,7 +279,11 @@ fn train_from_a_config_file_writes_config_and_plots_and_plot_redraws_them() {
     let dir = tmp("cfgtrain");
     std::fs::create_dir_all(&dir).unwrap();
     let f = dir.join("c.toml");
-    std::fs::write(&f, "max_steps = 300\nseed = 3\ndemo_seed = 2\n").unwrap();
+    std::fs::write(
+        &f,
+        "seed = 3\n[env]\ndemo_seed = 2\n[dcil]\nmax_steps = 300\n[sac]\ntau = 0.01\n",
+    )
+    .unwrap();
     let out = dir.join("run");
     let o = dcil(&[
         "train",
@@ -273,6 +301,7 @@ fn train_from_a_config_file_writes_config_and_plots_and_plot_redraws_them() {
     assert!(
         cfg.contains("max_steps = 300")
             && cfg.contains("seed = 4")
+            && cfg.contains("tau = 0.01")
             && cfg.contains("demo_seed = 2"),
         "{cfg}"
     );
@@ -460,7 +489,7 @@ fn demo_imports_npy_and_version_reports_the_format() {
         "the .npy fixture is RRT demo 1"
     );
     let v = dcil(&["version"]);
-    assert!(String::from_utf8_lossy(&v.stdout).contains("policy blob format 2"));
+    assert!(String::from_utf8_lossy(&v.stdout).contains("policy blob format 3"));
 }
 
 #[test]

@@ -180,7 +180,6 @@ fn finish<
         what: "action bounds (low < high)",
         index: e.index,
     })?;
-    let mut dims = [crate::goal::GoalDim::position(0); G];
     if meta.goal_space.len() != G {
         return Err(LoadError::ShapeMismatch {
             what: "goal space",
@@ -188,7 +187,10 @@ fn finish<
             found: meta.goal_space.len(),
         });
     }
-    dims.copy_from_slice(&meta.goal_space);
+    let mut dims = [crate::goal::GoalDim::position(0); G];
+    for (d, m) in dims.iter_mut().zip(&meta.goal_space) {
+        *d = *m;
+    }
     let goal_space = GoalSpace::new(dims).map_err(|e| LoadError::InvalidValue {
         what: "goal space index",
         index: e.goal_dim,

@@ -256,7 +256,8 @@ impl<'a> MetaView<'a> {
             if found == 0 || found > capacity {
                 return Err(LoadError::ShapeMismatch {
                     what,
-                    expected: found.clamp(1, capacity),
+                    // The nearest allowed size (not `clamp`, which asserts).
+                    expected: if found == 0 { 1 } else { capacity },
                     found,
                 });
             }
@@ -305,7 +306,11 @@ impl<'a> MetaView<'a> {
         }
         let action_low = r.f32s("action low", a)?;
         let action_high = r.f32s("action high", a)?;
-        for (k, (l, h)) in action_low.iter().zip(action_high.iter()).enumerate() {
+        for k in 0..a {
+            let (l, h) = (action_low.get(k), action_high.get(k));
+            let (Some(l), Some(h)) = (l, h) else {
+                return Err(LoadError::Decode);
+            };
             if !(l < h && (h - l).is_finite()) {
                 return Err(LoadError::InvalidValue {
                     what: "action bounds (low < high)",
@@ -317,7 +322,7 @@ impl<'a> MetaView<'a> {
         if skill_count == 0 || skill_count > MAX_SKILLS {
             return Err(LoadError::ShapeMismatch {
                 what: "skills",
-                expected: skill_count.clamp(1, MAX_SKILLS),
+                expected: if skill_count == 0 { 1 } else { MAX_SKILLS },
                 found: skill_count,
             });
         }

@@ -22,6 +22,9 @@ pub const ACTION: usize = 1;
 /// Skill capacity of the device's table.
 pub const SKILLS: usize = format::MAX_SKILLS;
 
+/// Multiply-accumulates of one forward pass.
+pub const MACS: usize = INPUT * HIDDEN[0] + HIDDEN[0] * HIDDEN[1] + HIDDEN[1] * ACTION;
+
 /// The actor's weights in RAM.
 pub type Params = MlpParams<INPUT, { HIDDEN[0] }, { HIDDEN[1] }, ACTION>;
 /// A loaded maze policy.

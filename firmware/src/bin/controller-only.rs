@@ -10,7 +10,8 @@ use core::convert::Infallible;
 use cortex_m_rt::entry;
 use dcil_core::TimeoutRule;
 use dcil_firmware::exit;
-use dcil_runtime::{Actuator, Controller, ControllerConfig, Sensor, SensorLimits};
+use dcil_maze::policy::{self, ACTION, STATE};
+use dcil_runtime::{Actuator, ControllerConfig, Sensor};
 
 /// Where a real board's state estimate would be: here a RAM word block.
 const STATE_REG: usize = 0x2000_f000;
@@ -19,9 +20,9 @@ const STEER_REG: usize = 0x2000_f010;
 
 struct Regs;
 
-impl Sensor<3> for Regs {
+impl Sensor<STATE> for Regs {
     type Error = Infallible;
-    fn read(&mut self, out: &mut [f32; 3]) -> Result<bool, Infallible> {
+    fn read(&mut self, out: &mut [f32; STATE]) -> Result<bool, Infallible> {
         for (k, v) in out.iter_mut().enumerate() {
             // SAFETY: a word-aligned RAM address inside the board's RAM.
             *v = unsafe { core::ptr::read_volatile((STATE_REG + 4 * k) as *const f32) };
@@ -30,9 +31,9 @@ impl Sensor<3> for Regs {
     }
 }
 
-impl Actuator<1> for Regs {
+impl Actuator<ACTION> for Regs {
     type Error = Infallible;
-    fn write(&mut self, a: &[f32; 1]) -> Result<(), Infallible> {
+    fn write(&mut self, a: &[f32; ACTION]) -> Result<(), Infallible> {
         // SAFETY: a word-aligned RAM address inside the board's RAM.
         unsafe { core::ptr::write_volatile(STEER_REG as *mut f32, a[0]) };
         Ok(())
@@ -46,15 +47,12 @@ fn main() -> ! {
         Err(e) => exit(e as u32),
     };
     let cfg = ControllerConfig {
-        limits: SensorLimits {
-            low: [0.0, 0.0, -7.0],
-            high: [5.0, 5.0, 7.0],
-        },
+        limits: policy::sensor_limits(),
         stale_budget: 3,
         safe_action: [0.0],
         timeout_rule: TimeoutRule::Continue,
     };
-    let mut ctl = Controller::<'_, '_, 3, 2, 5, 64, 64, 1, 32, 8>::new(&loaded, cfg);
+    let mut ctl = policy::Controller::<'_, '_, 8>::new(&loaded, cfg);
     let start = *loaded.skills.initial_state();
     for (k, v) in start.iter().enumerate() {
         // SAFETY: as in `Regs`.

@@ -1,6 +1,6 @@
 //! dcil on a Cortex-M4F under QEMU (`mps2-an386`): loads the embedded policy blob with its
 //! weights read in place from flash, runs the whole closed-loop maze run on the MCU (the car
-//! simulated with dcil-core's maze dynamics), prints the skill events and the action-trace
+//! simulated with dcil-maze's dynamics), prints the skill events and the action-trace
 //! hash over semihosting, and exits with a status: 0 when the run ends, 2 when the blob is
 //! refused, 3 when its weights are not 4-aligned.
 //!
@@ -14,8 +14,8 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::hio;
 use dcil_core::TimeoutRule;
 use dcil_firmware::exit;
-use dcil_runtime::plant::MazePlant;
-use dcil_runtime::{ActionHash, Controller, ControllerConfig, Mode, SensorLimits};
+use dcil_maze::{MazePlant, policy};
+use dcil_runtime::{ActionHash, ControllerConfig, Mode};
 
 /// MPS2 FPGAIO free-running counter (25 MHz); under `-icount shift=0` one tick is 40
 /// instructions.
@@ -116,8 +116,12 @@ fn main() -> ! {
 
     // Instructions of one forward pass (policy evaluation), averaged over 100.
     let mut scratch = dcil_core::PolicyScratch::ZERO;
-    let goal = loaded.skills.skills().first().map_or([0.0; 2], |s| s.goal);
-    let mut a = [0.0f32; 1];
+    let goal = loaded
+        .skills
+        .skills()
+        .first()
+        .map_or([0.0; policy::GOAL], |s| s.goal);
+    let mut a = [0.0f32; policy::ACTION];
     let t0 = ticks();
     for _ in 0..100 {
         loaded
@@ -128,15 +132,12 @@ fn main() -> ! {
     let insns = ticks().wrapping_sub(t0).saturating_mul(40) / 100;
 
     let cfg = ControllerConfig {
-        limits: SensorLimits {
-            low: [0.0, 0.0, -7.0],
-            high: [5.0, 5.0, 7.0],
-        },
+        limits: policy::sensor_limits(),
         stale_budget: 0,
         safe_action: [0.0],
         timeout_rule: TimeoutRule::Continue,
     };
-    let mut ctl = Controller::<'_, '_, 3, 2, 5, 64, 64, 1, 32, 8>::new(&loaded, cfg);
+    let mut ctl = policy::Controller::<'_, '_, 8>::new(&loaded, cfg);
     let mut plant = MazePlant::new(*loaded.skills.initial_state());
     let mut hash = ActionHash::new();
     let mut n = 0u32;
@@ -163,7 +164,7 @@ fn main() -> ! {
     out.s("forward pass ")
         .u(insns)
         .s(" instructions, ")
-        .u(insns * 100 / 4480)
+        .u(insns * 100 / policy::MACS as u32)
         .s(" per 100 MACs\n");
     out.s("stack ").u(stack_used() as u32).s(" bytes\n");
     exit(if matches!(mode, Mode::Done | Mode::Failed) {

@@ -68,9 +68,14 @@ pub struct SkillTable<const S: usize, const G: usize, const N: usize> {
 impl<const S: usize, const G: usize, const N: usize> SkillTable<S, G, N> {
     /// A validated table: at least one skill, finite values, `eps > 0`, budgets >= 1.
     pub fn new(skills: &[Skill<S, G>]) -> Result<Self, SkillError> {
-        let first = skills.first().ok_or(SkillError::Empty)?;
+        Self::from_skills(skills.iter().copied())
+    }
+
+    /// [`Self::new`] over skills produced one at a time, built in place (the loader's path: no
+    /// list of skills besides the table).
+    pub fn from_skills(skills: impl IntoIterator<Item = Skill<S, G>>) -> Result<Self, SkillError> {
         let mut table = heapless::Vec::new();
-        for (i, s) in skills.iter().enumerate() {
+        for (i, s) in skills.into_iter().enumerate() {
             if !(s.start.iter().chain(&s.goal)).all(|v| v.is_finite()) {
                 return Err(SkillError::NonFinite { skill: i });
             }
@@ -81,9 +86,10 @@ impl<const S: usize, const G: usize, const N: usize> SkillTable<S, G, N> {
                 return Err(SkillError::ZeroBudget { skill: i });
             }
             table
-                .push(*s)
+                .push(s)
                 .map_err(|_| SkillError::TooMany { capacity: N })?;
         }
+        let first = table.first().ok_or(SkillError::Empty)?;
         Ok(Self {
             initial_state: first.start,
             skills: table,

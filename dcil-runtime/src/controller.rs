@@ -257,12 +257,9 @@ impl<
         }
         self.state = fresh;
 
-        let mut event = None;
-        if self.chain.state() == ChainState::Idle {
-            event = Some(self.chain.start());
-        }
+        let started = (self.chain.state() == ChainState::Idle).then(|| self.chain.start());
         let step = self.chain.step(&self.space.project(&self.state));
-        event = step.event.or(event);
+        let event = step.event.or(started);
         let (skill, action) = match step.active {
             Some((i, sk)) => {
                 let mut a = [0.0f32; A];

@@ -2,6 +2,7 @@ use dcil_core::TimeoutRule;
 use dcil_core::format::{self, LoadedPolicy};
 use dcil_maze::MazePlant;
 use dcil_maze::env::DubinsMaze;
+use dcil_maze::policy::{ACTION, GOAL, INPUT, STATE};
 use dcil_runtime::{
     Actuator, Controller, ControllerConfig, FaultKind, Mode, RuntimeError, Sensor, SensorLimits,
 };
@@ -204,7 +205,7 @@ fn controller_drives_the_simulated_car_as_the_trainer_evaluates() {
 
 /// The controller settings of the firmware (`firmware/src/bin/dcil-firmware.rs`): maze limits, no stale
 /// samples tolerated, straight ahead as the safe action.
-fn maze_config() -> ControllerConfig<3, 1> {
+fn maze_config() -> ControllerConfig<STATE, ACTION> {
     ControllerConfig {
         limits: dcil_maze::policy::sensor_limits(),
         stale_budget: 0,
@@ -216,9 +217,14 @@ fn maze_config() -> ControllerConfig<3, 1> {
 /// Runs the controller on the simulated car until the chain ends; returns the states read,
 /// the tick reports and the skills reached.
 fn sil_run<const HH1: usize, const HH2: usize, const NN: usize>(
-    l: &LoadedPolicy<'_, 3, 2, 5, HH1, HH2, 1, NN>,
-) -> (Vec<[f32; 3]>, Vec<dcil_runtime::TickReport<1>>, usize) {
-    let mut c = Controller::<'_, '_, 3, 2, 5, HH1, HH2, 1, NN, 8>::new(l, maze_config());
+    l: &LoadedPolicy<'_, STATE, GOAL, INPUT, HH1, HH2, ACTION, NN>,
+) -> (
+    Vec<[f32; STATE]>,
+    Vec<dcil_runtime::TickReport<ACTION>>,
+    usize,
+) {
+    let mut c =
+        Controller::<'_, '_, STATE, GOAL, INPUT, HH1, HH2, ACTION, NN, 8>::new(l, maze_config());
     let mut plant = MazePlant::new(*l.skills.initial_state());
     let (mut states, mut reports) = (Vec::new(), Vec::new());
     for t in 0.. {
@@ -233,7 +239,7 @@ fn sil_run<const HH1: usize, const HH2: usize, const NN: usize>(
     (states, reports, c.skills_reached())
 }
 
-fn events(reports: &[dcil_runtime::TickReport<1>]) -> Vec<dcil_core::ChainEvent> {
+fn events(reports: &[dcil_runtime::TickReport<ACTION>]) -> Vec<dcil_core::ChainEvent> {
     reports.iter().filter_map(|r| r.event).collect()
 }
 

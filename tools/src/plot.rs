@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use dcil_core::Skill;
 use dcil_maze::dynamics as maze;
+use dcil_maze::policy::{GOAL, STATE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -16,11 +17,11 @@ use plotters::prelude::*;
 #[derive(Debug, Clone, Default)]
 pub struct MazeScene {
     /// The demonstration, if known.
-    pub demo: Vec<[f32; 3]>,
+    pub demo: Vec<[f32; STATE]>,
     /// The skills: goal disks to scale, starts with their heading.
-    pub skills: Vec<Skill<3, 2>>,
+    pub skills: Vec<Skill<STATE, GOAL>>,
     /// The chained run of the policy.
-    pub trajectory: Vec<[f32; 3]>,
+    pub trajectory: Vec<[f32; STATE]>,
     /// The caption.
     pub title: String,
 }

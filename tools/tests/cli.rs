@@ -143,6 +143,28 @@ fn corrupt_or_missing_files_get_a_one_line_error_and_a_failure_status() {
     let o = dcil(&["demo", "--check", csv.to_str().unwrap()]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("demo.csv:3"));
+    // A demonstration that does not move, or leaves the maze, is refused naming the file.
+    std::fs::write(&csv, "x,y,theta\n0.6,0.5,0\n0.6,0.5,0\n").unwrap();
+    let o = dcil(&["demo", "--check", csv.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("demo.csv: the demonstration does not move"),
+        "{err}"
+    );
+    std::fs::write(&csv, "y,x,theta\n0.5,0.6,0\n0.5,5.6,0\n").unwrap();
+    let o = dcil(&[
+        "train",
+        "--demo",
+        csv.to_str().unwrap(),
+        "--out",
+        dir.join("r").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("demo.csv: state 1 (row 2): outside the maze"),
+        "{err}"
+    );
+    assert!(!dir.join("r").exists());
     let o = dcil(&["train", "--max-steps", "0x"]);
     assert!(!o.status.success());
 }

@@ -6,7 +6,7 @@ use super::{F32s, LoadError, MetaView, Provenance};
 use crate::goal::GoalSpace;
 use crate::nn::{Mlp, MlpParams, ObsNormalizer};
 use crate::policy::{ActionBounds, GoalPolicy, PolicyScratch};
-use crate::skill::{Skill, SkillTable};
+use crate::skill::{Skill, SkillError, SkillTable};
 
 /// A policy loaded from a blob and checked, golden vector included. Nothing in it can fail.
 #[derive(Debug, Clone)]
@@ -195,24 +195,34 @@ fn finish<
         what: "goal space index",
         index: e.goal_dim,
     })?;
-    let mut skills = heapless::Vec::<Skill<S, G>, N>::new();
-    for s in meta.skills() {
-        let skill = Skill {
-            start: array("skill start", s.start)?,
-            goal: array("skill goal", s.goal)?,
+    // Sizes were compared with the compiled ones, so every skill converts; `map_while` and the
+    // count check keep that an error rather than an assumption.
+    let skills = SkillTable::from_skills(meta.skills().map_while(|s| {
+        Some(Skill {
+            start: s.start.to_array()?,
+            goal: s.goal.to_array()?,
             eps: s.eps,
             budget: s.budget,
-        };
-        skills.push(skill).map_err(|_| LoadError::ShapeMismatch {
+        })
+    }))
+    .map_err(|e| match e {
+        SkillError::TooMany { capacity } => LoadError::ShapeMismatch {
             what: "skill capacity",
-            expected: N,
+            expected: capacity,
             found: meta.skill_count(),
-        })?;
-    }
-    let skills = SkillTable::new(&skills).map_err(|_| LoadError::InvalidValue {
-        what: "skill table",
-        index: 0,
+        },
+        _ => LoadError::InvalidValue {
+            what: "skill table",
+            index: 0,
+        },
     })?;
+    if skills.len() != meta.skill_count() {
+        return Err(LoadError::ShapeMismatch {
+            what: "skills",
+            expected: meta.skill_count(),
+            found: skills.len(),
+        });
+    }
     let policy = GoalPolicy::new(normalizer, mlp, bounds)
         .map_err(|_| LoadError::InvalidValue {
             what: "normaliser",

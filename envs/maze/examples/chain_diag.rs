@@ -32,10 +32,9 @@ fn main() {
     cfg.skills.eps_dist = a.get(3).map_or(cfg.skills.eps_dist, |&e| e as f32);
     cfg.her.relabel_fraction = std::env::var("HER").map_or(0.5, |v| v.parse().unwrap());
     cfg.her.snap_to_real_goal = std::env::var("SNAP").map_or(true, |v| v != "0");
-    let sk = skills::extract(&demo, env.goal_space(), &cfg.skills)
-        .unwrap()
-        .skills;
-    let table = dcil_core::SkillTable::<3, 2, 32>::new(&sk).unwrap();
+    let cut = skills::extract(&demo, env.goal_space(), &cfg.skills).unwrap();
+    let table = cut.table::<{ dcil_maze::policy::SKILLS }>().unwrap();
+    let sk = cut.skills;
     let mut last = 0;
     let mut run = dcil::train(&mut env, &table, &cfg, |p| {
         if p.env_steps >= last + 5000 {

@@ -48,7 +48,7 @@ fn round_trip_reproduces_weights_meta_and_actions() {
     let view = BlobView::parse(&blob).unwrap();
     assert_view_is(view.meta(), &meta);
     assert_eq!(view.weights_offset() % 4, 0);
-    assert_eq!(view.weights().collect::<Vec<_>>(), flat_weights(&p));
+    assert_eq!(view.weights().iter().collect::<Vec<_>>(), flat_weights(&p));
 
     let mut params = Params::ZERO;
     let loaded: Loaded<'_> = format::load_into(&blob, &mut params).unwrap();
@@ -88,7 +88,7 @@ fn same_inputs_give_the_same_bytes() {
 fn in_place_load_uses_the_callers_weights() {
     let blob = sample_blob();
     let view = BlobView::parse(&blob).unwrap();
-    let weights: Vec<f32> = view.weights().collect();
+    let weights: Vec<f32> = view.weights().iter().collect();
     let loaded: Loaded<'_> = format::load_in_place(&blob, &weights).unwrap();
     assert!(std::ptr::eq(
         loaded.policy.mlp().l1.weights().as_flattened().as_ptr(),
@@ -234,7 +234,7 @@ fn a_golden_vector_that_does_not_reproduce_is_refused() {
     let blob = sample_blob();
     let view = BlobView::parse(&blob).unwrap();
     let last = view.weight_count() - 1;
-    let b3 = view.weight(last).unwrap();
+    let b3 = view.weights().get(last).unwrap();
     let err = load(&with_weight(&blob, last, b3 + 0.5)).unwrap_err();
     assert!(
         matches!(err, LoadError::GoldenMismatch { index: 0, .. }),

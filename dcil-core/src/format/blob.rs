@@ -1,5 +1,5 @@
 use super::{
-    EncodeError, FORMAT_VERSION, LoadError, MAGIC, MAX_META_LEN, Meta, MetaView, PREFIX_LEN,
+    EncodeError, F32s, FORMAT_VERSION, LoadError, MAGIC, MAX_META_LEN, Meta, MetaView, PREFIX_LEN,
     crc::crc32,
 };
 
@@ -172,16 +172,9 @@ impl<'a> BlobView<'a> {
         self.weights.len() / 4
     }
 
-    /// Weight `i`, decoded.
-    pub fn weight(&self, i: usize) -> Option<f32> {
-        let (words, _) = self.weights.as_chunks::<4>();
-        words.get(i).map(|w| f32::from_le_bytes(*w))
-    }
-
-    /// Iterator over the decoded weights.
-    pub fn weights(&self) -> impl Iterator<Item = f32> + 'a {
-        let (words, _) = self.weights.as_chunks::<4>();
-        words.iter().map(|w| f32::from_le_bytes(*w))
+    /// The weights, decoded on access (all finite, checked).
+    pub fn weights(&self) -> F32s<'a> {
+        F32s::new(self.weights)
     }
 
     /// Offset of the weights from the blob's start: a multiple of 4, so a 4-aligned blob

@@ -22,6 +22,11 @@ pub struct F32s<'a> {
 }
 
 impl<'a> F32s<'a> {
+    /// The f32 of `bytes` (a trailing partial word is not one).
+    pub(crate) fn new(bytes: &'a [u8]) -> Self {
+        Self { bytes }
+    }
+
     /// Number of values.
     pub fn len(&self) -> usize {
         self.bytes.len() / 4

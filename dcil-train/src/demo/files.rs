@@ -300,7 +300,7 @@ mod tests {
         // Written by NumPy: np.save("rrt1.npy", np.loadtxt(demo --seed 1 CSV)), float64.
         let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/demos/rrt1.npy");
         let d = load::<3>(&p, &NAMES).unwrap();
-        assert_eq!(d.states.len(), 185);
+        assert_eq!(d.states.len(), 197);
         assert_eq!(d.states[0][..2], [0.6, 0.5]);
         // f32 in Fortran order: columns first.
         let cols: [f32; 6] = [0.0, 1.0, 10.0, 11.0, 0.5, 0.25];

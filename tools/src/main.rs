@@ -3,7 +3,8 @@
 //!
 //! Data flows one way: flags ([`args`]) → configuration ([`config_file`], dcil-train's
 //! `TrainConfig`) → job ([`job`]) → outcome → run directory ([`rundir`]) and figures
-//! ([`figures`] → [`plot`]); [`sweep`] runs many jobs, [`blob`] reads blobs.
+//! ([`figures`] → [`plot`]); [`sweep`] runs many jobs, [`blob`] reads blobs, [`progress`]
+//! draws the bars.
 
 mod args;
 mod blob;
@@ -11,6 +12,7 @@ mod config_file;
 mod figures;
 mod job;
 mod plot;
+mod progress;
 mod rundir;
 mod sweep;
 
@@ -21,7 +23,6 @@ use clap::{Parser, Subcommand};
 use dcil_maze::policy::{self, STATE_NAMES};
 use dcil_train::config::TrainConfig;
 use dcil_train::skills::SkillCut;
-use indicatif::{ProgressBar, ProgressStyle};
 
 use args::TrainArgs;
 
@@ -118,22 +119,6 @@ enum Command {
     Plot(figures::PlotArgs),
     /// Print the tool version and the policy blob format version.
     Version,
-}
-
-/// A bar counting `unit`s (hidden when `quiet`).
-fn progress_bar(total: u64, unit: &str, quiet: bool) -> ProgressBar {
-    if quiet {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template(&format!(
-            "{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {unit}  {{msg}}"
-        ))
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
-    );
-    bar
 }
 
 fn demo(seed: u64, check: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), String> {
@@ -245,7 +230,7 @@ fn train_job(
     quiet: bool,
 ) -> Result<(), String> {
     rundir::check_out_dir(out, force)?;
-    let bar = progress_bar(config.dcil.max_steps, "env steps", quiet || json);
+    let bar = progress::bar(config.dcil.max_steps, "env steps", quiet || json);
     let outcome = job::run(config, |p, n| {
         bar.set_position(p.env_steps);
         bar.set_message(format!(

@@ -259,7 +259,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     }
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     let total = args.variants.len() * demos.len() * seeds.len();
-    let bar = crate::progress_bar(total as u64, "runs", args.quiet);
+    let bar = crate::progress::bar(total as u64, "runs", args.quiet);
     let mut csv = String::from(
         "variant,demo,seed,chain_success,env_steps_to_first_chain,wall_seconds_to_first_chain,env_steps,wall_seconds,env_steps_per_second,skills_reached,skills_total,max_zone\n",
     );

@@ -16,8 +16,8 @@
 //! - [`plant`]: the simulated car as a sensor and an actuator, for simulation in the loop on
 //!   the host and on a microcontroller.
 //! - [`committed`]: the committed maze policy blob, 4-aligned for in-place loading.
-//! - With the `train` feature (std): [`env::DubinsMaze`], the trainer's environment, and
-//!   [`rrt`], the seeded demonstrations.
+//! - With the `train` feature (std): `env::DubinsMaze`, the trainer's environment, and
+//!   `rrt`, the seeded demonstrations.
 
 pub mod committed;
 pub mod dynamics;

@@ -1,5 +1,4 @@
 //! The `dcil` command line tool.
-
 //!
 //! Data flows one way: flags ([`args`]) → configuration ([`config_file`], dcil-train's
 //! `TrainConfig`) → job ([`job`]) → outcome → run directory ([`rundir`]) and figures

@@ -23,6 +23,63 @@ pub struct ControllerConfig<const S: usize, const A: usize> {
     pub timeout_rule: TimeoutRule,
 }
 
+/// The most ticks without a fresh sample a controller may tolerate: a budget is a short gap in
+/// the sensor stream (at a 40 ms period, this is 43 minutes), never "no limit".
+pub const MAX_STALE_BUDGET: u32 = 65_535;
+
+/// Controller settings no controller can run with (checked once, by [`Controller::new`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ConfigError {
+    /// A sensor bound is NaN, or a lower bound is above its upper bound (NaN bounds would
+    /// switch the range check off).
+    SensorLimits {
+        /// The state coordinate.
+        index: usize,
+    },
+    /// The stale budget is above [`MAX_STALE_BUDGET`].
+    StaleBudget {
+        /// The budget given.
+        found: u32,
+    },
+    /// The safe action is not finite.
+    SafeAction {
+        /// The action coordinate.
+        index: usize,
+    },
+}
+
+impl core::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::SensorLimits { index } => {
+                write!(f, "sensor limits of coordinate {index}: NaN or low > high")
+            }
+            Self::StaleBudget { found } => {
+                write!(f, "stale budget {found} is above {MAX_STALE_BUDGET}")
+            }
+            Self::SafeAction { index } => write!(f, "safe action {index} is not finite"),
+        }
+    }
+}
+
+impl<const S: usize, const A: usize> ControllerConfig<S, A> {
+    /// Refuses settings that would switch a safety check off.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if let Some(index) = self.limits.first_invalid() {
+            return Err(ConfigError::SensorLimits { index });
+        }
+        if self.stale_budget > MAX_STALE_BUDGET {
+            return Err(ConfigError::StaleBudget {
+                found: self.stale_budget,
+            });
+        }
+        if let Some(index) = self.safe_action.iter().position(|a| !a.is_finite()) {
+            return Err(ConfigError::SafeAction { index });
+        }
+        Ok(())
+    }
+}
+
 /// The controller's mode: the chain's state, unless a fault overrides it
 /// ([`Controller::mode`] derives it; nothing stores it).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -109,15 +166,17 @@ impl<
     const D: usize,
 > Controller<'t, 'w, S, G, IN, H1, H2, A, N, D>
 {
-    /// A controller for `loaded`. The safe action is clamped into the policy's bounds.
+    /// A controller for `loaded`, once `cfg` is valid ([`ControllerConfig::validate`]). The
+    /// safe action is clamped into the policy's bounds.
     pub fn new(
         loaded: &'t LoadedPolicy<'w, S, G, IN, H1, H2, A, N>,
         cfg: ControllerConfig<S, A>,
-    ) -> Self {
+    ) -> Result<Self, ConfigError> {
+        cfg.validate()?;
         let bounds = loaded.policy.bounds();
         let mut safe = cfg.safe_action;
         clamp_action(&mut safe, bounds.low(), bounds.high(), bounds.mid());
-        Self {
+        Ok(Self {
             policy: &loaded.policy,
             space: &loaded.goal_space,
             chain: SkillChain::new(&loaded.skills, &loaded.goal_space, cfg.timeout_rule),
@@ -130,7 +189,7 @@ impl<
             stale: 0,
             last_now: None,
             trace: Trace::new(),
-        }
+        })
     }
 
     /// The mode: the fault if one is latched, else the chain's state.
@@ -211,8 +270,14 @@ impl<
             let _ = actuator.write(&self.safe);
             return Err(RuntimeError::Fault(kind));
         }
-        if self.last_now.is_some_and(|t| now_us < t) {
-            return Err(self.fault(now_us, FaultKind::ClockWentBack, actuator));
+        match self.last_now {
+            Some(t) if now_us < t => {
+                return Err(self.fault(now_us, FaultKind::ClockWentBack, actuator));
+            }
+            Some(t) if now_us == t => {
+                return Err(self.fault(now_us, FaultKind::ClockStalled, actuator));
+            }
+            _ => {}
         }
         self.last_now = Some(now_us);
 

@@ -21,7 +21,9 @@ pub mod hal;
 pub mod safety;
 pub mod trace;
 
-pub use controller::{Controller, ControllerConfig, Mode, RuntimeError, TickReport};
+pub use controller::{
+    ConfigError, Controller, ControllerConfig, MAX_STALE_BUDGET, Mode, RuntimeError, TickReport,
+};
 pub use hal::{Actuator, Clock, Sensor};
 pub use safety::{FaultKind, SensorLimits};
 pub use trace::{ActionHash, Trace, TraceEntry};

@@ -22,8 +22,10 @@ pub enum FaultKind {
     SensorError,
     /// The actuator returned an error.
     ActuatorError,
-    /// Ticks came with time going backwards.
+    /// Ticks came with time going backwards, or the clock failed.
     ClockWentBack,
+    /// A tick came at the same time as the one before: the clock is frozen.
+    ClockStalled,
 }
 
 /// The range each state coordinate must lie in.
@@ -42,6 +44,14 @@ impl<const S: usize> SensorLimits<S> {
             low: [f32::MIN; S],
             high: [f32::MAX; S],
         }
+    }
+
+    /// The first coordinate whose bounds are NaN or not ordered (`low <= high`).
+    pub fn first_invalid(&self) -> Option<usize> {
+        self.low
+            .iter()
+            .zip(&self.high)
+            .position(|(lo, hi)| !(lo <= hi))
     }
 
     /// Checks a state: the first non-finite or out-of-range coordinate is a fault.

@@ -63,7 +63,7 @@ fn non_finite_and_out_of_range_samples_fault_with_the_safe_action() {
         ([1.0, f32::INFINITY, 0.0], FaultKind::NonFinite { index: 1 }),
         ([1.0, 1.0, 9.0], FaultKind::OutOfRange { index: 2 }),
     ] {
-        let mut c = Ctl::new(&l, cfg());
+        let mut c = Ctl::new(&l, cfg()).unwrap();
         let mut s = Script(
             vec![Some([0.6, 0.5, 0.0]), Some(bad), Some([0.6, 0.5, 0.0])],
             0,
@@ -92,7 +92,7 @@ fn stale_budget_then_fault() {
     let blob = sample_blob();
     let mut p = Params::ZERO;
     let l = loaded(&mut p, &blob);
-    let mut c = Ctl::new(&l, cfg());
+    let mut c = Ctl::new(&l, cfg()).unwrap();
     let mut s = Script(vec![Some([0.6, 0.5, 0.0]), None, None, None], 0);
     let mut a = Recorder::default();
     c.tick(0, &mut s, &mut a).unwrap();
@@ -103,7 +103,7 @@ fn stale_budget_then_fault() {
         RuntimeError::Fault(FaultKind::Stale { ticks: 3 })
     );
     // Sensor errors count against the same budget and are reported.
-    let mut c = Ctl::new(&l, cfg());
+    let mut c = Ctl::new(&l, cfg()).unwrap();
     let mut empty = Script(vec![], 0);
     assert_eq!(
         c.tick(0, &mut empty, &mut a).unwrap_err(),
@@ -134,7 +134,7 @@ fn a_failing_clock_is_a_fault() {
     let blob = sample_blob();
     let mut p = Params::ZERO;
     let l = loaded(&mut p, &blob);
-    let mut c = Ctl::new(&l, cfg());
+    let mut c = Ctl::new(&l, cfg()).unwrap();
     let mut s = Script(vec![Some([0.6, 0.5, 0.0]); 3], 0);
     let mut a = Recorder::default();
     let mut clock = FakeClock(vec![Ok(0), Ok(200), Err(())]);
@@ -148,11 +148,62 @@ fn a_failing_clock_is_a_fault() {
 }
 
 #[test]
+fn a_frozen_clock_is_a_fault() {
+    let blob = sample_blob();
+    let mut p = Params::ZERO;
+    let l = loaded(&mut p, &blob);
+    let mut c = Ctl::new(&l, cfg()).unwrap();
+    let mut s = Script(vec![Some([0.6, 0.5, 0.0]); 3], 0);
+    let mut a = Recorder::default();
+    c.tick(10, &mut s, &mut a).unwrap();
+    assert_eq!(
+        c.tick(10, &mut s, &mut a).unwrap_err(),
+        RuntimeError::Fault(FaultKind::ClockStalled)
+    );
+    assert_eq!(a.0.last(), Some(&[0.0]), "the safe action");
+}
+
+#[test]
+fn settings_that_switch_a_check_off_are_refused() {
+    let blob = sample_blob();
+    let mut p = Params::ZERO;
+    let l = loaded(&mut p, &blob);
+    let mut nan = cfg();
+    nan.limits.high[1] = f32::NAN;
+    assert_eq!(
+        Ctl::new(&l, nan).unwrap_err(),
+        dcil_runtime::ConfigError::SensorLimits { index: 1 }
+    );
+    let mut crossed = cfg();
+    crossed.limits.low[0] = 9.0;
+    assert!(Ctl::new(&l, crossed).is_err());
+    let forever = ControllerConfig {
+        stale_budget: u32::MAX,
+        ..cfg()
+    };
+    assert_eq!(
+        Ctl::new(&l, forever).unwrap_err(),
+        dcil_runtime::ConfigError::StaleBudget { found: u32::MAX }
+    );
+    let mut unsafe_action = cfg();
+    unsafe_action.safe_action = [f32::INFINITY];
+    assert!(Ctl::new(&l, unsafe_action).is_err());
+    // A state of 1e30 is out of range with the maze's limits, and a fault.
+    let mut c = Ctl::new(&l, cfg()).unwrap();
+    let mut s = Script(vec![Some([1e30, 0.5, 0.0])], 0);
+    let mut a = Recorder::default();
+    assert_eq!(
+        c.tick(0, &mut s, &mut a).unwrap_err(),
+        RuntimeError::Fault(FaultKind::OutOfRange { index: 0 })
+    );
+}
+
+#[test]
 fn time_going_backwards_is_a_fault() {
     let blob = sample_blob();
     let mut p = Params::ZERO;
     let l = loaded(&mut p, &blob);
-    let mut c = Ctl::new(&l, cfg());
+    let mut c = Ctl::new(&l, cfg()).unwrap();
     let mut s = Script(vec![Some([0.6, 0.5, 0.0]); 3], 0);
     let mut a = Recorder::default();
     c.tick(10, &mut s, &mut a).unwrap();
@@ -173,7 +224,7 @@ proptest! {
         let l = loaded(&mut p, &blob);
         let unbounded = ControllerConfig { limits: SensorLimits::unbounded(), ..cfg() };
         for config in [cfg(), unbounded] {
-            let mut c = Ctl::new(&l, config);
+            let mut c = Ctl::new(&l, config).unwrap();
             let script: Vec<Option<[f32; 3]>> =
                 samples.iter().zip(&stale).map(|(s, st)| if *st { None } else { Some(*s) }).collect();
             let n = script.len();
@@ -224,7 +275,8 @@ fn sil_run<const HH1: usize, const HH2: usize, const NN: usize>(
     usize,
 ) {
     let mut c =
-        Controller::<'_, '_, STATE, GOAL, INPUT, HH1, HH2, ACTION, NN, 8>::new(l, maze_config());
+        Controller::<'_, '_, STATE, GOAL, INPUT, HH1, HH2, ACTION, NN, 8>::new(l, maze_config())
+            .unwrap();
     let mut plant = MazePlant::new(*l.skills.initial_state());
     let (mut states, mut reports) = (Vec::new(), Vec::new());
     for t in 0.. {

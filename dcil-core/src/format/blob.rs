@@ -30,8 +30,11 @@ fn u32_at(b: &[u8], at: usize) -> u32 {
     u32::from_le_bytes(w)
 }
 
+/// Zero bytes after the metadata up to a multiple of 4 (`PREFIX_LEN` is one, so only
+/// `meta_len` counts; no addition that could wrap on a 32-bit target).
 fn padding(meta_len: usize) -> usize {
-    (4 - (PREFIX_LEN + meta_len) % 4) % 4
+    const _: () = assert!(PREFIX_LEN % 4 == 0);
+    (4 - meta_len % 4) % 4
 }
 
 /// A blob whose frame has been checked: prefix, lengths, CRC and padding.

@@ -52,7 +52,10 @@ fn main() -> ! {
         safe_action: [0.0],
         timeout_rule: TimeoutRule::Continue,
     };
-    let mut ctl = policy::Controller::<'_, '_, 8>::new(&loaded, cfg);
+    let mut ctl = match policy::Controller::<'_, '_, 8>::new(&loaded, cfg) {
+        Ok(c) => c,
+        Err(_) => exit(4),
+    };
     let start = *loaded.skills.initial_state();
     for (k, v) in start.iter().enumerate() {
         // SAFETY: as in `Regs`.

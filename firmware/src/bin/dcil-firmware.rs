@@ -1,7 +1,8 @@
 //! dcil on a Cortex-M4F under QEMU (`mps2-an386`): loads the embedded policy blob with its
 //! weights read in place from flash, runs the whole closed-loop maze run on the MCU (the car
 //! simulated with dcil-maze's dynamics), prints the skill events and the action-trace
-//! hash over semihosting, and exits with a status: 0 when the run ends, 2 when the blob is
+//! hash over semihosting, and exits with a status: 0 when the run ends, 4 when the controller
+//! settings are refused, 2 when the blob is
 //! refused, 3 when its weights are not 4-aligned.
 //!
 //! The panic handler calls a symbol that does not exist, so the image links only if the
@@ -137,7 +138,10 @@ fn main() -> ! {
         safe_action: [0.0],
         timeout_rule: TimeoutRule::Continue,
     };
-    let mut ctl = policy::Controller::<'_, '_, 8>::new(&loaded, cfg);
+    let mut ctl = match policy::Controller::<'_, '_, 8>::new(&loaded, cfg) {
+        Ok(c) => c,
+        Err(_) => exit(4),
+    };
     let mut plant = MazePlant::new(*loaded.skills.initial_state());
     let mut hash = ActionHash::new();
     let mut n = 0u32;

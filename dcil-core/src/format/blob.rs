@@ -33,7 +33,7 @@ fn u32_at(b: &[u8], at: usize) -> u32 {
 /// Zero bytes after the metadata up to a multiple of 4 (`PREFIX_LEN` is one, so only
 /// `meta_len` counts; no addition that could wrap on a 32-bit target).
 fn padding(meta_len: usize) -> usize {
-    const _: () = assert!(PREFIX_LEN % 4 == 0);
+    const _: () = assert!(PREFIX_LEN.is_multiple_of(4));
     (4 - meta_len % 4) % 4
 }
 

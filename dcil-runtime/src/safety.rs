@@ -51,7 +51,7 @@ impl<const S: usize> SensorLimits<S> {
         self.low
             .iter()
             .zip(&self.high)
-            .position(|(lo, hi)| !(lo <= hi))
+            .position(|(lo, hi)| lo.is_nan() || hi.is_nan() || lo > hi)
     }
 
     /// Checks a state: the first non-finite or out-of-range coordinate is a fault.

@@ -9,7 +9,7 @@ use dcil_core::ObsNormalizer;
 use dcil_core::nn::normalize_slices;
 
 /// Running mean and variance of observation vectors.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RunningNorm {
     mean: Vec<f64>,
     var: Vec<f64>,

@@ -10,15 +10,19 @@ use rand_core::Rng;
 use crate::rng::below;
 
 /// One stored transition.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Transition<const S: usize, const G: usize, const A: usize> {
     /// State before the action.
+    #[serde(with = "serde_big_array::BigArray")]
     pub state: [f32; S],
     /// Action in the policy's tanh space [−1, 1].
+    #[serde(with = "serde_big_array::BigArray")]
     pub action: [f32; A],
     /// State after the action.
+    #[serde(with = "serde_big_array::BigArray")]
     pub next_state: [f32; S],
     /// The goal the policy was conditioned on.
+    #[serde(with = "serde_big_array::BigArray")]
     pub goal: [f32; G],
     /// Success radius of that goal.
     pub eps: f32,
@@ -102,7 +106,7 @@ impl<const S: usize, const G: usize, const A: usize> RawBatch<S, G, A> {
 }
 
 /// A ring buffer of transitions; every transition knows the last transition of its episode.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ReplayBuffer<const S: usize, const G: usize, const A: usize> {
     cap: usize,
     data: Vec<Transition<S, G, A>>,

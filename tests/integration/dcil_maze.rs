@@ -136,3 +136,105 @@ fn the_averaged_actor_is_the_one_evaluated_and_returned() {
     assert!(moved(slow.sac.actor().params()) < 1e-6);
     assert!(moved(latest.sac.actor().params()) > 1e-3);
 }
+
+#[test]
+fn a_run_paused_checkpointed_and_resumed_gives_the_same_blob() {
+    use dcil_train::dcil::{Flow, Stop, Trainer};
+    let table = short_skills(21);
+    let cfg = config(4, 2000, 250, false);
+    let export = |run: &dcil::DcilRun<3>| {
+        let env = DubinsMaze::new();
+        export::policy_blob(
+            &run.sac,
+            &run.norm,
+            &table,
+            env.goal_space(),
+            env.action_bounds(),
+            cfg.dcil.goal_encoding,
+            4,
+            cfg.hash(),
+        )
+        .unwrap()
+    };
+    let whole = export(&dcil::train(&mut DubinsMaze::new(), &table, &cfg, |_| {}));
+    // Paused at the third evaluation (750 env steps, after learning started), saved, dropped.
+    let mut env = DubinsMaze::new();
+    let mut t = Trainer::new(&mut env, &table, &cfg);
+    let mut evals = 0;
+    let stop = t.run(&mut env, &table, &cfg, |_| {
+        evals += 1;
+        if evals == 3 {
+            Flow::Pause
+        } else {
+            Flow::Continue
+        }
+    });
+    assert_eq!((stop, t.env_steps()), (Stop::Paused, 750));
+    let bytes = t.checkpoint(&cfg);
+    drop(t);
+    // A new process: a fresh environment, the checkpoint, the same settings.
+    let mut env = DubinsMaze::new();
+    let mut t = Trainer::<3, 2, 1>::resume(&bytes, &cfg, table.len()).unwrap();
+    assert_eq!(
+        t.run(&mut env, &table, &cfg, |_| Flow::Continue),
+        Stop::Finished
+    );
+    let resumed = t.finish(&mut env, &table, &cfg);
+    assert_eq!(resumed.env_steps, 2000);
+    assert_eq!(resumed.evals.len(), 8);
+    assert_eq!(
+        export(&resumed),
+        whole,
+        "resumed run differs from the uninterrupted one"
+    );
+    // Other settings, a damaged file and other skills are refused.
+    let other = config(5, 2000, 250, false);
+    assert!(matches!(
+        Trainer::<3, 2, 1>::resume(&bytes, &other, table.len()).unwrap_err(),
+        dcil_train::dcil::CheckpointError::OtherSettings { .. }
+    ));
+    let mut bad = bytes.clone();
+    bad[bytes.len() / 2] ^= 1;
+    assert_eq!(
+        Trainer::<3, 2, 1>::resume(&bad, &cfg, table.len()).unwrap_err(),
+        dcil_train::dcil::CheckpointError::Corrupt
+    );
+    assert!(Trainer::<3, 2, 1>::resume(&bytes, &cfg, table.len() + 1).is_err());
+    assert!(Trainer::<3, 2, 1>::resume(&bytes[..10], &cfg, table.len()).is_err());
+}
+
+#[test]
+fn a_critic_that_blows_up_is_rolled_back_and_reported() {
+    let table = short_skills(21);
+    let mut cfg = config(2, 3000, 250, false);
+    cfg.sac.critic_lr = 0.9;
+    cfg.sac.actor_lr = 0.9;
+    cfg.sac.gamma = 0.999;
+    let run = dcil::train(&mut DubinsMaze::new(), &table, &cfg, |_| {});
+    eprintln!(
+        "lr 0.9: {} divergences, diverged {}, {} env steps",
+        run.divergences, run.diverged, run.env_steps
+    );
+    assert!(run.divergences > 0, "the blow-up was not detected");
+    assert!(run.sac.is_finite(), "the returned networks are finite");
+    let env = DubinsMaze::new();
+    let blob = export::policy_blob(
+        &run.sac,
+        &run.norm,
+        &table,
+        env.goal_space(),
+        env.action_bounds(),
+        cfg.dcil.goal_encoding,
+        2,
+        cfg.hash(),
+    );
+    assert!(blob.is_ok(), "a finite policy exports");
+    // The default settings never roll back.
+    let calm = dcil::train(
+        &mut DubinsMaze::new(),
+        &table,
+        &config(2, 3000, 250, false),
+        |_| {},
+    );
+    assert_eq!((calm.divergences, calm.diverged), (0, false));
+}

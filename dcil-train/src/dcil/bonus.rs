@@ -8,6 +8,7 @@ use crate::sac::{Batch, Sac};
 use dcil_core::Skill;
 
 /// Buffers of the chaining bonus.
+#[derive(Debug)]
 pub(super) struct BonusWork {
     rows: Vec<usize>,
     obs: Vec<f32>,

@@ -22,10 +22,13 @@ use crate::env::GoalEnv;
 use crate::norm::RunningNorm;
 use crate::replay::{RawBatch, ReplayBuffer, Transition};
 use crate::rng::uniform_f32;
-use crate::sac::{Batch, Sac};
+use crate::sac::{Batch, Sac, UpdateStats};
 
 mod bonus;
+mod checkpoint;
 mod stats;
+
+pub use checkpoint::CheckpointError;
 
 use bonus::BonusWork;
 use stats::SkillStats;
@@ -120,11 +123,11 @@ impl Default for DcilConfig {
 }
 
 /// One evaluation.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EvalPoint {
     /// Env steps of training so far.
     pub env_steps: u64,
-    /// Seconds since training started.
+    /// Seconds of training so far (over every resumed part of the run).
     pub wall_seconds: f64,
     /// Skills reached in the chained run.
     pub skills_reached: usize,
@@ -135,7 +138,7 @@ pub struct EvalPoint {
     /// Fraction of training rollouts (skill attempts) since the last evaluation that succeeded.
     pub train_success_rate: f32,
     /// The last update's statistics.
-    pub last_update: crate::sac::UpdateStats,
+    pub last_update: UpdateStats,
 }
 
 /// The outcome of [`train`].
@@ -151,17 +154,461 @@ pub struct DcilRun<const S: usize> {
     pub first_chain: Option<u64>,
     /// Env steps taken.
     pub env_steps: u64,
-    /// Wall-clock seconds of training (evaluations included).
+    /// Wall-clock seconds of training (evaluations included, over every resumed part).
     pub wall_seconds: f64,
     /// The chained run of the returned policy.
     pub final_run: ChainRun<S>,
     /// Env steps at the evaluation whose policy is returned: the first full chain, else the
     /// evaluation that chained the most skills (latest on ties), else the end of training.
     pub policy_from_step: u64,
+    /// Updates that left a parameter or a loss non-finite, each rolled back to the last
+    /// evaluated parameters.
+    pub divergences: u32,
+    /// Training stopped because updates kept diverging ([`MAX_ROLLBACKS`] in a row between two
+    /// evaluations); the returned policy is the best evaluated one.
+    pub diverged: bool,
 }
 
-/// Trains a DCIL policy on `env` for the skills of `table` (resetting to their starts).
-/// `progress` is called after every evaluation.
+/// Rollbacks tolerated between two evaluations before a run is stopped as diverged.
+pub const MAX_ROLLBACKS: u32 = 3;
+
+/// A critic loss beyond this is a blow-up (returns here are at most a few tens).
+const LOSS_LIMIT: f32 = 1e6;
+
+/// What the caller of [`Trainer::run`] wants after an evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// Go on.
+    Continue,
+    /// Return now ([`Trainer::checkpoint`] can save the run, [`Trainer::run`] goes on).
+    Pause,
+}
+
+/// Why [`Trainer::run`] returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stop {
+    /// Training is over: the step budget, the first full chain (with `early_stop`), or
+    /// divergence.
+    Finished,
+    /// The caller asked to pause.
+    Paused,
+}
+
+/// The best evaluated policy so far.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Best {
+    skills_reached: usize,
+    env_steps: u64,
+    actor: Vec<f32>,
+    norm: RunningNorm,
+}
+
+/// Everything a run carries from one env step to the next: what a checkpoint holds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct State<const S: usize, const G: usize, const A: usize> {
+    sac: Sac,
+    norm: RunningNorm,
+    buffer: ReplayBuffer<S, G, A>,
+    rng: Xoshiro256PlusPlus,
+    stats: SkillStats,
+    /// Env steps taken.
+    step: u64,
+    /// The skill of the current rollout, its actions so far, whether it was entered by
+    /// overshoot (from skill − 1's success), and its exploration scale (set at its start: the
+    /// statistics only change when a rollout ends).
+    skill: usize,
+    t: u32,
+    overshot: bool,
+    scale: f32,
+    /// The environment's state before the next step.
+    #[serde(with = "serde_big_array::BigArray")]
+    env_state: [f32; S],
+    /// Skill attempts and successes since the last evaluation.
+    attempts: u32,
+    successes: u32,
+    evals: Vec<EvalPoint>,
+    first_chain: Option<u64>,
+    last_update: UpdateStats,
+    best: Option<Best>,
+    /// The averaged actor: (its rate, its parameters).
+    ema: Option<(f32, Vec<f32>)>,
+    /// Wall seconds of the parts of the run before this process.
+    wall_before: f64,
+    divergences: u32,
+    /// Rollbacks since the last evaluation.
+    rollbacks: u32,
+    finished: bool,
+    diverged: bool,
+}
+
+/// A DCIL run in progress: [`Trainer::new`] (or [`Trainer::resume`] from a checkpoint),
+/// [`Trainer::run`], [`Trainer::finish`]. A run paused, checkpointed and resumed goes on bit for
+/// bit as if it had never stopped.
+#[derive(Debug)]
+pub struct Trainer<const S: usize, const G: usize, const A: usize> {
+    st: State<S, G, A>,
+    /// The parameters at the last evaluation: what a diverged update is rolled back to.
+    good: Sac,
+    raw: RawBatch<S, G, A>,
+    batch: Batch,
+    bonus: BonusWork,
+    x: Vec<f32>,
+    obs: Vec<f32>,
+    t0: Instant,
+}
+
+impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
+    /// A fresh run: seeded networks, the first training rollout reset to its skill's start.
+    pub fn new<E, const N: usize>(
+        env: &mut E,
+        table: &SkillTable<S, G, N>,
+        config: &TrainConfig,
+    ) -> Self
+    where
+        E: GoalEnv<S, G, A>,
+    {
+        let (sc, cfg) = (&config.sac, &config.dcil);
+        let od = S + G;
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(config.seed);
+        let sac = Sac::new(sc.clone(), od, A, E::POLICY_HIDDEN, &mut rng);
+        let stats = SkillStats::new(table.len(), stats_window(config));
+        let ema = (cfg.actor_ema > 0.0).then(|| (cfg.actor_ema, sac.actor().params().to_vec()));
+        let mut st = State {
+            norm: RunningNorm::new(od, cfg.norm_clip),
+            buffer: ReplayBuffer::new(sc.buffer_size),
+            rng,
+            stats,
+            step: 0,
+            skill: 0,
+            t: 0,
+            overshot: false,
+            scale: 1.0,
+            env_state: *env.state(),
+            attempts: 0,
+            successes: 0,
+            evals: Vec::new(),
+            first_chain: None,
+            last_update: UpdateStats::default(),
+            best: None,
+            ema,
+            wall_before: 0.0,
+            divergences: 0,
+            rollbacks: 0,
+            finished: false,
+            diverged: false,
+            sac,
+        };
+        st.skill = select(&st.stats, &mut st.rng, config, table.len());
+        if let Some(sk) = table.get(st.skill) {
+            env.reset_to(&sk.start);
+        }
+        st.scale = st.stats.explore_scale(st.skill, cfg);
+        st.env_state = *env.state();
+        Self::with_state(st, config)
+    }
+
+    fn with_state(st: State<S, G, A>, config: &TrainConfig) -> Self {
+        let (n, od) = (config.sac.batch_size, S + G);
+        Self {
+            good: st.sac.clone(),
+            st,
+            raw: RawBatch::default(),
+            batch: Batch::new(n, od, A),
+            bonus: BonusWork::new(n, od),
+            x: vec![0.0; od],
+            obs: vec![0.0; od],
+            t0: Instant::now(),
+        }
+    }
+
+    /// Env steps taken so far.
+    pub fn env_steps(&self) -> u64 {
+        self.st.step
+    }
+
+    /// The evaluations so far.
+    pub fn evals(&self) -> &[EvalPoint] {
+        &self.st.evals
+    }
+
+    /// Whether training is over.
+    pub fn is_finished(&self) -> bool {
+        self.st.finished
+    }
+
+    /// Trains until the step budget, the first full chain (with `early_stop`), divergence, or
+    /// a [`Flow::Pause`] from `on_eval`, which sees every evaluation.
+    pub fn run<E, const N: usize>(
+        &mut self,
+        env: &mut E,
+        table: &SkillTable<S, G, N>,
+        config: &TrainConfig,
+        mut on_eval: impl FnMut(&EvalPoint) -> Flow,
+    ) -> Stop
+    where
+        E: GoalEnv<S, G, A>,
+    {
+        let (sc, cfg) = (&config.sac, &config.dcil);
+        let skills = table.skills();
+        let n_skills = skills.len();
+        let overshoot = config.ablation.overshoot;
+        let chaining_bonus = config.ablation.chaining_bonus.then_some(cfg.bonus);
+        let space = *env.goal_space();
+        let codec = InputCodec {
+            space,
+            encoding: cfg.goal_encoding,
+        };
+        let st = &mut self.st;
+        env.reset_to(&st.env_state);
+        while !st.finished && st.step < cfg.max_steps {
+            st.step += 1;
+            let step = st.step;
+            let Some(sk) = skills.get(st.skill) else {
+                st.finished = true;
+                break;
+            };
+            let state = *env.state();
+            codec.write(&state, &sk.goal, &mut self.x);
+            st.norm.update(&self.x);
+            st.norm.normalize(&self.x, &mut self.obs);
+            let mut a = [0.0f32; A];
+            if step <= sc.learning_starts {
+                a.iter_mut()
+                    .for_each(|v| *v = 2.0 * uniform_f32(&mut st.rng) - 1.0);
+            } else {
+                st.sac
+                    .act_stochastic_scaled(&self.obs, &mut st.rng, st.scale, &mut a);
+            }
+            env.step(&env.action_bounds().scale(&a));
+            st.t += 1;
+            let success = space.reached(&env.achieved(), &sk.goal, sk.eps);
+            let timeout = !success && st.t >= sk.budget;
+            st.buffer.push(Transition {
+                state,
+                action: a,
+                next_state: *env.state(),
+                goal: sk.goal,
+                eps: sk.eps,
+                timeout,
+                tag: st.skill as u16,
+            });
+            if success || timeout {
+                st.buffer.end_episode();
+                st.stats.record(st.skill, success);
+                if st.overshot {
+                    st.stats.record_link(st.skill - 1, success);
+                }
+                st.attempts += 1;
+                st.successes += u32::from(success);
+                st.t = 0;
+                st.overshot = success && overshoot && st.skill + 1 < n_skills;
+                if st.overshot {
+                    st.skill += 1;
+                } else {
+                    st.skill = select(&st.stats, &mut st.rng, config, n_skills);
+                    env.reset_to(&skills[st.skill].start);
+                }
+                st.scale = st.stats.explore_scale(st.skill, cfg);
+            }
+            if step > sc.learning_starts {
+                for _ in 0..sc.gradient_steps {
+                    st.buffer.sample(
+                        sc.batch_size,
+                        &config.her,
+                        &space,
+                        &mut st.rng,
+                        &mut self.raw,
+                    );
+                    fill_batch(&self.raw, &codec, &st.norm, &mut self.batch);
+                    if let Some(form) = chaining_bonus {
+                        self.bonus.apply(
+                            form,
+                            &config.her,
+                            &self.raw,
+                            skills,
+                            &codec,
+                            &st.norm,
+                            &mut st.sac,
+                            &mut self.batch,
+                        );
+                    }
+                    st.last_update = st.sac.update(&self.batch, &mut st.rng);
+                    if !healthy(&st.last_update, &st.sac) {
+                        // Back to the last evaluated parameters; the random stream goes on,
+                        // so the next batches differ.
+                        st.sac.clone_from(&self.good);
+                        st.divergences += 1;
+                        st.rollbacks += 1;
+                        if let Some((_, e)) = st.ema.as_mut() {
+                            e.copy_from_slice(self.good.actor().params());
+                        }
+                        if st.rollbacks > MAX_ROLLBACKS {
+                            st.finished = true;
+                            st.diverged = true;
+                        }
+                        break;
+                    }
+                    if let Some((tau, e)) = st.ema.as_mut() {
+                        for (e, p) in e.iter_mut().zip(st.sac.actor().params()) {
+                            *e += *tau * (p - *e);
+                        }
+                    }
+                }
+            }
+            if st.finished {
+                break;
+            }
+            if step.is_multiple_of(cfg.eval_every.max(1)) {
+                // With an averaged actor, the average is what is evaluated and kept.
+                if let Some((_, e)) = st.ema.as_mut() {
+                    st.sac.actor_mut().params_mut().swap_with_slice(e);
+                }
+                let run = evaluate(env, table, &codec, cfg.eval_timeout, &mut st.sac, &st.norm);
+                let p = EvalPoint {
+                    env_steps: step,
+                    wall_seconds: st.wall_before + self.t0.elapsed().as_secs_f64(),
+                    skills_reached: run.skills_reached,
+                    max_zone: run.max_zone,
+                    chain_success: run.chain_success,
+                    train_success_rate: if st.attempts == 0 {
+                        0.0
+                    } else {
+                        st.successes as f32 / st.attempts as f32
+                    },
+                    last_update: st.last_update,
+                };
+                (st.attempts, st.successes) = (0, 0);
+                if st
+                    .best
+                    .as_ref()
+                    .is_none_or(|b| run.skills_reached >= b.skills_reached)
+                {
+                    st.best = Some(Best {
+                        skills_reached: run.skills_reached,
+                        env_steps: step,
+                        actor: st.sac.actor().params().to_vec(),
+                        norm: st.norm.clone(),
+                    });
+                }
+                if let Some((_, e)) = st.ema.as_mut() {
+                    st.sac.actor_mut().params_mut().swap_with_slice(e);
+                }
+                self.good.clone_from(&st.sac);
+                st.rollbacks = 0;
+                st.evals.push(p);
+                // Evaluation moved the env: restart a training rollout.
+                st.buffer.end_episode();
+                st.skill = select(&st.stats, &mut st.rng, config, n_skills);
+                env.reset_to(&skills[st.skill].start);
+                st.scale = st.stats.explore_scale(st.skill, cfg);
+                st.overshot = false;
+                st.t = 0;
+                if run.chain_success && st.first_chain.is_none() {
+                    st.first_chain = Some(step);
+                    st.finished |= cfg.early_stop;
+                }
+                if on_eval(&p) == Flow::Pause && !st.finished {
+                    st.env_state = *env.state();
+                    return Stop::Paused;
+                }
+            }
+        }
+        st.finished = true;
+        st.env_state = *env.state();
+        Stop::Finished
+    }
+
+    /// The trained policy and what the run measured. The returned policy is the averaged
+    /// actor when there is one; if the run did not chain, the best evaluated policy when it
+    /// chained more skills.
+    pub fn finish<E, const N: usize>(
+        self,
+        env: &mut E,
+        table: &SkillTable<S, G, N>,
+        config: &TrainConfig,
+    ) -> DcilRun<S>
+    where
+        E: GoalEnv<S, G, A>,
+    {
+        let cfg = &config.dcil;
+        let wall_seconds = self.st.wall_before + self.t0.elapsed().as_secs_f64();
+        let State {
+            mut sac,
+            mut norm,
+            ema,
+            best,
+            evals,
+            first_chain,
+            step,
+            divergences,
+            diverged,
+            ..
+        } = self.st;
+        let codec = InputCodec {
+            space: *env.goal_space(),
+            encoding: cfg.goal_encoding,
+        };
+        if let Some((_, e)) = &ema {
+            sac.actor_mut().params_mut().copy_from_slice(e);
+        }
+        let mut final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
+        let mut policy_from_step = step;
+        // Selection by evaluation: keep the best chain seen, not the last weights.
+        if let Some(b) = best
+            && !final_run.chain_success
+            && b.skills_reached > final_run.skills_reached
+        {
+            sac.actor_mut().params_mut().copy_from_slice(&b.actor);
+            norm = b.norm;
+            final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
+            policy_from_step = b.env_steps;
+        }
+        DcilRun {
+            sac,
+            norm,
+            evals,
+            first_chain,
+            env_steps: step,
+            wall_seconds,
+            final_run,
+            policy_from_step,
+            divergences,
+            diverged,
+        }
+    }
+}
+
+/// No loss and no parameter is non-finite, and the critic loss has not blown up.
+fn healthy(u: &UpdateStats, sac: &Sac) -> bool {
+    u.critic_loss.is_finite()
+        && u.critic_loss.abs() < LOSS_LIMIT
+        && u.actor_loss.is_finite()
+        && sac.is_finite()
+}
+
+/// The window of the per-skill success ratios (1 with uniform selection).
+fn stats_window(config: &TrainConfig) -> usize {
+    match config.dcil.selection {
+        Selection::Inverse => config.dcil.selection_window.max(1),
+        Selection::Uniform => 1,
+    }
+}
+
+/// The next training skill.
+fn select(
+    stats: &SkillStats,
+    rng: &mut Xoshiro256PlusPlus,
+    config: &TrainConfig,
+    n_skills: usize,
+) -> usize {
+    match config.dcil.selection {
+        Selection::Inverse => stats.select(rng),
+        Selection::Uniform => crate::rng::below(rng, n_skills),
+    }
+}
+
+/// Trains a DCIL policy on `env` for the skills of `table` (resetting to their starts), in one
+/// go. `progress` is called after every evaluation.
 pub fn train<E, const S: usize, const G: usize, const A: usize, const N: usize>(
     env: &mut E,
     table: &SkillTable<S, G, N>,
@@ -171,197 +618,10 @@ pub fn train<E, const S: usize, const G: usize, const A: usize, const N: usize>(
 where
     E: GoalEnv<S, G, A>,
 {
-    let t0 = Instant::now();
-    let (sc, cfg) = (&config.sac, &config.dcil);
-    let skills = table.skills();
-    let n_skills = skills.len();
-    let overshoot = config.ablation.overshoot;
-    let chaining_bonus = config.ablation.chaining_bonus.then_some(cfg.bonus);
-    let od = S + G;
-    let mut rng = Xoshiro256PlusPlus::seed_from_u64(config.seed);
-    let mut sac = Sac::new(sc.clone(), od, A, E::POLICY_HIDDEN, &mut rng);
-    let mut norm = RunningNorm::new(od, cfg.norm_clip);
-    let mut buffer = ReplayBuffer::<S, G, A>::new(sc.buffer_size);
-    let mut raw = RawBatch::default();
-    let mut batch = Batch::new(sc.batch_size, od, A);
-    let mut bonus = BonusWork::new(sc.batch_size, od);
-    let space = *env.goal_space();
-    let codec = InputCodec {
-        space,
-        encoding: cfg.goal_encoding,
-    };
-    let mut stats = SkillStats::new(
-        n_skills,
-        match cfg.selection {
-            Selection::Inverse => cfg.selection_window.max(1),
-            Selection::Uniform => 1,
-        },
-    );
-    let select = |stats: &SkillStats, rng: &mut Xoshiro256PlusPlus| match cfg.selection {
-        Selection::Inverse => stats.select(rng),
-        Selection::Uniform => crate::rng::below(rng, n_skills),
-    };
-    let mut x = vec![0.0f32; od];
-    let mut obs = vec![0.0f32; od];
-    let (mut attempts, mut successes) = (0u32, 0u32);
-    let mut evals = Vec::new();
-    let mut first_chain = None;
-    let mut last_update = crate::sac::UpdateStats::default();
-    // The best evaluated policy so far: (skills reached, env steps, actor parameters, norm).
-    let mut best: Option<(usize, u64, Vec<f32>, RunningNorm)> = None;
-    // The averaged actor: (its rate, its parameters).
-    let mut ema = (cfg.actor_ema > 0.0).then(|| (cfg.actor_ema, sac.actor().params().to_vec()));
-
-    let mut skill = select(&stats, &mut rng);
-    env.reset_to(&skills[skill].start);
-    // The stats only change when a rollout ends, so a rollout's noise is set at its start.
-    let mut scale = stats.explore_scale(skill, cfg);
-    // Whether the current rollout was entered by overshoot (from skill − 1's success).
-    let mut overshot = false;
-    let mut t = 0u32;
-    let mut env_steps = 0;
-    for step in 1..=cfg.max_steps {
-        env_steps = step;
-        let sk = &skills[skill];
-        let state = *env.state();
-        codec.write(&state, &sk.goal, &mut x);
-        norm.update(&x);
-        norm.normalize(&x, &mut obs);
-        let mut a = [0.0f32; A];
-        if step <= sc.learning_starts {
-            a.iter_mut()
-                .for_each(|v| *v = 2.0 * uniform_f32(&mut rng) - 1.0);
-        } else {
-            sac.act_stochastic_scaled(&obs, &mut rng, scale, &mut a);
-        }
-        env.step(&env.action_bounds().scale(&a));
-        t += 1;
-        let success = space.reached(&env.achieved(), &sk.goal, sk.eps);
-        let timeout = !success && t >= sk.budget;
-        buffer.push(Transition {
-            state,
-            action: a,
-            next_state: *env.state(),
-            goal: sk.goal,
-            eps: sk.eps,
-            timeout,
-            tag: skill as u16,
-        });
-        if success || timeout {
-            buffer.end_episode();
-            stats.record(skill, success);
-            if overshot {
-                stats.record_link(skill - 1, success);
-            }
-            attempts += 1;
-            successes += u32::from(success);
-            t = 0;
-            overshot = success && overshoot && skill + 1 < n_skills;
-            if overshot {
-                skill += 1;
-            } else {
-                skill = select(&stats, &mut rng);
-                env.reset_to(&skills[skill].start);
-            }
-            scale = stats.explore_scale(skill, cfg);
-        }
-        if step > sc.learning_starts {
-            for _ in 0..sc.gradient_steps {
-                buffer.sample(sc.batch_size, &config.her, &space, &mut rng, &mut raw);
-                fill_batch(&raw, &codec, &norm, &mut batch);
-                if let Some(form) = chaining_bonus {
-                    bonus.apply(
-                        form,
-                        &config.her,
-                        &raw,
-                        skills,
-                        &codec,
-                        &norm,
-                        &mut sac,
-                        &mut batch,
-                    );
-                }
-                last_update = sac.update(&batch, &mut rng);
-                if let Some((tau, e)) = ema.as_mut() {
-                    for (e, p) in e.iter_mut().zip(sac.actor().params()) {
-                        *e += *tau * (p - *e);
-                    }
-                }
-            }
-        }
-        if step % cfg.eval_every.max(1) == 0 {
-            // With an averaged actor, the average is what is evaluated and kept.
-            if let Some((_, e)) = ema.as_mut() {
-                sac.actor_mut().params_mut().swap_with_slice(e);
-            }
-            let run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
-            let p = EvalPoint {
-                env_steps: step,
-                wall_seconds: t0.elapsed().as_secs_f64(),
-                skills_reached: run.skills_reached,
-                max_zone: run.max_zone,
-                chain_success: run.chain_success,
-                train_success_rate: if attempts == 0 {
-                    0.0
-                } else {
-                    successes as f32 / attempts as f32
-                },
-                last_update,
-            };
-            (attempts, successes) = (0, 0);
-            if best.as_ref().is_none_or(|b| run.skills_reached >= b.0) {
-                best = Some((
-                    run.skills_reached,
-                    step,
-                    sac.actor().params().to_vec(),
-                    norm.clone(),
-                ));
-            }
-            if let Some((_, e)) = ema.as_mut() {
-                sac.actor_mut().params_mut().swap_with_slice(e);
-            }
-            progress(&p);
-            evals.push(p);
-            // Evaluation moved the env: restart a training rollout.
-            buffer.end_episode();
-            skill = select(&stats, &mut rng);
-            env.reset_to(&skills[skill].start);
-            scale = stats.explore_scale(skill, cfg);
-            overshot = false;
-            t = 0;
-            if run.chain_success && first_chain.is_none() {
-                first_chain = Some(step);
-                if cfg.early_stop {
-                    break;
-                }
-            }
-        }
-    }
-    let wall_seconds = t0.elapsed().as_secs_f64();
-    // The returned policy is the average (at a first chain, the one just evaluated).
-    if let Some((_, e)) = &ema {
-        sac.actor_mut().params_mut().copy_from_slice(e);
-    }
-    let mut final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
-    let mut policy_from_step = env_steps;
-    // Checkpoint selection by evaluation: keep the best chain seen, not the last weights.
-    if let Some((reached, at, params, best_norm)) = best
-        && !final_run.chain_success
-        && reached > final_run.skills_reached
-    {
-        sac.actor_mut().params_mut().copy_from_slice(&params);
-        norm = best_norm;
-        final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
-        policy_from_step = at;
-    }
-    DcilRun {
-        sac,
-        norm,
-        evals,
-        first_chain,
-        env_steps,
-        wall_seconds,
-        final_run,
-        policy_from_step,
-    }
+    let mut trainer = Trainer::new(env, table, config);
+    trainer.run(env, table, config, |p| {
+        progress(p);
+        Flow::Continue
+    });
+    trainer.finish(env, table, config)
 }

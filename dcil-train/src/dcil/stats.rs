@@ -12,6 +12,7 @@ use crate::rng::uniform_f32;
 /// extra exploration.
 const UNSOLVED_RATIO: f32 = 0.1;
 
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub(super) struct SkillStats {
     window: usize,
     results: Vec<VecDeque<bool>>,
@@ -41,6 +42,11 @@ fn extend_run(run: &mut u32, still: bool) {
 }
 
 impl SkillStats {
+    /// Number of skills.
+    pub(super) fn len(&self) -> usize {
+        self.results.len()
+    }
+
     pub(super) fn new(n: usize, window: usize) -> Self {
         Self {
             window,

@@ -1,5 +1,5 @@
 /// Adam (Kingma & Ba) with PyTorch's update: `p -= lr · m̂ / (sqrt(v̂) + eps)`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Adam {
     /// Learning rate.
     pub lr: f32,

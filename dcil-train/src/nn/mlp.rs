@@ -5,7 +5,7 @@ use super::gemm::{MatMut, MatRef, gemm};
 use crate::rng::uniform_f32;
 
 /// A trainable MLP: ReLU on hidden layers, linear output. Sizes `[in, h1, …, out]`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Mlp {
     sizes: Vec<usize>,
     params: Vec<f32>,
@@ -14,7 +14,7 @@ pub struct Mlp {
 }
 
 /// Activations and gradient buffers for one batch size, reused across steps.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct MlpWork {
     batch: usize,
     /// Post-activation output of each layer (the last one is the network's output).

@@ -38,7 +38,7 @@ impl Batch {
 }
 
 /// What one update measured.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct UpdateStats {
     /// ½ Σ_j mean (Q_j − y)².
     pub critic_loss: f32,

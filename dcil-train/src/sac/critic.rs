@@ -3,7 +3,7 @@
 use crate::nn::{Adam, Mlp, MlpWork};
 
 /// One critic with everything it owns: the two run on the two cores with no shared state.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub(super) struct CriticSlot {
     pub(super) net: Mlp,
     pub(super) target: Mlp,

@@ -30,7 +30,7 @@ fn floored(floor: f32, v: f32) -> f32 {
     }
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct Work {
     noise: Vec<f32>,
     actor: MlpWork,
@@ -50,7 +50,8 @@ struct Work {
 }
 
 /// SAC's networks, optimisers and work buffers.
-#[derive(Debug, Clone)]
+/// (Serialisable whole, work buffers included, so a checkpoint resumes bit for bit.)
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Sac {
     cfg: SacConfig,
     obs_dim: usize,
@@ -147,6 +148,15 @@ impl Sac {
             target_entropy,
             w,
         }
+    }
+
+    /// Whether every parameter (actor, critics, target critics, log α) is finite: a diverged
+    /// update makes some NaN or infinite.
+    pub fn is_finite(&self) -> bool {
+        let nets = [&self.actor]
+            .into_iter()
+            .chain(self.critics.iter().flat_map(|c| [&c.net, &c.target]));
+        self.log_alpha.is_finite() && nets.flat_map(|m| m.params()).all(|p| p.is_finite())
     }
 
     /// The configuration.

@@ -50,6 +50,18 @@ macro_rules! overrides {
         }
 
         impl TrainArgs {
+            /// Whether any flag (or a config file) is given.
+            pub fn any_set(&self) -> bool {
+                self.config.is_some()
+                    || self.seed.is_some()
+                    || self.demo_seed.is_some()
+                    || self.demo.is_some()
+                    || self.variant.is_some()
+                    || self.alpha.is_some()
+                    || self.lr.is_some()
+                    $(|| self.$flag.is_some())*
+            }
+
             /// Sets the keys these flags name; returns `(key, flag)` for each one set.
             fn apply(&self, c: &mut TrainConfig) -> Vec<(&'static str, String)> {
                 let mut set = Vec::new();

@@ -1,11 +1,13 @@
 //! One training job: configuration → demonstration → skills → DCIL training → evaluation →
 //! blob, as plain data ([`Outcome`]). Writing it anywhere is the caller's business.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use dcil_core::ChainEvent;
 use dcil_maze::env::DubinsMaze;
 use dcil_maze::policy::{self, STATE};
 use dcil_train::config::{EnvName, TrainConfig, Variant};
-use dcil_train::dcil::{self, EvalPoint};
+use dcil_train::dcil::{EvalPoint, Flow, Stop, Trainer};
 use dcil_train::demo::Demo;
 use dcil_train::env::GoalEnv;
 use dcil_train::{export, skills};
@@ -44,6 +46,12 @@ pub struct Summary {
     pub demo: String,
     /// Which ablation.
     pub variant: Variant,
+    /// Updates rolled back because they left a loss or a parameter non-finite.
+    #[serde(default)]
+    pub divergences: u32,
+    /// Training was stopped because updates kept diverging (the policy is the best evaluated).
+    #[serde(default)]
+    pub diverged: bool,
     /// The run directory, when one was written.
     pub out: Option<String>,
 }
@@ -83,11 +91,63 @@ pub fn demo_name(c: &TrainConfig) -> String {
     }
 }
 
-/// Runs a job; `progress` sees every evaluation and the number of skills.
+/// What a long job is told and tells.
+pub struct Control<'a> {
+    /// Save a checkpoint every this many env steps (0: never), at the first evaluation past.
+    pub checkpoint_every: u64,
+    /// Go on from this checkpoint.
+    pub resume: Option<Vec<u8>>,
+    /// Set (by Ctrl-C) to stop at the next evaluation, after a checkpoint.
+    pub stop: &'a AtomicBool,
+    /// Sees every evaluation (on a resumed run, the earlier ones first) and the skill count.
+    pub on_eval: &'a mut dyn FnMut(&EvalPoint, usize) -> Result<(), String>,
+    /// Stores a checkpoint.
+    pub save: &'a mut dyn FnMut(&[u8]) -> Result<(), String>,
+}
+
+impl std::fmt::Debug for Control<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Control")
+            .field("checkpoint_every", &self.checkpoint_every)
+            .field("resume", &self.resume.as_ref().map(Vec::len))
+            .finish_non_exhaustive()
+    }
+}
+
+/// How a job ended.
+#[derive(Debug)]
+pub enum Ended {
+    /// Trained and exported.
+    Done(Box<Outcome>),
+    /// Stopped on request, after a checkpoint at this many env steps.
+    Stopped(u64),
+}
+
+/// Runs a job in one go; `progress` sees every evaluation and the number of skills.
 pub fn run(
     c: &TrainConfig,
     mut progress: impl FnMut(&EvalPoint, usize),
 ) -> Result<Outcome, String> {
+    let never = AtomicBool::new(false);
+    let mut on_eval = |p: &EvalPoint, n: usize| {
+        progress(p, n);
+        Ok(())
+    };
+    let ctl = Control {
+        checkpoint_every: 0,
+        resume: None,
+        stop: &never,
+        on_eval: &mut on_eval,
+        save: &mut |_| Ok(()),
+    };
+    match run_with(c, ctl)? {
+        Ended::Done(o) => Ok(*o),
+        Ended::Stopped(at) => Err(format!("stopped at {at} env steps")),
+    }
+}
+
+/// Runs a job with checkpoints, resume and a stop request.
+pub fn run_with(c: &TrainConfig, ctl: Control<'_>) -> Result<Ended, String> {
     let demo = load_demo(c)?;
     let mut env = DubinsMaze::new();
     let cut = skills::extract(&demo, env.goal_space(), &c.skills)
@@ -104,19 +164,60 @@ pub fn run(
         seed = c.seed,
         variant = variant.name(),
         max_steps = c.dcil.max_steps,
+        resumed = ctl.resume.is_some(),
         "training"
     );
-    let run = dcil::train(&mut env, &table, c, |p| {
-        tracing::debug!(
-            env_steps = p.env_steps,
-            skills = p.skills_reached,
-            zone = p.max_zone,
-            train_success = p.train_success_rate,
-            critic_loss = p.last_update.critic_loss,
-            "evaluation"
+    let mut trainer = match &ctl.resume {
+        Some(bytes) => Trainer::resume(bytes, c, n).map_err(|e| format!("--resume: {e}"))?,
+        None => Trainer::new(&mut env, &table, c),
+    };
+    for p in trainer.evals() {
+        (ctl.on_eval)(p, n)?;
+    }
+    let every = ctl.checkpoint_every;
+    let mut next = trainer.env_steps().saturating_add(every);
+    loop {
+        let mut failed = None;
+        let stop = trainer.run(&mut env, &table, c, |p| {
+            tracing::debug!(
+                env_steps = p.env_steps,
+                skills = p.skills_reached,
+                zone = p.max_zone,
+                train_success = p.train_success_rate,
+                critic_loss = p.last_update.critic_loss,
+                "evaluation"
+            );
+            if let Err(e) = (ctl.on_eval)(p, n) {
+                failed = Some(e);
+                return Flow::Pause;
+            }
+            let due = every > 0 && p.env_steps >= next;
+            if due || ctl.stop.load(Ordering::SeqCst) {
+                Flow::Pause
+            } else {
+                Flow::Continue
+            }
+        });
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        if stop == Stop::Finished {
+            break;
+        }
+        (ctl.save)(&trainer.checkpoint(c))?;
+        if ctl.stop.load(Ordering::SeqCst) {
+            return Ok(Ended::Stopped(trainer.env_steps()));
+        }
+        next = trainer.env_steps().saturating_add(every);
+    }
+    let run = trainer.finish(&mut env, &table, c);
+    if run.divergences > 0 {
+        tracing::warn!(
+            divergences = run.divergences,
+            diverged = run.diverged,
+            "updates diverged and were rolled back"
         );
-        progress(p, n)
-    });
+    }
     let blob = export::policy_blob(
         &run.sac,
         &run.norm,
@@ -152,12 +253,14 @@ pub fn run(
         seed: c.seed,
         demo: demo_name(c),
         variant,
+        divergences: run.divergences,
+        diverged: run.diverged,
         out: None,
     };
-    Ok(Outcome {
+    Ok(Ended::Done(Box::new(Outcome {
         summary,
         evals: run.evals,
         blob,
         demo,
-    })
+    })))
 }

@@ -17,6 +17,7 @@ mod sweep;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
 use dcil_maze::policy::{self, STATE_NAMES};
@@ -48,6 +49,7 @@ fn init_logs(verbose: u8) {
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(level));
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .with_writer(std::io::stderr)
         .with_target(false)
         .try_init();
@@ -62,9 +64,16 @@ enum Command {
         /// [default: runs/latest, replaced by every run]
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Replace a non-empty run directory.
+        /// Replace a run directory (only one that dcil wrote), and start over a stopped run.
         #[arg(long)]
         force: bool,
+        /// Go on with the stopped run into --out (killed, or stopped by Ctrl-C) from its last
+        /// checkpoint, with its settings; the result is the run that was never stopped.
+        #[arg(long, conflicts_with = "force")]
+        resume: bool,
+        /// Save a checkpoint every N env steps (0: only on Ctrl-C).
+        #[arg(long, value_name = "N", default_value_t = 10_000)]
+        checkpoint_every: u64,
         /// Print a JSON summary as the last line of stdout.
         #[arg(long)]
         json: bool,
@@ -183,15 +192,38 @@ fn main() -> ExitCode {
         Command::Train {
             out,
             force,
+            resume,
+            checkpoint_every,
             json,
             quiet,
             train,
-        } => train.resolve().and_then(|c| match out {
-            Some(out) => train_job(&c, &out, force, json, quiet),
+        } => {
             // `runs/latest` is the latest run by name: each run replaces it. An explicit
             // directory is only replaced with --force.
-            None => train_job(&c, std::path::Path::new("runs/latest"), true, json, quiet),
-        }),
+            let (out, force) = match out {
+                Some(o) => (o, force),
+                None => (PathBuf::from("runs/latest"), !resume),
+            };
+            let how = TrainRun {
+                out: &out,
+                force,
+                checkpoint_every,
+                json,
+                quiet,
+            };
+            if resume {
+                if train.any_set() {
+                    Err(
+                        "--resume continues a run with its own settings: give no training flags"
+                            .into(),
+                    )
+                } else {
+                    resume_job(&how)
+                }
+            } else {
+                train.resolve().and_then(|c| train_job(&c, &how))
+            }
+        }
         Command::Sweep(args) => sweep::run(&args),
         Command::Config { config } => {
             let c = match config {
@@ -220,48 +252,117 @@ fn main() -> ExitCode {
     }
 }
 
-/// `dcil train`: one job, its run directory, its report.
-fn train_job(
-    config: &TrainConfig,
-    out: &std::path::Path,
+/// Where and how `dcil train` runs.
+#[derive(Debug)]
+struct TrainRun<'a> {
+    out: &'a std::path::Path,
     force: bool,
+    checkpoint_every: u64,
     json: bool,
     quiet: bool,
+}
+
+/// Set by Ctrl-C (SIGINT) or SIGTERM: the run stops at its next evaluation with a checkpoint.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// `dcil train`: one job, its run directory, its report.
+fn train_job(config: &TrainConfig, how: &TrainRun<'_>) -> Result<(), String> {
+    // Everything that can be checked before the first env step is: the demonstration, the
+    // skills, the output place (made now, so an unwritable one fails here).
+    let demo = job::load_demo(config)?;
+    let skills = dcil_train::skills::extract(&demo, &policy::goal_space(), &config.skills)
+        .map_err(|e| format!("{}: {e}", job::demo_name(config)))?;
+    let dir = rundir::RunDir::create(how.out, how.force, config, skills.skills.len())?;
+    drive(config, dir, None, how)
+}
+
+/// `dcil train --resume`.
+fn resume_job(how: &TrainRun<'_>) -> Result<(), String> {
+    let (mut dir, config, bytes) = rundir::RunDir::resume(how.out)?;
+    let demo = job::load_demo(&config)?;
+    let skills = dcil_train::skills::extract(&demo, &policy::goal_space(), &config.skills)
+        .map_err(|e| format!("{}: {e}", job::demo_name(&config)))?;
+    dir.set_skills_total(skills.skills.len());
+    if !how.quiet {
+        eprintln!("resuming the run in {}", dir.partial().display());
+    }
+    drive(&config, dir, Some(bytes), how)
+}
+
+/// Trains into `dir` (from a checkpoint, when given) and reports.
+fn drive(
+    config: &TrainConfig,
+    mut dir: rundir::RunDir,
+    resume: Option<Vec<u8>>,
+    how: &TrainRun<'_>,
 ) -> Result<(), String> {
-    rundir::check_out_dir(out, force)?;
-    let bar = progress::bar(config.dcil.max_steps, "env steps", quiet || json);
-    let outcome = job::run(config, |p, n| {
+    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+    let bar = progress::bar(config.dcil.max_steps, "env steps", how.quiet || how.json);
+    let partial = dir.partial().to_path_buf();
+    let mut metrics_error = None;
+    let mut on_eval = |p: &dcil_train::dcil::EvalPoint, n: usize| {
         bar.set_position(p.env_steps);
         bar.set_message(format!(
             "chain {}/{n} zone {} train success {:.2}",
             p.skills_reached, p.max_zone, p.train_success_rate
         ));
-    });
+        if metrics_error.is_none()
+            && let Err(e) = dir.append_eval(p)
+        {
+            eprintln!("dcil: warning: metrics.csv: {e}");
+            metrics_error = Some(e);
+        }
+        Ok(())
+    };
+    let mut save = |bytes: &[u8]| rundir::save_checkpoint(&partial, bytes);
+    let ended = job::run_with(
+        config,
+        job::Control {
+            checkpoint_every: how.checkpoint_every,
+            resume,
+            stop: &STOP,
+            on_eval: &mut on_eval,
+            save: &mut save,
+        },
+    );
     bar.finish_and_clear();
-    let o = outcome?;
-    rundir::write(out, config, &o, force)?;
+    let o = match ended? {
+        job::Ended::Done(o) => o,
+        job::Ended::Stopped(at) => {
+            eprintln!(
+                "dcil: stopped at {at} env steps; the run is saved in {} (dcil train --out {} --resume goes on)",
+                partial.display(),
+                how.out.display()
+            );
+            std::process::exit(130);
+        }
+    };
+    let out = dir.commit(&o)?;
     let mut s = o.summary;
     s.out = Some(out.display().to_string());
-    if !quiet || json {
-        eprintln!(
-            "{}: {} of {} skills chained, zone {}, {} env steps in {:.1} s ({:.0}/s), first chain at {}; wrote {}",
-            if s.chain_success {
-                "chained"
-            } else {
-                "not chained"
-            },
-            s.skills_reached,
-            s.skills_total,
-            s.max_zone,
-            s.env_steps,
-            s.wall_seconds,
-            s.env_steps_per_second,
-            s.env_steps_to_first_chain
-                .map_or("none".into(), |v| format!("{v} env steps")),
-            out.join("policy.dcil").display()
-        );
-    }
-    if json {
+    eprintln!(
+        "{}: {} of {} skills chained, zone {}, {} env steps in {:.1} s ({:.0}/s), first chain at {}{}; wrote {}",
+        if s.chain_success {
+            "chained"
+        } else {
+            "not chained"
+        },
+        s.skills_reached,
+        s.skills_total,
+        s.max_zone,
+        s.env_steps,
+        s.wall_seconds,
+        s.env_steps_per_second,
+        s.env_steps_to_first_chain
+            .map_or("none".into(), |v| format!("{v} env steps")),
+        match (s.divergences, s.diverged) {
+            (0, _) => String::new(),
+            (d, false) => format!(", {d} diverged updates rolled back"),
+            (d, true) => format!(", stopped after {d} diverged updates"),
+        },
+        out.join("policy.dcil").display()
+    );
+    if how.json {
         println!("{}", serde_json::to_string(&s).map_err(|e| e.to_string())?);
     }
     Ok(())

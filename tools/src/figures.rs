@@ -52,7 +52,7 @@ pub struct PlotArgs {
     /// The demonstration to draw (CSV, JSON or .npy) [default: the run directory's demo.csv].
     #[arg(long)]
     demo: Option<PathBuf>,
-    /// Where the figures go [default: the run directory, or `plots` for a blob].
+    /// Where the figures go [default: the run directory, or the blob's directory].
     #[arg(long)]
     out: Option<PathBuf>,
 }
@@ -117,7 +117,10 @@ pub fn run(args: &PlotArgs) -> Result<(), String> {
         if is_dir {
             args.path.clone()
         } else {
-            PathBuf::from("plots")
+            args.path
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .map_or_else(|| PathBuf::from("."), std::path::Path::to_path_buf)
         }
     });
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;

@@ -47,12 +47,21 @@ pub struct SweepArgs {
     json: bool,
     /// Keep the runs already recorded in OUT/runs.jsonl with the same settings and run only
     /// the others: a stopped sweep goes on where it stopped, and the runs.jsonl files of
-    /// sweeps run elsewhere combine by concatenation. Without it, runs.jsonl starts empty.
-    #[arg(long)]
+    /// sweeps run elsewhere combine by concatenation. A last line cut short (a sweep killed or
+    /// a disk full while writing) is set aside and its run done again.
+    #[arg(long, conflicts_with = "fresh")]
     resume: bool,
+    /// Start a new record: an existing OUT/runs.jsonl is kept as runs.jsonl.old (without this
+    /// or --resume, an existing record is an error, never emptied).
+    #[arg(long)]
+    fresh: bool,
     #[command(flatten)]
     train: TrainArgs,
 }
+
+/// Most demonstrations or seeds one sweep names (a grid of 10,000 × 10,000 is already far
+/// beyond any cluster's budget).
+const MAX_SET: u64 = 10_000;
 
 fn parse_set(s: &str) -> Result<Vec<u64>, String> {
     let bad = || format!("'{s}' is not a range A..B or a list like 1,2,3");
@@ -63,6 +72,12 @@ fn parse_set(s: &str) -> Result<Vec<u64>, String> {
         );
         if a > b {
             return Err(bad());
+        }
+        if b - a >= MAX_SET {
+            return Err(format!(
+                "'{s}': {} values, at most {MAX_SET}",
+                (b - a).saturating_add(1)
+            ));
         }
         return Ok((a..=b).collect());
     }
@@ -218,22 +233,43 @@ impl Run {
     }
 }
 
-/// The runs recorded in `path` (empty when it does not exist); a line that is not a record is
-/// an error naming the file and the line.
+/// The runs recorded in `path` (empty when it does not exist). A last line without its
+/// newline is a record cut short: it is left out (its run is done again) and the file is cut
+/// back to the records before it. Any other line that is not a record is an error naming the
+/// file and the line.
 fn load_records(path: &std::path::Path) -> Result<Vec<Run>, String> {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
         Err(e) => return Err(format!("{}: {e}", path.display())),
     };
-    text.lines()
+    let complete = text.rfind('\n').map_or(0, |i| i + 1);
+    let (whole, torn) = text.split_at(complete);
+    let runs = whole
+        .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
         .map(|(i, l)| {
             serde_json::from_str(l)
                 .map_err(|e| format!("{}, line {}: not a run record: {e}", path.display(), i + 1))
         })
-        .collect()
+        .collect::<Result<Vec<Run>, String>>()?;
+    if !torn.trim().is_empty() {
+        let line = whole.lines().count() + 1;
+        eprintln!(
+            "dcil: {}, line {line}: a record cut short ({} bytes) is set aside; its run is done again",
+            path.display(),
+            torn.len()
+        );
+        let f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+        f.set_len(complete as u64)
+            .and_then(|()| f.sync_all())
+            .map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(runs)
 }
 
 /// Runs the sweep, prints the table, writes the files.
@@ -275,15 +311,22 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     } else {
         Vec::new()
     };
-    let log = if args.resume {
-        std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(&records)
-    } else {
-        std::fs::File::create(&records)
+    let has_records = std::fs::metadata(&records).is_ok_and(|m| m.len() > 0);
+    if has_records && !args.resume {
+        if !args.fresh {
+            return Err(format!(
+                "{} holds the runs of an earlier sweep: --resume reuses them, --fresh keeps them as runs.jsonl.old and starts over",
+                records.display()
+            ));
+        }
+        let old = records.with_extension("jsonl.old");
+        std::fs::rename(&records, &old).map_err(|e| format!("{}: {e}", old.display()))?;
     }
-    .map_err(|e| format!("{}: {e}", records.display()))?;
+    let log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&records)
+        .map_err(|e| format!("{}: {e}", records.display()))?;
     let log = std::sync::Mutex::new(log);
     // Workers take the next task in order; results are kept in task order, so runs.csv and
     // the summary are the same whatever `--jobs` is.
@@ -338,6 +381,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                         .lock()
                         .map_err(|_| "a sweep worker panicked".to_string())?;
                     std::io::Write::write_all(&mut *f, json.as_bytes())
+                        .and_then(|()| f.sync_data())
                         .map_err(|e| format!("{}: {e}", records.display()))?;
                     drop(f);
                     report(run.line(false));
@@ -405,7 +449,7 @@ fn summary_table(
 ) -> (String, Vec<serde_json::Value>) {
     let mut json = Vec::new();
     let mut t = String::from(
-        "| variant | runs | full chains | median env steps to first chain | median s to first chain | max zone (mean ± std) | skills chained (mean ± std) | env steps/s (median) | Welch vs full: skills chained (t, p) |\n|---|---|---|---|---|---|---|---|---|\n",
+        "| variant | runs | full chains | median env steps to first chain | median s to first chain | max zone (mean ± std) | skills chained (mean ± std) | env steps/s (median) | diverged runs (rolled back / stopped) | Welch vs full: skills chained (t, p) |\n|---|---|---|---|---|---|---|---|---|---|\n",
     );
     let full: Vec<f64> = of(runs, Variant::Full)
         .into_iter()
@@ -444,6 +488,8 @@ fn summary_table(
         let pct: Vec<f64> = r.iter().map(|s| skills_pct(s)).collect();
         let (km, ks) = mean_std(&pct);
         let rate = median(r.iter().map(|s| s.summary.env_steps_per_second).collect());
+        let rolled = r.iter().filter(|s| s.summary.divergences > 0).count();
+        let stopped = r.iter().filter(|s| s.summary.diverged).count();
         let w = (v != Variant::Full).then(|| welch(&pct, &full)).flatten();
         let welch_cell = match (v, w) {
             (Variant::Full, _) => "—".to_string(),
@@ -462,11 +508,13 @@ fn summary_table(
             "skills_chained_pct_mean": km,
             "skills_chained_pct_std": ks,
             "env_steps_per_second_median": finite(rate),
+            "diverged_runs": rolled,
+            "diverged_runs_stopped": stopped,
             "welch_vs_full": w.map(|w| serde_json::json!({"t": finite(w.t), "dof": w.dof, "p": w.p})),
         }));
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {} | {zm:.1} ± {zs:.1} | {km:.0}% ± {ks:.0}% | {rate:.0} | {welch_cell} |",
+            "| {} | {} | {} | {} | {} | {zm:.1} ± {zs:.1} | {km:.0}% ± {ks:.0}% | {rate:.0} | {rolled} / {stopped} | {welch_cell} |",
             v.name(),
             r.len(),
             chains,

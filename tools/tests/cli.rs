@@ -266,6 +266,43 @@ fn bad_config_files_name_the_key_and_leave_nothing_behind() {
     let o = dcil(&["train", "--eval-every", "0", "--out", out.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("--eval-every 0: must be at least 1"));
     assert!(!out.exists());
+    // Output paths are checked before the first env step, in the user's words.
+    for (out_arg, needle) in [
+        (".", "needs a final directory name"),
+        ("..", "needs a final directory name"),
+        ("/proc/nope", "--out /proc/nope: cannot"),
+    ] {
+        let t = std::time::Instant::now();
+        let o = dcil(&["train", "--out", out_arg, "--force"]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.contains(needle),
+            "{out_arg}: {err}"
+        );
+        assert!(
+            t.elapsed().as_secs() < 5,
+            "{out_arg}: failed only after training"
+        );
+    }
+    let o = dcil(&["train", "--out", dir.join("c.toml").to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is a file"));
+    // --force never removes what dcil did not write.
+    let mine = dir.join("mine");
+    std::fs::create_dir_all(&mine).unwrap();
+    std::fs::write(mine.join("thesis.tex"), "precious").unwrap();
+    let o = dcil(&[
+        "train",
+        "--max-steps",
+        "100",
+        "--out",
+        mine.to_str().unwrap(),
+        "--force",
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("did not write"));
+    assert_eq!(
+        std::fs::read_to_string(mine.join("thesis.tex")).unwrap(),
+        "precious"
+    );
     // An output path that cannot be made fails without a partial directory.
     let file = dir.join("file");
     std::fs::write(&file, "x").unwrap();
@@ -427,6 +464,8 @@ fn sweep_writes_the_table_the_rows_and_the_figures() {
     // --jobs 2: the same rows in the same order, but for the wall times.
     let par = tmp("sweep-jobs");
     let o = small_sweep(&par, &["--jobs", "2"]);
+    // (the table counts diverged runs: none here)
+    assert!(table.contains("| 0 / 0 |"), "{table}");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let steps_only = |csv: &str| -> Vec<String> {
         csv.lines()
@@ -467,9 +506,52 @@ fn sweep_writes_the_table_the_rows_and_the_figures() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("runs.jsonl, line 5"), "{err}");
+    // A last record cut short (a kill or a full disk) is set aside and its run done again;
+    // the other records are kept.
+    let mut lines: Vec<&str> = records.lines().collect();
+    let last = lines.pop().unwrap();
+    let torn = format!("{}\n{}", lines.join("\n"), &last[..last.len() / 2]);
+    std::fs::write(out.join("runs.jsonl"), &torn).unwrap();
+    let o = small_sweep(&out, &["--resume"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("cut short"), "{err}");
+    assert_eq!(err.matches("(recorded earlier)").count(), 3, "{err}");
+    let again = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(steps_only(&again), steps_only(&rows));
+    // Without --resume, an existing record is never emptied; --fresh keeps it aside.
+    let o = small_sweep(&out, &[]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--fresh"));
+    assert_eq!(
+        std::fs::read_to_string(out.join("runs.jsonl"))
+            .unwrap()
+            .lines()
+            .count(),
+        4
+    );
+    let o = small_sweep(&out, &["--fresh"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read_to_string(out.join("runs.jsonl.old"))
+            .unwrap()
+            .lines()
+            .count(),
+        4
+    );
+    // A set too large for any sweep is refused at once.
+    let o = dcil(&[
+        "sweep",
+        "--demos",
+        "1..100000000000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("at most 10000"));
     // --json: the same summary for scripts.
     let o = dcil(&[
         "sweep",
+        "--fresh",
         "--demos",
         "2",
         "--seeds",

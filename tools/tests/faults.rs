@@ -1,0 +1,338 @@
+//! Fault injection: `dcil train` and `dcil sweep` killed at random points and at the rename, a
+//! full disk and a read-only output. After each, no user file is lost, nothing half-written
+//! stands where a finished run is expected, and resuming finishes the work with the result of
+//! a run that was never stopped. (`docs/robustness.md` lists the faults and outcomes.)
+#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn dcil(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_dcil"))
+        .args(args)
+        .output()
+        .expect("dcil runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("dcil-faults-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A short training run: 2,000 env steps, checkpoints every 400.
+const TRAIN: [&str; 9] = [
+    "train",
+    "--max-steps",
+    "2000",
+    "--eval-every",
+    "100",
+    "--early-stop",
+    "false",
+    "--checkpoint-every",
+    "400",
+];
+
+fn train(out: &Path, extra: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_dcil"));
+    c.args(TRAIN)
+        .args(["--out", out.to_str().unwrap(), "--quiet"])
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    c
+}
+
+/// `dcil train --out OUT --resume` (no training flags: the run's own settings).
+fn resume(out: &Path) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_dcil"));
+    c.args([
+        "train",
+        "--resume",
+        "--checkpoint-every",
+        "400",
+        "--quiet",
+        "--out",
+    ])
+    .arg(out)
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped());
+    c
+}
+
+/// The stopped run with a checkpoint beside `out` (`.NAME.partial-PID`), if any.
+fn stopped(out: &Path) -> Option<PathBuf> {
+    let name = format!(".{}.partial-", out.file_name()?.to_str()?);
+    std::fs::read_dir(out.parent()?)
+        .ok()?
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .find(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with(&name))
+                && p.join("checkpoint.dcilck").exists()
+        })
+}
+
+/// A run directory is complete: its blob is valid and its summary parses.
+fn complete(dir: &Path) -> bool {
+    let ok = dcil(&["inspect", dir.join("policy.dcil").to_str().unwrap()])
+        .status
+        .success();
+    ok && serde_json::from_str::<serde_json::Value>(
+        &std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default(),
+    )
+    .is_ok()
+}
+
+/// Pseudo-random kill delays (fixed seed: a failure can be repeated).
+fn delays(n: usize, max_ms: u64) -> Vec<u64> {
+    let mut x = 0x9E37_79B9_7F4A_7C15u64;
+    (0..n)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x % max_ms
+        })
+        .collect()
+}
+
+#[test]
+fn train_killed_at_random_points_resumes_to_the_same_blob() {
+    let dir = tmp("kill");
+    let sentinel = dir.join("notes.txt");
+    std::fs::write(&sentinel, "mine").unwrap();
+    let whole = dir.join("whole");
+    let o = train(&whole, &[]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let want = std::fs::read(whole.join("policy.dcil")).unwrap();
+    // Time one run to place the kills inside it.
+    let t = Instant::now();
+    let _ = train(&dir.join("timing"), &[]).output().unwrap();
+    let span = t.elapsed().as_millis() as u64;
+    let out = dir.join("run");
+    let mut kills = 0;
+    let mut resumes = 0;
+    for d in delays(6, span.max(100)) {
+        let mut child = if stopped(&out).is_some() {
+            resumes += 1;
+            resume(&out).spawn().unwrap()
+        } else {
+            train(&out, &["--force"]).spawn().unwrap()
+        };
+        std::thread::sleep(Duration::from_millis(span / 10 + d));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            kills += 1;
+        }
+        let _ = child.wait();
+        // After every kill: the user's file is there, and `run` is absent or complete.
+        assert_eq!(std::fs::read_to_string(&sentinel).unwrap(), "mine");
+        assert!(
+            !out.exists() || complete(&out),
+            "half-written run after a kill at {d} ms"
+        );
+        if out.exists() {
+            std::fs::remove_dir_all(&out).unwrap();
+        }
+    }
+    assert!(kills >= 2, "only {kills} kills landed");
+    // Finish whatever is left: resume the stopped run, or start it when none was saved.
+    let o = if stopped(&out).is_some() {
+        resume(&out).output().unwrap()
+    } else {
+        train(&out, &["--force"]).output().unwrap()
+    };
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read(out.join("policy.dcil")).unwrap(), want);
+    eprintln!("{kills} kills, {resumes} resumes");
+}
+
+/// A stopped run resumed (not started over) gives the uninterrupted blob: a kill after the
+/// first checkpoint, then `--resume`.
+#[test]
+fn a_resumed_run_is_the_run_never_stopped() {
+    let dir = tmp("resume");
+    let whole = dir.join("whole");
+    assert!(train(&whole, &[]).output().unwrap().status.success());
+    let out = dir.join("run");
+    let mut child = train(&out, &[]).spawn().unwrap();
+    // Wait for the first checkpoint, then kill.
+    let t = Instant::now();
+    let partial = || {
+        std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .map(|e| e.path())
+            .find(|p| p.to_string_lossy().contains(".run.partial-"))
+    };
+    while !partial().is_some_and(|p| p.join("checkpoint.dcilck").exists()) {
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "no checkpoint written"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    let _ = child.wait();
+    assert!(!out.exists());
+    let o = resume(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(out.join("policy.dcil")).unwrap(),
+        std::fs::read(whole.join("policy.dcil")).unwrap()
+    );
+    // Its metrics hold every evaluation once.
+    let m = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    assert_eq!(m.lines().count(), 1 + 20, "{m}");
+    assert!(!out.join("checkpoint.dcilck").exists());
+    // --resume with nothing to resume, and with training flags, are clear errors.
+    let o = resume(&out).output().unwrap();
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no stopped run"));
+    let o = dcil(&[
+        "train",
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "--gamma",
+        "0.9",
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("own settings"));
+}
+
+#[test]
+fn a_kill_at_the_rename_keeps_the_old_run_and_the_new_one_resumes() {
+    let dir = tmp("rename");
+    let out = dir.join("run");
+    assert!(train(&out, &[]).output().unwrap().status.success());
+    let old = std::fs::read(out.join("policy.dcil")).unwrap();
+    // A second run with another seed dies just before it would take the name.
+    let o = train(&out, &["--force", "--seed", "7"])
+        .env("DCIL_FAULT", "before-rename")
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert_eq!(
+        std::fs::read(out.join("policy.dcil")).unwrap(),
+        old,
+        "the old run is intact"
+    );
+    assert!(complete(&out));
+    // The finished-but-not-placed run resumes from its last checkpoint and takes the name.
+    let o = resume(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(complete(&out));
+    assert_ne!(std::fs::read(out.join("policy.dcil")).unwrap(), old);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["seed"], 7);
+}
+
+#[test]
+fn sweep_killed_at_random_points_resumes_to_the_same_rows() {
+    let dir = tmp("sweep");
+    let sweep = |out: &Path, extra: &[&str]| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_dcil"));
+        c.args([
+            "sweep",
+            "--demos",
+            "1..2",
+            "--seeds",
+            "1..2",
+            "--variants",
+            "full",
+            "--max-steps",
+            "300",
+            "--out",
+        ])
+        .arg(out)
+        .arg("--quiet")
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+        c
+    };
+    let whole = dir.join("whole");
+    assert!(sweep(&whole, &[]).output().unwrap().status.success());
+    let steps = |p: &Path| -> Vec<String> {
+        std::fs::read_to_string(p.join("runs.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                [&f[..5], &f[6..7], &f[9..]].concat().join(",")
+            })
+            .collect()
+    };
+    let out = dir.join("cut");
+    for d in delays(4, 400) {
+        let mut child = sweep(&out, &["--resume"]).spawn().unwrap();
+        std::thread::sleep(Duration::from_millis(d + 20));
+        let _ = child.kill();
+        let _ = child.wait();
+    }
+    let o = sweep(&out, &["--resume"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(steps(&out), steps(&whole));
+}
+
+/// Mounts a tmpfs at `at` (root only); `None` where this machine does not allow it.
+fn tmpfs(at: &Path, opts: &str) -> Option<Mount> {
+    let ok = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", opts, "tmpfs"])
+        .arg(at)
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    ok.then(|| Mount(at.to_path_buf()))
+}
+
+struct Mount(PathBuf);
+
+impl Drop for Mount {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_and_a_read_only_output_fail_cleanly() {
+    let dir = tmp("disk");
+    let small = dir.join("small");
+    std::fs::create_dir_all(&small).unwrap();
+    let Some(_m) = tmpfs(&small, "size=96k") else {
+        eprintln!("SKIPPED: mounting a tmpfs needs root (CI runs as root)");
+        return;
+    };
+    let out = small.join("run");
+    let o = dcil(&[
+        "train",
+        "--max-steps",
+        "300",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(!o.status.success(), "a 96 KiB disk held the run?");
+    assert!(
+        err.contains("No space left") || err.contains("space"),
+        "{err}"
+    );
+    assert!(!out.exists(), "a half-written run took the name");
+    let ro = dir.join("ro");
+    std::fs::create_dir_all(&ro).unwrap();
+    let Some(_r) = tmpfs(&ro, "size=1m,ro") else {
+        return;
+    };
+    let t = Instant::now();
+    let o = dcil(&["train", "--out", ro.join("run").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(!o.status.success() && err.contains("Read-only"), "{err}");
+    assert!(
+        t.elapsed() < Duration::from_secs(5),
+        "found only after training"
+    );
+}

@@ -353,6 +353,28 @@ impl TrainConfig {
         Ok(())
     }
 
+    /// Parses TOML over the defaults and validates it. An error is one line; a syntax or type
+    /// error starts with `:LINE: ` (the caller prefixes the file name).
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        let c: Self = toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|r| text.get(..r.start).unwrap_or(text).matches('\n').count() + 1);
+            let msg = e.message().trim().replace('\n', " ");
+            match line {
+                Some(l) => format!(":{l}: {msg}"),
+                None => format!(": {msg}"),
+            }
+        })?;
+        c.validate().map_err(|e| format!(": {e}"))?;
+        Ok(c)
+    }
+
+    /// The configuration as a TOML document (every key).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_else(|e| format!("# not representable in TOML: {e}\n"))
+    }
+
     /// A 64-bit FNV-1a hash of the canonical (postcard) encoding: equal settings, equal hash.
     pub fn hash(&self) -> u64 {
         // Every field serialises (a demo path is checked to be UTF-8 by `validate`).

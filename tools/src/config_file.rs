@@ -20,23 +20,12 @@ pub fn read(path: &Path) -> Result<TrainConfig, String> {
 
 /// Parses TOML over the defaults and validates it; an error starts with `:LINE: `.
 pub fn from_toml(text: &str) -> Result<TrainConfig, String> {
-    let c: TrainConfig = toml::from_str(text).map_err(|e| {
-        let line = e
-            .span()
-            .map(|r| text[..r.start.min(text.len())].matches('\n').count() + 1);
-        let msg = e.message().trim().replace('\n', " ");
-        match line {
-            Some(l) => format!(":{l}: {msg}"),
-            None => format!(": {msg}"),
-        }
-    })?;
-    c.validate().map_err(|e| format!(": {e}"))?;
-    Ok(c)
+    TrainConfig::from_toml(text)
 }
 
 /// The configuration as a TOML document.
 pub fn to_toml(c: &TrainConfig) -> String {
-    toml::to_string(c).unwrap_or_else(|e| format!("# not representable in TOML: {e}\n"))
+    c.to_toml()
 }
 
 /// Makes the demonstration path absolute, so a run directory's `config.toml` names the same

@@ -337,7 +337,14 @@ fn drive(
             std::process::exit(130);
         }
     };
-    let out = dir.commit(&o)?;
+    let out = dir.commit(&o).map_err(|e| {
+        format!(
+            "--out {}: {e}; the run is kept in {} (dcil train --out {} --resume finishes it from its last checkpoint)",
+            how.out.display(),
+            partial.display(),
+            how.out.display()
+        )
+    })?;
     let mut s = o.summary;
     s.out = Some(out.display().to_string());
     eprintln!(

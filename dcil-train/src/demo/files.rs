@@ -33,6 +33,7 @@ pub fn load<const S: usize>(path: &Path, names: &[&str; S]) -> Result<Demo<S>, D
 /// `np.save("demo.npy", states)` writes). Errors name the row.
 pub fn parse_npy<const S: usize>(path: &Path, bytes: &[u8]) -> Result<Demo<S>, DemoError> {
     let bad = |m: String| err(path, None, DemoErrorKind::Npy(m));
+    check_npy_header(bytes).map_err(bad)?;
     let file = npyz::NpyFile::new(bytes).map_err(|e| bad(e.to_string()))?;
     let shape = file.shape().to_vec();
     let strides = file.strides().to_vec();
@@ -85,6 +86,46 @@ pub fn parse_npy<const S: usize>(path: &Path, bytes: &[u8]) -> Result<Demo<S>, D
         states.push(st);
     }
     check_len(path, states)
+}
+
+/// The `.npy` header is the flat dict NumPy writes (`{'descr': …, 'fortran_order': …,
+/// 'shape': (…), }`): one pair of braces, at most one pair of parentheses, no brackets. npyz's
+/// header parser takes exponential time on nested brackets (a 243-byte file found by fuzzing
+/// hung it), so anything else is refused before it sees the header.
+fn check_npy_header(bytes: &[u8]) -> Result<(), String> {
+    let short = || "truncated header".to_string();
+    let rest = bytes
+        .strip_prefix(b"\x93NUMPY")
+        .ok_or_else(|| "not a .npy file (no \\x93NUMPY magic)".to_string())?;
+    let (major, rest) = rest.split_first().ok_or_else(short)?;
+    let rest = rest.get(1..).ok_or_else(short)?;
+    let (len, rest) = match major {
+        1 => (
+            usize::from(u16::from_le_bytes([
+                *rest.first().ok_or_else(short)?,
+                *rest.get(1).ok_or_else(short)?,
+            ])),
+            rest.get(2..).ok_or_else(short)?,
+        ),
+        2 | 3 => {
+            let w = rest.get(..4).ok_or_else(short)?;
+            let n = u32::from_le_bytes([w[0], w[1], w[2], w[3]]);
+            (
+                usize::try_from(n).unwrap_or(usize::MAX),
+                rest.get(4..).ok_or_else(short)?,
+            )
+        }
+        v => return Err(format!("format version {v}, expected 1, 2 or 3")),
+    };
+    let header = rest.get(..len).ok_or_else(short)?;
+    let count = |c: u8| header.iter().filter(|b| **b == c).count();
+    if count(b'{') != 1 || count(b'}') != 1 || count(b'(') > 1 || count(b')') > 1 {
+        return Err("malformed header (not the flat dict NumPy writes)".into());
+    }
+    if count(b'[') + count(b']') > 0 {
+        return Err("malformed header (not the flat dict NumPy writes)".into());
+    }
+    Ok(())
 }
 
 fn check_len<const S: usize>(path: &Path, states: Vec<[f32; S]>) -> Result<Demo<S>, DemoError> {
@@ -466,5 +507,20 @@ mod tests {
         );
         let p = write("blank.csv", "# a comment\n\n0.6,0.5,0.1\n\n0.7,0.5,0.1\n");
         assert_eq!(load::<3>(&p, &NAMES).unwrap().states.len(), 2);
+    }
+
+    #[test]
+    fn a_npy_header_with_nested_brackets_is_refused_at_once() {
+        // Found by `cargo fuzz run demo_files`: this header hung npyz's parser.
+        let mut b =
+            b"\x93NUMPY\x01\x00\x76\x00{'descr': '<f8', 'fortran_order': False, 'shape': (159,  "
+                .to_vec();
+        b.extend(std::iter::repeat_n(b'[', 60));
+        b.extend_from_slice(b" ), }");
+        b.resize(10 + 0x76, b' ');
+        let t = std::time::Instant::now();
+        let e = parse_npy::<3>(Path::new("slow.npy"), &b).unwrap_err();
+        assert!(e.to_string().contains("malformed header"), "{e}");
+        assert!(t.elapsed().as_secs() < 1);
     }
 }

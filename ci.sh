@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # dcil's checks, cheapest first. `bash ci.sh all` is what CI runs (through .ci/run);
-# `bash ci.sh STAGE` runs one stage: setup fmt clippy nostd test qemu docs.
+# `bash ci.sh STAGE` runs one stage: setup fmt clippy nostd test qemu fuzz docs.
 # `bash ci.sh policy` (not part of `all`) re-makes the committed maze policy.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -29,6 +29,7 @@ fmt() {
     stage fmt
     cargo fmt --all --check
     (cd firmware && cargo fmt --check)
+    (cd fuzz && cargo fmt --check)
 }
 
 clippy() {
@@ -91,6 +92,29 @@ qemu() {
     echo "2 passed, 0 failed"
 }
 
+# A bounded run of every fuzz target (cargo-fuzz, libFuzzer without sanitizer: stable Rust),
+# seeded with the committed blob, demo and settings: any crash or hang fails CI.
+FUZZ_TARGETS=(blob_loaders demo_files config_toml)
+fuzz() {
+    stage fuzz
+    command -v cargo-fuzz >/dev/null || cargo install --locked cargo-fuzz --version 0.13.2
+    local seeds="$PWD/fuzz/target/seeds"
+    mkdir -p "$seeds"/{blob_loaders,demo_files,config_toml}
+    cp envs/maze/data/policy.dcil "$seeds/blob_loaders/"
+    cp tests/data/demos/rrt1.npy "$seeds/demo_files/"
+    cp envs/maze/data/policy.toml "$seeds/config_toml/"
+    (cd fuzz && cargo fuzz build -s none)
+    for t in "${FUZZ_TARGETS[@]}"; do
+        (cd fuzz && cargo fuzz run -s none "$t" "$seeds/$t" -- -max_total_time="${FUZZ_SECONDS:-10}" -timeout=5 2>&1) \
+            | grep -E '^Done|^SUMMARY|panicked|^==' || true
+        # libFuzzer leaves an artifact for every crash or hang it finds.
+        if compgen -G "fuzz/artifacts/$t/*" >/dev/null; then
+            echo "fuzz target $t failed: $(ls fuzz/artifacts/$t)"; exit 1
+        fi
+    done
+    echo "${#FUZZ_TARGETS[@]} passed, 0 failed"
+}
+
 docs() {
     stage docs
     RUSTDOCFLAGS="-D warnings" cargo doc --locked --no-deps -p dcil-core -p dcil-runtime -p dcil-maze
@@ -115,8 +139,9 @@ case "${1:-all}" in
     nostd) nostd ;;
     test) tests ;;
     qemu) qemu ;;
+    fuzz) fuzz ;;
     docs) docs ;;
     policy) policy ;;
-    all) setup; fmt; clippy; nostd; tests; qemu; docs ;;
-    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|qemu|docs|policy]"; exit 2 ;;
+    all) setup; fmt; clippy; nostd; tests; qemu; fuzz; docs ;;
+    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|qemu|fuzz|docs|policy]"; exit 2 ;;
 esac

@@ -24,7 +24,10 @@ fuzz_target!(|data: &[u8]| {
     let in_place = policy::load_in_place(data, &weights);
     match (&into, &in_place) {
         (Ok(a), Ok(b)) => {
-            assert!(view.is_ok(), "the host parser refuses what the device loads");
+            assert!(
+                view.is_ok(),
+                "the host parser refuses what the device loads"
+            );
             let (mut s1, mut s2) = (PolicyScratch::ZERO, PolicyScratch::ZERO);
             let (mut x, mut y) = ([0.0f32; 1], [0.0f32; 1]);
             let st = *a.skills.initial_state();
@@ -39,6 +42,9 @@ fuzz_target!(|data: &[u8]| {
         _ => panic!("one device loader accepts what the other refuses: {into:?} / {in_place:?}"),
     }
     if let Err(e) = &view {
-        assert!(into.is_err(), "the device loads what the host parser refuses ({e})");
+        assert!(
+            into.is_err(),
+            "the device loads what the host parser refuses ({e})"
+        );
     }
 });

@@ -336,3 +336,52 @@ fn a_full_disk_and_a_read_only_output_fail_cleanly() {
         "found only after training"
     );
 }
+
+#[test]
+fn ctrl_c_saves_a_checkpoint_and_resume_finishes_the_same_run() {
+    let dir = tmp("sigint");
+    let whole = dir.join("whole");
+    assert!(train(&whole, &[]).output().unwrap().status.success());
+    let out = dir.join("run");
+    // Checkpoints only on request: the one Ctrl-C writes.
+    let child = Command::new(env!("CARGO_BIN_EXE_dcil"))
+        .args(&TRAIN[..7])
+        .args(["--checkpoint-every", "0", "--quiet", "--out"])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until training is under way (a few evaluations in metrics.csv), then Ctrl-C.
+    let t = Instant::now();
+    let partial = dir.join(format!(".run.partial-{}", child.id()));
+    while std::fs::read_to_string(partial.join("metrics.csv")).map_or(0, |m| m.lines().count()) < 3
+    {
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "training did not start"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let ok = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok);
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("stopped at") && err.contains("--resume"),
+        "{err}"
+    );
+    assert!(partial.join("checkpoint.dcilck").exists());
+    assert!(!out.exists());
+    let o = resume(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(out.join("policy.dcil")).unwrap(),
+        std::fs::read(whole.join("policy.dcil")).unwrap()
+    );
+}

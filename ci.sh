@@ -92,6 +92,50 @@ qemu() {
     echo "2 passed, 0 failed"
 }
 
+# MuJoCo for the Fetch environment (feature `mujoco` of envs/fetch), fetched from PyPI and
+# checked by sha256, nothing vendored: libmujoco 3.17.0 from the `mujoco` wheel (Apache-2.0)
+# and the Fetch robot model and meshes from the `gymnasium-robotics` wheel (MIT). Both land in
+# target/mujoco (lib/, assets/); `source target/mujoco/env.sh` sets what cargo and the tests
+# need (docs/fetch.md).
+MUJOCO_WHEEL=mujoco==3.17.0
+MUJOCO_SHA=d66928d86a2d1b601bbaa4dc11db50214d17d5301bb8afd84721313b67ff0874
+ROBOTICS_WHEEL=gymnasium-robotics==1.4.2
+ROBOTICS_SHA=a1743530431cb377e6b3b956d284bc96436fc68bac1648ef205054c178e7dc4b
+mujoco_setup() {
+    stage mujoco
+    local dir="$PWD/target/mujoco"
+    local wheels="$dir/wheels"
+    mkdir -p "$wheels" "$dir/lib" "$dir/assets"
+    if [ ! -f "$dir/lib/libmujoco.so.3.17.0" ] || [ ! -f "$dir/assets/fetch/robot.xml" ]; then
+        python3 -m pip download -q --no-deps --only-binary=:all: \
+            --platform manylinux_2_28_x86_64 --python-version 3.11 -d "$wheels" "$MUJOCO_WHEEL"
+        python3 -m pip download -q --no-deps --only-binary=:all: -d "$wheels" "$ROBOTICS_WHEEL"
+        local mj rb
+        mj=$(ls "$wheels"/mujoco-3.17.0-*.whl)
+        rb=$(ls "$wheels"/gymnasium_robotics-1.4.2-*.whl)
+        echo "$MUJOCO_SHA  $mj" | sha256sum -c --quiet
+        echo "$ROBOTICS_SHA  $rb" | sha256sum -c --quiet
+        python3 envs/fetch/extract_assets.py "$mj" "$rb" "$dir"
+        ln -sf libmujoco.so.3.17.0 "$dir/lib/libmujoco.so"
+    fi
+    {
+        echo "export MUJOCO_DYNAMIC_LINK_DIR=\"$dir/lib\""
+        echo "export LD_LIBRARY_PATH=\"$dir/lib\${LD_LIBRARY_PATH:+:\$LD_LIBRARY_PATH}\""
+        echo "export DCIL_FETCH_ASSETS=\"$dir/assets\""
+    } > "$dir/env.sh"
+    echo "MuJoCo 3.17.0 and the Fetch assets in $dir (sha256 checked)"
+}
+
+# The Fetch environment on MuJoCo (envs/fetch with feature `mujoco`).
+fetch() {
+    mujoco_setup
+    stage fetch
+    # shellcheck source=/dev/null
+    source target/mujoco/env.sh
+    cargo clippy --locked -p dcil-fetch --features mujoco --all-targets -- -D warnings
+    cargo test --locked -p dcil-fetch --features mujoco
+}
+
 # A bounded run of every fuzz target (cargo-fuzz, libFuzzer without sanitizer: stable Rust),
 # seeded with the committed blob, demo and settings: any crash or hang fails CI.
 FUZZ_TARGETS=(blob_loaders demo_files config_toml)
@@ -139,9 +183,10 @@ case "${1:-all}" in
     nostd) nostd ;;
     test) tests ;;
     qemu) qemu ;;
+    fetch) fetch ;;
     fuzz) fuzz ;;
     docs) docs ;;
     policy) policy ;;
-    all) setup; fmt; clippy; nostd; tests; qemu; fuzz; docs ;;
-    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|qemu|fuzz|docs|policy]"; exit 2 ;;
+    all) setup; fmt; clippy; nostd; tests; qemu; fetch; fuzz; docs ;;
+    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|qemu|fetch|fuzz|docs|policy]"; exit 2 ;;
 esac

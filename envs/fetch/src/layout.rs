@@ -1,0 +1,96 @@
+//! The Fetch task's vectors, named once: what a state holds, what an action drives, what a goal
+//! is.
+//!
+//! State (`STATE` values): for each of the [`BODIES`] its world position (3) and orientation
+//! quaternion (4); then the generalised velocities (`NV`: the robot's, the doors' and latches'
+//! and the box's); then three contact flags (left finger–box, right finger–box, box–table) and
+//! the "object grasped" flag (both fingers touch the box and the box is off the table), each 0
+//! or 1.
+//!
+//! Goal: the gripper's position and the grasped flag, reached within 0.05 m with an equal flag.
+
+use dcil_core::{GoalDim, GoalSpace};
+
+/// The bodies whose pose the state holds, in order.
+pub const BODIES: [&str; 15] = [
+    "robot0:shoulder_pan_link",
+    "robot0:shoulder_lift_link",
+    "robot0:upperarm_roll_link",
+    "robot0:elbow_flex_link",
+    "robot0:forearm_roll_link",
+    "robot0:wrist_flex_link",
+    "robot0:wrist_roll_link",
+    "robot0:gripper_link",
+    "robot0:r_gripper_finger_link",
+    "robot0:l_gripper_finger_link",
+    "door1",
+    "latch1",
+    "door",
+    "latch",
+    "obj0",
+];
+
+/// Values per body: position (3) and quaternion (4).
+pub const POSE: usize = 7;
+/// Generalised velocities of the scene (checked when the model loads).
+pub const NV: usize = 25;
+/// Contact flags, then the grasped flag.
+pub const FLAGS: usize = 4;
+/// The state's length.
+pub const STATE: usize = BODIES.len() * POSE + NV + FLAGS;
+/// The goal: gripper xyz and the grasped flag.
+pub const GOAL: usize = 4;
+/// 7 arm torques and 2 finger positions, each in [−1, 1] mapped onto its actuator's range.
+pub const ACTION: usize = 9;
+/// Success radius in goal space (m).
+pub const SUCCESS_RADIUS: f32 = 0.05;
+/// MuJoCo steps per action.
+pub const SUBSTEPS: usize = 20;
+/// The MuJoCo time step (s); an action lasts `SUBSTEPS × TIMESTEP` = 0.04 s.
+pub const TIMESTEP: f64 = 0.002;
+
+/// Index of body `i`'s position in the state.
+pub const fn body_pos(i: usize) -> usize {
+    i * POSE
+}
+
+/// Index of the gripper's position.
+pub const GRIPPER_POS: usize = body_pos(7);
+/// Index of the box's position.
+pub const OBJECT_POS: usize = body_pos(14);
+/// Index of the first contact flag (left finger–box, right finger–box, box–table).
+pub const CONTACTS: usize = BODIES.len() * POSE + NV;
+/// Index of the grasped flag.
+pub const GRASPED: usize = CONTACTS + 3;
+
+/// p_G: the gripper's position (continuous) and the grasped flag.
+pub fn goal_space() -> GoalSpace<STATE, GOAL> {
+    let i = |k: usize| k as u16;
+    GoalSpace::new([
+        GoalDim::position(i(GRIPPER_POS)),
+        GoalDim::position(i(GRIPPER_POS + 1)),
+        GoalDim::position(i(GRIPPER_POS + 2)),
+        GoalDim::flag(i(GRASPED)),
+    ])
+    .unwrap_or_else(|_| unreachable!("every index is below STATE"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_goal_reads_the_gripper_and_the_flag() {
+        let g = goal_space();
+        let mut s = [0.0f32; STATE];
+        s[GRIPPER_POS..GRIPPER_POS + 3].copy_from_slice(&[1.0, 2.0, 3.0]);
+        s[GRASPED] = 1.0;
+        assert_eq!(g.project(&s), [1.0, 2.0, 3.0, 1.0]);
+        assert_eq!(STATE, 15 * 7 + 25 + 4);
+        // A flag mismatch is never reached, however close the gripper.
+        let mut other = s;
+        other[GRASPED] = 0.0;
+        assert!(!g.reached(&g.project(&other), &g.project(&s), SUCCESS_RADIUS));
+        assert!(g.reached(&g.project(&s), &g.project(&s), SUCCESS_RADIUS));
+    }
+}

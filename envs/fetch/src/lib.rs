@@ -1,0 +1,28 @@
+#![forbid(unsafe_code)]
+//! # dcil-fetch
+//!
+//! The Fetch shelf task of the DCIL paper (its Figure 7) as a dcil environment: the Fetch arm
+//! must grasp a box on a table and put it into a shelf compartment, from one demonstration.
+//!
+//! - [`layout`]: the state vector, the action vector and the goal projection (gripper xyz and
+//!   an "object grasped" flag), named once.
+//! - With the `mujoco` feature, [`sim`]: the scene (`scene.xml`, dcil's own MJCF with the
+//!   robot model and meshes of the gymnasium-robotics wheel) on MuJoCo 3.17.0 through
+//!   mujoco-rs: 7 arm torques and 2 finger positions per action, 20 substeps of 2 ms, and a
+//!   reset to any saved simulator state, bit for bit.
+//!
+//! `bash ci.sh fetch` installs MuJoCo and the assets from PyPI and runs the tests
+//! (`docs/fetch.md`).
+
+pub mod layout;
+
+#[cfg(feature = "mujoco")]
+pub mod sim;
+
+/// The scene, with `{ASSETS}` where the gymnasium-robotics assets directory goes.
+pub const SCENE_TEMPLATE: &str = include_str!("../scene.xml");
+
+/// The scene with its assets at `assets` (the directory `ci.sh` fills).
+pub fn scene_xml(assets: &std::path::Path) -> String {
+    SCENE_TEMPLATE.replace("{ASSETS}", &assets.display().to_string())
+}

@@ -1,0 +1,202 @@
+//! The Fetch scene on MuJoCo 3.17.0 (mujoco-rs): load, act, observe, save and restore.
+
+use std::path::{Path, PathBuf};
+
+use mujoco_rs::mujoco_c::mjtState;
+use mujoco_rs::prelude::*;
+
+use crate::layout::{ACTION, BODIES, CONTACTS, GRASPED, NV, POSE, STATE, SUBSTEPS};
+
+/// Why the scene could not be set up.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FetchError {
+    /// `DCIL_FETCH_ASSETS` is not set and no directory was given.
+    NoAssets,
+    /// MuJoCo refused the scene.
+    Model(String),
+    /// The scene is not the one this crate's layout describes.
+    Layout(String),
+    /// A saved state of another size.
+    StateSize {
+        /// Values expected.
+        expected: usize,
+        /// Values given.
+        found: usize,
+    },
+}
+
+impl std::fmt::Display for FetchError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NoAssets => write!(
+                f,
+                "no Fetch assets: run `bash ci.sh fetch` once, then `source target/mujoco/env.sh`"
+            ),
+            Self::Model(e) => write!(f, "MuJoCo refused the Fetch scene: {e}"),
+            Self::Layout(e) => write!(f, "the Fetch scene does not match the layout: {e}"),
+            Self::StateSize { expected, found } => {
+                write!(
+                    f,
+                    "a saved state of {found} values, the scene has {expected}"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for FetchError {}
+
+/// The assets directory: `DCIL_FETCH_ASSETS` (set by `target/mujoco/env.sh`).
+pub fn assets_dir() -> Result<PathBuf, FetchError> {
+    std::env::var_os("DCIL_FETCH_ASSETS")
+        .map(PathBuf::from)
+        .ok_or(FetchError::NoAssets)
+}
+
+/// What a saved simulator state holds: everything MuJoCo's next step reads (time, qpos, qvel,
+/// act, the controls and applied forces, the active equalities, mocap poses and the solver's
+/// warm start), so a restored simulation steps on bit for bit. (The full physics state alone
+/// leaves out the warm start, and restored runs then drift by ~1e-13.)
+const SAVED: u32 = mjtState::mjSTATE_INTEGRATION as u32;
+
+/// A saved simulator state ([`FetchSim::save`], [`FetchSim::restore`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimState(pub Vec<f64>);
+
+/// The scene, stepped one action (20 × 2 ms) at a time.
+#[derive(Debug)]
+pub struct FetchSim {
+    data: MjData<Box<MjModel>>,
+    bodies: [usize; BODIES.len()],
+    /// Geoms of the left finger, the right finger, the box and the table.
+    geoms: [usize; 4],
+    /// Each actuator's range.
+    ranges: [[f64; 2]; ACTION],
+}
+
+impl FetchSim {
+    /// Loads the scene with the assets at `assets`, the mocap weld off (torques move the arm).
+    pub fn load(assets: &Path) -> Result<Self, FetchError> {
+        let model = MjModel::from_xml_string(&crate::scene_xml(assets))
+            .map_err(|e| FetchError::Model(e.to_string()))?;
+        let layout = |what: &str| FetchError::Layout(what.to_owned());
+        let nv = model.ffi().nv as usize;
+        if nv != NV {
+            return Err(layout(&format!("nv = {nv}, the layout has {NV}")));
+        }
+        if model.ffi().nu as usize != ACTION {
+            return Err(layout(&format!(
+                "nu = {}, expected {ACTION}",
+                model.ffi().nu
+            )));
+        }
+        let id = |kind: MjtObjBase, name: &str| {
+            model
+                .name_to_id(kind, name)
+                .ok_or_else(|| layout(&format!("no {name}")))
+        };
+        let mut bodies = [0usize; BODIES.len()];
+        for (b, name) in bodies.iter_mut().zip(BODIES) {
+            *b = id(MjtObjBase::mjOBJ_BODY, name)?;
+        }
+        let geoms = [
+            id(MjtObjBase::mjOBJ_GEOM, "robot0:l_gripper_finger_link")?,
+            id(MjtObjBase::mjOBJ_GEOM, "robot0:r_gripper_finger_link")?,
+            id(MjtObjBase::mjOBJ_GEOM, "obj0")?,
+            id(MjtObjBase::mjOBJ_GEOM, "table")?,
+        ];
+        let mut ranges = [[0.0; 2]; ACTION];
+        for (r, m) in ranges.iter_mut().zip(model.actuator_ctrlrange()) {
+            *r = *m;
+        }
+        let mut data = MjData::new(Box::new(model));
+        // The robot model's mocap weld: off, and the mocap parked far away.
+        for e in data.eq_active_mut() {
+            *e = false;
+        }
+        for p in data.mocap_pos_mut() {
+            *p = [10.0, 10.0, 10.0];
+        }
+        data.forward();
+        Ok(Self {
+            data,
+            bodies,
+            geoms,
+            ranges,
+        })
+    }
+
+    /// Applies `action` for one control period: each value clipped to [−1, 1] (NaN: the middle)
+    /// and mapped linearly onto its actuator's range, then 20 MuJoCo steps of 2 ms.
+    pub fn step(&mut self, action: &[f32; ACTION]) {
+        for ((c, a), [lo, hi]) in self.data.ctrl_mut().iter_mut().zip(action).zip(self.ranges) {
+            let u = if a.is_nan() {
+                0.0
+            } else {
+                f64::from(a.clamp(-1.0, 1.0))
+            };
+            *c = lo + (u + 1.0) * 0.5 * (hi - lo);
+        }
+        for _ in 0..SUBSTEPS {
+            self.data.step();
+        }
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.data.ffi().time
+    }
+
+    /// The state vector ([`crate::layout`]).
+    pub fn observe(&self) -> [f32; STATE] {
+        let mut s = [0.0f32; STATE];
+        let (xpos, xquat) = (self.data.xpos(), self.data.xquat());
+        for (k, &b) in self.bodies.iter().enumerate() {
+            let at = k * POSE;
+            for (d, v) in s[at..at + 3].iter_mut().zip(xpos[b]) {
+                *d = v as f32;
+            }
+            for (d, v) in s[at + 3..at + 7].iter_mut().zip(xquat[b]) {
+                *d = v as f32;
+            }
+        }
+        let v0 = BODIES.len() * POSE;
+        for (d, v) in s[v0..v0 + NV].iter_mut().zip(self.data.qvel()) {
+            *d = *v as f32;
+        }
+        let [l, r, obj, table] = self.geoms;
+        let touching = |a: usize, b: usize| {
+            self.data.contact().iter().any(|c| {
+                let (g1, g2) = (c.geom[0] as usize, c.geom[1] as usize);
+                (g1 == a && g2 == b) || (g1 == b && g2 == a)
+            })
+        };
+        let flags = [touching(l, obj), touching(r, obj), touching(obj, table)];
+        for (d, f) in s[CONTACTS..CONTACTS + 3].iter_mut().zip(flags) {
+            *d = f32::from(u8::from(f));
+        }
+        s[GRASPED] = f32::from(u8::from(flags[0] && flags[1] && !flags[2]));
+        s
+    }
+
+    /// The simulator's whole state.
+    pub fn save(&self) -> SimState {
+        SimState(self.data.state(SAVED).into_vec())
+    }
+
+    /// Puts the simulator back into `state` exactly.
+    pub fn restore(&mut self, state: &SimState) -> Result<(), FetchError> {
+        let expected = self.data.model().state_size(SAVED);
+        if state.0.len() != expected {
+            return Err(FetchError::StateSize {
+                expected,
+                found: state.0.len(),
+            });
+        }
+        self.data
+            .set_state(&state.0, SAVED)
+            .map_err(|e| FetchError::Model(e.to_string()))?;
+        self.data.forward();
+        Ok(())
+    }
+}

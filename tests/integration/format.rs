@@ -340,3 +340,71 @@ fn worked_example_in_the_docs_is_true() {
     let loaded = format::load_into::<3, 2, 5, 2, 2, 1, 1>(&blob, &mut params).unwrap();
     assert_eq!(loaded.skills.len(), 1);
 }
+
+#[test]
+fn a_manipulation_sized_state_fits_the_format() {
+    // The Fetch layout: a 134-value state, a 4-value goal (xyz + a flag), 9 actions.
+    const S: usize = 134;
+    const G: usize = 4;
+    const IN: usize = S + G;
+    const A: usize = 9;
+    let mut p = MlpParams::<IN, 8, 8, A>::ZERO;
+    p.b3 = [0.1, -0.2, 0.3, -0.4, 0.5, -0.6, 0.7, -0.8, 0.9];
+    let n = dcil_core::ObsNormalizer::<IN>::identity(10.0);
+    let b = dcil_core::ActionBounds::new([-1.0; A], [1.0; A]).unwrap();
+    let pol: dcil_core::GoalPolicy<'_, S, G, IN, 8, 8, A> =
+        dcil_core::GoalPolicy::new(n, p.view(), b).unwrap();
+    let golden_input = [0.25f32; IN];
+    let mut scratch = dcil_core::PolicyScratch::ZERO;
+    scratch.input = golden_input;
+    let mut out = [0.0; A];
+    pol.act_on_input(&mut scratch, &mut out);
+    fn v<const C: usize>(x: &[f32]) -> heapless::Vec<f32, C> {
+        heapless::Vec::from_slice(x).unwrap()
+    }
+    let dims = [
+        dcil_core::GoalDim::position(49),
+        dcil_core::GoalDim::position(50),
+        dcil_core::GoalDim::position(51),
+        dcil_core::GoalDim::flag(133),
+    ];
+    let meta = format::Meta {
+        arch: format::Arch {
+            state: S as u16,
+            goal: G as u16,
+            hidden: [8, 8],
+            action: A as u16,
+        },
+        goal_space: heapless::Vec::from_slice(&dims).unwrap(),
+        goal_encoding: dcil_core::GoalEncoding::Relative,
+        norm_mean: v(&n.mean),
+        norm_inv_std: v(&n.inv_std),
+        norm_clip: n.clip,
+        action_low: v(b.low()),
+        action_high: v(b.high()),
+        skills: (0..format::MAX_SKILLS)
+            .map(|k| format::SkillSpec {
+                start: v(&[k as f32 * 0.01; S]),
+                goal: v(&[0.5, 0.5, 0.8, 1.0]),
+                eps: 0.05,
+                budget: 25,
+            })
+            .collect(),
+        golden_input: v(&golden_input),
+        golden_output: v(&out),
+        provenance: format::Provenance {
+            seed: u64::MAX,
+            config_hash: u64::MAX,
+            code_rev: heapless::String::try_from("f".repeat(40).as_str()).unwrap(),
+        },
+    };
+    let weights: Vec<f32> = p.iter().copied().collect();
+    let blob = encode(&meta, &weights);
+    assert!(blob.len() <= format::max_encoded_len(weights.len()));
+    let mut params = MlpParams::<IN, 8, 8, A>::ZERO;
+    let l =
+        format::load_into::<S, G, IN, 8, 8, A, { format::MAX_SKILLS }>(&blob, &mut params).unwrap();
+    assert_eq!(l.skills.len(), format::MAX_SKILLS);
+    assert_eq!(l.skills.get(3).map(|s| s.start[133]), Some(0.03));
+    assert_eq!(l.goal_space.project(&[1.0; S]), [1.0; G]);
+}

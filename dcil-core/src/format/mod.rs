@@ -39,16 +39,32 @@ pub const MAGIC: [u8; 4] = *b"DCIL";
 pub const FORMAT_VERSION: u16 = 3;
 /// Bytes before the postcard-encoded metadata.
 pub const PREFIX_LEN: usize = 16;
-/// Upper bound on the encoded metadata (every vector at capacity, varints at their widest).
-pub const MAX_META_LEN: usize = 4096;
-/// Capacity of the state vector in [`Meta`].
-pub const MAX_STATE: usize = 32;
+/// Upper bound on the encoded metadata: every vector at capacity, every varint at its widest
+/// (5 bytes for a length or a u16/u32, 10 for a u64).
+pub const MAX_META_LEN: usize = {
+    /// A length-prefixed run of `n` f32.
+    const fn f32s(n: usize) -> usize {
+        5 + 4 * n
+    }
+    let arch = 5 * 5;
+    let goal_space = 5 + MAX_GOAL * (5 + 5);
+    let encoding = 5;
+    let norm = 2 * f32s(MAX_INPUT) + 4;
+    let bounds = 2 * f32s(MAX_ACTION);
+    let skills = 5 + MAX_SKILLS * (f32s(MAX_STATE) + f32s(MAX_GOAL) + 4 + 5);
+    let golden = f32s(MAX_INPUT) + f32s(MAX_ACTION);
+    let provenance = 10 + 10 + 5 + MAX_REV_LEN;
+    arch + goal_space + encoding + norm + bounds + skills + golden + provenance
+};
+/// Capacity of the state vector (a manipulation task's state has a few hundred values: bodies'
+/// poses and velocities, contact flags).
+pub const MAX_STATE: usize = 256;
 /// Capacity of the goal vector.
 pub const MAX_GOAL: usize = 8;
 /// Capacity of the policy input (state + goal).
 pub const MAX_INPUT: usize = MAX_STATE + MAX_GOAL;
 /// Capacity of the action vector.
-pub const MAX_ACTION: usize = 8;
+pub const MAX_ACTION: usize = 16;
 /// Capacity of the skill table.
 pub const MAX_SKILLS: usize = 32;
 /// Capacity of the code revision string.

@@ -20,6 +20,9 @@ pub use batch::{Batch, UpdateStats};
 pub use config::{EntropyCoef, SacConfig};
 use critic::CriticSlot;
 
+/// The most action dimensions (the blob format's capacity; Fetch has 9).
+pub const MAX_ACTIONS: usize = dcil_core::format::MAX_ACTION;
+
 /// `v` clipped from below at `floor` ([`SacConfig::value_floor`]; `-inf` leaves it, NaN
 /// included, as it is).
 fn floored(floor: f32, v: f32) -> f32 {
@@ -96,8 +99,8 @@ impl Sac {
     ) -> Self {
         let batch_cap = cfg.batch_size;
         assert!(
-            (1..=8).contains(&act_dim),
-            "SAC supports 1 to 8 action dimensions"
+            (1..=MAX_ACTIONS).contains(&act_dim),
+            "SAC supports 1 to 16 action dimensions"
         );
         let actor_sizes = [obs_dim, actor_hidden[0], actor_hidden[1], 2 * act_dim];
         let mut critic_sizes = vec![obs_dim + act_dim];
@@ -222,8 +225,8 @@ impl Sac {
         scale: f32,
         out: &mut [f32],
     ) {
-        let mut raw = [0.0f32; 16];
-        let mut eps = [0.0f32; 8];
+        let mut raw = [0.0f32; 2 * MAX_ACTIONS];
+        let mut eps = [0.0f32; MAX_ACTIONS];
         let a = self.act_dim;
         self.actor
             .forward_one(obs, &mut raw[..2 * a], &mut self.w.single);

@@ -26,6 +26,25 @@ fn short_skills(n: usize) -> SkillTable<3, 2, SKILLS> {
     c.table().unwrap()
 }
 
+/// The blob of a run, as `dcil train` exports it (seed and config hash from `cfg`).
+fn blob_of(
+    run: &dcil::DcilRun<3>,
+    table: &SkillTable<3, 2, SKILLS>,
+    cfg: &TrainConfig,
+) -> Result<Vec<u8>, export::ExportError> {
+    let env = DubinsMaze::new();
+    export::policy_blob(
+        &run.sac,
+        &run.norm,
+        table,
+        env.goal_space(),
+        env.action_bounds(),
+        cfg.dcil.goal_encoding,
+        cfg.seed,
+        cfg.hash(),
+    )
+}
+
 /// The default configuration with this seed, step budget and evaluation period.
 fn config(seed: u64, max_steps: u64, eval_every: u64, early_stop: bool) -> TrainConfig {
     let mut c = TrainConfig {
@@ -54,17 +73,7 @@ fn dcil_chains_a_short_maze_and_the_blob_replays_it_bit_for_bit() {
     );
     assert!(run.final_run.chain_success);
 
-    let blob = export::policy_blob(
-        &run.sac,
-        &run.norm,
-        &table,
-        env.goal_space(),
-        env.action_bounds(),
-        cfg.dcil.goal_encoding,
-        1,
-        0,
-    )
-    .unwrap();
+    let blob = blob_of(&run, &table, &cfg).unwrap();
     let mut params = Params::ZERO;
     let loaded = policy::load_into(&blob, &mut params).unwrap();
     let replay = chain_eval::run_loaded(&mut env, &loaded);
@@ -85,16 +94,10 @@ fn same_seed_same_blob() {
     let table = short_skills(21);
     let cfg = config(5, 1500, 500, false);
     let blob = || {
-        let run = dcil::train(&mut DubinsMaze::new(), &table, &cfg, |_| {});
-        export::policy_blob(
-            &run.sac,
-            &run.norm,
+        blob_of(
+            &dcil::train(&mut env.clone(), &table, &cfg, |_| {}),
             &table,
-            env.goal_space(),
-            env.action_bounds(),
-            cfg.dcil.goal_encoding,
-            5,
-            7,
+            &cfg,
         )
         .unwrap()
     };
@@ -142,20 +145,7 @@ fn a_run_paused_checkpointed_and_resumed_gives_the_same_blob() {
     use dcil_train::dcil::{Flow, Stop, Trainer};
     let table = short_skills(21);
     let cfg = config(4, 2000, 250, false);
-    let export = |run: &dcil::DcilRun<3>| {
-        let env = DubinsMaze::new();
-        export::policy_blob(
-            &run.sac,
-            &run.norm,
-            &table,
-            env.goal_space(),
-            env.action_bounds(),
-            cfg.dcil.goal_encoding,
-            4,
-            cfg.hash(),
-        )
-        .unwrap()
-    };
+    let export = |run: &dcil::DcilRun<3>| blob_of(run, &table, &cfg).unwrap();
     let whole = export(&dcil::train(&mut DubinsMaze::new(), &table, &cfg, |_| {}));
     // Paused at the third evaluation (750 env steps, after learning started), saved, dropped.
     let mut env = DubinsMaze::new();
@@ -217,18 +207,10 @@ fn a_critic_that_blows_up_is_rolled_back_and_reported() {
     );
     assert!(run.divergences > 0, "the blow-up was not detected");
     assert!(run.sac.is_finite(), "the returned networks are finite");
-    let env = DubinsMaze::new();
-    let blob = export::policy_blob(
-        &run.sac,
-        &run.norm,
-        &table,
-        env.goal_space(),
-        env.action_bounds(),
-        cfg.dcil.goal_encoding,
-        2,
-        cfg.hash(),
+    assert!(
+        blob_of(&run, &table, &cfg).is_ok(),
+        "a finite policy exports"
     );
-    assert!(blob.is_ok(), "a finite policy exports");
     // The default settings never roll back.
     let calm = dcil::train(
         &mut DubinsMaze::new(),

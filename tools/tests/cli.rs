@@ -607,3 +607,68 @@ fn demo_generates_a_loadable_csv() {
     assert!(c.status.success());
     assert!(String::from_utf8_lossy(&c.stderr).contains("skills"));
 }
+
+#[test]
+fn quiet_runs_report_and_piped_logs_are_plain() {
+    let dir = tmp("quiet");
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("run");
+    let o = dcil(&[
+        "-v",
+        "train",
+        "--max-steps",
+        "200",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8(o.stderr).unwrap();
+    // The result line is a result, printed with --quiet too; logs through a pipe carry no colour.
+    assert!(
+        err.contains("skills chained") && err.contains("wrote"),
+        "{err}"
+    );
+    assert!(err.contains("run directory written"), "{err}");
+    assert!(
+        !err.contains('\u{1b}'),
+        "ANSI escapes in piped logs: {err:?}"
+    );
+    // dcil plot of a bare blob writes beside the blob, not into the current directory.
+    let blob = dir.join("p.dcil");
+    std::fs::copy(out.join("policy.dcil"), &blob).unwrap();
+    let cwd = dir.join("elsewhere");
+    std::fs::create_dir_all(&cwd).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_dcil"))
+        .args(["plot", blob.to_str().unwrap()])
+        .current_dir(&cwd)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(dir.join("maze.png").is_file());
+    assert_eq!(std::fs::read_dir(&cwd).unwrap().count(), 0);
+    // A stopped run's partial directory blocks a new run until --force, which removes it.
+    let stale = dir.join(".run2.partial-999999999");
+    std::fs::create_dir_all(&stale).unwrap();
+    std::fs::write(stale.join("metrics.csv"), "env_steps\n").unwrap();
+    let run2 = dir.join("run2");
+    let o = dcil(&[
+        "train",
+        "--max-steps",
+        "100",
+        "--out",
+        run2.to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("stopped run"));
+    assert!(stale.exists());
+    let o = dcil(&[
+        "train",
+        "--max-steps",
+        "100",
+        "--out",
+        run2.to_str().unwrap(),
+        "--force",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!stale.exists() && run2.join("policy.dcil").is_file());
+}

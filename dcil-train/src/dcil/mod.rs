@@ -433,19 +433,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                         );
                     }
                     st.last_update = st.sac.update(&self.batch, &mut st.rng);
-                    if !healthy(&st.last_update, &st.sac) {
-                        // Back to the last evaluated parameters; the random stream goes on,
-                        // so the next batches differ.
-                        st.sac.clone_from(&self.good);
-                        st.divergences += 1;
-                        st.rollbacks += 1;
-                        if let Some((_, e)) = st.ema.as_mut() {
-                            e.copy_from_slice(self.good.actor().params());
-                        }
-                        if st.rollbacks > MAX_ROLLBACKS {
-                            st.finished = true;
-                            st.diverged = true;
-                        }
+                    if !healthy(&st.last_update) {
+                        st.roll_back(&self.good);
                         break;
                     }
                     if let Some((tau, e)) = st.ema.as_mut() {
@@ -455,10 +444,16 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                     }
                 }
             }
+            // A non-finite parameter shows in the next update's losses; the last update before
+            // an evaluation is checked here, so no such parameter becomes the snapshot.
+            let evaluating = step.is_multiple_of(cfg.eval_every.max(1));
+            if evaluating && !st.sac.is_finite() {
+                st.roll_back(&self.good);
+            }
             if st.finished {
                 break;
             }
-            if step.is_multiple_of(cfg.eval_every.max(1)) {
+            if evaluating {
                 // With an averaged actor, the average is what is evaluated and kept.
                 if let Some((_, e)) = st.ema.as_mut() {
                     st.sac.actor_mut().params_mut().swap_with_slice(e);
@@ -578,12 +573,27 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
     }
 }
 
-/// No loss and no parameter is non-finite, and the critic loss has not blown up.
-fn healthy(u: &UpdateStats, sac: &Sac) -> bool {
-    u.critic_loss.is_finite()
-        && u.critic_loss.abs() < LOSS_LIMIT
-        && u.actor_loss.is_finite()
-        && sac.is_finite()
+/// The update's losses are finite and the critic's has not blown up (a non-finite parameter
+/// makes the next update's losses non-finite).
+fn healthy(u: &UpdateStats) -> bool {
+    u.critic_loss.is_finite() && u.critic_loss.abs() < LOSS_LIMIT && u.actor_loss.is_finite()
+}
+
+impl<const S: usize, const G: usize, const A: usize> State<S, G, A> {
+    /// Back to the last evaluated parameters `good`, counted; the random stream goes on, so the
+    /// next batches differ. Past [`MAX_ROLLBACKS`] in a row the run is over, as diverged.
+    fn roll_back(&mut self, good: &Sac) {
+        self.sac.clone_from(good);
+        self.divergences += 1;
+        self.rollbacks += 1;
+        if let Some((_, e)) = self.ema.as_mut() {
+            e.copy_from_slice(good.actor().params());
+        }
+        if self.rollbacks > MAX_ROLLBACKS {
+            self.finished = true;
+            self.diverged = true;
+        }
+    }
 }
 
 /// The window of the per-skill success ratios (1 with uniform selection).

@@ -3,7 +3,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use dcil_core::ChainEvent;
+use dcil_core::{ChainEvent, SkillTable};
 use dcil_maze::env::DubinsMaze;
 use dcil_maze::policy::{self, STATE};
 use dcil_train::config::{EnvName, TrainConfig, Variant};
@@ -140,21 +140,37 @@ pub fn run(
         on_eval: &mut on_eval,
         save: &mut |_| Ok(()),
     };
-    match run_with(c, ctl)? {
+    match run_with(c, prepare(c)?, ctl)? {
         Ended::Done(o) => Ok(*o),
         Ended::Stopped(at) => Err(format!("stopped at {at} env steps")),
     }
 }
 
-/// Runs a job with checkpoints, resume and a stop request.
-pub fn run_with(c: &TrainConfig, ctl: Control<'_>) -> Result<Ended, String> {
+/// A job's demonstration and skills: everything about its input that can fail, checked before
+/// the first env step.
+#[derive(Debug)]
+pub struct Prepared {
+    /// The demonstration.
+    pub demo: Demo<STATE>,
+    /// Its skills.
+    pub table: SkillTable<STATE, { policy::GOAL }, { policy::SKILLS }>,
+}
+
+/// Loads and cuts a job's demonstration.
+pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
     let demo = load_demo(c)?;
-    let mut env = DubinsMaze::new();
-    let cut = skills::extract(&demo, env.goal_space(), &c.skills)
+    let cut = skills::extract(&demo, &policy::goal_space(), &c.skills)
         .map_err(|e| format!("{}: {e}", demo_name(c)))?;
     let table = cut
-        .table::<{ policy::SKILLS }>()
+        .table()
         .map_err(|e| format!("{}: skill table: {e}", demo_name(c)))?;
+    Ok(Prepared { demo, table })
+}
+
+/// Runs a prepared job with checkpoints, resume and a stop request.
+pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ended, String> {
+    let Prepared { demo, table } = job;
+    let mut env = DubinsMaze::new();
     let n = table.len();
     let variant = c.ablation.variant();
     tracing::info!(

@@ -22,7 +22,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use clap::{Parser, Subcommand};
 use dcil_maze::policy::{self, STATE_NAMES};
 use dcil_train::config::TrainConfig;
-use dcil_train::skills::SkillCut;
 
 use args::TrainArgs;
 
@@ -132,10 +131,7 @@ enum Command {
 fn demo(seed: u64, check: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), String> {
     let mut c = TrainConfig::default();
     (c.env.demo_seed, c.env.demo) = (seed, check.clone());
-    let d = job::load_demo(&c)?;
-    let cut = SkillCut::default();
-    let skills = dcil_train::skills::extract(&d, &policy::goal_space(), &cut)
-        .map_err(|e| format!("{}: {e}", job::demo_name(&c)))?;
+    let job::Prepared { demo: d, table } = job::prepare(&c)?;
     eprintln!(
         "{}: {} states, arc length {:.2}, {} skills at eps_dist {}",
         check
@@ -143,8 +139,8 @@ fn demo(seed: u64, check: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), S
             .map_or(format!("rrt seed {seed}"), |p| p.display().to_string()),
         d.states.len(),
         d.arc_length(&policy::goal_space()),
-        skills.skills.len(),
-        cut.eps_dist
+        table.len(),
+        c.skills.eps_dist
     );
     let csv = d.to_csv(&STATE_NAMES);
     match out {
@@ -269,29 +265,25 @@ static STOP: AtomicBool = AtomicBool::new(false);
 fn train_job(config: &TrainConfig, how: &TrainRun<'_>) -> Result<(), String> {
     // Everything that can be checked before the first env step is: the demonstration, the
     // skills, the output place (made now, so an unwritable one fails here).
-    let demo = job::load_demo(config)?;
-    let skills = dcil_train::skills::extract(&demo, &policy::goal_space(), &config.skills)
-        .map_err(|e| format!("{}: {e}", job::demo_name(config)))?;
-    let dir = rundir::RunDir::create(how.out, how.force, config, skills.skills.len())?;
-    drive(config, dir, None, how)
+    let prepared = job::prepare(config)?;
+    let dir = rundir::RunDir::create(how.out, how.force, config)?;
+    drive(config, prepared, dir, None, how)
 }
 
 /// `dcil train --resume`.
 fn resume_job(how: &TrainRun<'_>) -> Result<(), String> {
-    let (mut dir, config, bytes) = rundir::RunDir::resume(how.out)?;
-    let demo = job::load_demo(&config)?;
-    let skills = dcil_train::skills::extract(&demo, &policy::goal_space(), &config.skills)
-        .map_err(|e| format!("{}: {e}", job::demo_name(&config)))?;
-    dir.set_skills_total(skills.skills.len());
+    let (dir, config, bytes) = rundir::RunDir::resume(how.out)?;
+    let prepared = job::prepare(&config)?;
     if !how.quiet {
         eprintln!("resuming the run in {}", dir.partial().display());
     }
-    drive(&config, dir, Some(bytes), how)
+    drive(&config, prepared, dir, Some(bytes), how)
 }
 
 /// Trains into `dir` (from a checkpoint, when given) and reports.
 fn drive(
     config: &TrainConfig,
+    prepared: job::Prepared,
     mut dir: rundir::RunDir,
     resume: Option<Vec<u8>>,
     how: &TrainRun<'_>,
@@ -307,7 +299,7 @@ fn drive(
             p.skills_reached, p.max_zone, p.train_success_rate
         ));
         if metrics_error.is_none()
-            && let Err(e) = dir.append_eval(p)
+            && let Err(e) = dir.append_eval(p, n)
         {
             eprintln!("dcil: warning: metrics.csv: {e}");
             metrics_error = Some(e);
@@ -317,6 +309,7 @@ fn drive(
     let mut save = |bytes: &[u8]| rundir::save_checkpoint(&partial, bytes);
     let ended = job::run_with(
         config,
+        prepared,
         job::Control {
             checkpoint_every: how.checkpoint_every,
             resume,

@@ -54,7 +54,6 @@ pub struct RunDir {
     out: PathBuf,
     tmp: PathBuf,
     metrics: File,
-    skills_total: usize,
 }
 
 fn io(p: &Path, e: std::io::Error) -> String {
@@ -177,12 +176,7 @@ pub fn check_out(out: &Path, force: bool) -> Result<String, String> {
 impl RunDir {
     /// Makes the partial directory of a new run into `out` (after [`check_out`]), with the
     /// marker and `config.toml`; removes the partial directories of stopped runs into `out`.
-    pub fn create(
-        out: &Path,
-        force: bool,
-        config: &TrainConfig,
-        skills_total: usize,
-    ) -> Result<Self, String> {
+    pub fn create(out: &Path, force: bool, config: &TrainConfig) -> Result<Self, String> {
         let name = check_out(out, force)?;
         for p in stopped_runs(out, &name) {
             tracing::info!(dir = %p.display(), "removing a stopped run");
@@ -205,7 +199,7 @@ impl RunDir {
                 tmp.display()
             )
         })?;
-        let dir = Self::open(out, tmp, skills_total)?;
+        let dir = Self::open(out, tmp)?;
         write_durably(&dir.tmp.join(".dcil-run"), b"dcil run directory\n")?;
         write_durably(
             &dir.tmp.join("config.toml"),
@@ -231,18 +225,17 @@ impl RunDir {
         let config = config_file::read(&stopped.join("config.toml"))?;
         let tmp = parent_of(out).join(format!(".{name}.partial-{}", std::process::id()));
         fs::rename(&stopped, &tmp).map_err(|e| io(&stopped, e))?;
-        let dir = Self::open(out, tmp, 0)?;
+        let dir = Self::open(out, tmp)?;
         Ok((dir, config, bytes))
     }
 
-    fn open(out: &Path, tmp: PathBuf, skills_total: usize) -> Result<Self, String> {
+    fn open(out: &Path, tmp: PathBuf) -> Result<Self, String> {
         let path = tmp.join("metrics.csv");
         let metrics = File::create(&path).map_err(|e| io(&path, e))?;
         let mut d = Self {
             out: out.to_path_buf(),
             tmp,
             metrics,
-            skills_total,
         };
         d.metrics
             .write_all(METRICS_HEADER.as_bytes())
@@ -255,20 +248,16 @@ impl RunDir {
         &self.tmp
     }
 
-    /// Sets the skill count written in metrics rows (known once the demonstration is cut).
-    pub fn set_skills_total(&mut self, n: usize) {
-        self.skills_total = n;
-    }
-
-    /// Appends an evaluation to `metrics.csv`, flushed at once.
-    pub fn append_eval(&mut self, e: &EvalPoint) -> Result<(), String> {
+    /// Appends an evaluation of a run of `skills_total` skills to `metrics.csv`, flushed at
+    /// once.
+    pub fn append_eval(&mut self, e: &EvalPoint, skills_total: usize) -> Result<(), String> {
         let u = &e.last_update;
         let row = format!(
             "{},{:.3},{},{},{},{},{:.4},{:.5},{:.4},{:.4}\n",
             e.env_steps,
             e.wall_seconds,
             e.skills_reached,
-            self.skills_total,
+            skills_total,
             e.max_zone,
             u8::from(e.chain_success),
             e.train_success_rate,

@@ -436,4 +436,41 @@ mod tests {
         c.sac.entropy = EntropyCoef::Fixed(f32::NAN);
         assert_eq!(c.validate().unwrap_err().key, "sac.entropy.fixed");
     }
+
+    #[test]
+    fn the_defaults_round_trip_and_an_empty_file_is_the_defaults() {
+        let d = TrainConfig::default();
+        assert_eq!(TrainConfig::from_toml(&d.to_toml()).unwrap(), d);
+        assert_eq!(TrainConfig::from_toml("").unwrap(), d);
+    }
+
+    #[test]
+    fn a_file_sets_only_the_keys_it_names() {
+        let c = TrainConfig::from_toml("seed = 7\n[ablation]\nchaining_bonus = false\n[sac]\ngamma = 0.95\n")
+            .unwrap();
+        assert_eq!((c.seed, c.sac.gamma), (7, 0.95));
+        assert_eq!(c.ablation.variant(), Variant::NoBonus);
+        // Every other key of a section it opens keeps the section's default.
+        let d = TrainConfig::default();
+        assert_eq!(c.sac.critic_hidden, d.sac.critic_hidden);
+        assert_eq!(c.sac.entropy, d.sac.entropy);
+        assert_eq!(c.dcil, d.dcil);
+    }
+
+    #[test]
+    fn unknown_keys_and_bad_values_name_the_key_and_line() {
+        let e = TrainConfig::from_toml("seed = 1\n[sac]\ngama = 0.9\n").unwrap_err();
+        assert!(e.starts_with(":3:") && e.contains("gama"), "{e}");
+        let e = TrainConfig::from_toml("[sac]\ngamma = 1.5\n").unwrap_err();
+        assert!(e.contains("`sac.gamma`") && e.contains("1.5"), "{e}");
+        let e = TrainConfig::from_toml("[her]\nrelabel_fraction = -0.1\n").unwrap_err();
+        assert!(e.contains("`her.relabel_fraction`"), "{e}");
+        let e = TrainConfig::from_toml("[dcil]\nbonus = \"fast\"\n").unwrap_err();
+        assert!(e.starts_with(":2:") && e.contains("fast"), "{e}");
+        let e = TrainConfig::from_toml("[dcil]\nmax_steps = \"many\"\n").unwrap_err();
+        assert!(e.starts_with(":2:"), "{e}");
+        let e = TrainConfig::from_toml("[sac]\ncritic_hidden = []\n").unwrap_err();
+        assert!(e.contains("`sac.critic_hidden`"), "{e}");
+        assert!(!e.contains('\n'));
+    }
 }

@@ -230,7 +230,7 @@ fn main() -> ExitCode {
                 print!(
                     "# dcil train settings (dcil {}); pass a copy with `dcil train --config FILE`\n{}",
                     env!("CARGO_PKG_VERSION"),
-                    config_file::to_toml(&c)
+                    c.to_toml()
                 );
             })
         }

@@ -203,7 +203,7 @@ impl RunDir {
         write_durably(&dir.tmp.join(".dcil-run"), b"dcil run directory\n")?;
         write_durably(
             &dir.tmp.join("config.toml"),
-            config_file::to_toml(config).as_bytes(),
+            config.to_toml().as_bytes(),
         )?;
         Ok(dir)
     }

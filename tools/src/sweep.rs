@@ -12,7 +12,6 @@ use statrs::distribution::{ContinuousCDF, StudentsT};
 use statrs::statistics::{Data, Median, Statistics};
 
 use crate::args::TrainArgs;
-use crate::config_file;
 use crate::job;
 use crate::plot::{self, Curves, Series};
 
@@ -352,7 +351,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             };
             let mut st = base.clone();
             (st.ablation, st.env.demo_seed, st.seed, st.env.demo) = (v.ablation(), d, s, None);
-            let settings = config_file::to_toml(&st);
+            let settings = st.to_toml();
             // The latest record with the same settings (seeds and variant included) is reused.
             let known = earlier.iter().rev().find(|r| r.settings == settings);
             let r = if let Some(r) = known {

@@ -446,8 +446,10 @@ mod tests {
 
     #[test]
     fn a_file_sets_only_the_keys_it_names() {
-        let c = TrainConfig::from_toml("seed = 7\n[ablation]\nchaining_bonus = false\n[sac]\ngamma = 0.95\n")
-            .unwrap();
+        let c = TrainConfig::from_toml(
+            "seed = 7\n[ablation]\nchaining_bonus = false\n[sac]\ngamma = 0.95\n",
+        )
+        .unwrap();
         assert_eq!((c.seed, c.sac.gamma), (7, 0.95));
         assert_eq!(c.ablation.variant(), Variant::NoBonus);
         // Every other key of a section it opens keeps the section's default.

@@ -201,10 +201,7 @@ impl RunDir {
         })?;
         let dir = Self::open(out, tmp)?;
         write_durably(&dir.tmp.join(".dcil-run"), b"dcil run directory\n")?;
-        write_durably(
-            &dir.tmp.join("config.toml"),
-            config.to_toml().as_bytes(),
-        )?;
+        write_durably(&dir.tmp.join("config.toml"), config.to_toml().as_bytes())?;
         Ok(dir)
     }
 

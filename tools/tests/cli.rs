@@ -1,20 +1,15 @@
 //! The `dcil` binary on small inputs: what it writes, what it prints, how it fails.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn dcil(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dcil"))
-        .args(args)
-        .output()
-        .expect("dcil runs")
-}
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::dcil;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dcil-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
+    common::fresh_path("cli", name)
 }
 
 fn policy() -> PathBuf {

@@ -4,20 +4,17 @@
 //! a run that was never stopped. (`docs/robustness.md` lists the faults and outcomes.)
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn dcil(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_dcil"))
-        .args(args)
-        .output()
-        .expect("dcil runs")
-}
+use common::dcil;
 
+/// An empty directory of this test.
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("dcil-faults-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
+    let d = common::fresh_path("faults", name);
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -162,14 +159,7 @@ fn a_resumed_run_is_the_run_never_stopped() {
     let mut child = train(&out, &[]).spawn().unwrap();
     // Wait for the first checkpoint, then kill.
     let t = Instant::now();
-    let partial = || {
-        std::fs::read_dir(&dir)
-            .unwrap()
-            .filter_map(|e| e.ok())
-            .map(|e| e.path())
-            .find(|p| p.to_string_lossy().contains(".run.partial-"))
-    };
-    while !partial().is_some_and(|p| p.join("checkpoint.dcilck").exists()) {
+    while stopped(&out).is_none() {
         assert!(
             t.elapsed() < Duration::from_secs(60),
             "no checkpoint written"

@@ -119,13 +119,16 @@ fn check_npy_header(bytes: &[u8]) -> Result<(), String> {
     };
     let header = rest.get(..len).ok_or_else(short)?;
     let count = |c: u8| header.iter().filter(|b| **b == c).count();
-    if count(b'{') != 1 || count(b'}') != 1 || count(b'(') > 1 || count(b')') > 1 {
-        return Err("malformed header (not the flat dict NumPy writes)".into());
+    let flat = count(b'{') == 1
+        && count(b'}') == 1
+        && count(b'(') <= 1
+        && count(b')') <= 1
+        && count(b'[') + count(b']') == 0;
+    if flat {
+        Ok(())
+    } else {
+        Err("malformed header (not the flat dict NumPy writes)".into())
     }
-    if count(b'[') + count(b']') > 0 {
-        return Err("malformed header (not the flat dict NumPy writes)".into());
-    }
-    Ok(())
 }
 
 fn check_len<const S: usize>(path: &Path, states: Vec<[f32; S]>) -> Result<Demo<S>, DemoError> {

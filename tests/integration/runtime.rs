@@ -351,3 +351,13 @@ fn the_committed_policy_gives_the_expected_trace_on_the_host() {
     assert_eq!(eval.skills_reached, 10);
     assert!(eval.chain_success);
 }
+
+#[test]
+fn the_committed_policy_was_made_with_its_committed_settings() {
+    let mut p = dcil_maze::policy::Params::ZERO;
+    let l = dcil_maze::policy::load_into(&dcil_maze::committed::BLOB.0, &mut p).unwrap();
+    let settings =
+        dcil_train::config::TrainConfig::from_toml(dcil_maze::committed::SETTINGS).unwrap();
+    assert_eq!(l.provenance.config_hash, settings.hash());
+    assert_eq!(l.provenance.seed, settings.seed);
+}

@@ -331,11 +331,6 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         &self.st.evals
     }
 
-    /// Whether training is over.
-    pub fn is_finished(&self) -> bool {
-        self.st.finished
-    }
-
     /// Trains until the step budget, the first full chain (with `early_stop`), divergence, or
     /// a [`Flow::Pause`] from `on_eval`, which sees every evaluation.
     pub fn run<E, const N: usize>(

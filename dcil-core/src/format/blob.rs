@@ -39,17 +39,17 @@ fn padding(meta_len: usize) -> usize {
 
 /// A blob whose frame has been checked: prefix, lengths, CRC and padding.
 #[derive(Debug, Clone, Copy)]
-struct Frame<'a> {
-    meta: &'a [u8],
-    weights: &'a [u8],
-    weights_offset: usize,
-    weight_count: usize,
-    crc: u32,
+pub(crate) struct Frame<'a> {
+    pub(crate) meta: &'a [u8],
+    pub(crate) weights: &'a [u8],
+    pub(crate) weights_offset: usize,
+    pub(crate) weight_count: usize,
+    pub(crate) crc: u32,
 }
 
 /// Checks, in order: length of the prefix, magic, version, flags, declared lengths, CRC,
 /// padding.
-fn frame(bytes: &[u8]) -> Result<Frame<'_>, LoadError> {
+pub(crate) fn frame(bytes: &[u8]) -> Result<Frame<'_>, LoadError> {
     let found = bytes.len();
     if found < PREFIX_LEN + 4 {
         return Err(LoadError::Truncated {
@@ -123,7 +123,7 @@ fn frame(bytes: &[u8]) -> Result<Frame<'_>, LoadError> {
 }
 
 /// Index of the first non-finite weight.
-fn first_non_finite(weights: &[u8]) -> Option<usize> {
+pub(crate) fn first_non_finite(weights: &[u8]) -> Option<usize> {
     let (words, _) = weights.as_chunks::<4>();
     words
         .iter()

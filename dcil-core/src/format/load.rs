@@ -1,7 +1,8 @@
-//! The typed loaders: a blob checked by [`BlobView::parse`] (frame, the one metadata decoder,
-//! weights), compared with the compiled policy type and read into it.
+//! The typed loaders: a blob, checked by the one metadata decoder ([`MetaView`]), read into
+//! the compiled policy type.
 
-use super::{BlobView, F32s, LoadError, MetaView, Provenance};
+use super::blob::{Frame, first_non_finite, frame};
+use super::{F32s, LoadError, MetaView, Provenance};
 use crate::goal::GoalSpace;
 use crate::nn::{Mlp, MlpParams, ObsNormalizer};
 use crate::policy::{ActionBounds, GoalPolicy, PolicyScratch};
@@ -46,16 +47,16 @@ pub fn load_into<
     blob: &[u8],
     params: &'w mut MlpParams<IN, H1, H2, A>,
 ) -> Result<LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, LoadError> {
-    let view = checked::<S, G, IN, H1, H2, A>(blob)?;
+    let (f, meta) = checked::<S, G, IN, H1, H2, A>(blob)?;
     params
-        .fill_from_le_bytes(view.weights_le())
+        .fill_from_le_bytes(f.weights)
         .map_err(|e| LoadError::ShapeMismatch {
             what: "weight bytes",
             expected: e.expected,
             found: e.found,
         })?;
     let params: &'w MlpParams<IN, H1, H2, A> = params;
-    finish(view.meta(), view.crc(), params.view())
+    finish(&meta, f.crc, params.view())
 }
 
 /// Loads a blob whose weights the caller already holds as `f32` (for example the blob's own
@@ -74,12 +75,13 @@ pub fn load_in_place<
     blob: &[u8],
     weights: &'w [f32],
 ) -> Result<LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, LoadError> {
-    let view = checked::<S, G, IN, H1, H2, A>(blob)?;
-    let count = view.weight_count();
-    if weights.len() != count {
-        return Err(LoadError::WeightViewMismatch { index: count });
+    let (f, meta) = checked::<S, G, IN, H1, H2, A>(blob)?;
+    if weights.len() != f.weight_count {
+        return Err(LoadError::WeightViewMismatch {
+            index: f.weight_count,
+        });
     }
-    let (words, _) = view.weights_le().as_chunks::<4>();
+    let (words, _) = f.weights.as_chunks::<4>();
     if let Some(index) = weights
         .iter()
         .zip(words)
@@ -87,13 +89,14 @@ pub fn load_in_place<
     {
         return Err(LoadError::WeightViewMismatch { index });
     }
-    let mlp =
-        Mlp::from_flat(weights).map_err(|_| LoadError::WeightViewMismatch { index: count })?;
-    finish(view.meta(), view.crc(), mlp)
+    let mlp = Mlp::from_flat(weights).map_err(|_| LoadError::WeightViewMismatch {
+        index: f.weight_count,
+    })?;
+    finish(&meta, f.crc, mlp)
 }
 
-/// The checked blob, its sizes equal to the compiled ones (so its weight count, checked against
-/// its own sizes, is the compiled type's).
+/// The frame, the metadata with its sizes compared with the compiled ones, and the weights'
+/// count and values.
 fn checked<
     const S: usize,
     const G: usize,
@@ -103,9 +106,10 @@ fn checked<
     const A: usize,
 >(
     blob: &[u8],
-) -> Result<BlobView<'_>, LoadError> {
-    let view = BlobView::parse(blob)?;
-    let a = view.meta().arch;
+) -> Result<(Frame<'_>, MetaView<'_>), LoadError> {
+    let f = frame(blob)?;
+    let meta = MetaView::parse(f.meta)?;
+    let a = meta.arch;
     for (what, expected, found) in [
         ("state dimension", S, usize::from(a.state)),
         ("goal dimension", G, usize::from(a.goal)),
@@ -122,7 +126,21 @@ fn checked<
             });
         }
     }
-    Ok(view)
+    let expected = Mlp::<IN, H1, H2, A>::PARAM_COUNT;
+    if f.weight_count != expected {
+        return Err(LoadError::ShapeMismatch {
+            what: "weight count",
+            expected,
+            found: f.weight_count,
+        });
+    }
+    if let Some(index) = first_non_finite(f.weights) {
+        return Err(LoadError::NonFinite {
+            what: "weights",
+            index,
+        });
+    }
+    Ok((f, meta))
 }
 
 /// `run` as `[f32; K]`; the sizes were compared with the compiled ones, so this only fails if

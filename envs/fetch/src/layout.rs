@@ -49,6 +49,23 @@ pub const SUBSTEPS: usize = 20;
 /// The MuJoCo time step (s); an action lasts `SUBSTEPS × TIMESTEP` = 0.04 s.
 pub const TIMESTEP: f64 = 0.002;
 
+/// The arm's joints, in actuator order.
+pub const ARM_JOINTS: [&str; 7] = [
+    "robot0:shoulder_pan_joint",
+    "robot0:shoulder_lift_joint",
+    "robot0:upperarm_roll_joint",
+    "robot0:elbow_flex_joint",
+    "robot0:forearm_roll_joint",
+    "robot0:wrist_flex_joint",
+    "robot0:wrist_roll_joint",
+];
+
+/// The arm's start posture (rad): the gripper 0.3 m above the table at (0.65, 0, 0.8),
+/// pointing down, its fingers across the box's short side. The robot model's zero posture
+/// (the arm stretched out level) would need a 1.7 rad wrist roll to grasp the box, and the
+/// wrist rolls at 0.15 rad/s at most (7.36 N·m against a damping of 50 N·m·s/rad).
+pub const START_ARM: [f64; 7] = [0.1406, -0.8144, -1.8638, 1.5744, 0.7342, 1.7677, 0.323];
+
 /// Index of body `i`'s position in the state.
 pub const fn body_pos(i: usize) -> usize {
     i * POSE

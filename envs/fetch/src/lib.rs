@@ -17,6 +17,8 @@
 pub mod layout;
 
 #[cfg(feature = "mujoco")]
+pub mod expert;
+#[cfg(feature = "mujoco")]
 pub mod sim;
 
 /// The scene, with `{ASSETS}` where the gymnasium-robotics assets directory goes.

@@ -5,7 +5,9 @@ use std::path::{Path, PathBuf};
 use mujoco_rs::mujoco_c::mjtState;
 use mujoco_rs::prelude::*;
 
-use crate::layout::{ACTION, BODIES, CONTACTS, GRASPED, NV, POSE, STATE, SUBSTEPS};
+use crate::layout::{
+    ACTION, ARM_JOINTS, BODIES, CONTACTS, GRASPED, NV, POSE, START_ARM, STATE, SUBSTEPS,
+};
 
 /// Why the scene could not be set up.
 #[derive(Debug, Clone, PartialEq)]
@@ -66,12 +68,12 @@ pub struct SimState(pub Vec<f64>);
 /// The scene, stepped one action (20 × 2 ms) at a time.
 #[derive(Debug)]
 pub struct FetchSim {
-    data: MjData<Box<MjModel>>,
+    pub(crate) data: MjData<Box<MjModel>>,
     bodies: [usize; BODIES.len()],
     /// Geoms of the left finger, the right finger, the box and the table.
     geoms: [usize; 4],
     /// Each actuator's range.
-    ranges: [[f64; 2]; ACTION],
+    pub(crate) ranges: [[f64; 2]; ACTION],
 }
 
 impl FetchSim {
@@ -109,6 +111,10 @@ impl FetchSim {
         for (r, m) in ranges.iter_mut().zip(model.actuator_ctrlrange()) {
             *r = *m;
         }
+        let mut arm = [0usize; ARM_JOINTS.len()];
+        for (a, name) in arm.iter_mut().zip(ARM_JOINTS) {
+            *a = model.jnt_qposadr()[id(MjtObjBase::mjOBJ_JOINT, name)?] as usize;
+        }
         let mut data = MjData::new(Box::new(model));
         // The robot model's mocap weld: off, and the mocap parked far away.
         for e in data.eq_active_mut() {
@@ -116,6 +122,9 @@ impl FetchSim {
         }
         for p in data.mocap_pos_mut() {
             *p = [10.0, 10.0, 10.0];
+        }
+        for (&at, q) in arm.iter().zip(START_ARM) {
+            data.qpos_mut()[at] = q;
         }
         data.forward();
         Ok(Self {

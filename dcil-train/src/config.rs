@@ -56,6 +56,8 @@ pub enum EnvName {
     /// The Dubins maze of the paper (`dcil-maze`).
     #[default]
     Maze,
+    /// The Fetch shelf task on MuJoCo (`dcil-fetch`).
+    Fetch,
 }
 
 /// The environment and where its demonstration comes from.

@@ -80,6 +80,9 @@ pub fn load_demo(c: &TrainConfig) -> Result<Demo<STATE>, String> {
         (EnvName::Maze, None) => {
             dcil_maze::rrt::demo(c.env.demo_seed, &Default::default()).map_err(|e| e.to_string())
         }
+        (EnvName::Fetch, _) => Err(
+            "the Fetch task trains with `cargo run --release -p dcil-fetch --features train --example fetch_dcil` (docs/fetch.md)".to_owned(),
+        ),
     }
 }
 

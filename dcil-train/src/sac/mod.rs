@@ -202,7 +202,7 @@ impl Sac {
     /// The deterministic action `tanh(mean)` for one normalised observation, computed with
     /// dcil-core's kernels (what the exported policy computes).
     pub fn act_deterministic(&mut self, obs: &[f32], out: &mut [f32]) {
-        let mut raw = [0.0f32; 16];
+        let mut raw = [0.0f32; 2 * MAX_ACTIONS];
         let a = self.act_dim;
         self.actor
             .forward_one(obs, &mut raw[..2 * a], &mut self.w.single);
@@ -465,6 +465,22 @@ mod tests {
     const OD: usize = 3;
     const AD: usize = 2;
     const N: usize = 5;
+
+    #[test]
+    fn every_action_width_the_format_holds_acts() {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        for act in [1, 9, MAX_ACTIONS] {
+            let mut sac = Sac::new(SacConfig::sb3(), OD, act, [8, 8], &mut rng);
+            let obs = [0.1, -0.2, 0.3];
+            let (mut det, mut sto) = (vec![0.0; act], vec![0.0; act]);
+            sac.act_deterministic(&obs, &mut det);
+            sac.act_stochastic(&obs, &mut rng, &mut sto);
+            assert!(
+                det.iter().chain(&sto).all(|v| v.abs() <= 1.0),
+                "{act}: {det:?} {sto:?}"
+            );
+        }
+    }
 
     fn setup(entropy_in_target: bool) -> (Sac, Batch) {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);

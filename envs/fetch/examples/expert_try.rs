@@ -10,7 +10,17 @@ fn main() {
         if t % 5 == 0 || t + 1 == rec.states.len() {
             let g = &s[GRIPPER_POS..GRIPPER_POS + 3];
             let o = &s[OBJECT_POS..OBJECT_POS + 3];
-            println!("{t:4} grip {:6.3} {:6.3} {:6.3}  obj {:6.3} {:6.3} {:6.3} grasped {} contacts {:?}", g[0], g[1], g[2], o[0], o[1], o[2], s[GRASPED], &s[GRASPED-3..GRASPED]);
+            println!(
+                "{t:4} grip {:6.3} {:6.3} {:6.3}  obj {:6.3} {:6.3} {:6.3} grasped {} contacts {:?}",
+                g[0],
+                g[1],
+                g[2],
+                o[0],
+                o[1],
+                o[2],
+                s[GRASPED],
+                &s[GRASPED - 3..GRASPED]
+            );
         }
     }
     println!("placed {}", rec.placed);

@@ -18,7 +18,6 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 use crate::layout::{ACTION, ARM_JOINTS, STATE};
 use crate::sim::{FetchError, FetchSim, SimState};
 
-
 /// Joint-space PD gains (N·m/rad, N·m·s/rad) of the tracking law.
 const KP: [f64; 7] = [300.0, 600.0, 300.0, 300.0, 100.0, 100.0, 20.0];
 const KD: [f64; 7] = [20.0, 40.0, 20.0, 20.0, 5.0, 5.0, 1.0];
@@ -177,9 +176,16 @@ fn inverse_kinematics(
         let nv = jp.len() / 3;
         let j = DMatrix::<f64>::from_fn(rows, 7, |row, c| {
             let d = ids.dof[c];
-            if row < 3 { jp[row * nv + d] } else { jr[(row - 3) * nv + d] }
+            if row < 3 {
+                jp[row * nv + d]
+            } else {
+                jr[(row - 3) * nv + d]
+            }
         });
-        let w = DMatrix::<f64>::from_diagonal(&DVector::from_iterator(7, SPEED.iter().map(|v| v.powi(4))));
+        let w = DMatrix::<f64>::from_diagonal(&DVector::from_iterator(
+            7,
+            SPEED.iter().map(|v| v.powi(4)),
+        ));
         let a = &j * &w * j.transpose() + DMatrix::<f64>::identity(rows, rows) * 0.01;
         let Some(chol) = a.cholesky() else { break };
         let dq = &w * j.transpose() * chol.solve(&e);
@@ -254,7 +260,9 @@ fn nearest_posture(
 
 /// Why the expert could not demonstrate.
 fn unreachable(pos: [f64; 3]) -> FetchError {
-    FetchError::Layout(format!("the expert finds no arm posture for the gripper at {pos:?}"))
+    FetchError::Layout(format!(
+        "the expert finds no arm posture for the gripper at {pos:?}"
+    ))
 }
 
 /// Runs the expert in `sim` from its current state with the variations of `seed` (seed 0: none)
@@ -267,7 +275,11 @@ pub fn demonstrate(sim: &mut FetchSim, seed: u64) -> Result<Recording, FetchErro
     };
     // The box's start pose: shifted on the table and turned.
     {
-        let (dx, dy, dyaw) = (vary(&mut rng, 0.04), vary(&mut rng, 0.04), vary(&mut rng, 0.2));
+        let (dx, dy, dyaw) = (
+            vary(&mut rng, 0.04),
+            vary(&mut rng, 0.04),
+            vary(&mut rng, 0.2),
+        );
         let a = ids.object_qpos;
         let qpos = sim.data.qpos_mut();
         qpos[a] += dx;
@@ -282,7 +294,11 @@ pub fn demonstrate(sim: &mut FetchSim, seed: u64) -> Result<Recording, FetchErro
     }
     let speed = 1.0 + vary(&mut rng, 0.15);
     let steps = |n: f64| ((n * speed).round() as usize).max(1);
-    let place = [0.36 + vary(&mut rng, 0.04), 0.88 + vary(&mut rng, 0.03), 0.63];
+    let place = [
+        0.36 + vary(&mut rng, 0.04),
+        0.88 + vary(&mut rng, 0.03),
+        0.63,
+    ];
 
     let mut rec = Recording {
         states: vec![sim.observe()],
@@ -309,17 +325,35 @@ pub fn demonstrate(sim: &mut FetchSim, seed: u64) -> Result<Recording, FetchErro
         fingers = fingers.map(|v| -v);
     }
     use Move::{Joint, Line};
-    let wp = |pos, how, n, open, fingers| Waypoint { pos, how, steps: steps(n), open, fingers };
+    let wp = |pos, how, n, open, fingers| Waypoint {
+        pos,
+        how,
+        steps: steps(n),
+        open,
+        fingers,
+    };
     let plan = [
         wp([b[0], b[1], b[2] + 0.12], Joint, 30.0, true, true),
         wp([b[0], b[1], b[2] + 0.005], Line, 20.0, true, true),
         wp([b[0], b[1], b[2] + 0.005], Line, 15.0, false, true),
         wp([b[0], b[1], b[2] + 0.22], Line, 20.0, false, false),
         wp([place[0], 0.62, 0.72], Joint, 40.0, false, false),
-        wp([place[0], place[1], place[2] + 0.03], Joint, 25.0, false, false),
+        wp(
+            [place[0], place[1], place[2] + 0.03],
+            Joint,
+            25.0,
+            false,
+            false,
+        ),
         wp(place, Line, 10.0, false, false),
         wp(place, Line, 12.0, true, false),
-        wp([place[0], place[1] - 0.08, place[2] + 0.06], Line, 15.0, true, false),
+        wp(
+            [place[0], place[1] - 0.08, place[2] + 0.06],
+            Line,
+            15.0,
+            true,
+            false,
+        ),
     ];
     let damping: [f64; 7] = {
         let d = sim.data.model().dof_damping();
@@ -354,13 +388,17 @@ pub fn demonstrate(sim: &mut FetchSim, seed: u64) -> Result<Recording, FetchErro
                 }
                 None => {
                     let blend = min_jerk((t + 1) as f64 / wp.steps as f64);
-                    let p_ref = std::array::from_fn(|k| p_from[k] + blend * (wp.pos[k] - p_from[k]));
+                    let p_ref =
+                        std::array::from_fn(|k| p_from[k] + blend * (wp.pos[k] - p_from[k]));
                     inverse_kinematics(sim, &ids, q_ref, p_ref, down, f_goal, Some(budget))
                 }
             };
             let q = q_of(sim);
-            let (qvel, bias, passive) =
-                (sim.data.qvel(), sim.data.qfrc_bias(), sim.data.qfrc_passive());
+            let (qvel, bias, passive) = (
+                sim.data.qvel(),
+                sim.data.qfrc_bias(),
+                sim.data.qfrc_passive(),
+            );
             let mut action = [0.0f32; ACTION];
             for k in 0..7 {
                 let d = ids.dof[k];

@@ -14,7 +14,10 @@
 //! `bash ci.sh fetch` installs MuJoCo and the assets from PyPI and runs the tests
 //! (`docs/fetch.md`).
 
+#[cfg(feature = "train")]
+pub mod env;
 pub mod layout;
+pub mod policy;
 
 #[cfg(feature = "mujoco")]
 pub mod expert;

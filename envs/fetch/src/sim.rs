@@ -61,6 +61,10 @@ pub fn assets_dir() -> Result<PathBuf, FetchError> {
 /// leaves out the warm start, and restored runs then drift by ~1e-13.)
 const SAVED: u32 = mjtState::mjSTATE_INTEGRATION as u32;
 
+/// How [`SimState`]s are laid out: MuJoCo's version and the state signature, written into
+/// demonstration files.
+pub const STATE_SIGNATURE: &str = "mujoco-3.17.0/mjSTATE_INTEGRATION";
+
 /// A saved simulator state ([`FetchSim::save`], [`FetchSim::restore`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimState(pub Vec<f64>);
@@ -149,6 +153,10 @@ impl FetchSim {
         for _ in 0..SUBSTEPS {
             self.data.step();
         }
+        // mj_step leaves the positions and contacts of the state before its last integration;
+        // recomputing them makes an observation a function of the saved state alone, the same
+        // after a step as after a restore of what the step saved.
+        self.data.forward();
     }
 
     /// Simulated time (s).
@@ -191,6 +199,11 @@ impl FetchSim {
     /// The simulator's whole state.
     pub fn save(&self) -> SimState {
         SimState(self.data.state(SAVED).into_vec())
+    }
+
+    /// Values in a [`SimState`] of this scene.
+    pub fn state_size(&self) -> usize {
+        self.data.model().state_size(SAVED)
     }
 
     /// Puts the simulator back into `state` exactly.

@@ -1,0 +1,277 @@
+//! The Fetch task as the trainer's environment, and its demonstration files.
+//!
+//! DCIL resets to demonstration states. A maze state is the whole simulator state; a Fetch
+//! observation is not (MuJoCo also keeps velocities of every dof, the controls, the solver's warm
+//! start…), so a Fetch demonstration carries, beside each observation, the [`SimState`] it was
+//! read from, and [`FetchEnv`] resets to an observation through that saved state.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use dcil_core::{ActionBounds, GoalSpace};
+use dcil_train::demo::{Demo, DemoError, DemoErrorKind, MIN_STATES};
+use dcil_train::env::GoalEnv;
+use serde::{Deserialize, Serialize};
+
+use crate::layout::{self, ACTION, GOAL, STATE};
+use crate::policy;
+use crate::sim::{FetchError, FetchSim, SimState};
+
+/// A Fetch demonstration: the observation and the simulator state of every control period.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FetchDemo {
+    /// The observations, in time order.
+    pub states: Vec<[f32; STATE]>,
+    /// `sims[i]`: the simulator state `states[i]` was observed in.
+    pub sims: Vec<SimState>,
+}
+
+/// The file's name for its kind.
+const KIND: &str = "dcil-fetch-demo";
+/// The file format's version.
+const VERSION: u32 = 1;
+
+#[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    kind: String,
+    version: u32,
+    /// How the simulator states were saved (MuJoCo's state signature).
+    mujoco: String,
+    states: Vec<Vec<f32>>,
+    sim_states: Vec<Vec<f64>>,
+}
+
+fn bad(path: &Path, line: Option<usize>, kind: DemoErrorKind) -> DemoError {
+    DemoError {
+        path: path.to_path_buf(),
+        line,
+        kind,
+    }
+}
+
+impl FetchDemo {
+    /// The state-only demonstration the skills are cut from.
+    pub fn demo(&self) -> Demo<STATE> {
+        Demo {
+            states: self.states.clone(),
+        }
+    }
+
+    /// The demonstration as its JSON file; every value reads back to the same bits.
+    pub fn to_json(&self) -> String {
+        let file = File {
+            kind: KIND.to_owned(),
+            version: VERSION,
+            mujoco: crate::sim::STATE_SIGNATURE.to_owned(),
+            states: self.states.iter().map(|s| s.to_vec()).collect(),
+            sim_states: self.sims.iter().map(|s| s.0.clone()).collect(),
+        };
+        serde_json::to_string(&file).unwrap_or_default()
+    }
+
+    /// Reads a demonstration file, checking it against `sim`: every observation must be what
+    /// its simulator state shows (so a reset puts the robot where the demonstration was).
+    pub fn load(path: &Path, sim: &mut FetchSim) -> Result<Self, DemoError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| bad(path, None, DemoErrorKind::Io(e.to_string())))?;
+        Self::parse(&text, path, sim)
+    }
+
+    /// [`FetchDemo::load`] from the file's text.
+    pub fn parse(text: &str, path: &Path, sim: &mut FetchSim) -> Result<Self, DemoError> {
+        let file: File = serde_json::from_str(text)
+            .map_err(|e| bad(path, Some(e.line()), DemoErrorKind::Json(e.to_string())))?;
+        let invalid = |why: String| bad(path, None, DemoErrorKind::Invalid(why));
+        if file.kind != KIND || file.version != VERSION {
+            return Err(invalid(format!(
+                "a {} v{} file, expected {KIND} v{VERSION}",
+                file.kind, file.version
+            )));
+        }
+        if file.mujoco != crate::sim::STATE_SIGNATURE {
+            return Err(invalid(format!(
+                "simulator states saved as {}, this build saves {}",
+                file.mujoco,
+                crate::sim::STATE_SIGNATURE
+            )));
+        }
+        if file.states.len() < MIN_STATES {
+            return Err(bad(
+                path,
+                None,
+                DemoErrorKind::TooFewStates {
+                    found: file.states.len(),
+                    min: MIN_STATES,
+                },
+            ));
+        }
+        if file.sim_states.len() != file.states.len() {
+            return Err(invalid(format!(
+                "{} observations but {} simulator states",
+                file.states.len(),
+                file.sim_states.len()
+            )));
+        }
+        let size = sim.state_size();
+        let mut demo = FetchDemo {
+            states: Vec::with_capacity(file.states.len()),
+            sims: Vec::with_capacity(file.states.len()),
+        };
+        for (i, (s, q)) in file.states.iter().zip(&file.sim_states).enumerate() {
+            let at = |kind| bad(path, None, kind);
+            let state: [f32; STATE] = s.as_slice().try_into().map_err(|_| {
+                at(DemoErrorKind::WrongDimension {
+                    expected: STATE,
+                    found: s.len(),
+                })
+            })?;
+            if q.len() != size {
+                return Err(invalid(format!(
+                    "state {i}: a simulator state of {} values, the scene has {size}",
+                    q.len()
+                )));
+            }
+            if !state.iter().all(|v| v.is_finite()) || !q.iter().all(|v| v.is_finite()) {
+                return Err(at(DemoErrorKind::NonFinite));
+            }
+            let saved = SimState(q.clone());
+            sim.restore(&saved)
+                .map_err(|e| invalid(format!("state {i}: {e}")))?;
+            if bits(&sim.observe()) != bits(&state) {
+                return Err(invalid(format!(
+                    "state {i}: the observation is not what its simulator state shows"
+                )));
+            }
+            demo.states.push(state);
+            demo.sims.push(saved);
+        }
+        Ok(demo)
+    }
+}
+
+fn bits(s: &[f32; STATE]) -> [u32; STATE] {
+    s.map(f32::to_bits)
+}
+
+/// Records a demonstration by the scripted expert ([`crate::expert`]) with the variations of
+/// `seed`, from the scene's start.
+pub fn expert_demo(seed: u64) -> Result<FetchDemo, FetchError> {
+    let mut sim = FetchSim::load(&crate::sim::assets_dir()?)?;
+    let rec = crate::expert::demonstrate(&mut sim, seed)?;
+    if !rec.placed {
+        return Err(FetchError::Layout(format!(
+            "the expert's demonstration {seed} did not place the box"
+        )));
+    }
+    Ok(FetchDemo {
+        states: rec.states,
+        sims: rec.sims,
+    })
+}
+
+/// The Fetch task for the trainer: resets go through the simulator states of the registered
+/// demonstration.
+#[derive(Debug)]
+pub struct FetchEnv {
+    sim: FetchSim,
+    state: [f32; STATE],
+    resets: HashMap<[u32; STATE], SimState>,
+    first: SimState,
+    misses: u64,
+    space: GoalSpace<STATE, GOAL>,
+    bounds: ActionBounds<ACTION>,
+}
+
+impl FetchEnv {
+    /// The scene, at the first state of `demo`, able to reset to any of its states.
+    pub fn new(mut sim: FetchSim, demo: &FetchDemo) -> Result<Self, FetchError> {
+        let first = demo.sims.first().ok_or(FetchError::StateSize {
+            expected: 1,
+            found: 0,
+        })?;
+        sim.restore(first)?;
+        let resets = demo
+            .states
+            .iter()
+            .zip(&demo.sims)
+            .map(|(s, q)| (bits(s), q.clone()))
+            .collect();
+        Ok(Self {
+            state: sim.observe(),
+            sim,
+            resets,
+            first: first.clone(),
+            misses: 0,
+            space: layout::goal_space(),
+            bounds: policy::action_bounds(),
+        })
+    }
+
+    /// Resets asked for a state that is not one of the demonstration's (each went to the
+    /// demonstration's first state instead). DCIL only resets to skill starts, so this is 0.
+    pub fn misses(&self) -> u64 {
+        self.misses
+    }
+
+    /// The simulator.
+    pub fn sim(&self) -> &FetchSim {
+        &self.sim
+    }
+}
+
+impl GoalEnv<STATE, GOAL, ACTION> for FetchEnv {
+    const POLICY_HIDDEN: [usize; 2] = policy::HIDDEN;
+
+    fn goal_space(&self) -> &GoalSpace<STATE, GOAL> {
+        &self.space
+    }
+    fn action_bounds(&self) -> &ActionBounds<ACTION> {
+        &self.bounds
+    }
+    fn reset_to(&mut self, state: &[f32; STATE]) {
+        let saved = match self.resets.get(&bits(state)) {
+            Some(q) => q,
+            None => {
+                self.misses += 1;
+                &self.first
+            }
+        };
+        // Every registered state was restored once when the demonstration was checked.
+        let _ = self.sim.restore(saved);
+        self.state = self.sim.observe();
+    }
+    fn step(&mut self, action: &[f32; ACTION]) {
+        self.sim.step(action);
+        self.state = self.sim.observe();
+    }
+    fn state(&self) -> &[f32; STATE] {
+        &self.state
+    }
+}
+
+/// Where the box is at the end of a chained run's last state: in the target compartment.
+pub fn box_placed(state: &[f32; STATE]) -> bool {
+    let p = &state[layout::OBJECT_POS..layout::OBJECT_POS + 3];
+    crate::expert::in_target([f64::from(p[0]), f64::from(p[1]), f64::from(p[2])])
+}
+
+/// DCIL's settings for Fetch (docs/fetch.md gives the reasons): the authors' Fetch values where
+/// they fit a 2-core machine, the maze's loop otherwise.
+pub fn train_config() -> dcil_train::config::TrainConfig {
+    let mut c = dcil_train::config::TrainConfig::default();
+    c.env.name = dcil_train::config::EnvName::Fetch;
+    // Pieces of 0.3 m of gripper path (and a cut wherever the grasp flag changes); the
+    // authors' budget of twice the piece's length; the paper's success radius.
+    c.skills.eps_dist = 0.3;
+    c.skills.beta = 2.0;
+    c.skills.eps_success = layout::SUCCESS_RADIUS;
+    c.sac.batch_size = 128;
+    c.sac.critic_hidden = vec![128, 128];
+    c.sac.gamma = 0.95;
+    c.sac.learning_starts = 5_000;
+    c.sac.buffer_size = 500_000;
+    c.dcil.max_steps = 500_000;
+    c.dcil.eval_every = 5_000;
+    c
+}

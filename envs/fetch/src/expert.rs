@@ -40,6 +40,8 @@ pub struct Recording {
     pub states: Vec<[f32; STATE]>,
     /// The simulator state each observation was read from (what a reset needs).
     pub sims: Vec<SimState>,
+    /// `actions[i]` took `states[i]` to `states[i + 1]`.
+    pub actions: Vec<[f32; ACTION]>,
     /// Whether the box ended in the target compartment.
     pub placed: bool,
 }
@@ -303,6 +305,7 @@ pub fn demonstrate(sim: &mut FetchSim, seed: u64) -> Result<Recording, FetchErro
     let mut rec = Recording {
         states: vec![sim.observe()],
         sims: vec![sim.save()],
+        actions: Vec::new(),
         placed: false,
     };
     let q_of = |sim: &FetchSim| -> [f64; 7] {
@@ -417,6 +420,7 @@ pub fn demonstrate(sim: &mut FetchSim, seed: u64) -> Result<Recording, FetchErro
             action[7] = finger;
             action[8] = finger;
             sim.step(&action);
+            rec.actions.push(action);
             rec.states.push(sim.observe());
             rec.sims.push(sim.save());
             t += 1;

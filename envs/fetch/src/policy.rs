@@ -30,3 +30,37 @@ pub fn load_into<'w>(blob: &[u8], params: &'w mut Params) -> Result<Loaded<'w>, 
 pub const fn action_bounds() -> ActionBounds<ACTION> {
     ActionBounds::UNIT
 }
+
+/// The controller over a Fetch policy, with a trace of the last `D` ticks.
+#[cfg(feature = "mujoco")]
+pub type Controller<'t, 'w, const D: usize> = dcil_runtime::Controller<
+    't,
+    'w,
+    STATE,
+    GOAL,
+    INPUT,
+    { HIDDEN[0] },
+    { HIDDEN[1] },
+    ACTION,
+    SKILLS,
+    D,
+>;
+
+/// The range a real robot's state can take: body positions within 3 m of the world's origin,
+/// unit quaternions, joint speeds below 100 (rad or m)/s, flags 0 or 1.
+#[cfg(feature = "mujoco")]
+pub fn sensor_limits() -> dcil_runtime::SensorLimits<STATE> {
+    use crate::layout::{BODIES, CONTACTS, NV, POSE};
+    let mut low = [0.0f32; STATE];
+    let mut high = [1.0f32; STATE];
+    for b in 0..BODIES.len() {
+        low[b * POSE..b * POSE + 3].fill(-3.0);
+        high[b * POSE..b * POSE + 3].fill(3.0);
+        low[b * POSE + 3..b * POSE + 7].fill(-1.0);
+    }
+    let v0 = BODIES.len() * POSE;
+    low[v0..v0 + NV].fill(-100.0);
+    high[v0..v0 + NV].fill(100.0);
+    debug_assert_eq!(v0 + NV, CONTACTS);
+    dcil_runtime::SensorLimits { low, high }
+}

@@ -222,3 +222,25 @@ impl FetchSim {
         Ok(())
     }
 }
+
+/// The scene as the runtime's actuator: one action, one control period.
+impl dcil_runtime::Actuator<ACTION> for FetchSim {
+    type Error = core::convert::Infallible;
+    fn write(&mut self, action: &[f32; ACTION]) -> Result<(), Self::Error> {
+        self.step(action);
+        Ok(())
+    }
+}
+
+/// One observation as the runtime's sensor (simulation in the loop: read [`FetchSim::observe`]
+/// into it each tick, then let the controller act on the simulator).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observed(pub [f32; STATE]);
+
+impl dcil_runtime::Sensor<STATE> for Observed {
+    type Error = core::convert::Infallible;
+    fn read(&mut self, out: &mut [f32; STATE]) -> Result<bool, Self::Error> {
+        *out = self.0;
+        Ok(true)
+    }
+}

@@ -372,6 +372,33 @@ impl TrainConfig {
         Ok(c)
     }
 
+    /// A TOML document over `base` instead of the defaults: the keys it sets replace `base`'s
+    /// (an environment's own settings are the base of a file naming that environment).
+    pub fn from_toml_over(text: &str, base: &Self) -> Result<Self, String> {
+        // Checked alone first, for the errors with line numbers.
+        Self::from_toml(text)?;
+        let over: toml::Table = toml::from_str(text).map_err(|e| format!(": {e}"))?;
+        let mut merged: toml::Table =
+            toml::from_str(&base.to_toml()).map_err(|e| format!(": {e}"))?;
+        // Sections merge key by key; a key's value (an enum such as `sac.entropy` too) is
+        // replaced whole.
+        for (k, v) in over {
+            match (merged.get_mut(&k), v) {
+                (Some(toml::Value::Table(section)), toml::Value::Table(keys)) => {
+                    section.extend(keys);
+                }
+                (_, v) => {
+                    merged.insert(k, v);
+                }
+            }
+        }
+        let c: Self = merged
+            .try_into()
+            .map_err(|e: toml::de::Error| format!(": {e}"))?;
+        c.validate().map_err(|e| format!(": {e}"))?;
+        Ok(c)
+    }
+
     /// The configuration as a TOML document (every key).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).unwrap_or_else(|e| format!("# not representable in TOML: {e}\n"))
@@ -382,6 +409,30 @@ impl TrainConfig {
         // Every field serialises (a demo path is checked to be UTF-8 by `validate`).
         let bytes = postcard::to_allocvec(self).unwrap_or_default();
         crate::export::fnv1a(&bytes)
+    }
+}
+
+#[cfg(test)]
+mod tests_over {
+    use super::*;
+
+    #[test]
+    fn a_file_over_a_base_keeps_the_base_where_it_is_silent() {
+        let mut base = TrainConfig::default();
+        base.sac.batch_size = 77;
+        base.skills.eps_dist = 0.3;
+        let c = TrainConfig::from_toml_over(
+            "[skills]\nbeta = 3.0\n[sac]\nentropy = { fixed = 0.2 }\n",
+            &base,
+        )
+        .unwrap();
+        assert_eq!(
+            (c.sac.batch_size, c.skills.eps_dist, c.skills.beta),
+            (77, 0.3, 3.0)
+        );
+        assert_eq!(c.sac.entropy, crate::sac::EntropyCoef::Fixed(0.2));
+        let e = TrainConfig::from_toml_over("[sac]\ngama = 1\n", &base).unwrap_err();
+        assert!(e.starts_with(":2:"), "{e}");
     }
 }
 

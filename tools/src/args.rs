@@ -9,7 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
-use dcil_train::config::{ConfigError, TrainConfig, Variant};
+use dcil_train::config::{ConfigError, EnvName, TrainConfig, Variant};
 use dcil_train::sac::EntropyCoef;
 
 use crate::config_file;
@@ -23,6 +23,10 @@ macro_rules! overrides {
             /// A TOML config file (`dcil config` prints every key with its default).
             #[arg(long, value_name = "FILE")]
             pub config: Option<PathBuf>,
+            /// The environment: maze or fetch (Fetch needs a build with `--features fetch`);
+            /// its own settings are the defaults the file and the flags override [key: env.name].
+            #[arg(long)]
+            pub env: Option<dcil_train::config::EnvName>,
             /// Training seed [key: seed].
             #[arg(long)]
             pub seed: Option<u64>,
@@ -53,6 +57,7 @@ macro_rules! overrides {
             /// Whether any flag (or a config file) is given.
             pub fn any_set(&self) -> bool {
                 self.config.is_some()
+                    || self.env.is_some()
                     || self.seed.is_some()
                     || self.demo_seed.is_some()
                     || self.demo.is_some()
@@ -158,10 +163,18 @@ impl TrainArgs {
     /// The defaults, then the config file, then these flags; validated, with the demonstration
     /// path made absolute (a missing file is refused here, before any training).
     pub fn resolve(&self) -> Result<TrainConfig, String> {
-        let mut c = match &self.config {
-            Some(p) => config_file::read(p)?,
-            None => TrainConfig::default(),
+        // The environment first: its settings are what the file and the flags override.
+        let env = match (self.env, &self.config) {
+            (Some(e), _) => e,
+            (None, Some(p)) => config_file::read(p)?.env.name,
+            (None, None) => EnvName::Maze,
         };
+        let base = defaults_for(env)?;
+        let mut c = match &self.config {
+            Some(p) => config_file::read_over(p, &base)?,
+            None => base,
+        };
+        c.env.name = env;
         let mut set = self.apply(&mut c);
         if let Some(v) = self.seed {
             c.seed = v;
@@ -195,6 +208,17 @@ impl TrainArgs {
             (None, Some(p)) => format!("{}: {e}", p.display()),
             (None, None) => e,
         })
+    }
+}
+
+/// An environment's own settings (the maze's are [`TrainConfig::default`]).
+pub fn defaults_for(env: EnvName) -> Result<TrainConfig, String> {
+    match env {
+        EnvName::Maze => Ok(TrainConfig::default()),
+        #[cfg(feature = "fetch")]
+        EnvName::Fetch => Ok(dcil_fetch::env::train_config()),
+        #[cfg(not(feature = "fetch"))]
+        EnvName::Fetch => Err(crate::fetch::NOT_BUILT.to_owned()),
     }
 }
 

@@ -44,6 +44,24 @@ pub fn write_run_figures(
     Ok(written)
 }
 
+/// The Fetch figure and the learning curves of a run, into `dir`.
+#[cfg(feature = "fetch")]
+pub fn write_fetch_figures(
+    dir: &Path,
+    run: &crate::fetch::FetchRun,
+    curve: &[CurvePoint],
+    skills_total: usize,
+    name: &str,
+) -> Result<Vec<PathBuf>, String> {
+    let mut written = plot::fetch_figure(&dir.join("fetch"), &crate::fetch::scene(run, name))?;
+    let mut curves = plot::learning_curves(curve, skills_total, name.to_owned());
+    // No zones on Fetch.
+    curves.series.truncate(1);
+    curves.y_max = skills_total as f64 + 1.0;
+    written.extend(plot::curve_figure(&dir.join("learning"), &curves)?);
+    Ok(written)
+}
+
 /// Arguments of `dcil plot`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlotArgs {

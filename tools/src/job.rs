@@ -7,7 +7,7 @@ use dcil_core::{ChainEvent, SkillTable};
 use dcil_maze::env::DubinsMaze;
 use dcil_maze::policy::{self, STATE};
 use dcil_train::config::{EnvName, TrainConfig, Variant};
-use dcil_train::dcil::{EvalPoint, Flow, Stop, Trainer};
+use dcil_train::dcil::{DcilRun, EvalPoint, Flow, Stop, Trainer};
 use dcil_train::demo::Demo;
 use dcil_train::env::GoalEnv;
 use dcil_train::{export, skills};
@@ -35,8 +35,11 @@ pub struct Summary {
     pub skills_reached: usize,
     /// Skills in the chain.
     pub skills_total: usize,
-    /// Highest zone (1–23) of the final chained evaluation.
+    /// Highest zone (1–23) of the final chained evaluation (0 on Fetch).
     pub max_zone: u8,
+    /// Fetch: the box is in the target compartment at the end of the final chained run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub box_placed: Option<bool>,
     /// Env steps at the evaluation whose policy was exported (the first full chain, else the
     /// best chain seen).
     pub policy_from_step: u64,
@@ -65,8 +68,18 @@ pub struct Outcome {
     pub evals: Vec<EvalPoint>,
     /// The policy blob.
     pub blob: Vec<u8>,
-    /// The demonstration.
-    pub demo: Demo<STATE>,
+    /// The demonstration and the final chained run, for the run directory's files and figures.
+    pub demo: DemoData,
+}
+
+/// A job's demonstration, by environment.
+#[derive(Debug)]
+pub enum DemoData {
+    /// The maze: (x, y, θ) states.
+    Maze(Demo<STATE>),
+    /// Fetch: the expert's recording, the skills' goals and the final chained run.
+    #[cfg(feature = "fetch")]
+    Fetch(Box<crate::fetch::FetchRun>),
 }
 
 /// The demonstration a configuration names, with errors that name the file.
@@ -80,17 +93,16 @@ pub fn load_demo(c: &TrainConfig) -> Result<Demo<STATE>, String> {
         (EnvName::Maze, None) => {
             dcil_maze::rrt::demo(c.env.demo_seed, &Default::default()).map_err(|e| e.to_string())
         }
-        (EnvName::Fetch, _) => Err(
-            "the Fetch task trains with `cargo run --release -p dcil-fetch --features train --example fetch_dcil` (docs/fetch.md)".to_owned(),
-        ),
+        (EnvName::Fetch, _) => Err(crate::fetch::NOT_BUILT.to_owned()),
     }
 }
 
 /// How a summary names the demonstration.
 pub fn demo_name(c: &TrainConfig) -> String {
-    match &c.env.demo {
-        Some(p) => p.display().to_string(),
-        None => format!("rrt:{}", c.env.demo_seed),
+    match (&c.env.demo, c.env.name) {
+        (Some(p), _) => p.display().to_string(),
+        (None, EnvName::Maze) => format!("rrt:{}", c.env.demo_seed),
+        (None, EnvName::Fetch) => format!("expert:{}", c.env.demo_seed),
     }
 }
 
@@ -152,33 +164,100 @@ pub fn run(
 /// A job's demonstration and skills: everything about its input that can fail, checked before
 /// the first env step.
 #[derive(Debug)]
-pub struct Prepared {
-    /// The demonstration.
-    pub demo: Demo<STATE>,
-    /// Its skills.
-    pub table: SkillTable<STATE, { policy::GOAL }, { policy::SKILLS }>,
+// Made once per job: the maze's inline table costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
+pub enum Prepared {
+    /// The maze.
+    Maze {
+        /// The demonstration.
+        demo: Demo<STATE>,
+        /// Its skills.
+        table: SkillTable<STATE, { policy::GOAL }, { policy::SKILLS }>,
+    },
+    /// Fetch.
+    #[cfg(feature = "fetch")]
+    Fetch(Box<crate::fetch::Prepared>),
+}
+
+impl Prepared {
+    /// Demonstration states and skills.
+    pub fn sizes(&self) -> (usize, usize) {
+        match self {
+            Self::Maze { demo, table } => (demo.states.len(), table.len()),
+            #[cfg(feature = "fetch")]
+            Self::Fetch(p) => (p.demo.states.len(), p.table.len()),
+        }
+    }
 }
 
 /// Loads and cuts a job's demonstration.
 pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
+    if c.env.name == EnvName::Fetch {
+        return crate::fetch::prepare(c);
+    }
     let demo = load_demo(c)?;
     let cut = skills::extract(&demo, &policy::goal_space(), &c.skills)
         .map_err(|e| format!("{}: {e}", demo_name(c)))?;
     let table = cut
         .table()
         .map_err(|e| format!("{}: skill table: {e}", demo_name(c)))?;
-    Ok(Prepared { demo, table })
+    Ok(Prepared::Maze { demo, table })
 }
 
 /// Runs a prepared job with checkpoints, resume and a stop request.
 pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ended, String> {
-    let Prepared { demo, table } = job;
-    let mut env = DubinsMaze::new();
+    match job {
+        Prepared::Maze { demo, table } => {
+            let mut env = DubinsMaze::new();
+            let t = match train_in(c, &mut env, &table, demo.states.len(), ctl)? {
+                TrainEnd::Trained(t) => t,
+                TrainEnd::Stopped(at) => return Ok(Ended::Stopped(at)),
+            };
+            let summary = summarize(c, &t.run, table.len(), None);
+            Ok(Ended::Done(Box::new(Outcome {
+                summary,
+                evals: t.run.evals,
+                blob: t.blob,
+                demo: DemoData::Maze(demo),
+            })))
+        }
+        #[cfg(feature = "fetch")]
+        Prepared::Fetch(p) => crate::fetch::run_with(c, *p, ctl),
+    }
+}
+
+/// A trained and exported policy.
+pub struct Trained<const S: usize> {
+    /// What training measured.
+    pub run: DcilRun<S>,
+    /// The policy blob.
+    pub blob: Vec<u8>,
+}
+
+/// How [`train_in`] ended.
+pub enum TrainEnd<const S: usize> {
+    /// Trained and exported.
+    Trained(Box<Trained<S>>),
+    /// Stopped on request, after a checkpoint at this many env steps.
+    Stopped(u64),
+}
+
+/// DCIL in `env` on `table`, with checkpoints, resume and a stop request.
+pub fn train_in<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    c: &TrainConfig,
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    demo_states: usize,
+    ctl: Control<'_>,
+) -> Result<TrainEnd<S>, String>
+where
+    E: GoalEnv<S, G, A>,
+{
     let n = table.len();
     let variant = c.ablation.variant();
     tracing::info!(
         demo = demo_name(c),
-        states = demo.states.len(),
+        states = demo_states,
         skills = n,
         seed = c.seed,
         variant = variant.name(),
@@ -188,7 +267,7 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
     );
     let mut trainer = match &ctl.resume {
         Some(bytes) => Trainer::resume(bytes, c, n).map_err(|e| format!("--resume: {e}"))?,
-        None => Trainer::new(&mut env, &table, c),
+        None => Trainer::new(env, table, c),
     };
     for p in trainer.evals() {
         (ctl.on_eval)(p, n)?;
@@ -197,7 +276,7 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
     let mut next = trainer.env_steps().saturating_add(every);
     loop {
         let mut failed = None;
-        let stop = trainer.run(&mut env, &table, c, |p| {
+        let stop = trainer.run(env, table, c, |p| {
             tracing::debug!(
                 env_steps = p.env_steps,
                 skills = p.skills_reached,
@@ -225,11 +304,11 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
         }
         (ctl.save)(&trainer.checkpoint(c))?;
         if ctl.stop.load(Ordering::SeqCst) {
-            return Ok(Ended::Stopped(trainer.env_steps()));
+            return Ok(TrainEnd::Stopped(trainer.env_steps()));
         }
         next = trainer.env_steps().saturating_add(every);
     }
-    let run = trainer.finish(&mut env, &table, c);
+    let run = trainer.finish(env, table, c);
     if run.divergences > 0 {
         tracing::warn!(
             divergences = run.divergences,
@@ -240,7 +319,7 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
     let blob = export::policy_blob(
         &run.sac,
         &run.norm,
-        &table,
+        table,
         env.goal_space(),
         env.action_bounds(),
         c.dcil.goal_encoding,
@@ -248,6 +327,16 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
         c.hash(),
     )
     .map_err(|e| e.to_string())?;
+    Ok(TrainEnd::Trained(Box::new(Trained { run, blob })))
+}
+
+/// The summary of a finished run.
+pub fn summarize<const S: usize>(
+    c: &TrainConfig,
+    run: &DcilRun<S>,
+    skills_total: usize,
+    box_placed: Option<bool>,
+) -> Summary {
     let first_wall = run
         .first_chain
         .and_then(|s| run.evals.iter().find(|e| e.env_steps == s))
@@ -257,7 +346,7 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
         .events
         .iter()
         .any(|e| matches!(e, ChainEvent::SkillTimedOut { .. }));
-    let summary = Summary {
+    Summary {
         chain_success: run.final_run.chain_success,
         chain_strict: run.final_run.chain_success && !timed_out,
         env_steps: run.env_steps,
@@ -266,20 +355,15 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
         wall_seconds: run.wall_seconds,
         env_steps_per_second: run.env_steps as f64 / run.wall_seconds.max(1e-9),
         skills_reached: run.final_run.skills_reached,
-        skills_total: n,
+        skills_total,
         max_zone: run.final_run.max_zone,
+        box_placed,
         policy_from_step: run.policy_from_step,
         seed: c.seed,
         demo: demo_name(c),
-        variant,
+        variant: c.ablation.variant(),
         divergences: run.divergences,
         diverged: run.diverged,
         out: None,
-    };
-    Ok(Ended::Done(Box::new(Outcome {
-        summary,
-        evals: run.evals,
-        blob,
-        demo,
-    })))
+    }
 }

@@ -8,6 +8,7 @@
 mod args;
 mod blob;
 mod config_file;
+mod fetch;
 mod figures;
 mod job;
 mod plot;
@@ -101,16 +102,20 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Make an RRT demonstration, or check a demonstration file, and write it as CSV.
+    /// Make a demonstration (the maze's RRT, Fetch's scripted expert), or check a
+    /// demonstration file; write it as CSV (maze) or dcil-fetch-demo JSON (Fetch).
     Demo {
-        /// RRT seed.
+        /// The environment: maze or fetch.
+        #[arg(long, default_value = "maze")]
+        env: dcil_train::config::EnvName,
+        /// RRT seed (maze) or the expert's variation seed (Fetch).
         #[arg(long, default_value_t = 1, conflicts_with = "check")]
         seed: u64,
         /// Check (and with --out, convert to CSV) this CSV, JSON or NumPy .npy file instead of
         /// generating one.
         #[arg(long)]
         check: Option<PathBuf>,
-        /// Write the demonstration here (CSV); stdout when absent.
+        /// Write the demonstration here; stdout when absent.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -128,25 +133,47 @@ enum Command {
     Version,
 }
 
-fn demo(seed: u64, check: Option<PathBuf>, out: Option<PathBuf>) -> Result<(), String> {
-    let mut c = TrainConfig::default();
+fn demo(
+    env: dcil_train::config::EnvName,
+    seed: u64,
+    check: Option<PathBuf>,
+    out: Option<PathBuf>,
+) -> Result<(), String> {
+    let mut c = args::defaults_for(env)?;
     (c.env.demo_seed, c.env.demo) = (seed, check.clone());
-    let job::Prepared { demo: d, table } = job::prepare(&c)?;
-    eprintln!(
-        "{}: {} states, arc length {:.2}, {} skills at eps_dist {}",
-        check
-            .as_ref()
-            .map_or(format!("rrt seed {seed}"), |p| p.display().to_string()),
-        d.states.len(),
-        d.arc_length(&policy::goal_space()),
-        table.len(),
-        c.skills.eps_dist
-    );
-    let csv = d.to_csv(&STATE_NAMES);
+    let prepared = job::prepare(&c)?;
+    let (states, skills) = prepared.sizes();
+    let name = check
+        .as_ref()
+        .map_or(format!("seed {seed}"), |p| p.display().to_string());
+    let text = match prepared {
+        job::Prepared::Maze { demo: d, .. } => {
+            eprintln!(
+                "{name}: {states} states, arc length {:.2}, {skills} skills at eps_dist {}",
+                d.arc_length(&policy::goal_space()),
+                c.skills.eps_dist
+            );
+            d.to_csv(&STATE_NAMES)
+        }
+        #[cfg(feature = "fetch")]
+        job::Prepared::Fetch(p) => {
+            let placed = p
+                .demo
+                .states
+                .last()
+                .is_some_and(dcil_fetch::env::box_placed);
+            eprintln!(
+                "{name}: {states} states, the box {} the target compartment at the end, {skills} skills at eps_dist {}",
+                if placed { "in" } else { "not in" },
+                c.skills.eps_dist
+            );
+            p.demo.to_json()
+        }
+    };
     match out {
-        Some(p) => std::fs::write(&p, csv).map_err(|e| format!("{}: {e}", p.display())),
+        Some(p) => std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display())),
         None if check.is_none() => {
-            print!("{csv}");
+            print!("{text}");
             Ok(())
         }
         None => Ok(()),
@@ -237,7 +264,12 @@ fn main() -> ExitCode {
         Command::Plot(args) => figures::run(&args),
         Command::Inspect { policy, json } => blob::inspect(&policy, json),
         Command::Eval { policy, json } => blob::eval(&policy, json),
-        Command::Demo { seed, check, out } => demo(seed, check, out),
+        Command::Demo {
+            env,
+            seed,
+            check,
+            out,
+        } => demo(env, seed, check, out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -24,11 +24,11 @@ use dcil_train::config::TrainConfig;
 use dcil_train::dcil::EvalPoint;
 
 use crate::config_file;
-use crate::job::Outcome;
+use crate::job::{DemoData, Outcome};
 use crate::plot::CurvePoint;
 
 /// The files a run directory holds: the only names this tool removes.
-const OURS: [&str; 12] = [
+const OURS: [&str; 15] = [
     ".dcil-run",
     "policy.dcil",
     "config.toml",
@@ -36,6 +36,9 @@ const OURS: [&str; 12] = [
     "metrics.csv",
     "summary.json",
     "demo.csv",
+    "demo.json",
+    "fetch.png",
+    "fetch.svg",
     "maze.png",
     "maze.svg",
     "learning.png",
@@ -275,10 +278,6 @@ impl RunDir {
             .sync_all()
             .map_err(|e| io(&self.tmp.join("metrics.csv"), e))?;
         write_durably(&self.tmp.join("policy.dcil"), &o.blob)?;
-        write_durably(
-            &self.tmp.join("demo.csv"),
-            o.demo.to_csv(&STATE_NAMES).as_bytes(),
-        )?;
         let curve: Vec<CurvePoint> = o
             .evals
             .iter()
@@ -290,14 +289,28 @@ impl RunDir {
             .collect();
         let s = &o.summary;
         let title = format!("{} seed {}", s.demo, s.seed);
-        if let Err(e) = crate::figures::write_run_figures(
-            &self.tmp,
-            &o.blob,
-            &o.demo,
-            &curve,
-            s.skills_total,
-            &title,
-        ) {
+        let drawn = match &o.demo {
+            DemoData::Maze(demo) => {
+                write_durably(
+                    &self.tmp.join("demo.csv"),
+                    demo.to_csv(&STATE_NAMES).as_bytes(),
+                )?;
+                crate::figures::write_run_figures(
+                    &self.tmp,
+                    &o.blob,
+                    demo,
+                    &curve,
+                    s.skills_total,
+                    &title,
+                )
+            }
+            #[cfg(feature = "fetch")]
+            DemoData::Fetch(run) => {
+                write_durably(&self.tmp.join("demo.json"), run.demo.to_json().as_bytes())?;
+                crate::figures::write_fetch_figures(&self.tmp, run, &curve, s.skills_total, &title)
+            }
+        };
+        if let Err(e) = drawn {
             eprintln!("dcil: warning: figures not drawn ({e}); the run is kept");
         }
         let mut s = o.summary.clone();

@@ -4,7 +4,7 @@
 //!
 //! `source target/mujoco/env.sh && cargo run --release -p dcil-fetch --features train --example
 //! fetch_dcil -- --demos 1..5 --seed 1 --out results/fetch [--max-steps N] [--checkpoint-every N]`
-#![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
 use std::io::Write;
 use std::path::{Path, PathBuf};

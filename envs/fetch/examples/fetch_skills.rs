@@ -1,0 +1,73 @@
+//! Each skill of a Fetch run alone, from its own start, with the run's deterministic policy:
+//! which skills the policy has learnt (a diagnostic of a running or stopped `fetch_dcil` run).
+//!
+//! `fetch_skills RUN_DIR` (the directory holds demo.json and checkpoint.bin).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+
+use dcil_core::{SkillTable, TimeoutRule};
+use dcil_fetch::env::{FetchDemo, FetchEnv, train_config};
+use dcil_fetch::layout;
+use dcil_fetch::policy::SKILLS;
+use dcil_fetch::sim::{FetchSim, assets_dir};
+use dcil_train::codec::InputCodec;
+use dcil_train::dcil::Trainer;
+use dcil_train::env::GoalEnv;
+use dcil_train::skills;
+
+fn main() {
+    let dir = std::path::PathBuf::from(std::env::args().nth(1).expect("RUN_DIR"));
+    let assets = assets_dir().unwrap();
+    let demo = FetchDemo::load(
+        &dir.join("demo.json"),
+        &mut FetchSim::load(&assets).unwrap(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let mut c = train_config();
+    // The run's settings: `fetch_dcil`'s, with the demonstration's seed from the directory name.
+    let name = dir.file_name().unwrap().to_string_lossy().to_string();
+    let mut parts = name.split('-');
+    c.env.demo_seed = parts.nth(1).unwrap().parse().unwrap();
+    c.seed = parts.nth(1).unwrap().parse().unwrap();
+    let cut = skills::extract(&demo.demo(), &layout::goal_space(), &c.skills).unwrap();
+    let table = cut.table::<SKILLS>().unwrap();
+    let bytes = std::fs::read(dir.join("checkpoint.bin")).unwrap();
+    let mut env = FetchEnv::new(FetchSim::load(&assets).unwrap(), &demo).unwrap();
+    let t = Trainer::<{ layout::STATE }, { layout::GOAL }, { layout::ACTION }>::resume(
+        &bytes,
+        &c,
+        table.len(),
+    )
+    .unwrap();
+    eprintln!("checkpoint at {} env steps", t.env_steps());
+    let mut run = t.finish(&mut env, &table, &c);
+    let codec = InputCodec {
+        space: *env.goal_space(),
+        encoding: c.dcil.goal_encoding,
+    };
+    for (i, sk) in table.skills().iter().enumerate() {
+        let one = SkillTable::<{ layout::STATE }, { layout::GOAL }, 1>::new(&[*sk]).unwrap();
+        let r = dcil_train::chain_eval::evaluate(
+            &mut env,
+            &one,
+            &codec,
+            TimeoutRule::Continue,
+            &mut run.sac,
+            &run.norm,
+        );
+        let last = r.states.last().unwrap();
+        let g = env.goal_space().project(last);
+        let d = ((g[0] - sk.goal[0]).powi(2)
+            + (g[1] - sk.goal[1]).powi(2)
+            + (g[2] - sk.goal[2]).powi(2))
+        .sqrt();
+        println!(
+            "skill {i:2}: budget {:3} reached {} after {} ticks, end {:.3} m from the goal, flag {} (goal {})",
+            sk.budget,
+            r.chain_success,
+            r.states.len() - 1,
+            d,
+            g[3],
+            sk.goal[3]
+        );
+    }
+}

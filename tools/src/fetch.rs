@@ -1,0 +1,131 @@
+//! The Fetch task in the tool (cargo feature `fetch`): its demonstrations (the scripted
+//! expert's, or a `dcil-fetch-demo` JSON file), DCIL on MuJoCo, and its run files.
+
+/// Why `--env fetch` fails in a build without the feature.
+pub const NOT_BUILT: &str = "this dcil was built without the Fetch task: `bash ci.sh fetch` once, \
+     `source target/mujoco/env.sh`, then `cargo build --release -p dcil-tools --features fetch`";
+
+#[cfg(not(feature = "fetch"))]
+/// Without the feature, Fetch jobs are refused.
+pub fn prepare(_: &dcil_train::config::TrainConfig) -> Result<crate::job::Prepared, String> {
+    Err(NOT_BUILT.to_owned())
+}
+
+#[cfg(feature = "fetch")]
+pub use built::*;
+
+#[cfg(feature = "fetch")]
+mod built {
+    use dcil_core::SkillTable;
+    use dcil_fetch::env::{FetchDemo, FetchEnv, box_placed, expert_demo};
+    use dcil_fetch::layout::{self, GOAL, STATE};
+    use dcil_fetch::policy::SKILLS;
+    use dcil_fetch::sim::{FetchSim, assets_dir};
+    use dcil_train::config::TrainConfig;
+    use dcil_train::skills;
+
+    use crate::job::{self, Control, DemoData, Ended, Outcome, TrainEnd};
+
+    /// A Fetch job's demonstration and skills.
+    #[derive(Debug)]
+    pub struct Prepared {
+        /// The demonstration (observations and simulator states).
+        pub demo: FetchDemo,
+        /// Its skills.
+        pub table: SkillTable<STATE, GOAL, SKILLS>,
+    }
+
+    /// A finished Fetch run's data for its files and figures.
+    #[derive(Debug)]
+    pub struct FetchRun {
+        /// The demonstration.
+        pub demo: FetchDemo,
+        /// The skills' goals.
+        pub goals: Vec<[f32; GOAL]>,
+        /// The final chained run's states.
+        pub chain: Vec<[f32; STATE]>,
+    }
+
+    fn sim() -> Result<FetchSim, String> {
+        FetchSim::load(&assets_dir().map_err(|e| e.to_string())?).map_err(|e| e.to_string())
+    }
+
+    /// The demonstration a configuration names: a file, or the expert's with `env.demo_seed`.
+    pub fn load_demo(c: &TrainConfig) -> Result<FetchDemo, String> {
+        match &c.env.demo {
+            Some(p) => FetchDemo::load(p, &mut sim()?).map_err(|e| e.to_string()),
+            None => expert_demo(c.env.demo_seed).map_err(|e| e.to_string()),
+        }
+    }
+
+    /// Loads and cuts a Fetch job's demonstration.
+    pub fn prepare(c: &TrainConfig) -> Result<job::Prepared, String> {
+        let demo = load_demo(c)?;
+        let cut = skills::extract(&demo.demo(), &layout::goal_space(), &c.skills)
+            .map_err(|e| format!("{}: {e}", job::demo_name(c)))?;
+        let table = cut
+            .table()
+            .map_err(|e| format!("{}: skill table: {e}", job::demo_name(c)))?;
+        Ok(job::Prepared::Fetch(Box::new(Prepared { demo, table })))
+    }
+
+    /// Trains a prepared Fetch job.
+    pub fn run_with(c: &TrainConfig, p: Prepared, ctl: Control<'_>) -> Result<Ended, String> {
+        let Prepared { demo, table } = p;
+        let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
+        let t = match job::train_in(c, &mut env, &table, demo.states.len(), ctl)? {
+            TrainEnd::Trained(t) => t,
+            TrainEnd::Stopped(at) => return Ok(Ended::Stopped(at)),
+        };
+        if env.misses() > 0 {
+            return Err(format!(
+                "internal: {} resets to states the demonstration does not have",
+                env.misses()
+            ));
+        }
+        let placed = t.run.final_run.states.last().is_some_and(box_placed);
+        let summary = job::summarize(c, &t.run, table.len(), Some(placed));
+        let goals = table.skills().iter().map(|s| s.goal).collect();
+        Ok(Ended::Done(Box::new(Outcome {
+            summary,
+            blob: t.blob,
+            demo: DemoData::Fetch(Box::new(FetchRun {
+                demo,
+                goals,
+                chain: t.run.final_run.states,
+            })),
+            evals: t.run.evals,
+        })))
+    }
+
+    /// The paths of a run for its figure: the gripper's and the box's, demonstrated and chained.
+    pub fn scene(r: &FetchRun, title: &str) -> crate::plot::FetchScene {
+        let xyz = |s: &[f32; STATE], at: usize| [s[at], s[at + 1], s[at + 2]];
+        crate::plot::FetchScene {
+            demo_gripper: r
+                .demo
+                .states
+                .iter()
+                .map(|s| xyz(s, layout::GRIPPER_POS))
+                .collect(),
+            demo_box: r
+                .demo
+                .states
+                .iter()
+                .map(|s| xyz(s, layout::OBJECT_POS))
+                .collect(),
+            run_gripper: r
+                .chain
+                .iter()
+                .map(|s| xyz(s, layout::GRIPPER_POS))
+                .collect(),
+            run_box: r.chain.iter().map(|s| xyz(s, layout::OBJECT_POS)).collect(),
+            goals: r.goals.clone(),
+            compartment: (
+                dcil_fetch::expert::TARGET_CENTRE.map(|v| v as f32),
+                dcil_fetch::expert::TARGET_HALF.map(|v| 0.9 * v as f32),
+            ),
+            title: title.to_owned(),
+        }
+    }
+}

@@ -132,8 +132,21 @@ fetch() {
     stage fetch
     # shellcheck source=/dev/null
     source target/mujoco/env.sh
-    cargo clippy --locked -p dcil-fetch --features mujoco --all-targets -- -D warnings
-    cargo test --locked -p dcil-fetch --features mujoco
+    cargo clippy --locked -p dcil-fetch -p dcil-tools --features dcil-fetch/train,dcil-tools/fetch \
+        --all-targets -- -D warnings
+    # Release: the trainer's tests (a short DCIL run, resume, the controller in the loop) run
+    # SAC, which is slow unoptimised.
+    cargo test --release --locked -p dcil-fetch --features train
+    # The tool end to end: the expert's demonstration, a short run, its directory and figures.
+    cargo build --release --locked -p dcil-tools --features fetch
+    local run=target/ci-fetch-run
+    ./target/release/dcil train --env fetch --demo-seed 2 --max-steps 600 --eval-every 300 \
+        --learning-starts 200 --batch-size 32 --out "$run" --force --quiet --json | tail -n 1 \
+        | grep -q '"box_placed":false' || { echo "the Fetch run wrote no summary"; exit 1; }
+    for f in policy.dcil demo.json metrics.csv summary.json fetch.png learning.svg; do
+        [ -s "$run/$f" ] || { echo "the Fetch run wrote no $f"; exit 1; }
+    done
+    ./target/release/dcil demo --env fetch --check "$run/demo.json"
 }
 
 # A bounded run of every fuzz target (cargo-fuzz, libFuzzer without sanitizer: stable Rust),

@@ -1,7 +1,8 @@
-//! SAC gradient steps per second at batch 256, and the FLOP/s they reach next to the machine's
-//! plain matrix-multiply FLOP/s, measured in the same run.
+//! SAC gradient steps per second, and the FLOP/s they reach next to the machine's plain
+//! matrix-multiply FLOP/s, measured in the same run: the maze's sizes at batch 256, or with
+//! `--fetch` the Fetch task's (138 inputs, 9 actions) at the batches that go with each width.
 //!
-//! `cargo bench -p dcil-train --bench sac_step` (add `-- --quick` for a short run).
+//! `cargo bench -p dcil-train --bench sac_step [-- --fetch] [-- --quick]`.
 //! Prints medians over repeated timed windows; no assertion on time.
 #![allow(clippy::unwrap_used, missing_docs)]
 
@@ -12,9 +13,13 @@ use dcil_train::sac::{Batch, EntropyCoef, Sac, SacConfig};
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
-const BATCH: usize = 256;
-const OBS: usize = 5; // Dubins: (x, y, θ) + goal (x, y)
-const ACT: usize = 1;
+/// The maze: (x, y, θ) + goal (x, y), one steering action.
+const MAZE: (usize, usize) = (5, 1);
+/// Fetch: 134 state values + goal (gripper xyz, grasp flag), 9 actions.
+const FETCH: (usize, usize) = (138, 9);
+
+/// Hidden widths (actor and critics) and the batch.
+type Row = ([usize; 2], usize);
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -76,9 +81,17 @@ fn gemm_flops_per_s_2cores(m: usize, k: usize, n: usize, windows: usize, min_sec
 
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    let fetch = std::env::args().any(|a| a == "--fetch");
     let (windows, secs) = if quick { (3, 0.3) } else { (7, 1.0) };
+    let ((obs, act), rows): ((usize, usize), &[Row]) = if fetch {
+        // dcil's Fetch setting, a middle one, and the authors' width and batch (in two layers).
+        (FETCH, &[([128, 128], 128), ([256, 256], 256), ([512, 512], 1024)])
+    } else {
+        (MAZE, &[([64, 64], 256), ([256, 256], 256), ([400, 300], 256)])
+    };
     println!(
-        "SAC update benchmark: batch {BATCH}, obs {OBS}, action {ACT}, median of {windows} windows"
+        "SAC update benchmark: obs {obs}, action {act}, median of {windows} windows{}",
+        if fetch { " (Fetch)" } else { "" }
     );
     let gemm256 = gemm_flops_per_s(256, 256, 256, windows, secs);
     let gemm256x2 = gemm_flops_per_s_2cores(256, 256, 256, windows, secs);
@@ -92,12 +105,12 @@ fn main() {
     );
     println!();
     println!(
-        "| actor = critics | grad steps/s | GFLOP/step | GFLOP/s | sgemm 256³ (1 core) / this | sgemm 256³ (2 cores) / this |"
+        "| actor = critics | batch | grad steps/s | GFLOP/step | GFLOP/s | sgemm 256³ (1 core) / this | sgemm 256³ (2 cores) / this |"
     );
-    println!("|---|---|---|---|---|---|");
-    for hidden in [[64usize, 64], [256, 256], [400, 300]] {
+    println!("|---|---|---|---|---|---|---|");
+    for &(hidden, n) in rows {
         let cfg = SacConfig {
-            batch_size: BATCH,
+            batch_size: n,
             critic_hidden: hidden.to_vec(),
             entropy: EntropyCoef::Auto {
                 init: 0.1,
@@ -106,9 +119,9 @@ fn main() {
             ..SacConfig::sb3()
         };
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(1);
-        let mut sac = Sac::new(cfg, OBS, ACT, hidden, &mut rng);
-        let mut batch = Batch::new(BATCH, OBS, ACT);
-        batch.n = BATCH;
+        let mut sac = Sac::new(cfg, obs, act, hidden, &mut rng);
+        let mut batch = Batch::new(n, obs, act);
+        batch.n = n;
         for (i, v) in batch.obs.iter_mut().enumerate() {
             *v = (i as f32 * 0.37).sin();
         }
@@ -136,11 +149,11 @@ fn main() {
             rates.push(steps as f64 / t.elapsed().as_secs_f64());
         }
         let sps = median(rates);
-        let actor = [OBS, hidden[0], hidden[1], 2 * ACT];
-        let critic = [OBS + ACT, hidden[0], hidden[1], 1];
-        let f = update_flops(&actor, &critic, BATCH);
+        let actor = [obs, hidden[0], hidden[1], 2 * act];
+        let critic = [obs + act, hidden[0], hidden[1], 1];
+        let f = update_flops(&actor, &critic, n);
         println!(
-            "| {:?} | {:.0} | {:.3} | {:.1} | {:.2}× | {:.2}× |",
+            "| {:?} | {n} | {:.0} | {:.3} | {:.1} | {:.2}× | {:.2}× |",
             hidden,
             sps,
             f / 1e9,

@@ -129,6 +129,16 @@ fn golden_check(bytes: &[u8], arch: format::Arch) -> Result<(), String> {
         [usize::from(arch.hidden[0]), usize::from(arch.hidden[1])],
         usize::from(arch.action),
     );
+    #[cfg(feature = "fetch")]
+    {
+        use dcil_fetch::policy as fetch;
+        if shape == (fetch::STATE, fetch::GOAL, fetch::HIDDEN, fetch::ACTION) {
+            let mut p = Box::new(fetch::Params::ZERO);
+            return fetch::load_into(bytes, &mut p)
+                .map(|_| ())
+                .map_err(|e| e.to_string());
+        }
+    }
     if shape != (STATE, GOAL, HIDDEN, ACTION) {
         return Err(format!(
             "not re-computed: this tool runs maze policies ({STATE} + {GOAL} inputs, hidden {HIDDEN:?}, {ACTION} action), the blob is {} + {} -> {:?} -> {}",

@@ -85,9 +85,15 @@ fn main() {
     let (windows, secs) = if quick { (3, 0.3) } else { (7, 1.0) };
     let ((obs, act), rows): ((usize, usize), &[Row]) = if fetch {
         // dcil's Fetch setting, a middle one, and the authors' width and batch (in two layers).
-        (FETCH, &[([128, 128], 128), ([256, 256], 256), ([512, 512], 1024)])
+        (
+            FETCH,
+            &[([128, 128], 128), ([256, 256], 256), ([512, 512], 1024)],
+        )
     } else {
-        (MAZE, &[([64, 64], 256), ([256, 256], 256), ([400, 300], 256)])
+        (
+            MAZE,
+            &[([64, 64], 256), ([256, 256], 256), ([400, 300], 256)],
+        )
     };
     println!(
         "SAC update benchmark: obs {obs}, action {act}, median of {windows} windows{}",

@@ -73,6 +73,9 @@ pub struct Curves {
     pub y_max: f64,
     /// x range.
     pub x_max: f64,
+    /// A logarithmic x axis from this value (decades labelled 1e3, 1e4, …) instead of a linear
+    /// one from 0.
+    pub log_x_from: Option<f64>,
     /// The lines.
     pub series: Vec<Series>,
     /// Marks (x, y) drawn as `*` (significance stars).
@@ -310,21 +313,35 @@ fn draw_fetch<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, scene: &FetchSc
 
 fn draw_curves<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Curves) -> DrawResult {
     root.fill(&WHITE).map_err(err)?;
+    // On a log axis every x is drawn as its decade exponent.
+    let fx = |x: f64| match c.log_x_from {
+        Some(lo) => x.max(lo).log10(),
+        None => x,
+    };
+    let (x0, x1) = match c.log_x_from {
+        Some(lo) => (lo.log10(), c.x_max.max(lo * 10.0).log10()),
+        None => (0.0, c.x_max.max(1.0)),
+    };
     let mut chart = ChartBuilder::on(root)
         .caption(&c.title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(50)
-        .build_cartesian_2d(0f64..c.x_max.max(1.0), 0f64..c.y_max.max(1e-9))
+        .build_cartesian_2d(x0..x1, 0f64..c.y_max.max(1e-9))
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc(&c.x_label)
+    let decades = (x1 - x0).round() as usize + 1;
+    let log_label = |x: &f64| format!("1e{}", x.round());
+    let linear_label = |x: &f64| format!("{x:.0}");
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(&c.x_label)
         .y_desc(&c.y_label)
-        .x_label_formatter(&|x| format!("{x:.0}"))
-        .label_style(("sans-serif", 12))
-        .draw()
-        .map_err(err)?;
+        .label_style(("sans-serif", 12));
+    if c.log_x_from.is_some() {
+        mesh.x_labels(decades).x_label_formatter(&log_label);
+    } else {
+        mesh.x_label_formatter(&linear_label);
+    }
+    mesh.draw().map_err(err)?;
     for s in &c.series {
         let col = color(s.color);
         if let Some(band) = &s.band {
@@ -332,13 +349,13 @@ fn draw_curves<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Curves) ->
                 .points
                 .iter()
                 .zip(band)
-                .map(|(p, b)| (p.0, (p.1 + b).min(c.y_max)));
+                .map(|(p, b)| (fx(p.0), (p.1 + b).min(c.y_max)));
             let lower = s
                 .points
                 .iter()
                 .zip(band)
                 .rev()
-                .map(|(p, b)| (p.0, (p.1 - b).max(0.0)));
+                .map(|(p, b)| (fx(p.0), (p.1 - b).max(0.0)));
             chart
                 .draw_series(std::iter::once(Polygon::new(
                     upper.chain(lower).collect::<Vec<_>>(),
@@ -348,7 +365,7 @@ fn draw_curves<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Curves) ->
         }
         chart
             .draw_series(LineSeries::new(
-                s.points.iter().copied(),
+                s.points.iter().map(|&(x, y)| (fx(x), y)),
                 col.stroke_width(2),
             ))
             .map_err(err)?
@@ -357,6 +374,7 @@ fn draw_curves<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Curves) ->
     }
     chart
         .draw_series(c.stars.iter().map(|&(x, y, k)| {
+            let x = fx(x);
             Text::new("*", (x, y), ("sans-serif", 16).into_font().color(&color(k)))
         }))
         .map_err(err)?;
@@ -426,6 +444,7 @@ pub fn learning_curves(points: &[CurvePoint], skills_total: usize, title: String
         y_label: "count".into(),
         y_max: 24.0,
         x_max,
+        log_x_from: None,
         series: vec![
             Series {
                 label: format!("skills chained (of {skills_total})"),

@@ -418,6 +418,9 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     let (table, json) = summary_table(&args.variants, &runs, base.dcil.max_steps);
     write("summary.md", &table)?;
     let curves = figures(args, &runs, base.dcil.max_steps)?;
+    if base.env.name == dcil_train::config::EnvName::Fetch {
+        figure_7(args, &runs, base.dcil.max_steps)?;
+    }
     write("curves.csv", &curves)?;
     if args.json {
         println!("{}", serde_json::Value::Array(json));
@@ -588,6 +591,7 @@ fn figures(args: &SweepArgs, runs: &[Run], max_steps: u64) -> Result<String, Str
             y_label: "share of runs chained".into(),
             y_max: 1.15,
             x_max: max_steps as f64,
+            log_x_from: None,
             series: share,
             stars,
         },
@@ -600,11 +604,67 @@ fn figures(args: &SweepArgs, runs: &[Run], max_steps: u64) -> Result<String, Str
             y_label: "max zone (of 23)".into(),
             y_max: 24.0,
             x_max: max_steps as f64,
+            log_x_from: None,
             series: zones,
             stars: Vec::new(),
         },
     )?;
     Ok(csv)
+}
+
+/// Go-Explore's robustification (Backplay) budget on Fetch, in env steps (frames): the
+/// reference the paper's Figure 7 sets DCIL against.
+pub const BACKPLAY_FETCH_STEPS: f64 = 7.5e8;
+
+/// The paper's Figure 7: the share of Fetch runs that chained the whole task against env steps
+/// on a log axis, with Backplay's budget beside it.
+fn figure_7(args: &SweepArgs, runs: &[Run], max_steps: u64) -> Result<(), String> {
+    const POINTS: u32 = 120;
+    let (lo, hi) = (1e3f64, 1e9f64);
+    let grid: Vec<f64> = (0..=POINTS)
+        .map(|k| lo * (hi / lo).powf(f64::from(k) / f64::from(POINTS)))
+        .filter(|&x| x <= max_steps as f64)
+        .collect();
+    let full = of(runs, Variant::Full);
+    let share: Vec<(f64, f64)> = grid
+        .iter()
+        .map(|&x| {
+            let at: Vec<f64> = full.iter().map(|r| r.at(x as u64).0).collect();
+            (x, mean_std(&at).0)
+        })
+        .collect();
+    plot::curve_figure(
+        &args.out.join("fig7_fetch"),
+        &Curves {
+            title: format!(
+                "Fetch: share of runs that chained every skill ({} runs)",
+                full.len()
+            ),
+            x_label: "env steps (log)".into(),
+            y_label: "share of runs chained".into(),
+            y_max: 1.1,
+            x_max: hi,
+            log_x_from: Some(lo),
+            series: vec![
+                Series {
+                    label: format!("DCIL (dcil, {} runs)", full.len()),
+                    points: share,
+                    band: None,
+                    color: 0,
+                },
+                Series {
+                    label:
+                        "Backplay: Go-Explore's robustification budget (7.5e8), the paper's Fig. 7"
+                            .into(),
+                    points: vec![(BACKPLAY_FETCH_STEPS, 0.0), (BACKPLAY_FETCH_STEPS, 1.0)],
+                    band: None,
+                    color: 3,
+                },
+            ],
+            stars: Vec::new(),
+        },
+    )?;
+    Ok(())
 }
 
 #[cfg(test)]

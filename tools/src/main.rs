@@ -119,12 +119,15 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Print the training configuration as TOML: the defaults, or a config file resolved over
-    /// them (a file to edit and pass to `train --config`).
+    /// Print the training configuration as TOML: an environment's defaults, or a config file
+    /// resolved over them (a file to edit and pass to `train --config`).
     Config {
         /// Resolve this file over the defaults (and check it).
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
+        /// Whose defaults: maze or fetch.
+        #[arg(long)]
+        env: Option<dcil_train::config::EnvName>,
     },
     /// Draw a run: the maze with the demonstration, the skill goals and the chained
     /// trajectory, and the learning curves (PNG and SVG).
@@ -248,12 +251,13 @@ fn main() -> ExitCode {
             }
         }
         Command::Sweep(args) => sweep::run(&args),
-        Command::Config { config } => {
-            let c = match config {
-                Some(p) => config_file::read(&p),
-                None => Ok(TrainConfig::default()),
+        Command::Config { config, env } => {
+            let args = TrainArgs {
+                config,
+                env,
+                ..TrainArgs::default()
             };
-            c.map(|c| {
+            args.resolve().map(|c| {
                 print!(
                     "# dcil train settings (dcil {}); pass a copy with `dcil train --config FILE`\n{}",
                     env!("CARGO_PKG_VERSION"),

@@ -450,8 +450,15 @@ fn summary_table(
     max_steps: u64,
 ) -> (String, Vec<serde_json::Value>) {
     let mut json = Vec::new();
-    let mut t = String::from(
-        "| variant | runs | full chains | median env steps to first chain | median s to first chain | max zone (mean ± std) | skills chained (mean ± std) | env steps/s (median) | diverged runs (rolled back / stopped) | Welch vs full: skills chained (t, p) |\n|---|---|---|---|---|---|---|---|---|---|\n",
+    // Fetch has no zones: its column is the box in the target compartment at the end.
+    let fetch = runs.iter().any(|r| r.summary.box_placed.is_some());
+    let mut t = format!(
+        "| variant | runs | full chains | median env steps to first chain | median s to first chain | {} | skills chained (mean ± std) | env steps/s (median) | diverged runs (rolled back / stopped) | Welch vs full: skills chained (t, p) |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        if fetch {
+            "box in the compartment at the end"
+        } else {
+            "max zone (mean ± std)"
+        }
     );
     let full: Vec<f64> = of(runs, Variant::Full)
         .into_iter()
@@ -487,6 +494,15 @@ fn summary_table(
                 .map(|s| f64::from(s.summary.max_zone))
                 .collect::<Vec<_>>(),
         );
+        let placed = r
+            .iter()
+            .filter(|s| s.summary.box_placed == Some(true))
+            .count();
+        let progress = if fetch {
+            format!("{placed} of {}", r.len())
+        } else {
+            format!("{zm:.1} ± {zs:.1}")
+        };
         let pct: Vec<f64> = r.iter().map(|s| skills_pct(s)).collect();
         let (km, ks) = mean_std(&pct);
         let rate = median(r.iter().map(|s| s.summary.env_steps_per_second).collect());
@@ -507,6 +523,7 @@ fn summary_table(
             "median_seconds_to_first_chain": finite(secs),
             "max_zone_mean": zm,
             "max_zone_std": zs,
+            "box_placed": fetch.then_some(placed),
             "skills_chained_pct_mean": km,
             "skills_chained_pct_std": ks,
             "env_steps_per_second_median": finite(rate),
@@ -516,7 +533,7 @@ fn summary_table(
         }));
         let _ = writeln!(
             t,
-            "| {} | {} | {} | {} | {} | {zm:.1} ± {zs:.1} | {km:.0}% ± {ks:.0}% | {rate:.0} | {rolled} / {stopped} | {welch_cell} |",
+            "| {} | {} | {} | {} | {} | {progress} | {km:.0}% ± {ks:.0}% | {rate:.0} | {rolled} / {stopped} | {welch_cell} |",
             v.name(),
             r.len(),
             chains,

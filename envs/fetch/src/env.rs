@@ -279,6 +279,10 @@ pub fn train_config() -> dcil_train::config::TrainConfig {
     // the arm carried far (the first two, the lift, the last carry) stayed unsolved for 5e5
     // env steps, ending as far from their goals at 140k as at 420k (docs/results.md).
     c.dcil.explore_unsolved = 1.0;
+    // A chain succeeds only by reaching every goal in order: with the maze's rule (go on after
+    // a timeout) an untrained arm reaches the last goal, the gripper's final place, without the
+    // box, and the run stopped there as chained (demonstration 3 at 30k env steps).
+    c.dcil.eval_timeout = dcil_core::TimeoutRule::Stop;
     c.dcil.explore_double_after = 0;
     c.dcil.explore_links = false;
     c

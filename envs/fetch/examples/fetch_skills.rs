@@ -1,7 +1,10 @@
 //! Each skill of a Fetch run alone, from its own start, with the run's deterministic policy:
 //! which skills the policy has learnt (a diagnostic of a running or stopped `fetch_dcil` run).
 //!
-//! `fetch_skills RUN_DIR` (the directory holds demo.json and checkpoint.bin).
+//! `fetch_skills RUN_DIR`: a `dcil train --env fetch` run directory, finished or in progress
+//! (`.NAME.partial-PID`, with config.toml and checkpoint.dcilck; the demonstration is its
+//! demo.json, or the expert's again), or a `fetch_dcil` one (checkpoint.bin, demo.json, the
+//! current `train_config()`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
 use dcil_core::{SkillTable, TimeoutRule};
@@ -30,7 +33,9 @@ fn main() {
     c.seed = parts.nth(1).unwrap().parse().unwrap();
     let cut = skills::extract(&demo.demo(), &layout::goal_space(), &c.skills).unwrap();
     let table = cut.table::<SKILLS>().unwrap();
-    let bytes = std::fs::read(dir.join("checkpoint.bin")).unwrap();
+    let bytes = std::fs::read(dir.join("checkpoint.dcilck"))
+        .or_else(|_| std::fs::read(dir.join("checkpoint.bin")))
+        .unwrap();
     let mut env = FetchEnv::new(FetchSim::load(&assets).unwrap(), &demo).unwrap();
     let t = Trainer::<{ layout::STATE }, { layout::GOAL }, { layout::ACTION }>::resume(
         &bytes,

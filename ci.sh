@@ -143,7 +143,7 @@ fetch() {
     ./target/release/dcil train --env fetch --demo-seed 2 --max-steps 600 --eval-every 300 \
         --learning-starts 200 --batch-size 32 --out "$run" --force --quiet --json | tail -n 1 \
         | grep -q '"box_placed":false' || { echo "the Fetch run wrote no summary"; exit 1; }
-    for f in policy.dcil demo.json metrics.csv summary.json fetch.png learning.svg; do
+    for f in policy.dcil demo.json metrics.csv summary.json fetch.png skills.png learning.svg; do
         [ -s "$run/$f" ] || { echo "the Fetch run wrote no $f"; exit 1; }
     done
     ./target/release/dcil demo --env fetch --check "$run/demo.json"

@@ -115,3 +115,62 @@ where
         bounds.scale(&a)
     })
 }
+
+/// One skill run alone from its own start with the deterministic policy.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SkillAlone {
+    /// Its goal was reached within its budget.
+    pub reached: bool,
+    /// Control steps taken.
+    pub ticks: usize,
+    /// Euclidean distance of the last state's continuous goal coordinates to the goal's.
+    pub distance: f32,
+    /// The last state's flags equal the goal's.
+    pub flags_match: bool,
+}
+
+/// Each skill of `table` alone, from its start, with the trainer's deterministic policy: which
+/// skills the policy has learnt, whether or not the chain gets to them.
+pub fn each_skill_alone<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    codec: &InputCodec<S, G>,
+    sac: &mut Sac,
+    norm: &RunningNorm,
+) -> Vec<SkillAlone>
+where
+    E: GoalEnv<S, G, A>,
+{
+    let space = codec.space;
+    table
+        .skills()
+        .iter()
+        .map(|sk| {
+            let Ok(one) = SkillTable::<S, G, 1>::new(core::slice::from_ref(sk)) else {
+                // A skill of a valid table is a valid one-skill table.
+                return SkillAlone {
+                    reached: false,
+                    ticks: 0,
+                    distance: f32::INFINITY,
+                    flags_match: false,
+                };
+            };
+            let run = evaluate(env, &one, codec, TimeoutRule::Stop, sac, norm);
+            let end = run.states.last().map_or(sk.start, |s| *s);
+            let g = space.project(&end);
+            let (mut sq, mut flags_match) = (0.0f32, true);
+            for (k, d) in space.dims().iter().enumerate() {
+                match d.kind {
+                    dcil_core::GoalKind::Position => sq += (g[k] - sk.goal[k]).powi(2),
+                    dcil_core::GoalKind::Flag => flags_match &= g[k] == sk.goal[k],
+                }
+            }
+            SkillAlone {
+                reached: run.chain_success,
+                ticks: run.states.len().saturating_sub(1),
+                distance: sq.sqrt(),
+                flags_match,
+            }
+        })
+        .collect()
+}

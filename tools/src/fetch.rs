@@ -44,6 +44,8 @@ mod built {
         pub goals: Vec<[f32; GOAL]>,
         /// The final chained run's states.
         pub chain: Vec<[f32; STATE]>,
+        /// Each skill alone from its start with the final policy.
+        pub alone: Vec<dcil_train::chain_eval::SkillAlone>,
     }
 
     fn sim() -> Result<FetchSim, String> {
@@ -73,10 +75,21 @@ mod built {
     pub fn run_with(c: &TrainConfig, p: Prepared, ctl: Control<'_>) -> Result<Ended, String> {
         let Prepared { demo, table } = p;
         let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
-        let t = match job::train_in(c, &mut env, &table, demo.states.len(), ctl)? {
+        let mut t = match job::train_in(c, &mut env, &table, demo.states.len(), ctl)? {
             TrainEnd::Trained(t) => t,
             TrainEnd::Stopped(at) => return Ok(Ended::Stopped(at)),
         };
+        let codec = dcil_train::codec::InputCodec {
+            space: layout::goal_space(),
+            encoding: c.dcil.goal_encoding,
+        };
+        let alone = dcil_train::chain_eval::each_skill_alone(
+            &mut env,
+            &table,
+            &codec,
+            &mut t.run.sac,
+            &t.run.norm,
+        );
         if env.misses() > 0 {
             return Err(format!(
                 "internal: {} resets to states the demonstration does not have",
@@ -93,9 +106,21 @@ mod built {
                 demo,
                 goals,
                 chain: t.run.final_run.states,
+                alone,
             })),
             evals: t.run.evals,
         })))
+    }
+
+    /// Each skill alone, for its figure.
+    pub fn skills_scene(r: &FetchRun, title: &str) -> crate::plot::SkillsScene {
+        crate::plot::SkillsScene {
+            distance: r.alone.iter().map(|a| a.distance).collect(),
+            reached: r.alone.iter().map(|a| a.reached).collect(),
+            flags_match: r.alone.iter().map(|a| a.flags_match).collect(),
+            radius: layout::SUCCESS_RADIUS,
+            title: title.to_owned(),
+        }
     }
 
     /// The paths of a run for its figure: the gripper's and the box's, demonstrated and chained.

@@ -54,6 +54,10 @@ pub fn write_fetch_figures(
     name: &str,
 ) -> Result<Vec<PathBuf>, String> {
     let mut written = plot::fetch_figure(&dir.join("fetch"), &crate::fetch::scene(run, name))?;
+    written.extend(plot::skills_figure(
+        &dir.join("skills"),
+        &crate::fetch::skills_scene(run, &format!("{name}: each skill alone, final policy")),
+    )?);
     let mut curves = plot::learning_curves(curve, skills_total, name.to_owned());
     // No zones on Fetch.
     curves.series.truncate(1);

@@ -206,6 +206,87 @@ fn draw_maze<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, scene: &MazeScen
 }
 
 #[cfg(feature = "fetch")]
+/// Each skill alone from its start with the final policy: how far it ended from its goal.
+#[derive(Debug, Clone, Default)]
+pub struct SkillsScene {
+    /// The continuous goal coordinates' distance to the goal at the end (m).
+    pub distance: Vec<f32>,
+    /// Reached within the budget.
+    pub reached: Vec<bool>,
+    /// The flags matched at the end.
+    pub flags_match: Vec<bool>,
+    /// The success radius.
+    pub radius: f32,
+    /// The caption.
+    pub title: String,
+}
+
+#[cfg(feature = "fetch")]
+fn draw_skills<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, sc: &SkillsScene) -> DrawResult {
+    root.fill(&WHITE).map_err(err)?;
+    let n = sc.distance.len();
+    let cap = 0.5f32;
+    let mut chart = ChartBuilder::on(root)
+        .caption(&sc.title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(-0.5f32..n as f32 - 0.5, 0f32..cap)
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_desc("skill (alone, from its demonstrated start)")
+        .y_desc("distance to its goal at the end (m)")
+        .x_labels(n.max(1))
+        .x_label_formatter(&|x| format!("{}", x.round()))
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(err)?;
+    let (green, red, grey) = (color(2), color(3), RGBColor(150, 150, 150));
+    chart
+        .draw_series(sc.distance.iter().enumerate().map(|(i, d)| {
+            let col = if sc.reached[i] {
+                green
+            } else if sc.flags_match[i] {
+                red
+            } else {
+                grey
+            };
+            let x = i as f32;
+            Rectangle::new([(x - 0.35, 0.0), (x + 0.35, d.min(cap))], col.filled())
+        }))
+        .map_err(err)?;
+    for (label, col) in [
+        ("reached", green),
+        ("not reached", red),
+        ("not reached, grasp flag wrong", grey),
+    ] {
+        chart
+            .draw_series(std::iter::empty::<Rectangle<(f32, f32)>>())
+            .map_err(err)?
+            .label(label)
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], col.filled()));
+    }
+    chart
+        .draw_series(LineSeries::new(
+            [(-0.5, sc.radius), (n as f32 - 0.5, sc.radius)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(err)?
+        .label(format!("success radius {} m", sc.radius))
+        .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.stroke_width(1)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 12))
+        .draw()
+        .map_err(err)
+}
+
+#[cfg(feature = "fetch")]
 /// One view of the Fetch scene: coordinates `u`, `v` of every point.
 fn draw_fetch_view<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -417,6 +498,12 @@ pub fn maze_figure(stem: &Path, scene: &MazeScene) -> Result<Vec<PathBuf>, Strin
 /// Writes the Fetch figure (top and side views) as `stem.png` and `stem.svg`.
 pub fn fetch_figure(stem: &Path, scene: &FetchScene) -> Result<Vec<PathBuf>, String> {
     png_and_svg!(stem, (1200, 560), draw_fetch, scene)
+}
+
+/// Writes the per-skill figure as `stem.png` and `stem.svg`.
+#[cfg(feature = "fetch")]
+pub fn skills_figure(stem: &Path, scene: &SkillsScene) -> Result<Vec<PathBuf>, String> {
+    png_and_svg!(stem, (800, 450), draw_skills, scene)
 }
 
 /// Writes a curve figure as `stem.png` and `stem.svg`.

@@ -28,7 +28,7 @@ use crate::job::{DemoData, Outcome};
 use crate::plot::CurvePoint;
 
 /// The files a run directory holds: the only names this tool removes.
-const OURS: [&str; 15] = [
+const OURS: [&str; 17] = [
     ".dcil-run",
     "policy.dcil",
     "config.toml",
@@ -39,6 +39,8 @@ const OURS: [&str; 15] = [
     "demo.json",
     "fetch.png",
     "fetch.svg",
+    "skills.png",
+    "skills.svg",
     "maze.png",
     "maze.svg",
     "learning.png",

@@ -7,7 +7,6 @@
 //! current `train_config()`).
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
-use dcil_core::{SkillTable, TimeoutRule};
 use dcil_fetch::env::{FetchDemo, FetchEnv, train_config};
 use dcil_fetch::layout;
 use dcil_fetch::policy::SKILLS;
@@ -49,30 +48,16 @@ fn main() {
         space: *env.goal_space(),
         encoding: c.dcil.goal_encoding,
     };
-    for (i, sk) in table.skills().iter().enumerate() {
-        let one = SkillTable::<{ layout::STATE }, { layout::GOAL }, 1>::new(&[*sk]).unwrap();
-        let r = dcil_train::chain_eval::evaluate(
-            &mut env,
-            &one,
-            &codec,
-            TimeoutRule::Continue,
-            &mut run.sac,
-            &run.norm,
-        );
-        let last = r.states.last().unwrap();
-        let g = env.goal_space().project(last);
-        let d = ((g[0] - sk.goal[0]).powi(2)
-            + (g[1] - sk.goal[1]).powi(2)
-            + (g[2] - sk.goal[2]).powi(2))
-        .sqrt();
+    let alone =
+        dcil_train::chain_eval::each_skill_alone(&mut env, &table, &codec, &mut run.sac, &run.norm);
+    for (i, (sk, a)) in table.skills().iter().zip(alone).enumerate() {
         println!(
-            "skill {i:2}: budget {:3} reached {} after {} ticks, end {:.3} m from the goal, flag {} (goal {})",
+            "skill {i:2}: budget {:3} reached {} after {} ticks, end {:.3} m from the goal, flags {}",
             sk.budget,
-            r.chain_success,
-            r.states.len() - 1,
-            d,
-            g[3],
-            sk.goal[3]
+            a.reached,
+            a.ticks,
+            a.distance,
+            if a.flags_match { "right" } else { "wrong" }
         );
     }
 }

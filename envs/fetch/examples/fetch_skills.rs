@@ -19,17 +19,25 @@ use dcil_train::skills;
 fn main() {
     let dir = std::path::PathBuf::from(std::env::args().nth(1).expect("RUN_DIR"));
     let assets = assets_dir().unwrap();
-    let demo = FetchDemo::load(
-        &dir.join("demo.json"),
-        &mut FetchSim::load(&assets).unwrap(),
-    )
-    .unwrap_or_else(|e| panic!("{e}"));
-    let mut c = train_config();
-    // The run's settings: `fetch_dcil`'s, with the demonstration's seed from the directory name.
-    let name = dir.file_name().unwrap().to_string_lossy().to_string();
-    let mut parts = name.split('-');
-    c.env.demo_seed = parts.nth(1).unwrap().parse().unwrap();
-    c.seed = parts.nth(1).unwrap().parse().unwrap();
+    let c = match std::fs::read_to_string(dir.join("config.toml")) {
+        Ok(text) => dcil_train::config::TrainConfig::from_toml(&text).unwrap(),
+        Err(_) => {
+            // `fetch_dcil`'s settings, with the seeds from the directory's name.
+            let mut c = train_config();
+            let name = dir.file_name().unwrap().to_string_lossy().to_string();
+            let mut parts = name.split('-');
+            c.env.demo_seed = parts.nth(1).unwrap().parse().unwrap();
+            c.seed = parts.nth(1).unwrap().parse().unwrap();
+            c
+        }
+    };
+    let path = dir.join("demo.json");
+    let demo = if path.exists() {
+        FetchDemo::load(&path, &mut FetchSim::load(&assets).unwrap())
+            .unwrap_or_else(|e| panic!("{e}"))
+    } else {
+        dcil_fetch::env::expert_demo(c.env.demo_seed).unwrap()
+    };
     let cut = skills::extract(&demo.demo(), &layout::goal_space(), &c.skills).unwrap();
     let table = cut.table::<SKILLS>().unwrap();
     let bytes = std::fs::read(dir.join("checkpoint.dcilck"))

@@ -273,15 +273,11 @@ pub fn train_config() -> dcil_train::config::TrainConfig {
     c.sac.buffer_size = 500_000;
     c.dcil.max_steps = 500_000;
     c.dcil.eval_every = 5_000;
-    // The paper's exploration: the policy's own noise on every skill. The maze's wider noise
-    // on unsolved skills (×3, ×6 after 200 failures, and on skills whose successes do not lead
-    // on) turns torque control into flailing: on demonstrations 1 and 2 the skills that need
-    // the arm carried far (the first two, the lift, the last carry) stayed unsolved for 5e5
-    // env steps, ending as far from their goals at 140k as at 420k (docs/results.md).
+    // The paper's exploration: the policy's own noise on every skill (the maze's wider noise on
+    // unsolved skills is a maze measurement; docs/results.md).
     c.dcil.explore_unsolved = 1.0;
     // A chain succeeds only by reaching every goal in order: with the maze's rule (go on after
-    // a timeout) an untrained arm reaches the last goal, the gripper's final place, without the
-    // box, and the run stopped there as chained (demonstration 3 at 30k env steps).
+    // a timeout) an arm can reach the last goal, the gripper's final place, without the box.
     c.dcil.eval_timeout = dcil_core::TimeoutRule::Stop;
     c.dcil.explore_double_after = 0;
     c.dcil.explore_links = false;

@@ -9,6 +9,17 @@ use crate::layout::{
     ACTION, ARM_JOINTS, BODIES, CONTACTS, GRASPED, NV, POSE, START_ARM, STATE, SUBSTEPS,
 };
 
+/// The finger bodies.
+const FINGERS: [&str; 2] = [
+    "robot0:r_gripper_finger_link",
+    "robot0:l_gripper_finger_link",
+];
+/// Go-Explore's finger mass (kg), inertia (kg·m²), slide damping (N·s/m) and armature (kg).
+const FINGER_MASS: f64 = 0.0798;
+const FINGER_INERTIA: f64 = 0.002;
+const FINGER_DAMPING: f64 = 50.0;
+const FINGER_ARMATURE: f64 = 1.0;
+
 /// Why the scene could not be set up.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FetchError {
@@ -83,7 +94,7 @@ pub struct FetchSim {
 impl FetchSim {
     /// Loads the scene with the assets at `assets`, the mocap weld off (torques move the arm).
     pub fn load(assets: &Path) -> Result<Self, FetchError> {
-        let model = MjModel::from_xml_string(&crate::scene_xml(assets))
+        let mut model = MjModel::from_xml_string(&crate::scene_xml(assets))
             .map_err(|e| FetchError::Model(e.to_string()))?;
         let layout = |what: &str| FetchError::Layout(what.to_owned());
         let nv = model.ffi().nv as usize;
@@ -115,9 +126,25 @@ impl FetchSim {
         for (r, m) in ranges.iter_mut().zip(model.actuator_ctrlrange()) {
             *r = *m;
         }
+        // The fingers as Go-Explore's robot has them (its `chain.xml` and `asset.xml`): 0.0798 kg
+        // each with an inertia of 0.002, their slides damped at 50 with an armature of 1. The
+        // gymnasium model, made for mocap control, gives them 4 kg, 0.1, 1,000 and 100: 8 kg at
+        // the end of a torque-driven arm, which then cannot hold itself up at half its torque.
+        let fingers = [
+            id(MjtObjBase::mjOBJ_BODY, FINGERS[0])?,
+            id(MjtObjBase::mjOBJ_BODY, FINGERS[1])?,
+        ];
         let mut arm = [0usize; ARM_JOINTS.len()];
         for (a, name) in arm.iter_mut().zip(ARM_JOINTS) {
             *a = model.jnt_qposadr()[id(MjtObjBase::mjOBJ_JOINT, name)?] as usize;
+        }
+        for (b, name) in fingers.into_iter().zip(FINGERS) {
+            model.body_mass_mut()[b] = FINGER_MASS;
+            model.body_inertia_mut()[b] = [FINGER_INERTIA; 3];
+            let d = model.body_dofadr()[b];
+            let d = usize::try_from(d).map_err(|_| layout(&format!("{name} has no joint")))?;
+            model.dof_damping_mut()[d] = FINGER_DAMPING;
+            model.dof_armature_mut()[d] = FINGER_ARMATURE;
         }
         let mut data = MjData::new(Box::new(model));
         // The robot model's mocap weld: off, and the mocap parked far away.
@@ -127,6 +154,8 @@ impl FetchSim {
         for p in data.mocap_pos_mut() {
             *p = [10.0, 10.0, 10.0];
         }
+        // The model's constants (subtree masses, inverse weights) after the finger edits.
+        data.set_const();
         for (&at, q) in arm.iter().zip(START_ARM) {
             data.qpos_mut()[at] = q;
         }

@@ -20,6 +20,9 @@ pub struct ChainRun<const S: usize> {
     pub skills_reached: usize,
     /// Whether the last skill's goal was reached.
     pub chain_success: bool,
+    /// Whether the chain reached the last goal and the environment's task is done at the end
+    /// ([`GoalEnv::task_achieved`]): what training calls a full chain.
+    pub task_done: bool,
     /// Highest zone of any state (0 when the task has no zones).
     pub max_zone: u8,
 }
@@ -43,6 +46,7 @@ where
         events: vec![chain.start()],
         skills_reached: 0,
         chain_success: false,
+        task_done: false,
         max_zone: 0,
     };
     loop {
@@ -57,6 +61,7 @@ where
     }
     run.skills_reached = chain.reached_count();
     run.chain_success = chain.state() == ChainState::Done;
+    run.task_done = run.chain_success && run.states.last().is_some_and(|s| env.task_achieved(s));
     run
 }
 

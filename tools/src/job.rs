@@ -16,7 +16,8 @@ use serde::{Deserialize, Serialize};
 /// The summary printed as JSON (and kept in a sweep's records).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {
-    /// The final chained evaluation reached the last goal.
+    /// The final chained evaluation reached the last goal with the task done (Fetch: the box in
+    /// the compartment).
     pub chain_success: bool,
     /// The final chained evaluation reached every goal, none after a timeout.
     #[serde(default)]
@@ -347,8 +348,8 @@ pub fn summarize<const S: usize>(
         .iter()
         .any(|e| matches!(e, ChainEvent::SkillTimedOut { .. }));
     Summary {
-        chain_success: run.final_run.chain_success,
-        chain_strict: run.final_run.chain_success && !timed_out,
+        chain_success: run.final_run.task_done,
+        chain_strict: run.final_run.task_done && !timed_out,
         env_steps: run.env_steps,
         env_steps_to_first_chain: run.first_chain,
         wall_seconds_to_first_chain: first_wall,

@@ -133,7 +133,8 @@ pub struct EvalPoint {
     pub skills_reached: usize,
     /// Highest zone reached.
     pub max_zone: u8,
-    /// Whether every skill was chained.
+    /// A full chain: the chain reached its last goal and the environment's task is done at the
+    /// end ([`GoalEnv::task_achieved`]; on the maze, the last goal is the task).
     pub chain_success: bool,
     /// Fraction of training rollouts (skill attempts) since the last evaluation that succeeded.
     pub train_success_rate: f32,
@@ -459,7 +460,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                     wall_seconds: st.wall_before + self.t0.elapsed().as_secs_f64(),
                     skills_reached: run.skills_reached,
                     max_zone: run.max_zone,
-                    chain_success: run.chain_success,
+                    chain_success: run.task_done,
                     train_success_rate: if st.attempts == 0 {
                         0.0
                     } else {
@@ -493,7 +494,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 st.scale = st.stats.explore_scale(st.skill, cfg);
                 st.overshot = false;
                 st.t = 0;
-                if run.chain_success && st.first_chain.is_none() {
+                if run.task_done && st.first_chain.is_none() {
                     st.first_chain = Some(step);
                     st.finished |= cfg.early_stop;
                 }
@@ -545,7 +546,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         let mut policy_from_step = step;
         // Selection by evaluation: keep the best chain seen, not the last weights.
         if let Some(b) = best
-            && !final_run.chain_success
+            && !final_run.task_done
             && b.skills_reached > final_run.skills_reached
         {
             sac.actor_mut().params_mut().copy_from_slice(&b.actor);

@@ -30,6 +30,14 @@ pub trait GoalEnv<const S: usize, const G: usize, const A: usize> {
     /// The current state.
     fn state(&self) -> &[f32; S];
 
+    /// Whether a chained run that reached every goal also did the task, judged on its last
+    /// state: the goal space may not hold everything the task asks (Fetch's goals are the
+    /// gripper and the grasp flag; its task is the box in the compartment). The maze's task is
+    /// its last goal.
+    fn task_achieved(&self, _last: &[f32; S]) -> bool {
+        true
+    }
+
     /// Progress along the task, where the task has zones (the maze's 1–23).
     fn zone(&self, _state: &[f32; S]) -> Option<u8> {
         None

@@ -248,6 +248,10 @@ impl GoalEnv<STATE, GOAL, ACTION> for FetchEnv {
     fn state(&self) -> &[f32; STATE] {
         &self.state
     }
+    /// The task: the box in the target compartment at the end.
+    fn task_achieved(&self, last: &[f32; STATE]) -> bool {
+        box_placed(last)
+    }
 }
 
 /// Where the box is at the end of a chained run's last state: in the target compartment.

@@ -430,18 +430,6 @@ pub fn demonstrate(sim: &mut FetchSim, seed: u64) -> Result<Recording, FetchErro
             }
         }
         p_from = wp.pos;
-        if std::env::var_os("DCIL_EXPERT_DEBUG").is_some() {
-            let o = sim.observe();
-            let at = crate::layout::OBJECT_POS;
-            eprintln!(
-                "{:?} to {:?}: {t} steps, gripper at {:?}, box at {:?}, flags {:?}",
-                wp.how,
-                wp.pos,
-                sim.data.xpos()[ids.gripper],
-                &o[at..at + 3],
-                &o[crate::layout::CONTACTS..crate::layout::CONTACTS + 4]
-            );
-        }
     }
     rec.placed = in_target(sim.data.xpos()[ids.object]);
     Ok(rec)

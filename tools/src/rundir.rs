@@ -82,11 +82,18 @@ fn only_ours(dir: &Path) -> Result<bool, String> {
         let e = e.map_err(|e| io(dir, e))?;
         let name = e.file_name();
         let is_file = e.file_type().map(|t| t.is_file()).unwrap_or(false);
-        if !is_file || !OURS.iter().any(|o| name.as_os_str() == *o) {
+        if !is_file || !name.to_str().is_some_and(is_ours) {
             return Ok(false);
         }
     }
     Ok(true)
+}
+
+/// One of the names a run directory holds, or the temporary file one of them is written
+/// through (`write_durably`'s `NAME.tmp`, left by a kill during the write).
+fn is_ours(name: &str) -> bool {
+    let stem = |n: &str| Path::new(n).file_stem().map(std::ffi::OsStr::to_owned);
+    OURS.contains(&name) || (name.ends_with(".tmp") && OURS.iter().any(|o| stem(o) == stem(name)))
 }
 
 /// Whether process `pid` is running (Linux: `/proc/PID`; elsewhere every other pid counts as
@@ -327,6 +334,7 @@ impl RunDir {
         self.put_in_place()?;
         // Kept until the run is in place: a kill before that can still resume it.
         let _ = fs::remove_file(self.out.join(CHECKPOINT));
+        let _ = fs::remove_file(self.out.join(CHECKPOINT).with_extension("tmp"));
         tracing::info!(dir = %self.out.display(), "run directory written");
         Ok(self.out)
     }
@@ -398,6 +406,12 @@ mod tests {
         fs::write(run.join("summary.json"), b"{}").unwrap();
         assert!(check_out(&run, false).unwrap_err().contains("--force"));
         assert_eq!(check_out(&run, true).unwrap(), "run");
+        // A kill while a file was being written leaves its temporary file: still dcil's.
+        fs::write(run.join("checkpoint.tmp"), b"half").unwrap();
+        assert_eq!(check_out(&run, true).unwrap(), "run");
+        fs::write(run.join("notes.tmp"), b"mine").unwrap();
+        assert!(check_out(&run, true).unwrap_err().contains("did not write"));
+        fs::remove_file(run.join("notes.tmp")).unwrap();
         fs::write(run.join("notes.txt"), b"mine").unwrap();
         assert!(check_out(&run, true).unwrap_err().contains("did not write"));
         fs::write(d.join("file"), b"x").unwrap();

@@ -109,6 +109,26 @@ fn register_font() {
 
 type DrawResult = Result<(), String>;
 
+/// The series' legend box, in one style for every figure.
+fn legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    at: SeriesLabelPosition,
+    font: u32,
+) -> DrawResult
+where
+    DB: DrawingBackend + 'a,
+    CT: plotters::coord::CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(at)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", font))
+        .draw()
+        .map_err(err)
+}
+
 fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("drawing failed: {e:?}")
 }
@@ -195,14 +215,7 @@ fn draw_maze<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, scene: &MazeScen
         .map_err(err)?
         .label("chained policy")
         .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], blue.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 12))
-        .draw()
-        .map_err(err)
+    legend(&mut chart, SeriesLabelPosition::LowerRight, 12)
 }
 
 #[cfg(feature = "fetch")]
@@ -276,14 +289,7 @@ fn draw_skills<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, sc: &SkillsSce
         .map_err(err)?
         .label(format!("success radius {} m", sc.radius))
         .legend(|(x, y)| PathElement::new([(x, y), (x + 16, y)], BLACK.stroke_width(1)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 12))
-        .draw()
-        .map_err(err)
+    legend(&mut chart, SeriesLabelPosition::UpperRight, 12)
 }
 
 #[cfg(feature = "fetch")]
@@ -367,14 +373,7 @@ fn draw_fetch_view<DB: DrawingBackend>(
         .map_err(err)?
         .label("skill goals (filled: grasped)")
         .legend(move |(x, y)| Circle::new((x + 8, y), 4, pink.filled()));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 11))
-        .draw()
-        .map_err(err)
+    legend(&mut chart, SeriesLabelPosition::UpperLeft, 11)
 }
 
 #[cfg(feature = "fetch")]
@@ -459,14 +458,7 @@ fn draw_curves<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Curves) ->
             Text::new("*", (x, y), ("sans-serif", 16).into_font().color(&color(k)))
         }))
         .map_err(err)?;
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 12))
-        .draw()
-        .map_err(err)
+    legend(&mut chart, SeriesLabelPosition::UpperLeft, 12)
 }
 
 /// Draws one figure into `stem.png` and `stem.svg` (the same drawing code on both backends).

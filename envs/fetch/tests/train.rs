@@ -191,6 +191,15 @@ fn resets_go_to_the_demonstrations_saved_states() {
     assert_eq!(bits(env.state()), bits(&d.states[0]));
 }
 
+/// The skills `c` cuts from `d`.
+fn skill_table(
+    d: &FetchDemo,
+    c: &dcil_train::config::TrainConfig,
+) -> dcil_core::SkillTable<STATE, { layout::GOAL }, SKILLS> {
+    let cut = skills::extract(&d.demo(), &layout::goal_space(), &c.skills).unwrap();
+    cut.table().unwrap()
+}
+
 /// A short DCIL run on the expert's demonstration: the smoke test of the whole Fetch path.
 fn short_config() -> dcil_train::config::TrainConfig {
     let mut c = train_config();
@@ -205,8 +214,7 @@ fn short_config() -> dcil_train::config::TrainConfig {
 fn dcil_trains_on_fetch_and_a_resumed_run_is_the_same_run() {
     let d = demo();
     let c = short_config();
-    let cut = skills::extract(&d.demo(), &layout::goal_space(), &c.skills).unwrap();
-    let table = cut.table::<SKILLS>().unwrap();
+    let table = skill_table(&d, &c);
     let mut env = FetchEnv::new(sim(), &d).unwrap();
     let whole = train(&mut env, &table, &c, |_| {});
     assert_eq!(whole.env_steps, 1_200);
@@ -257,8 +265,7 @@ fn the_controller_drives_mujoco_from_a_blob_as_the_trainer_evaluates() {
     use rand_core::SeedableRng;
     let d = demo();
     let c = train_config();
-    let cut = skills::extract(&d.demo(), &layout::goal_space(), &c.skills).unwrap();
-    let table = cut.table::<SKILLS>().unwrap();
+    let table = skill_table(&d, &c);
     let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(5);
     let sac = dcil_train::sac::Sac::new(
         c.sac.clone(),

@@ -1,12 +1,18 @@
 //! The "divide" step: cut a projected demonstration into skills of equal arc length.
 //!
-//! Boundary rule (see `docs/maze.md`): walk the demonstration accumulating the goal-space
-//! distance between consecutive states; a skill ends at the first state where the accumulated
-//! length reaches ε_dist (within a relative 1e-5, so that ten steps of 0.1 make 1.0 whatever
-//! the rounding). The next skill starts at that state. What is left at the end becomes a last
-//! skill ending at the final state, unless it is shorter than the success radius: then it is
-//! merged into the previous skill (a goal inside the previous goal's success disk would be
-//! reached at once).
+//! Boundary rule (see `docs/maze.md`): walk the demonstration accumulating the distance
+//! between consecutive states over the goal's *position* coordinates; a skill ends at the
+//! first state where the accumulated length reaches ε_dist (within a relative 1e-5, so that
+//! ten steps of 0.1 make 1.0 whatever the rounding) and whose flags then hold for
+//! `flag_hold` states. The next skill starts at that state. What is left at the end becomes
+//! a last skill ending at the final state, unless it is shorter than the success radius: then
+//! it is merged into the previous skill (a goal inside the previous goal's success disk would
+//! be reached at once).
+//!
+//! Flags do not cut (the authors' Fetch extractor measures the gripper's path alone): a goal
+//! carries whatever flags its state has. The hold keeps a goal off a flag's blip — a box that
+//! leaves the table for 2–3 control periods as the fingers squeeze it, in every expert
+//! demonstration — which no policy should be asked to reproduce.
 //!
 //! Skill i = (start state s_i, goal g_i = p_G(end state), budget T_i) with
 //! `T_i = max(1, floor(β · k_i / samples_per_step))`, k_i the number of demonstration steps
@@ -14,7 +20,7 @@
 //! `int(1.25·k)` counting demonstration samples; with 2 it counts env steps of the maze (two
 //! substeps each), the paper's "length of the sub-trajectory in time steps".
 
-use dcil_core::{GoalSpace, Skill, SkillTable};
+use dcil_core::{GoalKind, GoalSpace, Skill, SkillTable};
 use serde::{Deserialize, Serialize};
 
 use crate::demo::Demo;
@@ -50,6 +56,23 @@ pub struct SkillCut {
     pub samples_per_step: f32,
     /// Success radius of each goal.
     pub eps_success: f32,
+    /// Demonstration states a goal's flags must hold, from the goal's state on (1: any
+    /// state; the demonstration's end always qualifies). Goals without flags ignore it.
+    #[serde(skip_serializing_if = "is_default_hold")]
+    pub flag_hold: u32,
+}
+
+/// Five control periods (200 ms on Fetch): longer than the squeeze blips of a grasp.
+pub const DEFAULT_FLAG_HOLD: u32 = 5;
+
+// Left out of the TOML at its default, so that settings written before it existed read the
+// same (a sweep reuses a recorded run by its settings text).
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_default_hold(h: &u32) -> bool {
+    *h == DEFAULT_FLAG_HOLD
 }
 
 impl Default for SkillCut {
@@ -62,6 +85,7 @@ impl Default for SkillCut {
             beta: 1.25,
             samples_per_step: 1.0,
             eps_success: 0.1,
+            flag_hold: DEFAULT_FLAG_HOLD,
         }
     }
 }
@@ -111,13 +135,14 @@ pub fn extract<const S: usize, const G: usize>(
     }
     let goals: Vec<[f32; G]> = demo.states.iter().map(|s| space.project(s)).collect();
     let budget = |k: usize| ((cut.beta * k as f32 / cut.samples_per_step).floor() as u32).max(1);
+    let held = flags_held(space, &goals, cut.flag_hold.max(1) as usize);
     let mut skills: Vec<Skill<S, G>> = Vec::new();
     let mut ranges: Vec<(usize, usize)> = Vec::new();
     let (mut first, mut acc) = (0usize, 0.0f32);
     let threshold = cut.eps_dist * (1.0 - 1e-5);
     for j in 1..goals.len() {
-        acc += space.distance(&goals[j - 1], &goals[j]);
-        if acc >= threshold {
+        acc += position_distance(space, &goals[j - 1], &goals[j]);
+        if acc >= threshold && held[j] {
             skills.push(Skill {
                 start: demo.states[first],
                 goal: goals[j],
@@ -156,9 +181,47 @@ pub fn extract<const S: usize, const G: usize>(
     Ok(Cut { skills, ranges })
 }
 
+/// Euclidean distance over the position coordinates (flags left out).
+fn position_distance<const S: usize, const G: usize>(
+    space: &GoalSpace<S, G>,
+    a: &[f32; G],
+    b: &[f32; G],
+) -> f32 {
+    let mut sq = 0.0f32;
+    for ((a, b), d) in a.iter().zip(b).zip(space.dims()) {
+        if d.kind == GoalKind::Position {
+            sq += (a - b) * (a - b);
+        }
+    }
+    sq.sqrt()
+}
+
+/// `held[j]`: goal j's flags equal those of the next `hold − 1` goals (or of every goal to
+/// the end, when fewer follow).
+fn flags_held<const S: usize, const G: usize>(
+    space: &GoalSpace<S, G>,
+    goals: &[[f32; G]],
+    hold: usize,
+) -> Vec<bool> {
+    let same = |a: &[f32; G], b: &[f32; G]| {
+        a.iter()
+            .zip(b)
+            .zip(space.dims())
+            .all(|((a, b), d)| d.kind == GoalKind::Position || a == b)
+    };
+    (0..goals.len())
+        .map(|j| {
+            goals[j..goals.len().min(j + hold)]
+                .iter()
+                .all(|g| same(g, &goals[j]))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use dcil_core::GoalDim;
 
     fn straight(n: usize, step: f32) -> Demo<3> {
         Demo {
@@ -216,6 +279,57 @@ mod tests {
         assert_eq!(s.len(), 2);
         assert_eq!(s[1].goal[0], 2.05);
         assert_eq!(s[1].budget, 13);
+    }
+
+    /// x moves by 0.1 per state; the flag is 1 on `on` (a blip, then a long hold).
+    fn flagged(n: usize, on: impl Fn(usize) -> bool) -> (Demo<3>, GoalSpace<3, 2>) {
+        let states = (0..n)
+            .map(|i| [i as f32 * 0.1, f32::from(u8::from(on(i))), 0.0])
+            .collect();
+        let space = GoalSpace::new([GoalDim::position(0), GoalDim::flag(1)]).unwrap();
+        (Demo { states }, space)
+    }
+
+    #[test]
+    fn flags_do_not_cut_and_a_blip_is_no_goal() {
+        // The flag rises at 15 for good: the pieces still end every 1.0 of x.
+        let (d, space) = flagged(31, |i| i >= 15);
+        let c = extract(&d, &space, &paper()).unwrap();
+        assert_eq!(c.ranges, vec![(0, 10), (10, 20), (20, 30)]);
+        assert_eq!(c.skills[1].goal, [2.0, 1.0]);
+        // A rise at 12 is less than 5 states after 10: the piece ends on the rise.
+        let (d, space) = flagged(31, |i| i >= 12);
+        assert_eq!(extract(&d, &space, &paper()).unwrap().ranges[0], (0, 12));
+        // A 2-state blip at 10–11: the first piece waits until the flag has held 5 states.
+        let (d, space) = flagged(31, |i| i == 10 || i == 11 || i >= 20);
+        let c = extract(&d, &space, &paper()).unwrap();
+        assert_eq!(c.ranges[0], (0, 12));
+        assert_eq!(c.skills[0].goal[1], 0.0);
+        // A goal on the flag's rise at 20 holds (20..25 are all 1) and is taken.
+        assert_eq!(c.ranges[1], (12, 22));
+        assert_eq!(c.skills[1].goal[1], 1.0);
+        // flag_hold 1: any state is a goal, the blip included.
+        let cut = SkillCut {
+            flag_hold: 1,
+            ..paper()
+        };
+        let c = extract(&d, &space, &cut).unwrap();
+        assert_eq!(c.ranges[0], (0, 10));
+        assert_eq!(c.skills[0].goal[1], 1.0);
+    }
+
+    #[test]
+    fn the_default_hold_is_left_out_of_the_settings() {
+        let text = toml::to_string(&SkillCut::default()).unwrap();
+        assert!(!text.contains("flag_hold"), "{text}");
+        let back: SkillCut = toml::from_str(&text).unwrap();
+        assert_eq!(back, SkillCut::default());
+        let three = SkillCut {
+            flag_hold: 3,
+            ..SkillCut::default()
+        };
+        let text = toml::to_string(&three).unwrap();
+        assert_eq!(toml::from_str::<SkillCut>(&text).unwrap(), three);
     }
 
     #[test]

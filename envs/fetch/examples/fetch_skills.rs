@@ -58,6 +58,40 @@ fn main() {
     };
     let alone =
         dcil_train::chain_eval::each_skill_alone(&mut env, &table, &codec, &mut run.sac, &run.norm);
+    let chain = dcil_train::chain_eval::evaluate(
+        &mut env,
+        &table,
+        &codec,
+        dcil_core::TimeoutRule::Stop,
+        &mut run.sac,
+        &run.norm,
+    );
+    let space = layout::goal_space();
+    println!(
+        "chain: {} skills reached; events {:?}",
+        chain.skills_reached, chain.events
+    );
+    if let Some(k) = table.skills().get(chain.skills_reached) {
+        // The failing skill: its goal against the gripper, flag and box over its ticks.
+        let from = chain.states.len().saturating_sub(k.budget as usize + 1);
+        for (t, s) in chain.states.iter().enumerate().skip(from) {
+            let g = space.project(s);
+            let o = &s[layout::OBJECT_POS..layout::OBJECT_POS + 3];
+            println!(
+                "  tick {t:3}: gripper [{:.3} {:.3} {:.3} | {}] {:.3} m from goal {}, box [{:.3} {:.3} {:.3}] contacts {:?}",
+                g[0],
+                g[1],
+                g[2],
+                g[3],
+                space.distance(&g, &k.goal).min(9.0),
+                chain.skills_reached,
+                o[0],
+                o[1],
+                o[2],
+                &s[layout::CONTACTS..layout::CONTACTS + 4]
+            );
+        }
+    }
     for (i, (sk, a)) in table.skills().iter().zip(alone).enumerate() {
         println!(
             "skill {i:2}: budget {:3} reached {} after {} ticks, end {:.3} m from the goal, flags {}",

@@ -3,16 +3,18 @@
 //! Boundary rule (see `docs/maze.md`): walk the demonstration accumulating the distance
 //! between consecutive states over the goal's *position* coordinates; a skill ends at the
 //! first state where the accumulated length reaches ε_dist (within a relative 1e-5, so that
-//! ten steps of 0.1 make 1.0 whatever the rounding) and whose flags then hold for
-//! `flag_hold` states. The next skill starts at that state. What is left at the end becomes
-//! a last skill ending at the final state, unless it is shorter than the success radius: then
-//! it is merged into the previous skill (a goal inside the previous goal's success disk would
-//! be reached at once).
+//! ten steps of 0.1 make 1.0 whatever the rounding), or where the goal's flags change and
+//! then hold. The next skill starts at that state. What is left at the end becomes a last
+//! skill ending at the final state, unless it is shorter than the success radius: then it is
+//! merged into the previous skill (a goal inside the previous goal's success disk would be
+//! reached at once).
 //!
-//! Flags do not cut (the authors' Fetch extractor measures the gripper's path alone): a goal
-//! carries whatever flags its state has. The hold keeps a goal off a flag's blip — a box that
-//! leaves the table for 2–3 control periods as the fingers squeeze it, in every expert
-//! demonstration — which no policy should be asked to reproduce.
+//! Flags (Fetch's grasp): a flag event is a state whose flags differ from the last settled
+//! ones and hold for `flag_hold` states; a state whose flags do not hold is no goal at all.
+//! The hold keeps goals off a blip — the box leaves the table for 2–3 control periods as the
+//! fingers squeeze it, then rests again, in every expert demonstration — which no policy should
+//! be asked to reproduce. An event less than ε_dist/2 after an arc cut moves that cut to the
+//! event: the grasp skill then starts where the approach did, not 3 cm above the box.
 //!
 //! Skill i = (start state s_i, goal g_i = p_G(end state), budget T_i) with
 //! `T_i = max(1, floor(β · k_i / samples_per_step))`, k_i the number of demonstration steps
@@ -138,11 +140,31 @@ pub fn extract<const S: usize, const G: usize>(
     let held = flags_held(space, &goals, cut.flag_hold.max(1) as usize);
     let mut skills: Vec<Skill<S, G>> = Vec::new();
     let mut ranges: Vec<(usize, usize)> = Vec::new();
+    // Whether each piece ended on its arc length (not on a flag event).
+    let mut by_arc: Vec<bool> = Vec::new();
     let (mut first, mut acc) = (0usize, 0.0f32);
+    let Some(&(mut settled)) = goals.first() else {
+        return Err(CutError::NoMotion);
+    };
     let threshold = cut.eps_dist * (1.0 - 1e-5);
     for j in 1..goals.len() {
         acc += position_distance(space, &goals[j - 1], &goals[j]);
-        if acc >= threshold && held[j] {
+        let event = held[j] && !same_flags(space, &goals[j], &settled);
+        if held[j] {
+            settled = goals[j];
+        }
+        if event && acc < cut.eps_dist / 2.0 && by_arc.last() == Some(&true) {
+            // A flag event soon after an arc cut: the previous skill runs on to it, so that no
+            // goal sits just short of the event (a grasp starting above the box).
+            if let (Some(prev), Some(range), Some(arc)) =
+                (skills.last_mut(), ranges.last_mut(), by_arc.last_mut())
+            {
+                prev.goal = goals[j];
+                prev.budget = budget(j - range.0);
+                range.1 = j;
+                *arc = false;
+            }
+        } else if event || (acc >= threshold && held[j]) {
             skills.push(Skill {
                 start: demo.states[first],
                 goal: goals[j],
@@ -150,9 +172,12 @@ pub fn extract<const S: usize, const G: usize>(
                 budget: budget(j - first),
             });
             ranges.push((first, j));
-            first = j;
-            acc = 0.0;
+            by_arc.push(!event);
+        } else {
+            continue;
         }
+        first = j;
+        acc = 0.0;
     }
     let last = goals.len() - 1;
     if first < last {
@@ -196,6 +221,18 @@ fn position_distance<const S: usize, const G: usize>(
     sq.sqrt()
 }
 
+/// Whether two goals have the same flags.
+fn same_flags<const S: usize, const G: usize>(
+    space: &GoalSpace<S, G>,
+    a: &[f32; G],
+    b: &[f32; G],
+) -> bool {
+    a.iter()
+        .zip(b)
+        .zip(space.dims())
+        .all(|((a, b), d)| d.kind == GoalKind::Position || a == b)
+}
+
 /// `held[j]`: goal j's flags equal those of the next `hold − 1` goals (or of every goal to
 /// the end, when fewer follow).
 fn flags_held<const S: usize, const G: usize>(
@@ -203,17 +240,11 @@ fn flags_held<const S: usize, const G: usize>(
     goals: &[[f32; G]],
     hold: usize,
 ) -> Vec<bool> {
-    let same = |a: &[f32; G], b: &[f32; G]| {
-        a.iter()
-            .zip(b)
-            .zip(space.dims())
-            .all(|((a, b), d)| d.kind == GoalKind::Position || a == b)
-    };
     (0..goals.len())
         .map(|j| {
             goals[j..goals.len().min(j + hold)]
                 .iter()
-                .all(|g| same(g, &goals[j]))
+                .all(|g| same_flags(space, g, &goals[j]))
         })
         .collect()
 }
@@ -291,31 +322,43 @@ mod tests {
     }
 
     #[test]
-    fn flags_do_not_cut_and_a_blip_is_no_goal() {
-        // The flag rises at 15 for good: the pieces still end every 1.0 of x.
-        let (d, space) = flagged(31, |i| i >= 15);
-        let c = extract(&d, &space, &paper()).unwrap();
-        assert_eq!(c.ranges, vec![(0, 10), (10, 20), (20, 30)]);
-        assert_eq!(c.skills[1].goal, [2.0, 1.0]);
-        // A rise at 12 is less than 5 states after 10: the piece ends on the rise.
-        let (d, space) = flagged(31, |i| i >= 12);
-        assert_eq!(extract(&d, &space, &paper()).unwrap().ranges[0], (0, 12));
-        // A 2-state blip at 10–11: the first piece waits until the flag has held 5 states.
-        let (d, space) = flagged(31, |i| i == 10 || i == 11 || i >= 20);
-        let c = extract(&d, &space, &paper()).unwrap();
-        assert_eq!(c.ranges[0], (0, 12));
-        assert_eq!(c.skills[0].goal[1], 0.0);
-        // A goal on the flag's rise at 20 holds (20..25 are all 1) and is taken.
-        assert_eq!(c.ranges[1], (12, 22));
-        assert_eq!(c.skills[1].goal[1], 1.0);
-        // flag_hold 1: any state is a goal, the blip included.
-        let cut = SkillCut {
+    fn a_lasting_flag_change_ends_a_skill_and_a_blip_does_not() {
+        let ends = |on: &dyn Fn(usize) -> bool, cut: &SkillCut| {
+            let (d, space) = flagged(31, on);
+            let c = extract(&d, &space, cut).unwrap();
+            let flags: Vec<f32> = c.skills.iter().map(|k| k.goal[1]).collect();
+            (c.ranges, flags)
+        };
+        // The flag rises at 17 for good: a piece ends there, the arc cuts go on from it.
+        assert_eq!(
+            ends(&|i| i >= 17, &paper()),
+            (
+                vec![(0, 10), (10, 17), (17, 27), (27, 30)],
+                vec![0.0, 1.0, 1.0, 1.0]
+            )
+        );
+        // A rise 0.2 after an arc cut: the previous skill runs on to it.
+        assert_eq!(
+            ends(&|i| i >= 12, &paper()),
+            (vec![(0, 12), (12, 22), (22, 30)], vec![1.0, 1.0, 1.0])
+        );
+        // A 2-state blip at 10–11 is neither an event nor a goal: the arc cut waits for 12.
+        assert_eq!(
+            ends(&|i| i == 10 || i == 11 || i >= 20, &paper()),
+            (vec![(0, 12), (12, 20), (20, 30)], vec![0.0, 1.0, 1.0])
+        );
+        // flag_hold 1: the blip's rise and fall are both events.
+        let every = SkillCut {
             flag_hold: 1,
             ..paper()
         };
-        let c = extract(&d, &space, &cut).unwrap();
-        assert_eq!(c.ranges[0], (0, 10));
-        assert_eq!(c.skills[0].goal[1], 1.0);
+        assert_eq!(
+            ends(&|i| i == 10 || i == 11 || i >= 20, &every),
+            (
+                vec![(0, 10), (10, 12), (12, 20), (20, 30)],
+                vec![1.0, 0.0, 1.0, 1.0]
+            )
+        );
     }
 
     #[test]

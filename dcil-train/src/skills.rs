@@ -10,11 +10,11 @@
 //! reached at once).
 //!
 //! Flags (Fetch's grasp): a flag event is a state whose flags differ from the last settled
-//! ones and hold for `flag_hold` states; a state whose flags do not hold is no goal at all.
-//! The hold keeps goals off a blip — the box leaves the table for 2–3 control periods as the
-//! fingers squeeze it, then rests again, in every expert demonstration — which no policy should
-//! be asked to reproduce. An event less than ε_dist/2 after an arc cut moves that cut to the
-//! event: the grasp skill then starts where the approach did, not 3 cm above the box.
+//! ones and hold for `flag_hold` states (default 1: every change is an event); a state whose
+//! flags do not hold is no goal at all. A hold above 1 keeps goals off a blip — in every expert
+//! demonstration the box leaves the table for 2–3 control periods as the fingers squeeze it,
+//! then rests again — at the price of the skills around it (`docs/fetch.md` has the
+//! measurement).
 //!
 //! Skill i = (start state s_i, goal g_i = p_G(end state), budget T_i) with
 //! `T_i = max(1, floor(β · k_i / samples_per_step))`, k_i the number of demonstration steps
@@ -59,13 +59,14 @@ pub struct SkillCut {
     /// Success radius of each goal.
     pub eps_success: f32,
     /// Demonstration states a goal's flags must hold, from the goal's state on (1: any
-    /// state; the demonstration's end always qualifies). Goals without flags ignore it.
+    /// state; the demonstration's end always qualifies), and a flag change to end a skill.
+    /// Goals without flags ignore it.
     #[serde(skip_serializing_if = "is_default_hold")]
     pub flag_hold: u32,
 }
 
-/// Five control periods (200 ms on Fetch): longer than the squeeze blips of a grasp.
-pub const DEFAULT_FLAG_HOLD: u32 = 5;
+/// Every flag change is an event (the cut every Fetch measurement so far was made with).
+pub const DEFAULT_FLAG_HOLD: u32 = 1;
 
 // Left out of the TOML at its default, so that settings written before it existed read the
 // same (a sweep reuses a recorded run by its settings text).
@@ -140,8 +141,6 @@ pub fn extract<const S: usize, const G: usize>(
     let held = flags_held(space, &goals, cut.flag_hold.max(1) as usize);
     let mut skills: Vec<Skill<S, G>> = Vec::new();
     let mut ranges: Vec<(usize, usize)> = Vec::new();
-    // Whether each piece ended on its arc length (not on a flag event).
-    let mut by_arc: Vec<bool> = Vec::new();
     let (mut first, mut acc) = (0usize, 0.0f32);
     let Some(&(mut settled)) = goals.first() else {
         return Err(CutError::NoMotion);
@@ -153,18 +152,7 @@ pub fn extract<const S: usize, const G: usize>(
         if held[j] {
             settled = goals[j];
         }
-        if event && acc < cut.eps_dist / 2.0 && by_arc.last() == Some(&true) {
-            // A flag event soon after an arc cut: the previous skill runs on to it, so that no
-            // goal sits just short of the event (a grasp starting above the box).
-            if let (Some(prev), Some(range), Some(arc)) =
-                (skills.last_mut(), ranges.last_mut(), by_arc.last_mut())
-            {
-                prev.goal = goals[j];
-                prev.budget = budget(j - range.0);
-                range.1 = j;
-                *arc = false;
-            }
-        } else if event || (acc >= threshold && held[j]) {
+        if event || (acc >= threshold && held[j]) {
             skills.push(Skill {
                 start: demo.states[first],
                 goal: goals[j],
@@ -172,12 +160,9 @@ pub fn extract<const S: usize, const G: usize>(
                 budget: budget(j - first),
             });
             ranges.push((first, j));
-            by_arc.push(!event);
-        } else {
-            continue;
+            first = j;
+            acc = 0.0;
         }
-        first = j;
-        acc = 0.0;
     }
     let last = goals.len() - 1;
     if first < last {
@@ -322,42 +307,51 @@ mod tests {
     }
 
     #[test]
-    fn a_lasting_flag_change_ends_a_skill_and_a_blip_does_not() {
+    fn a_flag_change_ends_a_skill_and_a_held_blip_does_not() {
         let ends = |on: &dyn Fn(usize) -> bool, cut: &SkillCut| {
             let (d, space) = flagged(31, on);
             let c = extract(&d, &space, cut).unwrap();
             let flags: Vec<f32> = c.skills.iter().map(|k| k.goal[1]).collect();
             (c.ranges, flags)
         };
-        // The flag rises at 17 for good: a piece ends there, the arc cuts go on from it.
+        let blip = |i: usize| i == 10 || i == 11 || i >= 20;
+        // Every change is an event by default: a rise at 12 ends a piece 0.2 after the arc cut,
+        // and a blip makes two pieces.
         assert_eq!(
-            ends(&|i| i >= 17, &paper()),
+            ends(&|i| i >= 12, &paper()),
+            (
+                vec![(0, 10), (10, 12), (12, 22), (22, 30)],
+                vec![0.0, 1.0, 1.0, 1.0]
+            )
+        );
+        assert_eq!(
+            ends(&blip, &paper()),
+            (
+                vec![(0, 10), (10, 12), (12, 20), (20, 30)],
+                vec![1.0, 0.0, 1.0, 1.0]
+            )
+        );
+        let hold = SkillCut {
+            flag_hold: 5,
+            ..paper()
+        };
+        // A rise at 17 that holds: a piece ends there, the arc cuts go on from it.
+        assert_eq!(
+            ends(&|i| i >= 17, &hold),
             (
                 vec![(0, 10), (10, 17), (17, 27), (27, 30)],
                 vec![0.0, 1.0, 1.0, 1.0]
             )
         );
-        // A rise 0.2 after an arc cut: the previous skill runs on to it.
+        // 10 and 11 do not hold (the rise at 12 follows): the piece ends on the rise.
         assert_eq!(
-            ends(&|i| i >= 12, &paper()),
+            ends(&|i| i >= 12, &hold),
             (vec![(0, 12), (12, 22), (22, 30)], vec![1.0, 1.0, 1.0])
         );
         // A 2-state blip at 10–11 is neither an event nor a goal: the arc cut waits for 12.
         assert_eq!(
-            ends(&|i| i == 10 || i == 11 || i >= 20, &paper()),
+            ends(&blip, &hold),
             (vec![(0, 12), (12, 20), (20, 30)], vec![0.0, 1.0, 1.0])
-        );
-        // flag_hold 1: the blip's rise and fall are both events.
-        let every = SkillCut {
-            flag_hold: 1,
-            ..paper()
-        };
-        assert_eq!(
-            ends(&|i| i == 10 || i == 11 || i >= 20, &every),
-            (
-                vec![(0, 10), (10, 12), (12, 20), (20, 30)],
-                vec![1.0, 0.0, 1.0, 1.0]
-            )
         );
     }
 
@@ -368,7 +362,7 @@ mod tests {
         let back: SkillCut = toml::from_str(&text).unwrap();
         assert_eq!(back, SkillCut::default());
         let three = SkillCut {
-            flag_hold: 3,
+            flag_hold: 5,
             ..SkillCut::default()
         };
         let text = toml::to_string(&three).unwrap();

@@ -37,9 +37,14 @@ pub fn write_run_figures(
     name: &str,
 ) -> Result<Vec<PathBuf>, String> {
     let mut written = plot::maze_figure(&dir.join("maze"), &scene(blob, Some(demo), name)?)?;
-    written.extend(plot::curve_figure(
+    written.extend(plot::panels_figure(
         &dir.join("learning"),
-        &plot::learning_curves(curve, skills_total, name.to_owned()),
+        &plot::learning_curves(
+            curve,
+            skills_total,
+            Some(dcil_maze::dynamics::LAST_ZONE),
+            name.to_owned(),
+        ),
     )?);
     Ok(written)
 }
@@ -58,11 +63,9 @@ pub fn write_fetch_figures(
         &dir.join("skills"),
         &crate::fetch::skills_scene(run, &format!("{name}: each skill alone, final policy")),
     )?);
-    let mut curves = plot::learning_curves(curve, skills_total, name.to_owned());
     // No zones on Fetch.
-    curves.series.truncate(1);
-    curves.y_max = skills_total as f64 + 1.0;
-    written.extend(plot::curve_figure(&dir.join("learning"), &curves)?);
+    let curves = plot::learning_curves(curve, skills_total, None, name.to_owned());
+    written.extend(plot::panels_figure(&dir.join("learning"), &curves)?);
     Ok(written)
 }
 
@@ -153,9 +156,9 @@ pub fn run(args: &PlotArgs) -> Result<(), String> {
     let metrics = args.path.join("metrics.csv");
     if is_dir && metrics.is_file() {
         let (pts, total) = read_metrics(&metrics)?;
-        written.extend(plot::curve_figure(
+        written.extend(plot::panels_figure(
             &out.join("learning"),
-            &plot::learning_curves(&pts, total, name),
+            &plot::learning_curves(&pts, total, Some(dcil_maze::dynamics::LAST_ZONE), name),
         )?);
     }
     for p in written {

@@ -80,6 +80,9 @@ pub struct Curves {
     pub series: Vec<Series>,
     /// Marks (x, y) drawn as `*` (significance stars).
     pub stars: Vec<(f64, f64, usize)>,
+    /// Moving-average window, in points: each line is drawn faint as measured and, over it,
+    /// averaged over this many points (≤ 1: as measured only).
+    pub smooth: usize,
 }
 
 const PALETTE: [RGBColor; 6] = [
@@ -133,13 +136,50 @@ fn err<E: std::fmt::Debug>(e: E) -> String {
     format!("drawing failed: {e:?}")
 }
 
+/// One entry of a legend drawn outside a plot.
+enum Key {
+    Line(RGBColor),
+    Disk(RGBAColor),
+    Arrow(RGBColor),
+}
+
+/// A legend strip of `entries` in two columns, below a plot.
+fn draw_key<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(Key, &str)],
+) -> DrawResult {
+    let (w, _) = area.dim_in_pixel();
+    let col_w = (w as i32 - 80) / 2;
+    let font = ("sans-serif", 13).into_font();
+    for (k, (key, label)) in entries.iter().enumerate() {
+        let x = 50 + (k as i32 % 2) * col_w;
+        let y = 18 + (k as i32 / 2) * 24;
+        match key {
+            Key::Line(c) => area.draw(&PathElement::new([(x, y), (x + 24, y)], c.stroke_width(2))),
+            Key::Disk(c) => area.draw(&Circle::new((x + 12, y), 7, c.filled())),
+            Key::Arrow(c) => area
+                .draw(&PathElement::new(
+                    [(x + 4, y + 5), (x + 20, y - 5)],
+                    c.stroke_width(2),
+                ))
+                .and_then(|()| area.draw(&Circle::new((x + 4, y + 5), 3, c.filled()))),
+        }
+        .map_err(err)?;
+        area.draw(&Text::new(label.to_string(), (x + 32, y - 7), font.clone()))
+            .map_err(err)?;
+    }
+    Ok(())
+}
+
 fn draw_maze<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, scene: &MazeScene) -> DrawResult {
     root.fill(&WHITE).map_err(err)?;
-    let mut chart = ChartBuilder::on(root)
+    let (w, h) = root.dim_in_pixel();
+    let (plot, key) = root.split_vertically(h.saturating_sub(70).min(w + 40));
+    let mut chart = ChartBuilder::on(&plot)
         .caption(&scene.title, ("sans-serif", 18))
         .margin(12)
-        .x_label_area_size(30)
-        .y_label_area_size(30)
+        .x_label_area_size(40)
+        .y_label_area_size(44)
         .build_cartesian_2d(0f32..maze::SIZE, 0f32..maze::SIZE)
         .map_err(err)?;
     chart
@@ -147,12 +187,28 @@ fn draw_maze<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, scene: &MazeScen
         .disable_mesh()
         .x_labels(6)
         .y_labels(6)
+        .x_desc("x")
+        .y_desc("y")
+        .label_style(("sans-serif", 12))
         .draw()
         .map_err(err)?;
     let px_per_unit = {
         let (w, _) = chart.plotting_area().dim_in_pixel();
         w as f32 / maze::SIZE
     };
+    // The 23 zones of the title and of the progress measure: unit cells along the corridor,
+    // numbered near their upper-left corner.
+    let cell = RGBColor(225, 225, 225);
+    let n = maze::SIZE as usize;
+    chart
+        .draw_series((1..n).flat_map(|i| {
+            let c = i as f32;
+            [
+                PathElement::new([(c, 0.0), (c, maze::SIZE)], cell.stroke_width(1)),
+                PathElement::new([(0.0, c), (maze::SIZE, c)], cell.stroke_width(1)),
+            ]
+        }))
+        .map_err(err)?;
     let wall = RGBColor(60, 60, 60).filled();
     chart
         .draw_series(
@@ -160,6 +216,16 @@ fn draw_maze<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, scene: &MazeScen
                 .iter()
                 .map(|r| Rectangle::new([(r.x0, r.y0), (r.x1, r.y1)], wall)),
         )
+        .map_err(err)?;
+    let zone_font = ("sans-serif", 12)
+        .into_font()
+        .color(&RGBColor(110, 110, 110));
+    chart
+        .draw_series((0..n * n).map(|k| {
+            let (x, y) = ((k % n) as f32, (k / n) as f32);
+            let z = maze::zone(x + 0.5, y + 0.5);
+            Text::new(format!("{z}"), (x + 0.16, y + 0.84), zone_font.clone())
+        }))
         .map_err(err)?;
     let pink = RGBColor(255, 105, 180);
     chart
@@ -170,23 +236,15 @@ fn draw_maze<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, scene: &MazeScen
                 pink.mix(0.45).filled(),
             )
         }))
-        .map_err(err)?
-        .label("skill goals (success disks)")
-        .legend(move |(x, y)| Circle::new((x + 8, y), 5, pink.mix(0.45).filled()));
+        .map_err(err)?;
+    let grey = RGBColor(150, 150, 150);
     if !scene.demo.is_empty() {
         chart
             .draw_series(LineSeries::new(
                 scene.demo.iter().map(|s| (s[0], s[1])),
-                RGBColor(150, 150, 150).stroke_width(2),
+                grey.stroke_width(2),
             ))
-            .map_err(err)?
-            .label("demonstration")
-            .legend(|(x, y)| {
-                PathElement::new(
-                    [(x, y), (x + 16, y)],
-                    RGBColor(150, 150, 150).stroke_width(2),
-                )
-            });
+            .map_err(err)?;
     }
     let purple = RGBColor(128, 0, 160);
     let arrow = 0.25;
@@ -203,19 +261,21 @@ fn draw_maze<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, scene: &MazeScen
                 .iter()
                 .map(|s| Circle::new((s.start[0], s.start[1]), 3, purple.filled())),
         )
-        .map_err(err)?
-        .label("skill starts (heading)")
-        .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], purple.stroke_width(2)));
+        .map_err(err)?;
     let blue = RGBColor(31, 119, 180);
     chart
         .draw_series(LineSeries::new(
             scene.trajectory.iter().map(|s| (s[0], s[1])),
             blue.stroke_width(2),
         ))
-        .map_err(err)?
-        .label("chained policy")
-        .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], blue.stroke_width(2)));
-    legend(&mut chart, SeriesLabelPosition::LowerRight, 12)
+        .map_err(err)?;
+    let mut entries = vec![(Key::Disk(pink.mix(0.45)), "skill goals (success disks)")];
+    if !scene.demo.is_empty() {
+        entries.push((Key::Line(grey), "demonstration"));
+    }
+    entries.push((Key::Arrow(purple), "skill starts (heading)"));
+    entries.push((Key::Line(blue), "chained policy"));
+    draw_key(&key, &entries)
 }
 
 #[cfg(feature = "fetch")]
@@ -393,6 +453,51 @@ fn draw_fetch<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, scene: &FetchSc
 
 fn draw_curves<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Curves) -> DrawResult {
     root.fill(&WHITE).map_err(err)?;
+    draw_curves_on(root, c)
+}
+
+/// Stacked panels sharing one x axis range; the first panel's title is the figure's.
+fn draw_panels<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, panels: &[Curves]) -> DrawResult {
+    root.fill(&WHITE).map_err(err)?;
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    for (area, c) in areas.iter().zip(panels) {
+        draw_curves_on(area, c)?;
+    }
+    Ok(())
+}
+
+/// Linear x ticks in thousands once the axis reaches 10,000 ("25k", "100k"): short labels
+/// that fit at the right edge.
+fn steps_label(x: f64) -> String {
+    if x.abs() >= 10_000.0 || (x != 0.0 && x.abs() >= 1_000.0 && x % 1_000.0 == 0.0) {
+        let k = x / 1_000.0;
+        if k.fract().abs() < 1e-9 {
+            format!("{k:.0}k")
+        } else {
+            format!("{k:.1}k")
+        }
+    } else {
+        format!("{x:.0}")
+    }
+}
+
+/// The centred moving average over `w` points (fewer at the ends).
+fn moving_average(points: &[(f64, f64)], w: usize) -> Vec<(f64, f64)> {
+    let half = w / 2;
+    (0..points.len())
+        .map(|i| {
+            let lo = i.saturating_sub(half);
+            let hi = (i + half + 1).min(points.len());
+            let ys = &points[lo..hi];
+            (
+                points[i].0,
+                ys.iter().map(|p| p.1).sum::<f64>() / ys.len() as f64,
+            )
+        })
+        .collect()
+}
+
+fn draw_curves_on<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Curves) -> DrawResult {
     // On a log axis every x is drawn as its decade exponent.
     let fx = |x: f64| match c.log_x_from {
         Some(lo) => x.max(lo).log10(),
@@ -402,19 +507,36 @@ fn draw_curves<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Curves) ->
         Some(lo) => (lo.log10(), c.x_max.max(lo * 10.0).log10()),
         None => (0.0, c.x_max.max(1.0)),
     };
-    let mut chart = ChartBuilder::on(root)
-        .caption(&c.title, ("sans-serif", 18))
+    let y_max = c.y_max.max(1e-9);
+    // Every drawn y stays inside the plot.
+    let fy = |y: f64| y.clamp(0.0, y_max);
+    let mut builder = ChartBuilder::on(root);
+    if !c.title.is_empty() {
+        builder.caption(&c.title, ("sans-serif", 18));
+    }
+    let mut chart = builder
         .margin(12)
+        .margin_right(28)
         .x_label_area_size(40)
         .y_label_area_size(50)
-        .build_cartesian_2d(x0..x1, 0f64..c.y_max.max(1e-9))
+        .build_cartesian_2d(x0..x1, 0f64..y_max)
         .map_err(err)?;
     let decades = (x1 - x0).round() as usize + 1;
     let log_label = |x: &f64| format!("1e{}", x.round());
-    let linear_label = |x: &f64| format!("{x:.0}");
+    let linear_label = |x: &f64| steps_label(*x);
+    // Counts (skills, zones) get whole-number ticks; shares keep their decimals.
+    let y_label = |y: &f64| {
+        if y_max >= 5.0 {
+            format!("{y:.0}")
+        } else {
+            format!("{y:.1}")
+        }
+    };
     let mut mesh = chart.configure_mesh();
+    mesh.y_label_formatter(&y_label);
     mesh.x_desc(&c.x_label)
         .y_desc(&c.y_label)
+        .light_line_style(RGBColor(235, 235, 235))
         .label_style(("sans-serif", 12));
     if c.log_x_from.is_some() {
         mesh.x_labels(decades).x_label_formatter(&log_label);
@@ -422,32 +544,45 @@ fn draw_curves<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Curves) ->
         mesh.x_label_formatter(&linear_label);
     }
     mesh.draw().map_err(err)?;
+    // Lines are drawn segment by segment: a wide polyline's joins at steep zigzags (a raw
+    // evaluation curve) are mitred into spikes far outside the plot on the bitmap backend.
+    fn segments<'a>(
+        points: &'a [(f64, f64)],
+        style: ShapeStyle,
+        map: impl Fn((f64, f64)) -> (f64, f64) + 'a,
+    ) -> impl Iterator<Item = PathElement<(f64, f64)>> + 'a {
+        points
+            .windows(2)
+            .map(move |w| PathElement::new(vec![map(w[0]), map(w[1])], style))
+    }
+    let map = |(x, y): (f64, f64)| (fx(x), fy(y));
     for s in &c.series {
         let col = color(s.color);
         if let Some(band) = &s.band {
-            let upper = s
-                .points
-                .iter()
-                .zip(band)
-                .map(|(p, b)| (fx(p.0), (p.1 + b).min(c.y_max)));
+            let upper = s.points.iter().zip(band).map(|(p, b)| map((p.0, p.1 + b)));
             let lower = s
                 .points
                 .iter()
                 .zip(band)
                 .rev()
-                .map(|(p, b)| (fx(p.0), (p.1 - b).max(0.0)));
+                .map(|(p, b)| map((p.0, p.1 - b)));
             chart
                 .draw_series(std::iter::once(Polygon::new(
                     upper.chain(lower).collect::<Vec<_>>(),
-                    col.mix(0.15).filled(),
+                    col.mix(0.10).filled(),
                 )))
                 .map_err(err)?;
         }
+        let line = if c.smooth > 1 && s.points.len() > 2 {
+            chart
+                .draw_series(segments(&s.points, col.mix(0.3).stroke_width(1), map))
+                .map_err(err)?;
+            moving_average(&s.points, c.smooth)
+        } else {
+            s.points.clone()
+        };
         chart
-            .draw_series(LineSeries::new(
-                s.points.iter().map(|&(x, y)| (fx(x), y)),
-                col.stroke_width(2),
-            ))
+            .draw_series(segments(&line, col.stroke_width(2), map))
             .map_err(err)?
             .label(s.label.clone())
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], col.stroke_width(2)));
@@ -483,7 +618,7 @@ macro_rules! png_and_svg {
 
 /// Writes the maze figure as `stem.png` and `stem.svg`.
 pub fn maze_figure(stem: &Path, scene: &MazeScene) -> Result<Vec<PathBuf>, String> {
-    png_and_svg!(stem, (720, 720), draw_maze, scene)
+    png_and_svg!(stem, (720, 790), draw_maze, scene)
 }
 
 #[cfg(feature = "fetch")]
@@ -514,30 +649,76 @@ pub struct CurvePoint {
     pub zone: f64,
 }
 
-/// The learning-curve figure of one run.
-pub fn learning_curves(points: &[CurvePoint], skills_total: usize, title: String) -> Curves {
+/// Writes stacked curve panels (one x range) as `stem.png` and `stem.svg`.
+pub fn panels_figure(stem: &Path, panels: &[Curves]) -> Result<Vec<PathBuf>, String> {
+    let h = 60 + 300 * panels.len().max(1) as u32;
+    png_and_svg!(stem, (800, h), draw_panels, panels)
+}
+
+/// The learning-curve panels of one run: the skills its chained evaluation reached and, with
+/// zones (the maze), the highest zone; each as measured at every evaluation, faint, and as a
+/// moving average over a twentieth of the run.
+pub fn learning_curves(
+    points: &[CurvePoint],
+    skills_total: usize,
+    zones: Option<u8>,
+    title: String,
+) -> Vec<Curves> {
     let x_max = points.last().map_or(1.0, |p| p.env_steps);
-    Curves {
+    let smooth = (points.len() / 20).max(1) | 1;
+    let legend = |what: &str| {
+        if smooth > 1 {
+            format!("{what} (faint: each evaluation; line: mean of {smooth})")
+        } else {
+            what.to_owned()
+        }
+    };
+    let panel = |title: String, y_label: String, y_max: f64, series: Series| Curves {
         title,
         x_label: "env steps".into(),
-        y_label: "count".into(),
-        y_max: 24.0,
+        y_label,
+        y_max,
         x_max,
         log_x_from: None,
-        series: vec![
+        series: vec![series],
+        stars: Vec::new(),
+        smooth,
+    };
+    let mut panels = vec![panel(
+        title,
+        format!("skills chained (of {skills_total})"),
+        skills_total as f64 * 1.08 + 0.2,
+        Series {
+            label: legend("skills the chained evaluation reached"),
+            points: points.iter().map(|p| (p.env_steps, p.skills)).collect(),
+            band: None,
+            color: 0,
+        },
+    )];
+    // The first evaluation that chained every skill, which the average would hide.
+    if let Some(p) = points.iter().find(|p| p.skills >= skills_total as f64) {
+        panels[0].series.push(Series {
+            label: format!("first full chain ({})", steps_label(p.env_steps)),
+            points: vec![
+                (p.env_steps, 0.0),
+                (p.env_steps, skills_total as f64 * 1.08),
+            ],
+            band: None,
+            color: 2,
+        });
+    }
+    if let Some(z) = zones {
+        panels.push(panel(
+            String::new(),
+            format!("highest zone (of {z})"),
+            f64::from(z) * 1.08,
             Series {
-                label: format!("skills chained (of {skills_total})"),
-                points: points.iter().map(|p| (p.env_steps, p.skills)).collect(),
-                band: None,
-                color: 0,
-            },
-            Series {
-                label: "max zone (of 23)".into(),
+                label: legend("highest zone of the chained evaluation"),
                 points: points.iter().map(|p| (p.env_steps, p.zone)).collect(),
                 band: None,
                 color: 1,
             },
-        ],
-        stars: Vec::new(),
+        ));
     }
+    panels
 }

@@ -571,7 +571,8 @@ fn figures(args: &SweepArgs, runs: &[Run], max_steps: u64) -> Result<String, Str
             let _ = writeln!(csv, "{},{x},{c:.4},{zm:.3},{zs:.3}", v.name());
             sp.push((x as f64, c));
             zp.push((x as f64, zm));
-            zb.push(zs);
+            // The band is the standard error of the mean: four std bands overlap into one.
+            zb.push(zs / (at.len().max(1) as f64).sqrt());
         }
         if v != Variant::Full && !full.is_empty() {
             for j in 1..=CHECKS {
@@ -611,12 +612,14 @@ fn figures(args: &SweepArgs, runs: &[Run], max_steps: u64) -> Result<String, Str
             log_x_from: None,
             series: share,
             stars,
+            smooth: 0,
         },
     )?;
     plot::curve_figure(
         &args.out.join("fig_zones"),
         &Curves {
-            title: "Max zone reached by the chained policy (mean ± std)".into(),
+            title: "Max zone reached by the chained policy (mean ± standard error over runs)"
+                .into(),
             x_label: "env steps".into(),
             y_label: "max zone (of 23)".into(),
             y_max: 24.0,
@@ -624,6 +627,7 @@ fn figures(args: &SweepArgs, runs: &[Run], max_steps: u64) -> Result<String, Str
             log_x_from: None,
             series: zones,
             stars: Vec::new(),
+            smooth: 0,
         },
     )?;
     Ok(csv)
@@ -679,6 +683,7 @@ fn figure_7(args: &SweepArgs, runs: &[Run], max_steps: u64) -> Result<(), String
                 },
             ],
             stars: Vec::new(),
+            smooth: 0,
         },
     )?;
     Ok(())

@@ -74,6 +74,22 @@ fn main() {
     if let Some(k) = table.skills().get(chain.skills_reached) {
         // The failing skill: its goal against the gripper, flag and box over its ticks.
         let from = chain.states.len().saturating_sub(k.budget as usize + 1);
+        // Where the chain entered the skill against the demonstrated start: what the goal
+        // leaves free (the gripper's orientation, the fingers' gap).
+        let pose = |s: &[f32; layout::STATE]| {
+            let b = |i: usize| &s[layout::body_pos(i)..layout::body_pos(i) + layout::POSE];
+            let (r, l) = (b(8), b(9));
+            let gap =
+                ((r[0] - l[0]).powi(2) + (r[1] - l[1]).powi(2) + (r[2] - l[2]).powi(2)).sqrt();
+            format!(
+                "gripper quaternion {:.3?}, finger gap {gap:.4} m",
+                &b(7)[3..7]
+            )
+        };
+        if let Some(entry) = chain.states.get(from) {
+            println!("  entered: {}", pose(entry));
+            println!("  demo:    {}", pose(&k.start));
+        }
         for (t, s) in chain.states.iter().enumerate().skip(from) {
             let g = space.project(s);
             let o = &s[layout::OBJECT_POS..layout::OBJECT_POS + 3];

@@ -449,6 +449,10 @@ mod tests {
             "uniform".parse::<crate::dcil::Selection>(),
             Ok(crate::dcil::Selection::Uniform)
         );
+        assert_eq!(
+            "inverse-links".parse::<crate::dcil::Selection>(),
+            Ok(crate::dcil::Selection::InverseLinks)
+        );
     }
 
     #[test]

@@ -110,7 +110,7 @@ overrides! {
     eps_success: f32 => skills.eps_success;
     /// Chaining bonus form: paper or bounded [key: dcil.bonus].
     bonus: dcil_train::dcil::BonusForm => dcil.bonus;
-    /// Training skill selection: inverse or uniform [key: dcil.selection].
+    /// Training skill selection: inverse, inverse-links or uniform [key: dcil.selection].
     selection: dcil_train::dcil::Selection => dcil.selection;
     /// Window of the skills' success ratios [key: dcil.selection_window].
     selection_window: usize => dcil.selection_window;

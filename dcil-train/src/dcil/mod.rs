@@ -56,6 +56,12 @@ pub enum Selection {
     Inverse,
     /// Uniform over the skills (the reference code in the maze).
     Uniform,
+    /// The inverse success ratio, where a skill weighs as much as the worse of its own ratio
+    /// and its link's (how often the next skill succeeds when entered by overshoot from this
+    /// one's success): a skill whose successes do not lead on is trained more, and so is the
+    /// next skill from where this one really ends. A deviation from the paper; the same as
+    /// `inverse` while every link works.
+    InverseLinks,
 }
 
 /// DCIL's loop: how long, how skills are chosen and explored, the bonus's form, evaluation.
@@ -595,7 +601,7 @@ impl<const S: usize, const G: usize, const A: usize> State<S, G, A> {
 /// The window of the per-skill success ratios (1 with uniform selection).
 fn stats_window(config: &TrainConfig) -> usize {
     match config.dcil.selection {
-        Selection::Inverse => config.dcil.selection_window.max(1),
+        Selection::Inverse | Selection::InverseLinks => config.dcil.selection_window.max(1),
         Selection::Uniform => 1,
     }
 }
@@ -608,7 +614,8 @@ fn select(
     n_skills: usize,
 ) -> usize {
     match config.dcil.selection {
-        Selection::Inverse => stats.select(rng),
+        Selection::Inverse => stats.select(rng, false),
+        Selection::InverseLinks => stats.select(rng, true),
         Selection::Uniform => crate::rng::below(rng, n_skills),
     }
 }

@@ -109,16 +109,25 @@ impl SkillStats {
         cfg.explore_unsolved * if stuck { 2.0 } else { 1.0 }
     }
 
-    /// Fitness-proportionate (roulette-wheel) selection on the inverse success ratio.
-    pub(super) fn select(&self, rng: &mut impl Rng) -> usize {
+    /// Fitness-proportionate (roulette-wheel) selection on the inverse success ratio; with
+    /// `links`, on the worse of a skill's own ratio and its link's (a link without entries
+    /// yet does not count).
+    pub(super) fn select(&self, rng: &mut impl Rng, links: bool) -> usize {
         let n = self.results.len();
         if self.results.iter().any(|r| r.is_empty()) {
             return crate::rng::below(rng, n);
         }
+        let weight = |ratio: Option<f32>| match ratio {
+            Some(sr) if sr > UNSOLVED_RATIO => 1.0 / sr,
+            _ => 10.0,
+        };
         let w: Vec<f32> = (0..n)
-            .map(|i| match self.ratio(i) {
-                Some(sr) if sr > UNSOLVED_RATIO => 1.0 / sr,
-                _ => 10.0,
+            .map(|i| {
+                let own = weight(self.ratio(i));
+                match self.links.get(i).and_then(share) {
+                    Some(l) if links => own.max(weight(Some(l))),
+                    _ => own,
+                }
             })
             .collect();
         let total: f32 = w.iter().sum();
@@ -137,6 +146,46 @@ impl SkillStats {
 mod tests {
     use super::SkillStats;
     use crate::dcil::DcilConfig;
+    use rand_core::SeedableRng;
+
+    /// How often each skill is picked in 20,000 draws.
+    fn picks(st: &SkillStats, links: bool) -> Vec<usize> {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        let mut n = vec![0; st.len()];
+        for _ in 0..20_000 {
+            n[st.select(&mut rng, links)] += 1;
+        }
+        n
+    }
+
+    #[test]
+    fn link_selection_trains_the_skill_before_a_broken_link() {
+        let mut st = SkillStats::new(3, 10);
+        for i in 0..3 {
+            for _ in 0..10 {
+                st.record(i, true);
+            }
+        }
+        // Every skill succeeds: both selections are uniform.
+        let (plain, linked) = (picks(&st, false), picks(&st, true));
+        assert!(
+            plain.iter().all(|&k| (6_000..7_400).contains(&k)),
+            "{plain:?}"
+        );
+        assert_eq!(plain, linked);
+        // Skill 1 entered from skill 0's success fails: with links skill 0 weighs 10 of 12.
+        for _ in 0..10 {
+            st.record_link(0, false);
+        }
+        assert_eq!(picks(&st, false), plain);
+        let linked = picks(&st, true);
+        assert!((15_800..17_500).contains(&linked[0]), "{linked:?}");
+        // A working link changes nothing.
+        for _ in 0..10 {
+            st.record_link(1, true);
+        }
+        assert_eq!(picks(&st, true)[1..], linked[1..]);
+    }
 
     #[test]
     fn unsolved_skills_and_their_runs_of_attempts() {

@@ -24,6 +24,7 @@ pub fn scene(blob: &[u8], demo: Option<&Demo<STATE>>, name: &str) -> Result<Maze
         skills,
         trajectory: run.states,
         title,
+        cursor: None,
     })
 }
 
@@ -36,7 +37,9 @@ pub fn write_run_figures(
     skills_total: usize,
     name: &str,
 ) -> Result<Vec<PathBuf>, String> {
-    let mut written = plot::maze_figure(&dir.join("maze"), &scene(blob, Some(demo), name)?)?;
+    let sc = scene(blob, Some(demo), name)?;
+    let mut written = plot::maze_figure(&dir.join("maze"), &sc)?;
+    written.push(plot::maze_animation(&dir.join("chain.gif"), &sc, 2, 60)?);
     written.extend(plot::panels_figure(
         &dir.join("learning"),
         &plot::learning_curves(
@@ -153,6 +156,7 @@ pub fn run(args: &PlotArgs) -> Result<(), String> {
     let sc =
         scene(&blob, demo.as_ref(), &name).map_err(|e| format!("{}: {e}", blob_path.display()))?;
     let mut written = plot::maze_figure(&out.join("maze"), &sc)?;
+    written.push(plot::maze_animation(&out.join("chain.gif"), &sc, 2, 60)?);
     let metrics = args.path.join("metrics.csv");
     if is_dir && metrics.is_file() {
         let (pts, total) = read_metrics(&metrics)?;

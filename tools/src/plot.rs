@@ -24,6 +24,9 @@ pub struct MazeScene {
     pub trajectory: Vec<[f32; STATE]>,
     /// The caption.
     pub title: String,
+    /// An animation frame: the run drawn to this state, with the car there and the goal of
+    /// the skill it is on ringed (`None`: the whole run, the still figure).
+    pub cursor: Option<usize>,
 }
 
 #[cfg(feature = "fetch")]
@@ -263,12 +266,50 @@ fn draw_maze<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, scene: &MazeScen
         )
         .map_err(err)?;
     let blue = RGBColor(31, 119, 180);
+    let shown = scene.cursor.map_or(scene.trajectory.len(), |k| {
+        (k + 1).min(scene.trajectory.len())
+    });
+    let run = &scene.trajectory[..shown];
     chart
         .draw_series(LineSeries::new(
-            scene.trajectory.iter().map(|s| (s[0], s[1])),
+            run.iter().map(|s| (s[0], s[1])),
             blue.stroke_width(2),
         ))
         .map_err(err)?;
+    if let (Some(_), Some(car)) = (scene.cursor, run.last()) {
+        // The goal the chain is on: the first not yet reached, in order, as the chain counts.
+        let mut on = 0;
+        for s in run {
+            if let Some(k) = scene.skills.get(on)
+                && (s[0] - k.goal[0]).hypot(s[1] - k.goal[1]) <= k.eps
+            {
+                on += 1;
+            }
+        }
+        if let Some(k) = scene.skills.get(on) {
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (k.goal[0], k.goal[1]),
+                    (k.eps * px_per_unit).max(2.0) + 3.0,
+                    RGBColor(200, 0, 90).stroke_width(3),
+                )))
+                .map_err(err)?;
+        }
+        let tip = (car[0] + 0.22 * car[2].cos(), car[1] + 0.22 * car[2].sin());
+        chart
+            .draw_series([PathElement::new(
+                [(car[0], car[1]), tip],
+                BLACK.stroke_width(3),
+            )])
+            .map_err(err)?;
+        chart
+            .draw_series(std::iter::once(Circle::new(
+                (car[0], car[1]),
+                6,
+                blue.filled(),
+            )))
+            .map_err(err)?;
+    }
     let mut entries = vec![(Key::Disk(pink.mix(0.45)), "skill goals (success disks)")];
     if !scene.demo.is_empty() {
         entries.push((Key::Line(grey), "demonstration"));
@@ -614,6 +655,36 @@ macro_rules! png_and_svg {
         }
         Ok(vec![png, svg])
     }};
+}
+
+/// Writes `path`, an animated GIF of the chained run: the car driving the maze skill by skill,
+/// every `every`-th state a frame (`delay_ms` each), the last frame held for a second.
+pub fn maze_animation(
+    path: &Path,
+    scene: &MazeScene,
+    every: usize,
+    delay_ms: u32,
+) -> Result<PathBuf, String> {
+    register_font();
+    let at = |e: String| format!("{}: {e}", path.display());
+    let n = scene.trajectory.len();
+    let mut frames: Vec<usize> = (0..n).step_by(every.max(1)).collect();
+    if let Some(last) = n.checked_sub(1) {
+        frames.extend(std::iter::repeat_n(
+            last,
+            (1000 / delay_ms.max(1)) as usize + 1,
+        ));
+    }
+    let root = BitMapBackend::gif(path, (540, 600), delay_ms)
+        .map_err(|e| at(err(e)))?
+        .into_drawing_area();
+    let mut frame = scene.clone();
+    for k in frames {
+        frame.cursor = Some(k);
+        draw_maze(&root, &frame).map_err(at)?;
+        root.present().map_err(|e| at(err(e)))?;
+    }
+    Ok(path.to_path_buf())
 }
 
 /// Writes the maze figure as `stem.png` and `stem.svg`.

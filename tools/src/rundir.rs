@@ -28,7 +28,7 @@ use crate::job::{DemoData, Outcome};
 use crate::plot::CurvePoint;
 
 /// The files a run directory holds: the only names this tool removes.
-const OURS: [&str; 17] = [
+const OURS: [&str; 18] = [
     ".dcil-run",
     "policy.dcil",
     "config.toml",
@@ -43,6 +43,7 @@ const OURS: [&str; 17] = [
     "skills.svg",
     "maze.png",
     "maze.svg",
+    "chain.gif",
     "learning.png",
     "learning.svg",
     "checkpoint.dcilck",

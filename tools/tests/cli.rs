@@ -641,6 +641,11 @@ fn quiet_runs_report_and_piped_logs_are_plain() {
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(dir.join("maze.png").is_file());
+    assert!(
+        std::fs::read(dir.join("chain.gif"))
+            .unwrap()
+            .starts_with(b"GIF89a")
+    );
     assert_eq!(std::fs::read_dir(&cwd).unwrap().count(), 0);
     // A stopped run's partial directory blocks a new run until --force, which removes it.
     let stale = dir.join(".run2.partial-999999999");

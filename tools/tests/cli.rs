@@ -386,9 +386,20 @@ fn train_from_a_config_file_writes_config_and_plots_and_plot_redraws_them() {
     let p = dir.join("plots");
     let o = dcil(&["plot", out.to_str().unwrap(), "--out", p.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 4);
+    // maze.png, maze.svg, chain.gif, learning.png, learning.svg.
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 5);
     assert_figure(&p.join("maze"), 720);
     assert_figure(&p.join("learning"), 800);
+    assert!(
+        std::fs::read(p.join("chain.gif"))
+            .unwrap()
+            .starts_with(b"GIF89a")
+    );
+    // The learning curves say what they count; the maze numbers its zones.
+    let svg = std::fs::read_to_string(p.join("learning.svg")).unwrap();
+    assert!(svg.contains("skills chained (of") && svg.contains("highest zone (of 23)"));
+    let svg = std::fs::read_to_string(p.join("maze.svg")).unwrap();
+    assert!(svg.lines().any(|l| l.trim() == "23") && svg.contains("skill starts (heading)"));
     let npy = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/demos/rrt1.npy");
     let b = dir.join("blob");
     let o = dcil(&[

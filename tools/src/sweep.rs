@@ -417,8 +417,10 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     write("runs.csv", &csv)?;
     let (table, json) = summary_table(&args.variants, &runs, base.dcil.max_steps);
     write("summary.md", &table)?;
-    let curves = figures(args, &runs, base.dcil.max_steps)?;
-    if base.env.name == dcil_train::config::EnvName::Fetch {
+    let fetch = base.env.name == dcil_train::config::EnvName::Fetch;
+    // Fetch has no zones: its figures are the ablation's share and Figure 7.
+    let curves = figures(args, &runs, base.dcil.max_steps, !fetch)?;
+    if fetch {
         figure_7(args, &runs, base.dcil.max_steps)?;
     }
     write("curves.csv", &curves)?;
@@ -429,7 +431,13 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         println!(
             "(per-run rows: {}; figures: {})",
             args.out.join("runs.csv").display(),
-            args.out.join("fig_ablation.png").display()
+            args.out
+                .join(if fetch {
+                    "fig7_fetch.png"
+                } else {
+                    "fig_ablation.png"
+                })
+                .display()
         );
     }
     Ok(())
@@ -552,8 +560,13 @@ fn summary_table(
     (t, json)
 }
 
-/// The two sweep figures and their data as CSV.
-fn figures(args: &SweepArgs, runs: &[Run], max_steps: u64) -> Result<String, String> {
+/// The sweep figures (the zone figure with `zones`) and their data as CSV.
+fn figures(
+    args: &SweepArgs,
+    runs: &[Run],
+    max_steps: u64,
+    zones_figure: bool,
+) -> Result<String, String> {
     const POINTS: u64 = 100;
     const CHECKS: u64 = 10;
     let grid: Vec<u64> = (0..=POINTS).map(|k| k * max_steps / POINTS).collect();
@@ -615,6 +628,9 @@ fn figures(args: &SweepArgs, runs: &[Run], max_steps: u64) -> Result<String, Str
             smooth: 0,
         },
     )?;
+    if !zones_figure {
+        return Ok(csv);
+    }
     plot::curve_figure(
         &args.out.join("fig_zones"),
         &Curves {

@@ -277,16 +277,25 @@ fn draw_maze<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, scene: &MazeScen
         ))
         .map_err(err)?;
     if let (Some(_), Some(car)) = (scene.cursor, run.last()) {
-        // The goal the chain is on: the first not yet reached, in order, as the chain counts.
-        let mut on = 0;
-        for s in run {
-            if let Some(k) = scene.skills.get(on)
-                && (s[0] - k.goal[0]).hypot(s[1] - k.goal[1]) <= k.eps
-            {
-                on += 1;
-            }
-        }
-        if let Some(k) = scene.skills.get(on) {
+        // The goal the chain is on: dcil-core's chain replayed over the run's states, with
+        // the rule the blob's run used.
+        let space = dcil_core::GoalSpace::<STATE, GOAL>::prefix();
+        let on =
+            dcil_core::SkillTable::<STATE, GOAL, { dcil_maze::policy::SKILLS }>::new(&scene.skills)
+                .ok()
+                .and_then(|table| {
+                    let mut chain = dcil_core::SkillChain::new(
+                        &table,
+                        &space,
+                        dcil_core::TimeoutRule::Continue,
+                    );
+                    chain.start();
+                    run.iter()
+                        .map(|s| chain.step(&space.project(s)).active.map(|(i, _)| i))
+                        .last()
+                        .flatten()
+                });
+        if let Some(k) = on.and_then(|i| scene.skills.get(i)) {
             chart
                 .draw_series(std::iter::once(Circle::new(
                     (k.goal[0], k.goal[1]),

@@ -352,6 +352,18 @@ impl TrainConfig {
             positive,
             "must be a positive number",
         )?;
+        check(
+            "dcil.arrival_resets",
+            d.arrival_resets,
+            |p| (0.0..=1.0).contains(p),
+            "must be in [0, 1]",
+        )?;
+        check(
+            "dcil.arrival_pool",
+            d.arrival_pool,
+            |&n| (1..=100_000).contains(&n),
+            "must be in 1..=100000",
+        )?;
         Ok(())
     }
 

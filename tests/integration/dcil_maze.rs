@@ -220,3 +220,96 @@ fn a_critic_that_blows_up_is_rolled_back_and_reported() {
     );
     assert_eq!((calm.divergences, calm.diverged), (0, false));
 }
+
+/// The maze, counting the rollouts that start from a snapshot that is not a skill's start.
+#[derive(Clone)]
+struct CountingMaze {
+    maze: DubinsMaze,
+    starts: Vec<[f32; 3]>,
+    from_arrivals: u32,
+}
+
+impl GoalEnv<3, 2, 1> for CountingMaze {
+    const POLICY_HIDDEN: [usize; 2] = policy::HIDDEN;
+    fn goal_space(&self) -> &dcil_core::GoalSpace<3, 2> {
+        self.maze.goal_space()
+    }
+    fn action_bounds(&self) -> &dcil_core::ActionBounds<1> {
+        self.maze.action_bounds()
+    }
+    fn reset_to(&mut self, state: &[f32; 3]) {
+        self.maze.reset_to(state);
+    }
+    fn step(&mut self, action: &[f32; 1]) {
+        self.maze.step(action);
+    }
+    fn state(&self) -> &[f32; 3] {
+        self.maze.state()
+    }
+    fn restore(&mut self, snapshot: &[f64]) -> bool {
+        let ok = self.maze.restore(snapshot);
+        let s = self.maze.state().map(f32::to_bits);
+        if !self.starts.iter().any(|t| t.map(f32::to_bits) == s) {
+            self.from_arrivals += 1;
+        }
+        ok
+    }
+}
+
+#[test]
+fn arrival_resets_start_rollouts_where_the_chain_entered_and_resume_the_same() {
+    use dcil_train::dcil::{Flow, Stop, Trainer};
+    let table = short_skills(21);
+    let env = CountingMaze {
+        maze: DubinsMaze::new(),
+        starts: table.skills().iter().map(|s| s.start).collect(),
+        from_arrivals: 0,
+    };
+    let cfg = |p| {
+        let mut c = config(4, 2000, 250, false);
+        c.dcil.arrival_resets = p;
+        if p > 0.0 {
+            c.dcil.arrival_pool = 3;
+        }
+        c
+    };
+    let (off, on) = (cfg(0.0), cfg(1.0));
+    // Off, the option is not in the settings: the hash of settings written before it existed.
+    assert_eq!(off.hash(), config(4, 2000, 250, false).hash());
+    assert!(!off.to_toml().contains("arrival"));
+    assert_ne!(on.hash(), off.hash());
+    let run = |c: &TrainConfig| {
+        let mut e = env.clone();
+        let r = dcil::train(&mut e, &table, c, |_| {});
+        (blob_of(&r, &table, c).unwrap(), e.from_arrivals)
+    };
+    let ((b_off, n_off), (b_on, n_on)) = (run(&off), run(&on));
+    // The first rollout of a run starts from the state it was paused in: a skill start here.
+    assert_eq!(n_off, 0);
+    assert!(n_on > 10, "{n_on} rollouts from real entries");
+    assert_ne!(b_on, b_off);
+    // The pools are part of the checkpoint: paused, resumed, the same run.
+    let mut e = env.clone();
+    let mut t = Trainer::new(&mut e, &table, &on);
+    let mut evals = 0;
+    let stop = t.run(&mut e, &table, &on, |_| {
+        evals += 1;
+        if evals == 3 {
+            Flow::Pause
+        } else {
+            Flow::Continue
+        }
+    });
+    assert_eq!(stop, Stop::Paused);
+    let bytes = t.checkpoint(&on);
+    let mut e = env.clone();
+    let mut t = Trainer::<3, 2, 1>::resume(&bytes, &on, table.len()).unwrap();
+    assert_eq!(
+        t.run(&mut e, &table, &on, |_| Flow::Continue),
+        Stop::Finished
+    );
+    assert_eq!(
+        blob_of(&t.finish(&mut e, &table, &on), &table, &on).unwrap(),
+        b_on
+    );
+}

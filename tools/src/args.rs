@@ -157,6 +157,11 @@ overrides! {
     /// Explore a solved skill whose successes do not lead on [key: dcil.explore_links].
     #[arg(value_name = "BOOL")]
     explore_links: bool => dcil.explore_links;
+    /// Probability that a training rollout starts where the chain really entered its skill
+    /// (a snapshot of an overshoot); 0: the demonstrated start [key: dcil.arrival_resets].
+    arrival_resets: f32 => dcil.arrival_resets;
+    /// Real entries kept per skill for `--arrival-resets` [key: dcil.arrival_pool].
+    arrival_pool: usize => dcil.arrival_pool;
 }
 
 impl TrainArgs {

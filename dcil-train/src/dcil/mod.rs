@@ -104,6 +104,38 @@ pub struct DcilConfig {
     /// the last window of such entries while it is itself solved. This is the chain's own
     /// failure mode: a goal reached with a heading from which the next goal is out of reach.
     pub explore_links: bool,
+    /// A training rollout of a skill starts, with this probability, where the chain really
+    /// entered it: a simulator snapshot taken when a training rollout of the previous skill
+    /// succeeded and overshot into it (0: always the demonstrated start, the paper). A
+    /// deviation from the paper for a goal space that leaves part of the next skill's start
+    /// free (Fetch's goals hold neither the gripper's orientation nor its fingers).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub arrival_resets: f32,
+    /// Snapshots of real entries kept per skill, the latest (ignored when `arrival_resets` is 0).
+    #[serde(skip_serializing_if = "is_default_pool")]
+    pub arrival_pool: usize,
+}
+
+/// Snapshots of real entries kept per skill by default.
+pub const DEFAULT_ARRIVAL_POOL: usize = 64;
+
+// The arrival settings are left out of the TOML (and the settings hash) at their defaults, so
+// that settings written before they existed read the same (a sweep reuses a recorded run by its
+// settings text, a checkpoint by its hash).
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_zero(p: &f32) -> bool {
+    *p == 0.0
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_default_pool(n: &usize) -> bool {
+    *n == DEFAULT_ARRIVAL_POOL
 }
 
 impl Default for DcilConfig {
@@ -124,6 +156,8 @@ impl Default for DcilConfig {
             explore_unsolved: 3.0,
             explore_double_after: 200,
             explore_links: true,
+            arrival_resets: 0.0,
+            arrival_pool: DEFAULT_ARRIVAL_POOL,
         }
     }
 }
@@ -220,16 +254,21 @@ struct State<const S: usize, const G: usize, const A: usize> {
     stats: SkillStats,
     /// Env steps taken.
     step: u64,
-    /// The skill of the current rollout, its actions so far, whether it was entered by
-    /// overshoot (from skill − 1's success), and its exploration scale (set at its start: the
-    /// statistics only change when a rollout ends).
+    /// The skill of the current rollout, its actions so far, whether it was entered from where
+    /// skill − 1 really ended (by overshoot from its success, or reset to such an arrival), and
+    /// its exploration scale (set at its start: the statistics only change when a rollout ends).
     skill: usize,
     t: u32,
     overshot: bool,
     scale: f32,
-    /// The environment's state before the next step.
+    /// The environment's state before the next step, and its snapshot (the state alone does not
+    /// put every environment back; the snapshot does).
     #[serde(with = "serde_big_array::BigArray")]
     env_state: [f32; S],
+    env_snapshot: Vec<f64>,
+    /// Per skill: snapshots of where training rollouts really entered it, for
+    /// [`DcilConfig::arrival_resets`].
+    arrivals: Vec<Arrivals>,
     /// Skill attempts and successes since the last evaluation.
     attempts: u32,
     successes: u32,
@@ -291,6 +330,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             overshot: false,
             scale: 1.0,
             env_state: *env.state(),
+            env_snapshot: Vec::new(),
+            arrivals: vec![Arrivals::default(); table.len()],
             attempts: 0,
             successes: 0,
             evals: Vec::new(),
@@ -305,12 +346,9 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             diverged: false,
             sac,
         };
-        st.skill = select(&st.stats, &mut st.rng, config, table.len());
-        if let Some(sk) = table.get(st.skill) {
-            env.reset_to(&sk.start);
-        }
-        st.scale = st.stats.explore_scale(st.skill, cfg);
+        st.start_rollout(env, table.skills(), config);
         st.env_state = *env.state();
+        st.env_snapshot = env.snapshot();
         Self::with_state(st, config)
     }
 
@@ -361,7 +399,9 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             encoding: cfg.goal_encoding,
         };
         let st = &mut self.st;
-        env.reset_to(&st.env_state);
+        if !env.restore(&st.env_snapshot) {
+            env.reset_to(&st.env_state);
+        }
         while !st.finished && st.step < cfg.max_steps {
             st.step += 1;
             let step = st.step;
@@ -403,14 +443,16 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 st.attempts += 1;
                 st.successes += u32::from(success);
                 st.t = 0;
-                st.overshot = success && overshoot && st.skill + 1 < n_skills;
-                if st.overshot {
+                if success && overshoot && st.skill + 1 < n_skills {
+                    st.overshot = true;
                     st.skill += 1;
+                    if cfg.arrival_resets > 0.0 {
+                        st.arrivals[st.skill].push(env.snapshot(), cfg.arrival_pool);
+                    }
+                    st.scale = st.stats.explore_scale(st.skill, cfg);
                 } else {
-                    st.skill = select(&st.stats, &mut st.rng, config, n_skills);
-                    env.reset_to(&skills[st.skill].start);
+                    st.start_rollout(env, skills, config);
                 }
-                st.scale = st.stats.explore_scale(st.skill, cfg);
             }
             if step > sc.learning_starts {
                 for _ in 0..sc.gradient_steps {
@@ -495,10 +537,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 st.evals.push(p);
                 // Evaluation moved the env: restart a training rollout.
                 st.buffer.end_episode();
-                st.skill = select(&st.stats, &mut st.rng, config, n_skills);
-                env.reset_to(&skills[st.skill].start);
-                st.scale = st.stats.explore_scale(st.skill, cfg);
-                st.overshot = false;
+                st.start_rollout(env, skills, config);
                 st.t = 0;
                 if run.task_done && st.first_chain.is_none() {
                     st.first_chain = Some(step);
@@ -506,12 +545,14 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 }
                 if on_eval(&p) == Flow::Pause && !st.finished {
                     st.env_state = *env.state();
+                    st.env_snapshot = env.snapshot();
                     return Stop::Paused;
                 }
             }
         }
         st.finished = true;
         st.env_state = *env.state();
+        st.env_snapshot = env.snapshot();
         Stop::Finished
     }
 
@@ -581,7 +622,53 @@ fn healthy(u: &UpdateStats) -> bool {
     u.critic_loss.is_finite() && u.critic_loss.abs() < LOSS_LIMIT && u.actor_loss.is_finite()
 }
 
+/// Snapshots of real entries into one skill: a ring of the latest.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+struct Arrivals {
+    snapshots: Vec<Vec<f64>>,
+    /// The slot the next snapshot overwrites once the ring is full.
+    next: usize,
+}
+
+impl Arrivals {
+    fn push(&mut self, snapshot: Vec<f64>, cap: usize) {
+        if self.snapshots.len() < cap.max(1) {
+            self.snapshots.push(snapshot);
+        } else if let Some(slot) = self.snapshots.get_mut(self.next) {
+            *slot = snapshot;
+            self.next = (self.next + 1) % self.snapshots.len();
+        }
+    }
+}
+
 impl<const S: usize, const G: usize, const A: usize> State<S, G, A> {
+    /// A new training rollout: the next skill selected, the environment reset to its start (or,
+    /// with [`DcilConfig::arrival_resets`], to where the chain really entered it).
+    fn start_rollout<E: GoalEnv<S, G, A>>(
+        &mut self,
+        env: &mut E,
+        skills: &[dcil_core::Skill<S, G>],
+        config: &TrainConfig,
+    ) {
+        let cfg = &config.dcil;
+        self.skill = select(&self.stats, &mut self.rng, config, skills.len());
+        self.overshot = false;
+        if cfg.arrival_resets > 0.0
+            && let Some(pool) = self.arrivals.get(self.skill)
+            && !pool.snapshots.is_empty()
+            && uniform_f32(&mut self.rng) < cfg.arrival_resets
+        {
+            let i = crate::rng::below(&mut self.rng, pool.snapshots.len());
+            self.overshot = env.restore(&pool.snapshots[i]);
+        }
+        if !self.overshot
+            && let Some(sk) = skills.get(self.skill)
+        {
+            env.reset_to(&sk.start);
+        }
+        self.scale = self.stats.explore_scale(self.skill, cfg);
+    }
+
     /// Back to the last evaluated parameters `good`, counted; the random stream goes on, so the
     /// next batches differ. Past [`MAX_ROLLBACKS`] in a row the run is over, as diverged.
     fn roll_back(&mut self, good: &Sac) {

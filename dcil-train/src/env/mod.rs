@@ -47,6 +47,26 @@ pub trait GoalEnv<const S: usize, const G: usize, const A: usize> {
     fn achieved(&self) -> [f32; G] {
         self.goal_space().project(self.state())
     }
+
+    /// What puts the environment back exactly where it is now ([`GoalEnv::restore`]): the
+    /// state itself where it holds everything (the maze), the simulator's whole state where it
+    /// does not (Fetch).
+    fn snapshot(&self) -> Vec<f64> {
+        self.state().iter().map(|&v| f64::from(v)).collect()
+    }
+
+    /// Back to a [`GoalEnv::snapshot`] of this environment; one of another shape leaves the
+    /// environment as it is and returns false.
+    fn restore(&mut self, snapshot: &[f64]) -> bool {
+        if snapshot.len() != S {
+            return false;
+        }
+        let mut s = [0.0f32; S];
+        // f32 → f64 → f32 is exact.
+        s.iter_mut().zip(snapshot).for_each(|(s, v)| *s = *v as f32);
+        self.reset_to(&s);
+        true
+    }
 }
 
 /// A goal-reaching task: where episodes start and which goals they aim at.

@@ -248,6 +248,14 @@ impl GoalEnv<STATE, GOAL, ACTION> for FetchEnv {
     fn state(&self) -> &[f32; STATE] {
         &self.state
     }
+    fn snapshot(&self) -> Vec<f64> {
+        self.sim.save().0
+    }
+    fn restore(&mut self, snapshot: &[f64]) -> bool {
+        let ok = self.sim.restore(&SimState(snapshot.to_vec())).is_ok();
+        self.state = self.sim.observe();
+        ok
+    }
     /// The task: the box in the target compartment at the end.
     fn task_achieved(&self, last: &[f32; STATE]) -> bool {
         box_placed(last)

@@ -191,6 +191,38 @@ fn resets_go_to_the_demonstrations_saved_states() {
     assert_eq!(bits(env.state()), bits(&d.states[0]));
 }
 
+#[test]
+fn a_snapshot_taken_mid_rollout_restores_and_steps_on_bit_for_bit() {
+    let d = demo();
+    let mut env = FetchEnv::new(sim(), &d).unwrap();
+    env.reset_to(&d.states[40]);
+    for _ in 0..7 {
+        env.step(&[0.4, -0.2, 0.1, 0.3, -0.5, 0.2, 0.1, 0.9, 0.9]);
+    }
+    let (snap, at) = (env.snapshot(), *env.state());
+    let mut after = || {
+        env.step(&[-0.3; layout::ACTION]);
+        env.step(&[0.2; layout::ACTION]);
+        *env.state()
+    };
+    let first = after();
+    assert!(env.restore(&snap));
+    assert_eq!(bits(env.state()), bits(&at));
+    let mut env2 = FetchEnv::new(sim(), &d).unwrap();
+    assert!(env2.restore(&snap));
+    env2.step(&[-0.3; layout::ACTION]);
+    env2.step(&[0.2; layout::ACTION]);
+    assert_eq!(
+        bits(env2.state()),
+        bits(&first),
+        "a new simulator steps the same"
+    );
+    // A snapshot of another shape is refused and changes nothing.
+    assert!(!env2.restore(&snap[1..]));
+    assert_eq!(bits(env2.state()), bits(&first));
+    assert_eq!(env2.misses(), 0);
+}
+
 /// The skills `c` cuts from `d`.
 fn skill_table(
     d: &FetchDemo,
@@ -203,6 +235,8 @@ fn skill_table(
 /// A short DCIL run on the expert's demonstration: the smoke test of the whole Fetch path.
 fn short_config() -> dcil_train::config::TrainConfig {
     let mut c = train_config();
+    // Rollouts that start at real entries too: their snapshots are part of the checkpoint.
+    c.dcil.arrival_resets = 0.5;
     c.dcil.max_steps = 1_200;
     c.dcil.eval_every = 400;
     c.sac.learning_starts = 300;

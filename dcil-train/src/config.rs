@@ -10,6 +10,7 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+use crate::baselines::{BaselineConfig, Method};
 use crate::dcil::DcilConfig;
 use crate::replay::HerConfig;
 use crate::sac::{EntropyCoef, SacConfig};
@@ -21,6 +22,9 @@ use crate::skills::SkillCut;
 pub struct TrainConfig {
     /// Seed of every random draw of training.
     pub seed: u64,
+    /// What is trained: DCIL, or one of the paper's baselines.
+    #[serde(skip_serializing_if = "is_dcil")]
+    pub method: Method,
     /// The environment and its demonstration.
     pub env: EnvConfig,
     /// The "divide" step.
@@ -33,6 +37,24 @@ pub struct TrainConfig {
     pub dcil: DcilConfig,
     /// The paper's ablation switches.
     pub ablation: Ablation,
+    /// The baselines' settings.
+    #[serde(skip_serializing_if = "is_default_baselines")]
+    pub baselines: BaselineConfig,
+}
+
+// The method and the baselines' settings are left out of the TOML (and the settings hash) for
+// DCIL at the defaults, so that settings written before they existed read the same (a sweep
+// reuses a recorded run by its settings text, a checkpoint by its hash).
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_dcil(m: &Method) -> bool {
+    *m == Method::Dcil
+}
+
+fn is_default_baselines(b: &BaselineConfig) -> bool {
+    *b == BaselineConfig::default()
 }
 
 impl Default for TrainConfig {
@@ -45,6 +67,8 @@ impl Default for TrainConfig {
             her: HerConfig::default(),
             dcil: DcilConfig::default(),
             ablation: Ablation::default(),
+            method: Method::Dcil,
+            baselines: BaselineConfig::default(),
         }
     }
 }
@@ -363,6 +387,49 @@ impl TrainConfig {
             d.arrival_pool,
             |&n| (1..=100_000).contains(&n),
             "must be in 1..=100000",
+        )?;
+        let b = &self.baselines;
+        check(
+            "baselines.bc.epochs",
+            b.bc.epochs,
+            |&e| e >= 1,
+            "must be at least 1",
+        )?;
+        check(
+            "baselines.bc.lr",
+            b.bc.lr,
+            |l| *l > 0.0 && *l < 1.0,
+            "must be in (0, 1)",
+        )?;
+        check(
+            "baselines.backplay.step_states",
+            b.backplay.step_states,
+            |&n| n >= 1,
+            "must be at least 1",
+        )?;
+        check(
+            "baselines.backplay.advance_at",
+            b.backplay.advance_at,
+            |r| *r > 0.0 && *r <= 1.0,
+            "must be in (0, 1]",
+        )?;
+        check(
+            "baselines.backplay.window",
+            b.backplay.window,
+            |&n| (1..=100_000).contains(&n),
+            "must be in 1..=100000",
+        )?;
+        check(
+            "baselines.pwil.alpha",
+            b.pwil.alpha,
+            positive,
+            "must be positive",
+        )?;
+        check(
+            "baselines.pwil.beta",
+            b.pwil.beta,
+            positive,
+            "must be positive",
         )?;
         Ok(())
     }

@@ -12,6 +12,7 @@
 //! - [`dcil`]: the "conquer" step, DCIL's training loop.
 //! - [`chain_eval`]: the chained evaluation, of the trainer's policy or of a loaded blob.
 //! - [`export`]: the trained actor, normaliser and skills as a dcil-core policy blob.
+//! - [`baselines`]: the paper's baselines on the same engine: BC, Backplay, PWIL.
 //! - [`her_train`]: goal-conditioned SAC + HER on random goals (the engine's own test task).
 //!
 //! The pieces beneath them:
@@ -24,6 +25,7 @@
 //! - [`norm`]: running observation normalisation, frozen into dcil-core's normaliser on export.
 //! - [`rng`]: the seeded random draws everything uses.
 
+pub mod baselines;
 pub mod chain_eval;
 pub mod codec;
 pub mod config;

@@ -1,6 +1,8 @@
 //! One integration binary; each module says what goes in it.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
+/// The paper's baselines (BC, Backplay, PWIL) on the maze.
+mod baselines;
 /// Property tests of the skill-chain state machine.
 mod chain_props;
 /// DCIL end to end on the Dubins maze: training, export, replay of the blob.

@@ -95,6 +95,9 @@ fn flag(name: &str, value: &impl std::fmt::Debug) -> String {
 }
 
 overrides! {
+    /// What is trained: dcil, or a baseline of the paper's Figure 6: bc, backplay, pwil
+    /// (the maze) [key: method].
+    method: dcil_train::baselines::Method => method;
     /// Env steps at most [key: dcil.max_steps].
     max_steps: u64 => dcil.max_steps;
     /// Evaluate the chain every N env steps [key: dcil.eval_every].

@@ -52,6 +52,36 @@ pub fn write_run_figures(
     Ok(written)
 }
 
+/// The learning curve of a baseline run (its progress measure against env steps), into `dir`.
+pub fn write_baseline_figures(
+    dir: &Path,
+    curve: &[CurvePoint],
+    method: dcil_train::baselines::Method,
+    name: &str,
+) -> Result<Vec<PathBuf>, String> {
+    let zones = dcil_maze::dynamics::LAST_ZONE;
+    let mut panels = plot::learning_curves(curve, 1, Some(zones), String::new());
+    // The progress panel alone: a baseline has no chain of skills.
+    let Some(mut p) = panels.pop() else {
+        return Ok(Vec::new());
+    };
+    p.title = format!("{}: {name}", method.name());
+    if method == dcil_train::baselines::Method::Backplay {
+        p.y_label = format!("zones gained from its start (of {zones})");
+        if let Some(s) = p.series.first_mut() {
+            s.label = s.label.replace(
+                "highest zone of the chained evaluation",
+                "zones gained from the start it trains from",
+            );
+        }
+    } else if let Some(s) = p.series.first_mut() {
+        s.label = s
+            .label
+            .replace("of the chained evaluation", "of a rollout from the start");
+    }
+    plot::panels_figure(&dir.join("learning"), &[p])
+}
+
 /// The Fetch figure and the learning curves of a run, into `dir`.
 #[cfg(feature = "fetch")]
 pub fn write_fetch_figures(

@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use dcil_core::{ChainEvent, SkillTable};
 use dcil_maze::env::DubinsMaze;
 use dcil_maze::policy::{self, STATE};
+use dcil_train::baselines::{self, BaselineRun, DemoPairs, Method};
 use dcil_train::config::{EnvName, TrainConfig, Variant};
 use dcil_train::dcil::{DcilRun, EvalPoint, Flow, Stop, Trainer};
 use dcil_train::demo::Demo;
@@ -50,6 +51,10 @@ pub struct Summary {
     pub demo: String,
     /// Which ablation.
     pub variant: Variant,
+    /// What was trained (DCIL unless a baseline; for a baseline `max_zone` is its progress
+    /// measure and the "chain" is its one goal, the demonstration's end).
+    #[serde(default, skip_serializing_if = "is_dcil")]
+    pub method: Method,
     /// Updates rolled back because they left a loss or a parameter non-finite.
     #[serde(default)]
     pub divergences: u32,
@@ -58,6 +63,14 @@ pub struct Summary {
     pub diverged: bool,
     /// The run directory, when one was written.
     pub out: Option<String>,
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_dcil(m: &Method) -> bool {
+    *m == Method::Dcil
 }
 
 /// A finished job.
@@ -193,6 +206,12 @@ impl Prepared {
 
 /// Loads and cuts a job's demonstration.
 pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
+    if c.env.name == EnvName::Fetch && c.method != Method::Dcil {
+        return Err(format!(
+            "--method {}: the baselines run on the maze (the paper's Figure 6); Fetch trains dcil",
+            c.method.name()
+        ));
+    }
     if c.env.name == EnvName::Fetch {
         return crate::fetch::prepare(c);
     }
@@ -208,6 +227,15 @@ pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
 /// Runs a prepared job with checkpoints, resume and a stop request.
 pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ended, String> {
     match job {
+        Prepared::Maze { demo, .. } if c.method != Method::Dcil => {
+            let run = baseline_in(c, &demo, ctl)?;
+            Ok(Ended::Done(Box::new(Outcome {
+                summary: summarize_baseline(c, &run),
+                evals: run.evals,
+                blob: Vec::new(),
+                demo: DemoData::Maze(demo),
+            })))
+        }
         Prepared::Maze { demo, table } => {
             let mut env = DubinsMaze::new();
             let t = match train_in(c, &mut env, &table, demo.states.len(), ctl)? {
@@ -224,6 +252,94 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
         }
         #[cfg(feature = "fetch")]
         Prepared::Fetch(p) => crate::fetch::run_with(c, *p, ctl),
+    }
+}
+
+/// A baseline of Figure 6 on the maze. It keeps no checkpoint: a stopped baseline run is
+/// started again.
+fn baseline_in(
+    c: &TrainConfig,
+    demo: &Demo<STATE>,
+    ctl: Control<'_>,
+) -> Result<BaselineRun, String> {
+    if ctl.resume.is_some() {
+        return Err(format!(
+            "a {} run keeps no checkpoint to resume: start it again",
+            c.method.name()
+        ));
+    }
+    tracing::info!(
+        demo = demo_name(c),
+        states = demo.states.len(),
+        seed = c.seed,
+        method = c.method.name(),
+        max_steps = c.dcil.max_steps,
+        "training a baseline"
+    );
+    let mut env = DubinsMaze::new();
+    let actions = dcil_maze::env::demo_actions(&demo.states);
+    let pairs = DemoPairs {
+        states: &demo.states,
+        actions: &actions,
+    };
+    let mut failed = None;
+    let mut stopped = false;
+    let mut progress = |p: &baselines::EvalPoint| {
+        if failed.is_none()
+            && let Err(e) = (ctl.on_eval)(p, 1)
+        {
+            failed = Some(e);
+        }
+        stopped |= ctl.stop.load(Ordering::SeqCst);
+        failed.is_none() && !stopped
+    };
+    let run = match c.method {
+        Method::Bc => baselines::bc::train(&mut env, &pairs, c, &mut progress),
+        Method::Backplay => baselines::backplay::train(&mut env, &demo.states, c, &mut progress),
+        Method::Pwil => baselines::pwil::train(&mut env, &pairs, c, &mut progress),
+        Method::Dcil => return Err("not a baseline".into()),
+    };
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    if stopped {
+        return Err(format!(
+            "stopped at {} env steps; a {} run keeps no checkpoint: start it again",
+            run.env_steps,
+            c.method.name()
+        ));
+    }
+    Ok(run)
+}
+
+/// The summary of a finished baseline run: its one goal is the demonstration's end.
+fn summarize_baseline(c: &TrainConfig, run: &BaselineRun) -> Summary {
+    let last = run.evals.last();
+    let done = last.is_some_and(|e| e.chain_success);
+    let first_wall = run
+        .first_success
+        .and_then(|s| run.evals.iter().find(|e| e.env_steps == s))
+        .map(|e| e.wall_seconds);
+    Summary {
+        chain_success: done,
+        chain_strict: done,
+        env_steps: run.env_steps,
+        env_steps_to_first_chain: run.first_success,
+        wall_seconds_to_first_chain: first_wall,
+        wall_seconds: run.wall_seconds,
+        env_steps_per_second: run.env_steps as f64 / run.wall_seconds.max(1e-9),
+        skills_reached: last.map_or(0, |e| e.skills_reached),
+        skills_total: 1,
+        max_zone: run.final_zone(),
+        box_placed: None,
+        policy_from_step: run.env_steps,
+        seed: c.seed,
+        demo: demo_name(c),
+        variant: c.ablation.variant(),
+        method: c.method,
+        divergences: u32::from(run.diverged),
+        diverged: run.diverged,
+        out: None,
     }
 }
 
@@ -363,6 +479,7 @@ pub fn summarize<const S: usize>(
         seed: c.seed,
         demo: demo_name(c),
         variant: c.ablation.variant(),
+        method: Method::Dcil,
         divergences: run.divergences,
         diverged: run.diverged,
         out: None,

@@ -396,7 +396,12 @@ fn drive(
             (d, false) => format!(", {d} diverged updates rolled back"),
             (d, true) => format!(", stopped after {d} diverged updates"),
         },
-        out.join("policy.dcil").display()
+        if s.method == dcil_train::baselines::Method::Dcil {
+            out.join("policy.dcil")
+        } else {
+            out.clone()
+        }
+        .display()
     );
     if how.json {
         println!("{}", serde_json::to_string(&s).map_err(|e| e.to_string())?);

@@ -287,7 +287,10 @@ impl RunDir {
         self.metrics
             .sync_all()
             .map_err(|e| io(&self.tmp.join("metrics.csv"), e))?;
-        write_durably(&self.tmp.join("policy.dcil"), &o.blob)?;
+        // A baseline exports no blob (its policy is not a chain of skills).
+        if !o.blob.is_empty() {
+            write_durably(&self.tmp.join("policy.dcil"), &o.blob)?;
+        }
         let curve: Vec<CurvePoint> = o
             .evals
             .iter()
@@ -305,14 +308,18 @@ impl RunDir {
                     &self.tmp.join("demo.csv"),
                     demo.to_csv(&STATE_NAMES).as_bytes(),
                 )?;
-                crate::figures::write_run_figures(
-                    &self.tmp,
-                    &o.blob,
-                    demo,
-                    &curve,
-                    s.skills_total,
-                    &title,
-                )
+                if o.blob.is_empty() {
+                    crate::figures::write_baseline_figures(&self.tmp, &curve, s.method, &title)
+                } else {
+                    crate::figures::write_run_figures(
+                        &self.tmp,
+                        &o.blob,
+                        demo,
+                        &curve,
+                        s.skills_total,
+                        &title,
+                    )
+                }
             }
             #[cfg(feature = "fetch")]
             DemoData::Fetch(run) => {

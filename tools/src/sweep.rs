@@ -7,6 +7,7 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+use dcil_train::baselines::Method;
 use dcil_train::config::Variant;
 use statrs::distribution::{ContinuousCDF, StudentsT};
 use statrs::statistics::{Data, Median, Statistics};
@@ -31,6 +32,11 @@ pub struct SweepArgs {
         default_value = "full,no-overshoot,no-bonus,neither"
     )]
     variants: Vec<Variant>,
+    /// Methods, comma-separated: dcil (each of --variants) and the baselines of the paper's
+    /// Figure 6, bc, backplay, pwil (one run per demonstration and seed each; the maze). With a
+    /// baseline the sweep also writes fig6_baselines.png and the Figure-6 table.
+    #[arg(long, value_delimiter = ',', default_value = "dcil")]
+    methods: Vec<Method>,
     /// Output directory: runs.csv (one row per run), curves.csv, summary.md and the figures.
     #[arg(long, default_value = "runs/sweep")]
     out: PathBuf,
@@ -192,7 +198,11 @@ impl Run {
         let m = &self.summary;
         format!(
             "{} demo {} seed {}: {} ({}/{} skills, zone {}), first chain {}, {:.1} s{}",
-            m.variant.name(),
+            if m.method == Method::Dcil {
+                m.variant.name()
+            } else {
+                m.method.name()
+            },
             self.demo,
             m.seed,
             if m.chain_success {
@@ -216,7 +226,12 @@ impl Run {
         let opt = |x: Option<String>| x.unwrap_or_default();
         format!(
             "{},{},{},{},{},{},{},{:.3},{:.1},{},{},{}\n",
-            m.variant.name(),
+            // A baseline's row names its method where DCIL's names its variant.
+            if m.method == Method::Dcil {
+                m.variant.name()
+            } else {
+                m.method.name()
+            },
             self.demo,
             m.seed,
             u8::from(m.chain_success),
@@ -288,20 +303,39 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             ));
         }
     }
+    if t.method.is_some() {
+        return Err("--method is not a sweep flag (a sweep sets it per run: use --methods)".into());
+    }
     let base = args.train.resolve()?;
     if args.variants.is_empty() {
         return Err("no variants".into());
     }
+    if args.methods.is_empty() {
+        return Err("no methods".into());
+    }
+    let baselines = args.methods.iter().any(|m| *m != Method::Dcil);
+    if baselines && base.env.name == dcil_train::config::EnvName::Fetch {
+        return Err("--methods: the baselines run on the maze (the paper's Figure 6)".into());
+    }
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
-    let total = args.variants.len() * demos.len() * seeds.len();
+    // DCIL runs each variant; a baseline is one run per demonstration and seed.
+    let mut kinds: Vec<(Method, Variant)> = Vec::new();
+    for &m in &args.methods {
+        if m == Method::Dcil {
+            kinds.extend(args.variants.iter().map(|&v| (m, v)));
+        } else if !kinds.contains(&(m, Variant::Full)) {
+            kinds.push((m, Variant::Full));
+        }
+    }
+    let total = kinds.len() * demos.len() * seeds.len();
     let bar = crate::progress::bar(total as u64, "runs", args.quiet);
     let mut csv = String::from(
         "variant,demo,seed,chain_success,env_steps_to_first_chain,wall_seconds_to_first_chain,env_steps,wall_seconds,env_steps_per_second,skills_reached,skills_total,max_zone\n",
     );
-    let mut tasks: Vec<(Variant, u64, u64)> = Vec::with_capacity(total);
-    for &v in &args.variants {
+    let mut tasks: Vec<(Method, Variant, u64, u64)> = Vec::with_capacity(total);
+    for &(m, v) in &kinds {
         for &d in &demos {
-            tasks.extend(seeds.iter().map(|&s| (v, d, s)));
+            tasks.extend(seeds.iter().map(|&s| (m, v, d, s)));
         }
     }
     let records = args.out.join("runs.jsonl");
@@ -346,11 +380,17 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         use std::sync::atomic::Ordering::SeqCst;
         while !failed.load(SeqCst) {
             let i = next.fetch_add(1, SeqCst);
-            let Some(&(v, d, s)) = tasks.get(i) else {
+            let Some(&(m, v, d, s)) = tasks.get(i) else {
                 break;
             };
             let mut st = base.clone();
             (st.ablation, st.env.demo_seed, st.seed, st.env.demo) = (v.ablation(), d, s, None);
+            st.method = m;
+            let name = if m == Method::Dcil {
+                v.name()
+            } else {
+                m.name()
+            };
             let settings = st.to_toml();
             // The latest record with the same settings (seeds and variant included) is reused.
             let known = earlier.iter().rev().find(|r| r.settings == settings);
@@ -359,12 +399,12 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                 Ok(r.clone())
             } else {
                 if args.jobs == 1 {
-                    bar.set_message(format!("{} demo {d} seed {s}", v.name()));
+                    bar.set_message(format!("{name} demo {d} seed {s}"));
                 }
                 job::run(&st, |_, _| {}).and_then(|o| {
                     let run = Run::new(d, settings, o);
                     tracing::info!(
-                        variant = v.name(),
+                        variant = name,
                         demo = d,
                         seed = s,
                         chained = run.summary.chain_success,
@@ -415,14 +455,36 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
     };
     write("runs.csv", &csv)?;
-    let (table, json) = summary_table(&args.variants, &runs, base.dcil.max_steps);
-    write("summary.md", &table)?;
+    let dcil_runs: Vec<Run> = runs
+        .iter()
+        .filter(|r| r.summary.method == Method::Dcil)
+        .cloned()
+        .collect();
+    let with_dcil = args.methods.contains(&Method::Dcil);
+    let (mut table, mut json) = if with_dcil {
+        summary_table(&args.variants, &dcil_runs, base.dcil.max_steps)
+    } else {
+        (String::new(), Vec::new())
+    };
     let fetch = base.env.name == dcil_train::config::EnvName::Fetch;
-    // Fetch has no zones: its figures are the ablation's share and Figure 7.
-    let curves = figures(args, &runs, base.dcil.max_steps, !fetch)?;
-    if fetch {
-        figure_7(args, &runs, base.dcil.max_steps)?;
+    let mut curves = String::new();
+    if with_dcil {
+        // Fetch has no zones: its figures are the ablation's share and Figure 7.
+        curves = figures(args, &dcil_runs, base.dcil.max_steps, !fetch)?;
+        if fetch {
+            figure_7(args, &dcil_runs, base.dcil.max_steps)?;
+        }
     }
+    if baselines {
+        let (t6, j6, c6) = figure_6(args, &runs, base.dcil.max_steps)?;
+        if !table.is_empty() {
+            table.push('\n');
+        }
+        table.push_str(&t6);
+        json.extend(j6);
+        curves.push_str(&c6);
+    }
+    write("summary.md", &table)?;
     write("curves.csv", &curves)?;
     if args.json {
         println!("{}", serde_json::Value::Array(json));
@@ -432,7 +494,9 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             "(per-run rows: {}; figures: {})",
             args.out.join("runs.csv").display(),
             args.out
-                .join(if fetch {
+                .join(if baselines {
+                    "fig6_baselines.png"
+                } else if fetch {
                     "fig7_fetch.png"
                 } else {
                     "fig_ablation.png"
@@ -445,6 +509,136 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
 
 fn of(runs: &[Run], v: Variant) -> Vec<&Run> {
     runs.iter().filter(|r| r.summary.variant == v).collect()
+}
+
+/// Full DCIL's runs (as "dcil" in Figure 6), or a baseline's.
+fn of_method(runs: &[Run], m: Method) -> Vec<&Run> {
+    runs.iter()
+        .filter(|r| {
+            r.summary.method == m && (m != Method::Dcil || r.summary.variant == Variant::Full)
+        })
+        .collect()
+}
+
+/// The env steps of Figure 6's table.
+const FIG6_AT: [u64; 3] = [100_000, 500_000, 1_000_000];
+
+/// The paper's Figure 6: every method's progress through the maze against env steps (mean ±
+/// std over runs; DCIL, BC and PWIL: the highest zone from the start; Backplay: the zones
+/// gained from the start it trains from), its table (progress at 1e5, 5e5, 1e6 env steps and
+/// the runs that went from the demonstration's start to its end) and the curves as CSV.
+fn figure_6(
+    args: &SweepArgs,
+    runs: &[Run],
+    max_steps: u64,
+) -> Result<(String, Vec<serde_json::Value>, String), String> {
+    const POINTS: u32 = 120;
+    let (lo, hi) = (1e3f64, (max_steps as f64).max(1e4));
+    let grid: Vec<u64> = (0..=POINTS)
+        .map(|k| (lo * (hi / lo).powf(f64::from(k) / f64::from(POINTS))) as u64)
+        .collect();
+    let mut csv = String::from("method,env_steps,progress_mean,progress_std\n");
+    let mut t = String::from(
+        "| method | runs | progress at 1e5 | at 5e5 | at 1e6 (mean ± std) | runs from the start to the end (zone 23) | median env steps to it |\n|---|---|---|---|---|---|---|\n",
+    );
+    let mut json = Vec::new();
+    let mut series = Vec::new();
+    for (k, &m) in args.methods.iter().enumerate() {
+        let r = of_method(runs, m);
+        let at = |x: u64| mean_std(&r.iter().map(|run| run.at(x).1).collect::<Vec<_>>());
+        let cells: Vec<String> = FIG6_AT
+            .iter()
+            .map(|&x| {
+                if x > max_steps {
+                    "—".to_string()
+                } else {
+                    let (zm, zs) = at(x);
+                    format!("{zm:.1} ± {zs:.1}")
+                }
+            })
+            .collect();
+        let ends: Vec<String> = r
+            .iter()
+            .filter(|x| x.summary.env_steps_to_first_chain.is_some())
+            .map(|x| format!("demo {} seed {}", x.demo, x.summary.seed))
+            .collect();
+        let steps = median(
+            r.iter()
+                .map(|x| {
+                    x.summary
+                        .env_steps_to_first_chain
+                        .map_or(f64::INFINITY, |v| v as f64)
+                })
+                .collect(),
+        );
+        let _ = writeln!(
+            t,
+            "| {} | {} | {} | {} | {} | {} of {}{} | {} |",
+            m.name(),
+            r.len(),
+            cells[0],
+            cells[1],
+            cells[2],
+            ends.len(),
+            r.len(),
+            if ends.is_empty() || ends.len() == r.len() {
+                String::new()
+            } else {
+                format!(" ({})", ends.join(", "))
+            },
+            if steps.is_finite() {
+                format!("{steps:.0}")
+            } else {
+                format!("> {max_steps}")
+            }
+        );
+        json.push(serde_json::json!({
+            "method": m.name(),
+            "runs": r.len(),
+            "progress_at": FIG6_AT.iter().filter(|&&x| x <= max_steps).map(|&x| {
+                let (zm, zs) = at(x);
+                serde_json::json!({"env_steps": x, "mean": zm, "std": zs})
+            }).collect::<Vec<_>>(),
+            "reached_the_end": ends.len(),
+        }));
+        let (mut pts, mut band) = (Vec::new(), Vec::new());
+        for &x in &grid {
+            let (zm, zs) = at(x);
+            let _ = writeln!(csv, "{},{x},{zm:.3},{zs:.3}", m.name());
+            pts.push((x as f64, zm));
+            band.push(zs);
+        }
+        series.push(Series {
+            label: format!(
+                "{} ({} runs){}",
+                m.name(),
+                r.len(),
+                if m == Method::Backplay {
+                    ": zones gained from its start"
+                } else {
+                    ""
+                }
+            ),
+            points: pts,
+            band: Some(band),
+            color: k,
+        });
+    }
+    plot::curve_figure(
+        &args.out.join("fig6_baselines"),
+        &Curves {
+            title: "Progress through the maze (mean ± std over runs)".into(),
+            x_label: "env steps (log)".into(),
+            y_label: "highest zone (of 23)".into(),
+            y_max: 24.0,
+            x_max: hi,
+            log_x_from: Some(lo),
+            series,
+            stars: Vec::new(),
+            smooth: 0,
+        },
+    )?;
+    Ok((t, json, csv))
 }
 
 fn skills_pct(r: &Run) -> f64 {

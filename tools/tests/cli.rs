@@ -683,3 +683,100 @@ fn quiet_runs_report_and_piped_logs_are_plain() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(!stale.exists() && run2.join("policy.dcil").is_file());
 }
+
+#[test]
+fn sweep_runs_the_baselines_beside_dcil_and_draws_figure_6() {
+    let out = tmp("sweep-baselines");
+    let o = dcil(&[
+        "sweep",
+        "--methods",
+        "dcil,bc,backplay,pwil",
+        "--variants",
+        "full",
+        "--demos",
+        "1",
+        "--seeds",
+        "1",
+        "--max-steps",
+        "300",
+        "--eval-every",
+        "100",
+        "--learning-starts",
+        "100",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = String::from_utf8(o.stdout).unwrap();
+    for m in [
+        "| dcil | 1 |",
+        "| bc | 1 |",
+        "| backplay | 1 |",
+        "| pwil | 1 |",
+    ] {
+        assert!(table.contains(m), "{m} missing:\n{table}");
+    }
+    let rows = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let first: Vec<&str> = rows
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(first, ["full", "bc", "backplay", "pwil"]);
+    assert!(out.join("fig6_baselines.png").exists());
+    // A resumed sweep reuses every run, baselines included.
+    let o = dcil(&[
+        "sweep",
+        "--methods",
+        "dcil,bc,backplay,pwil",
+        "--variants",
+        "full",
+        "--demos",
+        "1",
+        "--seeds",
+        "1",
+        "--max-steps",
+        "300",
+        "--eval-every",
+        "100",
+        "--learning-starts",
+        "100",
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+    ]);
+    assert!(o.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr)
+            .matches("(recorded earlier)")
+            .count(),
+        4
+    );
+    // The baselines are the maze's; --method is a train flag.
+    let o = dcil(&["sweep", "--method", "bc", "--out", out.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--methods"));
+}
+
+#[test]
+fn train_a_baseline_writes_its_run_without_a_blob() {
+    let out = tmp("train-bc");
+    let o = dcil(&[
+        "train",
+        "--method",
+        "bc",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value =
+        serde_json::from_str(String::from_utf8(o.stdout).unwrap().lines().last().unwrap()).unwrap();
+    assert_eq!(s["method"], "bc");
+    assert!(s["max_zone"].as_u64().unwrap() >= 1);
+    assert!(out.join("summary.json").exists() && out.join("learning.png").exists());
+    assert!(!out.join("policy.dcil").exists());
+    let o = dcil(&["train", "--method", "nope", "--out", out.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown method"));
+}

@@ -55,6 +55,17 @@ impl GoalEnv<STATE, GOAL, ACTION> for DubinsMaze {
     }
 }
 
+/// The steering between consecutive states of a state-only demonstration (one state per
+/// substep, as the RRT records them): the heading changes by `a·dt` each substep, so
+/// `a = Δθ / dt`, clamped to the bounds. On an RRT demonstration it is the RRT's own steering.
+/// BC and PWIL need it (they imitate state-action pairs).
+pub fn demo_actions(states: &[[f32; STATE]]) -> Vec<[f32; ACTION]> {
+    states
+        .windows(2)
+        .map(|w| [((w[1][2] - w[0][2]) / maze::DT).clamp(-maze::MAX_STEER, maze::MAX_STEER)])
+        .collect()
+}
+
 /// Why a demonstration cannot be a trajectory of the car.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BadDemo {

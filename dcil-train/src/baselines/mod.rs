@@ -1,0 +1,271 @@
+//! The paper's baselines (its Figure 6) on the same SAC engine and environments as DCIL:
+//! behavioural cloning ([`bc`]), Backplay ([`backplay`]) and PWIL ([`pwil`]). None of them is
+//! goal-conditioned: each learns one policy of the state alone.
+//!
+//! Their progress is measured as the paper measures it: the highest zone a deterministic
+//! rollout reaches (BC, PWIL: from the demonstration's start), and for Backplay the zones it
+//! gains from the start it is currently trained from. Zones are the environment's
+//! ([`GoalEnv::zone`]; 0 where it has none).
+
+pub mod backplay;
+pub mod bc;
+pub mod pwil;
+
+use rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Serialize};
+
+use crate::env::GoalEnv;
+use crate::norm::RunningNorm;
+use crate::rng::{below, uniform_f32};
+use crate::sac::{Batch, Sac, SacConfig, UpdateStats};
+
+pub use crate::dcil::EvalPoint;
+
+/// What `dcil train --method` trains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Divide & Conquer Imitation Learning.
+    #[default]
+    Dcil,
+    /// Behavioural cloning: actions regressed on the demonstration's states.
+    Bc,
+    /// Backplay: resets moving back from the demonstration's end, reward at its end.
+    Backplay,
+    /// Primal Wasserstein imitation learning: a reward from a greedy coupling of the agent's
+    /// and the demonstration's state-action pairs.
+    Pwil,
+}
+
+impl Method {
+    /// Every method, in the paper's order.
+    pub const ALL: [Self; 4] = [Self::Dcil, Self::Bc, Self::Backplay, Self::Pwil];
+
+    /// The name on the command line and in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Dcil => "dcil",
+            Self::Bc => "bc",
+            Self::Backplay => "backplay",
+            Self::Pwil => "pwil",
+        }
+    }
+
+    /// Whether it needs the demonstration's actions (BC and PWIL imitate state-action pairs).
+    pub fn needs_actions(self) -> bool {
+        matches!(self, Self::Bc | Self::Pwil)
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Self::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown method {s:?} (dcil, bc, backplay, pwil)"))
+    }
+}
+
+/// The baselines' settings (the SAC settings, step budget and evaluation period are DCIL's:
+/// `[sac]`, `dcil.max_steps`, `dcil.eval_every`).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BaselineConfig {
+    /// Behavioural cloning.
+    pub bc: bc::BcConfig,
+    /// Backplay.
+    pub backplay: backplay::BackplayConfig,
+    /// PWIL.
+    pub pwil: pwil::PwilConfig,
+}
+
+/// A finished baseline run.
+#[derive(Debug, Clone)]
+pub struct BaselineRun {
+    /// Every evaluation (`max_zone`: the method's progress measure; `skills_reached`: 1 when
+    /// the evaluation reached the demonstration's last goal).
+    pub evals: Vec<EvalPoint>,
+    /// Env steps at the first evaluation that went from the demonstration's start to its last
+    /// goal.
+    pub first_success: Option<u64>,
+    /// Env steps taken.
+    pub env_steps: u64,
+    /// Wall seconds.
+    pub wall_seconds: f64,
+    /// A loss or a parameter became non-finite; training stopped there.
+    pub diverged: bool,
+    /// Backplay: at each evaluation, the first demonstration state of the window it trains from
+    /// (empty for the other methods).
+    pub window_starts: Vec<usize>,
+}
+
+impl BaselineRun {
+    /// The last evaluation's progress (0 without one).
+    pub fn final_zone(&self) -> u8 {
+        self.evals.last().map_or(0, |e| e.max_zone)
+    }
+    /// The highest progress of any evaluation.
+    pub fn best_zone(&self) -> u8 {
+        self.evals.iter().map(|e| e.max_zone).max().unwrap_or(0)
+    }
+}
+
+/// The demonstration's (state, action) pairs: `actions[i]` took `states[i]` to `states[i + 1]`.
+#[derive(Debug, Clone, Copy)]
+pub struct DemoPairs<'a, const S: usize, const A: usize> {
+    /// The states.
+    pub states: &'a [[f32; S]],
+    /// One action per state but the last, in env units.
+    pub actions: &'a [[f32; A]],
+}
+
+/// A deterministic rollout of `act` from `start` for `steps` steps: (highest zone, the last
+/// goal reached, the zone at the start).
+fn rollout<E, const S: usize, const G: usize, const A: usize>(
+    env: &mut E,
+    start: &[f32; S],
+    steps: u32,
+    goal: &[f32; G],
+    eps: f32,
+    mut act: impl FnMut(&[f32; S]) -> [f32; A],
+) -> (u8, bool, u8)
+where
+    E: GoalEnv<S, G, A>,
+{
+    env.reset_to(start);
+    let zone0 = env.zone(start).unwrap_or(0);
+    let mut best = zone0;
+    for _ in 0..steps {
+        let s = *env.state();
+        let a = act(&s);
+        env.step(&env.action_bounds().scale(&a));
+        best = best.max(env.zone(env.state()).unwrap_or(0));
+        if env.goal_space().reached(&env.achieved(), goal, eps) {
+            return (best, true, zone0);
+        }
+    }
+    (best, false, zone0)
+}
+
+/// A transition with its reward (the baselines' rewards are not goal rewards HER could
+/// recompute).
+#[derive(Debug, Clone, Copy)]
+struct Step<const S: usize, const A: usize> {
+    state: [f32; S],
+    action: [f32; A],
+    reward: f32,
+    next_state: [f32; S],
+    terminal: bool,
+}
+
+/// SAC on the state alone, with its own replay of rewarded transitions: what Backplay and PWIL
+/// share.
+struct Learner<const S: usize, const A: usize> {
+    sac: Sac,
+    norm: RunningNorm,
+    buffer: Vec<Step<S, A>>,
+    next: usize,
+    cap: usize,
+    batch: Batch,
+    obs: Vec<f32>,
+    rng: Xoshiro256PlusPlus,
+    cfg: SacConfig,
+    last: UpdateStats,
+}
+
+impl<const S: usize, const A: usize> Learner<S, A> {
+    fn new(cfg: &SacConfig, hidden: [usize; 2], seed: u64, clip: f32) -> Self {
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        Self {
+            sac: Sac::new(cfg.clone(), S, A, hidden, &mut rng),
+            norm: RunningNorm::new(S, clip),
+            buffer: Vec::with_capacity(cfg.buffer_size.min(1 << 20)),
+            next: 0,
+            cap: cfg.buffer_size.max(1),
+            batch: Batch::new(cfg.batch_size.max(1), S, A),
+            obs: vec![0.0; S],
+            rng,
+            cfg: cfg.clone(),
+            last: UpdateStats::default(),
+        }
+    }
+
+    /// The training action at env step `step` (uniform before learning starts).
+    fn act(&mut self, state: &[f32; S], step: u64) -> [f32; A] {
+        self.norm.update(state);
+        let mut a = [0.0f32; A];
+        if step <= self.cfg.learning_starts {
+            a.iter_mut()
+                .for_each(|v| *v = 2.0 * uniform_f32(&mut self.rng) - 1.0);
+        } else {
+            self.norm.normalize(state, &mut self.obs);
+            self.sac.act_stochastic(&self.obs, &mut self.rng, &mut a);
+        }
+        a
+    }
+
+    fn act_deterministic(&mut self, state: &[f32; S]) -> [f32; A] {
+        let mut a = [0.0f32; A];
+        self.norm.normalize(state, &mut self.obs);
+        self.sac.act_deterministic(&self.obs, &mut a);
+        a
+    }
+
+    fn push(&mut self, s: Step<S, A>) {
+        if self.buffer.len() < self.cap {
+            self.buffer.push(s);
+        } else {
+            self.buffer[self.next] = s;
+        }
+        self.next = (self.next + 1) % self.cap;
+    }
+
+    /// The gradient steps of one env step; false when an update left a loss non-finite.
+    fn learn(&mut self, step: u64) -> bool {
+        if step <= self.cfg.learning_starts || self.buffer.is_empty() {
+            return true;
+        }
+        let n = self.cfg.batch_size.max(1);
+        for _ in 0..self.cfg.gradient_steps {
+            self.batch.n = n;
+            for b in 0..n {
+                let t = self.buffer[below(&mut self.rng, self.buffer.len())];
+                self.norm
+                    .normalize(&t.state, &mut self.batch.obs[b * S..(b + 1) * S]);
+                self.norm
+                    .normalize(&t.next_state, &mut self.batch.next_obs[b * S..(b + 1) * S]);
+                self.batch.act[b * A..(b + 1) * A].copy_from_slice(&t.action);
+                self.batch.rew[b] = t.reward;
+                self.batch.done[b] = if t.terminal { 1.0 } else { 0.0 };
+            }
+            self.last = self.sac.update(&self.batch, &mut self.rng);
+            if !(self.last.critic_loss.is_finite() && self.last.actor_loss.is_finite()) {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+/// The budget of a piece of `states` demonstration states, as DCIL's skills count it.
+fn budget(states: usize, cut: &crate::skills::SkillCut) -> u32 {
+    ((cut.beta * states as f32 / cut.samples_per_step).floor() as u32).max(1)
+}
+
+/// An env-unit action back in the policy's [−1, 1] (the inverse of [`ActionBounds::scale`]
+/// within the bounds).
+fn to_unit<const A: usize>(bounds: &dcil_core::ActionBounds<A>, a: &[f32; A]) -> [f32; A] {
+    let mut u = [0.0f32; A];
+    for k in 0..A {
+        let (l, h) = (bounds.low()[k], bounds.high()[k]);
+        let half = 0.5 * (h - l);
+        u[k] = if half > 0.0 {
+            ((a[k] - bounds.mid()[k]) / half).clamp(-1.0, 1.0)
+        } else {
+            0.0
+        };
+    }
+    u
+}

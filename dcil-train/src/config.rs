@@ -95,6 +95,46 @@ pub struct EnvConfig {
     /// A demonstration file (CSV, JSON or `.npy`) instead.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub demo: Option<PathBuf>,
+    /// The maze's RRT keeps every state this far from every wall.
+    #[serde(skip_serializing_if = "is_default_clearance")]
+    pub demo_clearance: f32,
+    /// The maze: the std of Gaussian noise added to every demonstration position (seeded by
+    /// `demo_seed`; 0: none). Headings are kept.
+    #[serde(skip_serializing_if = "is_zero_f32")]
+    pub demo_jitter: f32,
+    /// The maze: every demonstration state averaged with this many neighbours on each side
+    /// (positions and headings; 0: none; the ends are kept).
+    #[serde(skip_serializing_if = "is_zero_u32")]
+    pub demo_smooth: u32,
+}
+
+/// The RRT's clearance from the walls by default.
+pub const DEFAULT_CLEARANCE: f32 = 0.2;
+
+// The demonstration's variations are left out of the TOML (and the hash) at their defaults, so
+// that settings written before they existed read the same.
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_default_clearance(c: &f32) -> bool {
+    *c == DEFAULT_CLEARANCE
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_zero_f32(v: &f32) -> bool {
+    *v == 0.0
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_zero_u32(v: &u32) -> bool {
+    *v == 0
 }
 
 impl Default for EnvConfig {
@@ -103,6 +143,9 @@ impl Default for EnvConfig {
             name: EnvName::Maze,
             demo_seed: 1,
             demo: None,
+            demo_clearance: DEFAULT_CLEARANCE,
+            demo_jitter: 0.0,
+            demo_smooth: 0,
         }
     }
 }
@@ -247,6 +290,25 @@ impl TrainConfig {
         if let Some(d) = &self.env.demo {
             check("env.demo", d, |d| d.to_str().is_some(), "must be UTF-8")?;
         }
+        let e = &self.env;
+        check(
+            "env.demo_clearance",
+            e.demo_clearance,
+            |c| (0.0..0.5).contains(c),
+            "must be in [0, 0.5)",
+        )?;
+        check(
+            "env.demo_jitter",
+            e.demo_jitter,
+            |j| (0.0..=0.1).contains(j),
+            "must be in [0, 0.1]",
+        )?;
+        check(
+            "env.demo_smooth",
+            e.demo_smooth,
+            |&k| k <= 50,
+            "must be at most 50",
+        )?;
         let k = &self.skills;
         check(
             "skills.eps_dist",

@@ -98,6 +98,14 @@ overrides! {
     /// What is trained: dcil, or a baseline of the paper's Figure 6: bc, backplay, pwil
     /// (the maze) [key: method].
     method: dcil_train::baselines::Method => method;
+    /// The maze's RRT: least distance of every demonstration state from the walls
+    /// [key: env.demo_clearance].
+    demo_clearance: f32 => env.demo_clearance;
+    /// The maze: std of the noise added to the demonstration's positions [key: env.demo_jitter].
+    demo_jitter: f32 => env.demo_jitter;
+    /// The maze: neighbours on each side every demonstration state is averaged with
+    /// [key: env.demo_smooth].
+    demo_smooth: u32 => env.demo_smooth;
     /// Env steps at most [key: dcil.max_steps].
     max_steps: u64 => dcil.max_steps;
     /// Evaluate the chain every N env steps [key: dcil.eval_every].

@@ -1,6 +1,7 @@
 //! One training job: configuration → demonstration → skills → DCIL training → evaluation →
 //! blob, as plain data ([`Outcome`]). Writing it anywhere is the caller's business.
 
+use std::fmt::Write as _;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use dcil_core::{ChainEvent, SkillTable};
@@ -98,26 +99,59 @@ pub enum DemoData {
 
 /// The demonstration a configuration names, with errors that name the file.
 pub fn load_demo(c: &TrainConfig) -> Result<Demo<STATE>, String> {
-    match (c.env.name, &c.env.demo) {
+    let e = &c.env;
+    let mut d = match (e.name, &e.demo) {
         (EnvName::Maze, Some(p)) => {
             let d = dcil_train::demo::load(p, &policy::STATE_NAMES).map_err(|e| e.to_string())?;
             dcil_maze::env::check_demo(&d).map_err(|e| format!("{}: {e}", p.display()))?;
-            Ok(d)
+            d
         }
         (EnvName::Maze, None) => {
-            dcil_maze::rrt::demo(c.env.demo_seed, &Default::default()).map_err(|e| e.to_string())
+            let rrt = dcil_maze::rrt::RrtConfig {
+                clearance: e.demo_clearance,
+                ..Default::default()
+            };
+            dcil_maze::rrt::demo(e.demo_seed, &rrt).map_err(|e| e.to_string())?
         }
-        (EnvName::Fetch, _) => Err(crate::fetch::NOT_BUILT.to_owned()),
+        (EnvName::Fetch, _) => return Err(crate::fetch::NOT_BUILT.to_owned()),
+    };
+    if e.demo_jitter > 0.0 || e.demo_smooth > 0 {
+        d.states = dcil_maze::env::vary_demo(
+            &d.states,
+            e.demo_jitter,
+            e.demo_smooth as usize,
+            e.demo_seed,
+        );
+        dcil_maze::env::check_demo(&d).map_err(|err| {
+            format!(
+                "{} varied (env.demo_jitter {}, env.demo_smooth {}): {err}",
+                demo_name(c),
+                e.demo_jitter,
+                e.demo_smooth
+            )
+        })?;
     }
+    Ok(d)
 }
 
 /// How a summary names the demonstration.
 pub fn demo_name(c: &TrainConfig) -> String {
-    match (&c.env.demo, c.env.name) {
+    let e = &c.env;
+    let mut name = match (&e.demo, e.name) {
         (Some(p), _) => p.display().to_string(),
-        (None, EnvName::Maze) => format!("rrt:{}", c.env.demo_seed),
-        (None, EnvName::Fetch) => format!("expert:{}", c.env.demo_seed),
+        (None, EnvName::Maze) if e.demo_clearance != dcil_train::config::DEFAULT_CLEARANCE => {
+            format!("rrt:{}@{}", e.demo_seed, e.demo_clearance)
+        }
+        (None, EnvName::Maze) => format!("rrt:{}", e.demo_seed),
+        (None, EnvName::Fetch) => format!("expert:{}", e.demo_seed),
+    };
+    if e.demo_jitter > 0.0 {
+        let _ = write!(name, "+jitter{}", e.demo_jitter);
     }
+    if e.demo_smooth > 0 {
+        let _ = write!(name, "+smooth{}", e.demo_smooth);
+    }
+    name
 }
 
 /// What a long job is told and tells.

@@ -66,6 +66,41 @@ pub fn demo_actions(states: &[[f32; STATE]]) -> Vec<[f32; ACTION]> {
         .collect()
 }
 
+/// A demonstration varied: every position moved by Gaussian noise of std `jitter` (seeded by
+/// `seed`; headings kept), then every state averaged with `smooth` neighbours on each side
+/// (positions and headings; the first and last states kept). [`check_demo`] says whether the
+/// result is still in the maze.
+pub fn vary_demo(
+    states: &[[f32; STATE]],
+    jitter: f32,
+    smooth: usize,
+    seed: u64,
+) -> Vec<[f32; STATE]> {
+    use rand_core::SeedableRng;
+    let mut out = states.to_vec();
+    if jitter > 0.0 {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed ^ 0x7177_7E50_0000_0000);
+        let mut noise = vec![0.0f32; 2 * out.len()];
+        dcil_train::rng::fill_normal(&mut rng, &mut noise);
+        for (s, n) in out.iter_mut().zip(noise.chunks_exact(2)) {
+            s[0] += jitter * n[0];
+            s[1] += jitter * n[1];
+        }
+    }
+    if smooth > 0 && out.len() > 2 {
+        let src = out.clone();
+        let last = src.len() - 1;
+        for i in 1..last {
+            let (lo, hi) = (i.saturating_sub(smooth), (i + smooth).min(last));
+            let n = (hi - lo + 1) as f32;
+            for k in 0..STATE {
+                out[i][k] = src[lo..=hi].iter().map(|s| s[k]).sum::<f32>() / n;
+            }
+        }
+    }
+    out
+}
+
 /// Why a demonstration cannot be a trajectory of the car.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BadDemo {
@@ -131,5 +166,32 @@ mod tests {
             states: vec![[0.6, 0.5, 7.0], [0.7, 0.5, 0.0]],
         };
         assert!(check_demo(&spun).unwrap_err().to_string().contains("row 1"));
+    }
+
+    #[test]
+    fn varied_demonstrations_are_seeded_and_keep_what_they_promise() {
+        let d = crate::rrt::demo(3, &Default::default()).unwrap().states;
+        assert_eq!(vary_demo(&d, 0.0, 0, 1), d);
+        let j = vary_demo(&d, 0.02, 0, 1);
+        assert_eq!(j, vary_demo(&d, 0.02, 0, 1));
+        assert_ne!(j, vary_demo(&d, 0.02, 0, 2));
+        // Headings kept; positions moved by noise of std 0.02 in each coordinate.
+        assert!(j.iter().zip(&d).all(|(a, b)| a[2] == b[2]));
+        let ms = j
+            .iter()
+            .zip(&d)
+            .map(|(a, b)| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2))
+            .sum::<f32>()
+            / d.len() as f32;
+        assert!((ms / (2.0 * 0.02f32.powi(2)) - 1.0).abs() < 0.2, "{ms}");
+        // Smoothing keeps the ends and takes the jitter's roughness out.
+        let sm = vary_demo(&d, 0.02, 3, 1);
+        assert_eq!((sm[0], sm[d.len() - 1]), (j[0], j[d.len() - 1]));
+        let rough = |v: &[[f32; 3]]| {
+            v.windows(3)
+                .map(|w| (w[0][0] - 2.0 * w[1][0] + w[2][0]).abs())
+                .sum::<f32>()
+        };
+        assert!(rough(&sm) < 0.3 * rough(&j), "{} {}", rough(&sm), rough(&j));
     }
 }

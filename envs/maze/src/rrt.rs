@@ -237,4 +237,22 @@ mod tests {
             assert_eq!(t.initial_state(), &d.states[0]);
         }
     }
+
+    #[test]
+    fn a_tighter_clearance_gives_a_demonstration_closer_to_the_walls() {
+        let near = |clearance: f32| {
+            let c = RrtConfig {
+                clearance,
+                ..Default::default()
+            };
+            demo(4, &c)
+                .unwrap()
+                .states
+                .iter()
+                .map(|s| maze::wall_distance(s[0], s[1]))
+                .fold(f32::INFINITY, f32::min)
+        };
+        let (wide, tight) = (near(0.2), near(0.1));
+        assert!(wide >= 0.2 && (0.1..0.2).contains(&tight), "{wide} {tight}");
+    }
 }

@@ -90,11 +90,11 @@ pub fn vary_demo(
     if smooth > 0 && out.len() > 2 {
         let src = out.clone();
         let last = src.len() - 1;
-        for i in 1..last {
+        for (i, o) in out.iter_mut().enumerate().take(last).skip(1) {
             let (lo, hi) = (i.saturating_sub(smooth), (i + smooth).min(last));
             let n = (hi - lo + 1) as f32;
-            for k in 0..STATE {
-                out[i][k] = src[lo..=hi].iter().map(|s| s[k]).sum::<f32>() / n;
+            for (k, v) in o.iter_mut().enumerate() {
+                *v = src[lo..=hi].iter().map(|s| s[k]).sum::<f32>() / n;
             }
         }
     }

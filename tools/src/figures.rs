@@ -52,13 +52,18 @@ pub fn write_run_figures(
     Ok(written)
 }
 
-/// The learning curve of a baseline run (its progress measure against env steps), into `dir`.
+/// The learning curve of a baseline run (its progress measure against env steps), into `dir`;
+/// none for BC, which takes no env step.
 pub fn write_baseline_figures(
     dir: &Path,
     curve: &[CurvePoint],
     method: dcil_train::baselines::Method,
     name: &str,
 ) -> Result<Vec<PathBuf>, String> {
+    // BC takes no env step: its one rollout is its summary, there is no curve to draw.
+    if method == dcil_train::baselines::Method::Bc {
+        return Ok(Vec::new());
+    }
     let zones = dcil_maze::dynamics::LAST_ZONE;
     let mut panels = plot::learning_curves(curve, 1, Some(zones), String::new());
     // The progress panel alone: a baseline has no chain of skills.

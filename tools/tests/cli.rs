@@ -775,8 +775,28 @@ fn train_a_baseline_writes_its_run_without_a_blob() {
         serde_json::from_str(String::from_utf8(o.stdout).unwrap().lines().last().unwrap()).unwrap();
     assert_eq!(s["method"], "bc");
     assert!(s["max_zone"].as_u64().unwrap() >= 1);
-    assert!(out.join("summary.json").exists() && out.join("learning.png").exists());
-    assert!(!out.join("policy.dcil").exists());
+    assert!(out.join("summary.json").exists() && out.join("metrics.csv").exists());
+    // No blob, and no curve: BC takes no env step.
+    assert!(!out.join("policy.dcil").exists() && !out.join("learning.png").exists());
+    let out = tmp("train-pwil");
+    let o = dcil(&[
+        "train",
+        "--method",
+        "pwil",
+        "--max-steps",
+        "300",
+        "--eval-every",
+        "100",
+        "--learning-starts",
+        "100",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("learning.png").exists() && !out.join("policy.dcil").exists());
+    let rows = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
+    assert_eq!(rows.lines().count(), 4);
     let o = dcil(&["train", "--method", "nope", "--out", out.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown method"));
 }

@@ -78,6 +78,14 @@ fn is_default_hold(h: &u32) -> bool {
     *h == DEFAULT_FLAG_HOLD
 }
 
+impl SkillCut {
+    /// The budget of a piece of `states` demonstration states: `max(1, ⌊β·states / samples per
+    /// step⌋)` env steps.
+    pub fn budget(&self, states: usize) -> u32 {
+        ((self.beta * states as f32 / self.samples_per_step).floor() as u32).max(1)
+    }
+}
+
 impl Default for SkillCut {
     /// Pieces of 2.0 of arc, where the paper cuts the maze every 1.0: a 2.0 piece leaves a
     /// skill room to turn the heading the previous one arrived with (the car turns on a 0.5
@@ -137,7 +145,7 @@ pub fn extract<const S: usize, const G: usize>(
         }
     }
     let goals: Vec<[f32; G]> = demo.states.iter().map(|s| space.project(s)).collect();
-    let budget = |k: usize| ((cut.beta * k as f32 / cut.samples_per_step).floor() as u32).max(1);
+    let budget = |k: usize| cut.budget(k);
     let held = flags_held(space, &goals, cut.flag_hold.max(1) as usize);
     let mut skills: Vec<Skill<S, G>> = Vec::new();
     let mut ranges: Vec<(usize, usize)> = Vec::new();

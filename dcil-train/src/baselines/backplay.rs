@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::{BaselineRun, EvalPoint, Learner, Step, budget, rollout};
+use super::{BaselineRun, EvalPoint, Learner, Step, Tally, rollout};
 use crate::config::TrainConfig;
 use crate::env::GoalEnv;
 use crate::rng::below;
@@ -59,21 +59,14 @@ where
         Learner::<S, A>::new(&config.sac, E::POLICY_HIDDEN, config.seed, cfg.norm_clip);
     let mut first = last.saturating_sub(width);
     let mut results: VecDeque<bool> = VecDeque::new();
-    let mut run = BaselineRun {
-        evals: Vec::new(),
-        first_success: None,
-        env_steps: 0,
-        wall_seconds: 0.0,
-        diverged: false,
-        window_starts: Vec::new(),
-    };
-    let (mut attempts, mut successes) = (0u32, 0u32);
+    let mut run = BaselineRun::empty();
+    let mut tally = Tally::default();
     // A rollout: its start index, steps so far, budget.
     let begin = |env: &mut E, first: usize, rng: &mut rand_xoshiro::Xoshiro256PlusPlus| {
         let span = (last - first).clamp(1, width);
         let i = first + below(rng, span);
         env.reset_to(&states[i]);
-        budget(last - i, &config.skills)
+        config.skills.budget(last - i)
     };
     let mut t_max = begin(env, first, &mut learner.rng);
     let mut t = 0u32;
@@ -97,8 +90,7 @@ where
             terminal: reached,
         });
         if reached || t >= t_max {
-            attempts += 1;
-            successes += u32::from(reached);
+            tally.record(reached);
             if results.len() == bp.window.max(1) {
                 results.pop_front();
             }
@@ -116,24 +108,18 @@ where
             break;
         }
         if step.is_multiple_of(cfg.eval_every.max(1)) {
-            let t_eval = budget(last - first, &config.skills);
+            let t_eval = config.skills.budget(last - first);
             let (best, done, zone0) = rollout(env, &states[first], t_eval, &goal, eps, |s| {
                 learner.act_deterministic(s)
             });
-            let p = EvalPoint {
-                env_steps: step,
-                wall_seconds: t0.elapsed().as_secs_f64(),
-                skills_reached: usize::from(done),
-                max_zone: best.saturating_sub(zone0),
-                chain_success: done && first == 0,
-                train_success_rate: if attempts == 0 {
-                    0.0
-                } else {
-                    successes as f32 / attempts as f32
-                },
-                last_update: learner.last,
-            };
-            (attempts, successes) = (0, 0);
+            let p = tally.evaluation(
+                step,
+                t0,
+                best.saturating_sub(zone0),
+                done,
+                first == 0,
+                learner.last,
+            );
             let go_on = progress(&p);
             run.evals.push(p);
             run.window_starts.push(first);

@@ -8,7 +8,7 @@ use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
-use super::{BaselineRun, DemoPairs, EvalPoint, budget, rollout, to_unit};
+use super::{BaselineRun, DemoPairs, EvalPoint, rollout, to_unit};
 use crate::config::TrainConfig;
 use crate::env::GoalEnv;
 use crate::nn::{Adam, Mlp};
@@ -66,24 +66,8 @@ pub fn fit<const S: usize, const A: usize>(
     seed: u64,
 ) -> Cloned {
     let n = demo.actions.len().min(demo.states.len()).max(1);
-    let mut mean = vec![0.0f32; S];
-    let mut inv_std = vec![1.0f32; S];
-    for k in 0..S {
-        let mu = demo.states[..n]
-            .iter()
-            .map(|s| f64::from(s[k]))
-            .sum::<f64>()
-            / n as f64;
-        let var = demo.states[..n]
-            .iter()
-            .map(|s| (f64::from(s[k]) - mu).powi(2))
-            .sum::<f64>()
-            / n as f64;
-        mean[k] = mu as f32;
-        if var > 1e-12 {
-            inv_std[k] = (1.0 / var.sqrt()) as f32;
-        }
-    }
+    let rows: Vec<&[f32]> = demo.states[..n].iter().map(|s| s.as_slice()).collect();
+    let (mean, inv_std) = super::standardisation(&rows, S);
     let mut x = vec![0.0f32; n * S];
     let mut y = vec![0.0f32; n * A];
     for i in 0..n.min(demo.actions.len()) {
@@ -142,7 +126,7 @@ where
         &config.baselines.bc,
         config.seed,
     );
-    let horizon = budget(last, &config.skills);
+    let horizon = config.skills.budget(last);
     let (best, done, _) = rollout(
         env,
         &states[0],
@@ -168,9 +152,8 @@ where
     BaselineRun {
         evals: vec![p],
         first_success: done.then_some(0),
-        env_steps: 0,
         wall_seconds: t0.elapsed().as_secs_f64(),
         diverged: !clone.loss.is_finite(),
-        window_starts: Vec::new(),
+        ..BaselineRun::empty()
     }
 }

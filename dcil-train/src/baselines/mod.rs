@@ -249,9 +249,81 @@ impl<const S: usize, const A: usize> Learner<S, A> {
     }
 }
 
-/// The budget of a piece of `states` demonstration states, as DCIL's skills count it.
-fn budget(states: usize, cut: &crate::skills::SkillCut) -> u32 {
-    ((cut.beta * states as f32 / cut.samples_per_step).floor() as u32).max(1)
+/// Per dimension of `rows`: the mean and 1 / std (1 where the dimension does not vary).
+fn standardisation(rows: &[&[f32]], dim: usize) -> (Vec<f32>, Vec<f32>) {
+    let m = rows.len().max(1) as f64;
+    let mut mean = vec![0.0f32; dim];
+    let mut inv_std = vec![1.0f32; dim];
+    for k in 0..dim {
+        let mu = rows.iter().map(|x| f64::from(x[k])).sum::<f64>() / m;
+        let var = rows
+            .iter()
+            .map(|x| (f64::from(x[k]) - mu).powi(2))
+            .sum::<f64>()
+            / m;
+        mean[k] = mu as f32;
+        if var > 1e-12 {
+            inv_std[k] = (1.0 / var.sqrt()) as f32;
+        }
+    }
+    (mean, inv_std)
+}
+
+impl BaselineRun {
+    /// A run with nothing measured yet.
+    fn empty() -> Self {
+        Self {
+            evals: Vec::new(),
+            first_success: None,
+            env_steps: 0,
+            wall_seconds: 0.0,
+            diverged: false,
+            window_starts: Vec::new(),
+        }
+    }
+}
+
+/// Training rollouts since the last evaluation, and how many reached the last goal.
+#[derive(Debug, Clone, Copy, Default)]
+struct Tally {
+    attempts: u32,
+    successes: u32,
+}
+
+impl Tally {
+    fn record(&mut self, reached: bool) {
+        self.attempts += 1;
+        self.successes += u32::from(reached);
+    }
+
+    /// The evaluation at `env_steps` (the tally restarts): `progress` is its `max_zone`, `done`
+    /// whether it reached the last goal, `from_start` whether it went from the demonstration's
+    /// start.
+    fn evaluation(
+        &mut self,
+        env_steps: u64,
+        t0: std::time::Instant,
+        progress: u8,
+        done: bool,
+        from_start: bool,
+        last_update: UpdateStats,
+    ) -> EvalPoint {
+        let p = EvalPoint {
+            env_steps,
+            wall_seconds: t0.elapsed().as_secs_f64(),
+            skills_reached: usize::from(done),
+            max_zone: progress,
+            chain_success: done && from_start,
+            train_success_rate: if self.attempts == 0 {
+                0.0
+            } else {
+                self.successes as f32 / self.attempts as f32
+            },
+            last_update,
+        };
+        *self = Self::default();
+        p
+    }
 }
 
 /// An env-unit action back in the policy's [−1, 1] (the inverse of [`ActionBounds::scale`]

@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::{BaselineRun, DemoPairs, EvalPoint, Learner, Step, budget, rollout};
+use super::{BaselineRun, DemoPairs, EvalPoint, Learner, Step, Tally, rollout};
 use crate::config::TrainConfig;
 use crate::env::GoalEnv;
 
@@ -62,20 +62,8 @@ impl Coupling {
             .map(|(s, a)| s.iter().chain(a).copied().collect())
             .collect();
         let m = raw.len().max(1) as f64;
-        let mut mean = vec![0.0f32; d];
-        let mut inv_std = vec![1.0f32; d];
-        for k in 0..d {
-            let mu = raw.iter().map(|x| f64::from(x[k])).sum::<f64>() / m;
-            let var = raw
-                .iter()
-                .map(|x| (f64::from(x[k]) - mu).powi(2))
-                .sum::<f64>()
-                / m;
-            mean[k] = mu as f32;
-            if var > 1e-12 {
-                inv_std[k] = (1.0 / var.sqrt()) as f32;
-            }
-        }
+        let rows: Vec<&[f32]> = raw.iter().map(Vec::as_slice).collect();
+        let (mean, inv_std) = super::standardisation(&rows, d);
         let atoms = raw
             .iter()
             .map(|x| (0..d).map(|k| (x[k] - mean[k]) * inv_std[k]).collect())
@@ -151,7 +139,7 @@ where
     let last = states.len().saturating_sub(1);
     let goal = env.goal_space().project(&states[last]);
     let eps = config.skills.eps_success;
-    let horizon = budget(last, &config.skills);
+    let horizon = config.skills.budget(last);
     // The coupling compares env-unit actions with the policy's, in [−1, 1]: the demonstration's
     // actions are mapped back through the bounds.
     let unit: Vec<[f32; A]> = demo
@@ -166,15 +154,8 @@ where
     let mut coupling = Coupling::new(&pairs, horizon, &config.baselines.pwil);
     let mut learner =
         Learner::<S, A>::new(&config.sac, E::POLICY_HIDDEN, config.seed, cfg.norm_clip);
-    let mut run = BaselineRun {
-        evals: Vec::new(),
-        first_success: None,
-        env_steps: 0,
-        wall_seconds: 0.0,
-        diverged: false,
-        window_starts: Vec::new(),
-    };
-    let (mut attempts, mut successes) = (0u32, 0u32);
+    let mut run = BaselineRun::empty();
+    let mut tally = Tally::default();
     env.reset_to(&states[0]);
     let (mut t, mut step) = (0u32, 0u64);
     let mut reached_any = false;
@@ -195,8 +176,7 @@ where
             terminal: false,
         });
         if t >= horizon {
-            attempts += 1;
-            successes += u32::from(reached_any);
+            tally.record(reached_any);
             (t, reached_any) = (0, false);
             coupling.reset();
             env.reset_to(&states[0]);
@@ -209,20 +189,7 @@ where
             let (best, done, _) = rollout(env, &states[0], horizon, &goal, eps, |s| {
                 learner.act_deterministic(s)
             });
-            let p = EvalPoint {
-                env_steps: step,
-                wall_seconds: t0.elapsed().as_secs_f64(),
-                skills_reached: usize::from(done),
-                max_zone: best,
-                chain_success: done,
-                train_success_rate: if attempts == 0 {
-                    0.0
-                } else {
-                    successes as f32 / attempts as f32
-                },
-                last_update: learner.last,
-            };
-            (attempts, successes) = (0, 0);
+            let p = tally.evaluation(step, t0, best, done, true, learner.last);
             let go_on = progress(&p);
             run.evals.push(p);
             if !go_on {

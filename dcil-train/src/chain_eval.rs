@@ -27,6 +27,20 @@ pub struct ChainRun<const S: usize> {
     pub max_zone: u8,
 }
 
+impl<const S: usize> ChainRun<S> {
+    /// A strict full chain: the task done with every goal reached in order, none after a
+    /// timeout. (With [`TimeoutRule::Continue`] a chain goes on after a timeout and can still
+    /// reach the last goal: a full chain, but not a strict one. Without a timeout the two rules
+    /// run the same ticks.)
+    pub fn strict(&self) -> bool {
+        self.task_done
+            && !self
+                .events
+                .iter()
+                .any(|e| matches!(e, ChainEvent::SkillTimedOut { .. }))
+    }
+}
+
 /// Chains the skills of `table` from its initial state: one tick reads the state, steps the
 /// chain, and applies `policy(state, goal)` scaled to the action bounds.
 pub fn run_chain<E, const S: usize, const G: usize, const A: usize, const N: usize>(

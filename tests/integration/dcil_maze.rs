@@ -313,3 +313,40 @@ fn arrival_resets_start_rollouts_where_the_chain_entered_and_resume_the_same() {
         b_on
     );
 }
+
+/// A chain that reaches its last goal only after a timeout: skill 0's goal is out of reach of
+/// its one-step budget, skill 1's wide goal contains every place two steps can reach.
+#[test]
+fn strict_stop_goes_on_past_a_chain_that_timed_out() {
+    use dcil_core::Skill;
+    use dcil_train::env::PointMass;
+    let skill = |goal, eps, budget| Skill {
+        start: [0.0; 2],
+        goal,
+        eps,
+        budget,
+    };
+    let table: SkillTable<2, 2, 2> =
+        SkillTable::new(&[skill([0.9, 0.9], 0.05, 1), skill([0.0, 0.0], 0.5, 5)]).unwrap();
+    let cfg = |strict| {
+        let mut c = config(2, 1200, 200, true);
+        c.dcil.strict_stop = strict;
+        c
+    };
+    let train = |c: &TrainConfig| dcil::train(&mut PointMass::new(), &table, c, |_| {});
+    // Off, the option is not in the settings (nor in the hash).
+    assert!(!cfg(false).to_toml().contains("strict"));
+    assert_eq!(cfg(false).hash(), config(2, 1200, 200, true).hash());
+    let loose = train(&cfg(false));
+    assert_eq!((loose.first_chain, loose.first_strict_chain), (Some(200), None));
+    assert_eq!(loose.env_steps, 200, "stops at the first (loose) chain");
+    assert!(loose.evals[0].chain_success && !loose.evals[0].chain_strict);
+    assert!(!loose.final_run.strict());
+    let strict = train(&cfg(true));
+    assert_eq!(
+        (strict.first_chain, strict.first_strict_chain),
+        (Some(200), None)
+    );
+    assert_eq!(strict.env_steps, 1200, "no strict chain: the whole budget");
+    assert_eq!(strict.evals.len(), 6);
+}

@@ -113,6 +113,10 @@ overrides! {
     /// Stop at the first full chain [key: dcil.early_stop].
     #[arg(value_name = "BOOL")]
     early_stop: bool => dcil.early_stop;
+    /// Go on past a full chain that reached a goal after a timeout to the first strict one
+    /// (every goal, none after a timeout), recording both [key: dcil.strict_stop].
+    #[arg(value_name = "BOOL")]
+    strict_stop: bool => dcil.strict_stop;
     /// Skill arc length ε_dist; the paper's is 1.0 [key: skills.eps_dist].
     eps_dist: f32 => skills.eps_dist;
     /// Budget slack β [key: skills.beta].

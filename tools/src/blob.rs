@@ -161,7 +161,7 @@ pub fn eval(path: &Path, json: bool) -> Result<(), String> {
     let bytes = read(path)?;
     let (run, skills) = maze_chain(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
     let total = skills.len();
-    let strict = run.chain_success && run.skills_reached == total;
+    let strict = run.strict();
     if json {
         println!(
             "{}",

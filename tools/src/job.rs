@@ -15,6 +15,11 @@ use dcil_train::env::GoalEnv;
 use dcil_train::{export, skills};
 use serde::{Deserialize, Serialize};
 
+/// A field present in a record (a `null` included) is known.
+fn known<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<u64>>, D::Error> {
+    Option::<u64>::deserialize(d).map(Some)
+}
+
 /// The summary printed as JSON (and kept in a sweep's records).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Summary {
@@ -30,6 +35,14 @@ pub struct Summary {
     pub env_steps_to_first_chain: Option<u64>,
     /// Wall seconds at the first full chain.
     pub wall_seconds_to_first_chain: Option<f64>,
+    /// Env steps at the first strict full chain (every goal, none after a timeout), if any;
+    /// the outer `None` when the record is older than the measure (unknown).
+    #[serde(
+        default,
+        deserialize_with = "known",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub env_steps_to_first_strict_chain: Option<Option<u64>>,
     /// Wall seconds of training.
     pub wall_seconds: f64,
     /// Env steps per second (evaluations included).
@@ -360,6 +373,7 @@ fn summarize_baseline(c: &TrainConfig, run: &BaselineRun) -> Summary {
         env_steps: run.env_steps,
         env_steps_to_first_chain: run.first_success,
         wall_seconds_to_first_chain: first_wall,
+        env_steps_to_first_strict_chain: Some(run.first_success),
         wall_seconds: run.wall_seconds,
         env_steps_per_second: run.env_steps as f64 / run.wall_seconds.max(1e-9),
         skills_reached: last.map_or(0, |e| e.skills_reached),
@@ -503,6 +517,7 @@ pub fn summarize<const S: usize>(
         env_steps: run.env_steps,
         env_steps_to_first_chain: run.first_chain,
         wall_seconds_to_first_chain: first_wall,
+        env_steps_to_first_strict_chain: Some(run.first_strict_chain),
         wall_seconds: run.wall_seconds,
         env_steps_per_second: run.env_steps as f64 / run.wall_seconds.max(1e-9),
         skills_reached: run.final_run.skills_reached,

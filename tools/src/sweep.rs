@@ -225,7 +225,7 @@ impl Run {
         let m = &self.summary;
         let opt = |x: Option<String>| x.unwrap_or_default();
         format!(
-            "{},{},{},{},{},{},{},{:.3},{:.1},{},{},{}\n",
+            "{},{},{},{},{},{},{},{:.3},{:.1},{},{},{},{}\n",
             // A baseline's row names its method where DCIL's names its variant.
             if m.method == Method::Dcil {
                 m.variant.name()
@@ -242,7 +242,13 @@ impl Run {
             m.env_steps_per_second,
             m.skills_reached,
             m.skills_total,
-            m.max_zone
+            m.max_zone,
+            // Empty: none; "?": a record older than the measure.
+            match m.env_steps_to_first_strict_chain {
+                Some(Some(x)) => x.to_string(),
+                Some(None) => String::new(),
+                None => "?".into(),
+            }
         )
     }
 }
@@ -330,7 +336,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     let total = kinds.len() * demos.len() * seeds.len();
     let bar = crate::progress::bar(total as u64, "runs", args.quiet);
     let mut csv = String::from(
-        "variant,demo,seed,chain_success,env_steps_to_first_chain,wall_seconds_to_first_chain,env_steps,wall_seconds,env_steps_per_second,skills_reached,skills_total,max_zone\n",
+        "variant,demo,seed,chain_success,env_steps_to_first_chain,wall_seconds_to_first_chain,env_steps,wall_seconds,env_steps_per_second,skills_reached,skills_total,max_zone,env_steps_to_first_strict_chain\n",
     );
     let mut tasks: Vec<(Method, Variant, u64, u64)> = Vec::with_capacity(total);
     for &(m, v) in &kinds {
@@ -655,7 +661,7 @@ fn summary_table(
     // Fetch has no zones: its column is the box in the target compartment at the end.
     let fetch = runs.iter().any(|r| r.summary.box_placed.is_some());
     let mut t = format!(
-        "| variant | runs | full chains | median env steps to first chain | median s to first chain | {} | skills chained (mean ± std) | env steps/s (median) | diverged runs (rolled back / stopped) | Welch vs full: skills chained (t, p) |\n|---|---|---|---|---|---|---|---|---|---|\n",
+        "| variant | runs | full chains (strict: every goal, no timeout) | median env steps to first chain | median s to first chain | {} | skills chained (mean ± std) | env steps/s (median) | diverged runs (rolled back / stopped) | Welch vs full: skills chained (t, p) |\n|---|---|---|---|---|---|---|---|---|---|\n",
         if fetch {
             "box in the compartment at the end"
         } else {
@@ -672,6 +678,19 @@ fn summary_table(
             .iter()
             .filter(|s| s.summary.env_steps_to_first_chain.is_some())
             .count();
+        let strict = r
+            .iter()
+            .filter(|s| matches!(s.summary.env_steps_to_first_strict_chain, Some(Some(_))))
+            .count();
+        let unknown = r
+            .iter()
+            .filter(|s| s.summary.env_steps_to_first_strict_chain.is_none())
+            .count();
+        let chains_cell = if unknown == 0 {
+            format!("{chains} ({strict})")
+        } else {
+            format!("{chains} ({strict}; {unknown} runs recorded before the strict count)")
+        };
         // Runs without a chain count as "more than the cap", so the median is over all runs.
         let steps = median(
             r.iter()
@@ -721,6 +740,8 @@ fn summary_table(
             "variant": v.name(),
             "runs": r.len(),
             "full_chains": chains,
+            "strict_chains": strict,
+            "strict_unknown": unknown,
             "median_env_steps_to_first_chain": finite(steps),
             "median_seconds_to_first_chain": finite(secs),
             "max_zone_mean": zm,
@@ -738,7 +759,7 @@ fn summary_table(
             "| {} | {} | {} | {} | {} | {progress} | {km:.0}% ± {ks:.0}% | {rate:.0} | {rolled} / {stopped} | {welch_cell} |",
             v.name(),
             r.len(),
-            chains,
+            chains_cell,
             if steps.is_finite() {
                 format!("{steps:.0}")
             } else {

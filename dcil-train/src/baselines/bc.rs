@@ -141,6 +141,7 @@ where
         skills_reached: usize::from(done),
         max_zone: best,
         chain_success: done,
+        chain_strict: done,
         train_success_rate: 0.0,
         last_update: UpdateStats {
             critic_loss: clone.loss,

@@ -314,6 +314,7 @@ impl Tally {
             skills_reached: usize::from(done),
             max_zone: progress,
             chain_success: done && from_start,
+            chain_strict: done && from_start,
             train_success_rate: if self.attempts == 0 {
                 0.0
             } else {

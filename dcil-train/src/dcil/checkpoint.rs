@@ -15,7 +15,7 @@ use super::{State, Trainer};
 use crate::config::TrainConfig;
 
 const MAGIC: &[u8; 8] = b"DCILCKPT";
-const VERSION: u16 = 2;
+const VERSION: u16 = 3;
 const HEAD: usize = 18;
 
 /// Why a checkpoint cannot be resumed.

@@ -74,6 +74,10 @@ pub struct DcilConfig {
     pub eval_every: u64,
     /// Stop at the first evaluation that chains every skill.
     pub early_stop: bool,
+    /// With `early_stop`, go on past a full chain that reached a goal after a timeout
+    /// ([`TimeoutRule::Continue`]) to the first strict one, recording both.
+    #[serde(skip_serializing_if = "is_false")]
+    pub strict_stop: bool,
     /// The chaining bonus's form.
     pub bonus: BonusForm,
     /// Skill selection.
@@ -126,6 +130,14 @@ pub const DEFAULT_ARRIVAL_POOL: usize = 64;
     clippy::trivially_copy_pass_by_ref,
     reason = "serde's skip_serializing_if signature"
 )]
+fn is_false(b: &bool) -> bool {
+    !*b
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
 fn is_zero(p: &f32) -> bool {
     *p == 0.0
 }
@@ -146,6 +158,7 @@ impl Default for DcilConfig {
             max_steps: 100_000,
             eval_every: 100,
             early_stop: true,
+            strict_stop: false,
             bonus: BonusForm::Paper,
             selection: Selection::Inverse,
             selection_window: 20,
@@ -176,6 +189,10 @@ pub struct EvalPoint {
     /// A full chain: the chain reached its last goal and the environment's task is done at the
     /// end ([`GoalEnv::task_achieved`]; on the maze, the last goal is the task).
     pub chain_success: bool,
+    /// A strict full chain: also every goal reached in order, none after a timeout
+    /// ([`ChainRun::strict`]).
+    #[serde(default)]
+    pub chain_strict: bool,
     /// Fraction of training rollouts (skill attempts) since the last evaluation that succeeded.
     pub train_success_rate: f32,
     /// The last update's statistics.
@@ -193,6 +210,10 @@ pub struct DcilRun<const S: usize> {
     pub evals: Vec<EvalPoint>,
     /// Env steps at the first evaluation that chained every skill.
     pub first_chain: Option<u64>,
+    /// Env steps at the first strict full chain (every goal, none after a timeout): the same as
+    /// `first_chain` or later, and only known past `first_chain` with
+    /// [`DcilConfig::strict_stop`].
+    pub first_strict_chain: Option<u64>,
     /// Env steps taken.
     pub env_steps: u64,
     /// Wall-clock seconds of training (evaluations included, over every resumed part).
@@ -274,6 +295,7 @@ struct State<const S: usize, const G: usize, const A: usize> {
     successes: u32,
     evals: Vec<EvalPoint>,
     first_chain: Option<u64>,
+    first_strict_chain: Option<u64>,
     last_update: UpdateStats,
     best: Option<Best>,
     /// The averaged actor: (its rate, its parameters).
@@ -336,6 +358,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             successes: 0,
             evals: Vec::new(),
             first_chain: None,
+            first_strict_chain: None,
             last_update: UpdateStats::default(),
             best: None,
             ema,
@@ -509,6 +532,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                     skills_reached: run.skills_reached,
                     max_zone: run.max_zone,
                     chain_success: run.task_done,
+                    chain_strict: run.strict(),
                     train_success_rate: if st.attempts == 0 {
                         0.0
                     } else {
@@ -541,6 +565,10 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 st.t = 0;
                 if run.task_done && st.first_chain.is_none() {
                     st.first_chain = Some(step);
+                    st.finished |= cfg.early_stop && !cfg.strict_stop;
+                }
+                if run.strict() && st.first_strict_chain.is_none() {
+                    st.first_strict_chain = Some(step);
                     st.finished |= cfg.early_stop;
                 }
                 if on_eval(&p) == Flow::Pause && !st.finished {
@@ -577,6 +605,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             best,
             evals,
             first_chain,
+            first_strict_chain,
             step,
             divergences,
             diverged,
@@ -606,6 +635,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             norm,
             evals,
             first_chain,
+            first_strict_chain,
             env_steps: step,
             wall_seconds,
             final_run,

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # dcil's checks, cheapest first. `bash ci.sh all` is what CI runs (through .ci/run);
-# `bash ci.sh STAGE` runs one stage: setup fmt clippy nostd test qemu fuzz docs.
+# `bash ci.sh STAGE` runs one stage: setup fmt clippy nostd test slurm qemu fetch fuzz docs.
 # `bash ci.sh policy` (not part of `all`) re-makes the committed maze policy.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -62,6 +62,118 @@ nostd() {
 tests() {
     stage test
     cargo test --workspace --locked
+}
+
+# A one-node Slurm cluster on this machine (Debian's slurmctld, slurmd and munge; as root, as
+# CI runs), its configuration, spool and pid files under target/slurm (SLURM_CONF: /etc/slurm is
+# not touched). It runs a small sweep as a job array, kills one task, resubmits only that one,
+# collects, and checks the rows equal a local sweep's. It stops the daemons it started, by their
+# pid files. `docs/cluster.md`.
+slurm() {
+    stage slurm
+    if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
+        apt-get update -qq
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+            slurmctld slurmd slurm-client munge
+    fi
+    cargo build --release --locked -p dcil-tools
+    local dir="$PWD/target/slurm" dcil="$PWD/target/release/dcil" host
+    host=$(hostname)
+    # Only what this stage made before is removed.
+    rm -rf "$dir"
+    mkdir -p "$dir/spool/slurmd" "$dir/spool/slurmctld" "$dir/run"
+    export SLURM_CONF="$dir/slurm.conf"
+    cat > "$SLURM_CONF" <<CONF
+ClusterName=dcil-ci
+SlurmctldHost=$host
+ProctrackType=proctrack/linuxproc
+TaskPlugin=task/none
+ReturnToService=2
+SlurmctldPidFile=$dir/run/slurmctld.pid
+SlurmdPidFile=$dir/run/slurmd.pid
+SlurmdSpoolDir=$dir/spool/slurmd
+StateSaveLocation=$dir/spool/slurmctld
+SlurmUser=root
+AuthType=auth/munge
+SchedulerType=sched/backfill
+SelectType=select/cons_tres
+SelectTypeParameters=CR_Core
+MpiDefault=none
+JobAcctGatherType=jobacct_gather/none
+AccountingStorageType=accounting_storage/none
+SlurmctldLogFile=$dir/slurmctld.log
+SlurmdLogFile=$dir/slurmd.log
+NodeName=$host CPUs=$(nproc) RealMemory=8000 State=UNKNOWN
+PartitionName=ci Nodes=$host Default=YES MaxTime=INFINITE State=UP
+CONF
+    SLURM_STARTED=()
+    # munge: the package's key; a munged already running (not ours) is used and left running.
+    if [ ! -f /etc/munge/munge.key ]; then
+        dd if=/dev/urandom bs=1 count=1024 of=/etc/munge/munge.key 2>/dev/null
+        chown munge:munge /etc/munge/munge.key; chmod 400 /etc/munge/munge.key
+    fi
+    mkdir -p /run/munge && chown munge:munge /run/munge
+    if ! { [ -f /run/munge/munged.pid ] && kill -0 "$(cat /run/munge/munged.pid)" 2>/dev/null; }; then
+        su -s /bin/sh munge -c /usr/sbin/munged
+        SLURM_STARTED+=(/run/munge/munged.pid)
+    fi
+    slurmctld -f "$SLURM_CONF"; SLURM_STARTED+=("$dir/run/slurmctld.pid")
+    slurmd -f "$SLURM_CONF"; SLURM_STARTED+=("$dir/run/slurmd.pid")
+    trap slurm_down EXIT
+    local i
+    for i in $(seq 60); do
+        sinfo -h -o %t 2>/dev/null | grep -q idle && break
+        sleep 0.5
+    done
+    sinfo
+    # The grid: 2 demos × 1 seed × 2 variants, 2,000 env steps each.
+    local grid=(--demos 1..2 --seeds 1 --variants full,no-bonus --max-steps 2000 --eval-every 500 --quiet)
+    "$dcil" sweep "${grid[@]}" --out "$dir/local" > /dev/null
+    local arr="$dir/array" job victim
+    # One task at a time (%1), so the first is still running when it is killed.
+    "$dcil" sweep "${grid[@]}" --out "$arr" --slurm --array-throttle 1 --mem 1G --time 00:10:00
+    job=$(sbatch --parsable "$arr/slurm/sweep.sbatch")
+    for i in $(seq 600); do
+        victim=$(squeue -h -j "$job" -t R -o %K | head -n 1)
+        [ -n "$victim" ] && break
+        sleep 0.1
+    done
+    [ -n "$victim" ] || { echo "no array task started"; exit 1; }
+    scancel --signal=KILL "${job}_${victim}"
+    echo "killed array task $victim of job $job"
+    while [ -n "$(squeue -h -j "$job")" ]; do sleep 0.5; done
+    "$dcil" sweep "${grid[@]}" --out "$arr" --collect > /dev/null 2> "$dir/collect-1.txt"
+    cat "$dir/collect-1.txt"
+    grep -q "3 of 4 tasks recorded" "$dir/collect-1.txt" || { echo "expected 3 of 4 records"; exit 1; }
+    # Resubmitted: an array of the killed task alone.
+    "$dcil" sweep "${grid[@]}" --out "$arr" --slurm --mem 1G --time 00:10:00 | tee "$dir/resubmit.txt"
+    grep -qF "1 of 4 tasks: --array=$victim)" "$dir/resubmit.txt" \
+        || { echo "the resubmission should run task $victim alone"; exit 1; }
+    sbatch --wait --parsable "$arr/slurm/sweep.sbatch" > /dev/null
+    "$dcil" sweep "${grid[@]}" --out "$arr" --collect > /dev/null 2> "$dir/collect-2.txt"
+    cat "$dir/collect-2.txt"
+    grep -q "4 of 4 tasks recorded" "$dir/collect-2.txt" || { echo "expected 4 of 4 records"; exit 1; }
+    # The rows equal the local sweep's, but for the wall times (columns 6, 8, 9).
+    local cols=1-5,7,10-
+    if diff <(cut -d, -f"$cols" "$dir/local/runs.csv") <(cut -d, -f"$cols" "$arr/runs.csv"); then
+        echo "runs.csv through Slurm equals the local sweep's ($(($(wc -l < "$arr/runs.csv") - 1)) rows, wall times aside)"
+    else
+        echo "Slurm and local rows differ"; exit 1
+    fi
+    slurm_down
+    trap - EXIT
+}
+
+# Stops the daemons the slurm stage started (SLURM_STARTED: their pid files) and waits for them.
+slurm_down() {
+    local p pid
+    for p in "${SLURM_STARTED[@]}"; do
+        [ -f "$p" ] || continue
+        pid=$(cat "$p")
+        kill "$pid" 2>/dev/null || continue
+        for _ in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    done
+    SLURM_STARTED=()
 }
 
 # The whole closed-loop maze run on an emulated Cortex-M4F: its events and action-trace hash must
@@ -198,8 +310,9 @@ case "${1:-all}" in
     qemu) qemu ;;
     fetch) fetch ;;
     fuzz) fuzz ;;
+    slurm) slurm ;;
     docs) docs ;;
     policy) policy ;;
-    all) setup; fmt; clippy; nostd; tests; qemu; fetch; fuzz; docs ;;
-    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|qemu|fetch|fuzz|docs|policy]"; exit 2 ;;
+    all) setup; fmt; clippy; nostd; tests; slurm; qemu; fetch; fuzz; docs ;;
+    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|slurm|qemu|fetch|fuzz|docs|policy]"; exit 2 ;;
 esac

@@ -338,7 +338,10 @@ fn strict_stop_goes_on_past_a_chain_that_timed_out() {
     assert!(!cfg(false).to_toml().contains("strict"));
     assert_eq!(cfg(false).hash(), config(2, 1200, 200, true).hash());
     let loose = train(&cfg(false));
-    assert_eq!((loose.first_chain, loose.first_strict_chain), (Some(200), None));
+    assert_eq!(
+        (loose.first_chain, loose.first_strict_chain),
+        (Some(200), None)
+    );
     assert_eq!(loose.env_steps, 200, "stops at the first (loose) chain");
     assert!(loose.evals[0].chain_success && !loose.evals[0].chain_strict);
     assert!(!loose.final_run.strict());

@@ -14,6 +14,7 @@ mod job;
 mod plot;
 mod progress;
 mod rundir;
+mod slurm;
 mod sweep;
 
 use std::path::PathBuf;

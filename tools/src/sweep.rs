@@ -60,6 +60,17 @@ pub struct SweepArgs {
     /// or --resume, an existing record is an error, never emptied).
     #[arg(long)]
     fresh: bool,
+    /// Run only task I of the sweep (0-based, in the order of runs.csv) and write its record
+    /// into OUT/records/ (what each array task of --slurm runs); a task already recorded is
+    /// not run again.
+    #[arg(long, value_name = "I", conflicts_with_all = ["collect", "slurm", "fresh"])]
+    task: Option<usize>,
+    /// Run nothing: build runs.csv, summary.md and the figures from the records so far
+    /// (OUT/runs.jsonl and OUT/records/), naming the tasks still missing.
+    #[arg(long, conflicts_with_all = ["slurm", "fresh"])]
+    collect: bool,
+    #[command(flatten)]
+    slurm: Box<crate::slurm::SlurmArgs>,
     #[command(flatten)]
     train: TrainArgs,
 }
@@ -292,8 +303,49 @@ fn load_records(path: &std::path::Path) -> Result<Vec<Run>, String> {
     Ok(runs)
 }
 
-/// Runs the sweep, prints the table, writes the files.
-pub fn run(args: &SweepArgs) -> Result<(), String> {
+/// One run of the sweep: what is trained, its settings, and its settings text (the key under
+/// which its record is found again).
+struct Task {
+    method: Method,
+    variant: Variant,
+    demo: u64,
+    seed: u64,
+    config: dcil_train::config::TrainConfig,
+    settings: String,
+}
+
+impl Task {
+    /// The variant for DCIL, the method for a baseline.
+    fn name(&self) -> &'static str {
+        if self.method == Method::Dcil {
+            self.variant.name()
+        } else {
+            self.method.name()
+        }
+    }
+
+    /// The file of its record in `OUT/records/` (the settings hash tells apart the runs of
+    /// sweeps with other settings written into the same folder).
+    fn record_file(&self) -> String {
+        format!(
+            "{}-demo-{}-seed-{}-{:016x}.json",
+            self.name(),
+            self.demo,
+            self.seed,
+            self.config.hash()
+        )
+    }
+}
+
+/// The sweep's settings and its tasks, in the order of its tables.
+struct Plan {
+    base: dcil_train::config::TrainConfig,
+    baselines: bool,
+    tasks: Vec<Task>,
+}
+
+/// Checks the flags and lists the tasks.
+fn plan(args: &SweepArgs) -> Result<Plan, String> {
     let demos = parse_set(&args.demos)?;
     let seeds = parse_set(&args.seeds)?;
     let t = &args.train;
@@ -323,7 +375,6 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     if baselines && base.env.name == dcil_train::config::EnvName::Fetch {
         return Err("--methods: the baselines run on the maze (the paper's Figure 6)".into());
     }
-    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     // DCIL runs each variant; a baseline is one run per demonstration and seed.
     let mut kinds: Vec<(Method, Variant)> = Vec::new();
     for &m in &args.methods {
@@ -333,20 +384,123 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
             kinds.push((m, Variant::Full));
         }
     }
-    let total = kinds.len() * demos.len() * seeds.len();
-    let bar = crate::progress::bar(total as u64, "runs", args.quiet);
-    let mut csv = String::from(
-        "variant,demo,seed,chain_success,env_steps_to_first_chain,wall_seconds_to_first_chain,env_steps,wall_seconds,env_steps_per_second,skills_reached,skills_total,max_zone,env_steps_to_first_strict_chain\n",
-    );
-    let mut tasks: Vec<(Method, Variant, u64, u64)> = Vec::with_capacity(total);
-    for &(m, v) in &kinds {
-        for &d in &demos {
-            tasks.extend(seeds.iter().map(|&s| (m, v, d, s)));
+    let mut tasks = Vec::with_capacity(kinds.len() * demos.len() * seeds.len());
+    for &(method, variant) in &kinds {
+        for &demo in &demos {
+            for &seed in &seeds {
+                let mut st = base.clone();
+                (st.ablation, st.env.demo_seed, st.seed, st.env.demo) =
+                    (variant.ablation(), demo, seed, None);
+                st.method = method;
+                tasks.push(Task {
+                    method,
+                    variant,
+                    demo,
+                    seed,
+                    settings: st.to_toml(),
+                    config: st,
+                });
+            }
         }
     }
+    Ok(Plan {
+        base,
+        baselines,
+        tasks,
+    })
+}
+
+/// The records of `OUT/records/` (one finished run per file; temporary files, which start with
+/// a dot, are a task still writing or one that was killed, and are not records).
+fn load_record_files(dir: &std::path::Path) -> Result<Vec<Run>, String> {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(format!("{}: {e}", dir.display())),
+    };
+    let mut paths: Vec<PathBuf> = entries
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| {
+            p.extension().is_some_and(|x| x == "json")
+                && !p
+                    .file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with('.'))
+        })
+        .collect();
+    paths.sort();
+    paths
+        .iter()
+        .map(|p| {
+            let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+            serde_json::from_str(text.trim())
+                .map_err(|e| format!("{}: not a run record: {e}", p.display()))
+        })
+        .collect()
+}
+
+/// Every record of the sweep's folder: `runs.jsonl` (local sweeps) and `records/` (array
+/// tasks).
+fn recorded(out: &std::path::Path) -> Result<Vec<Run>, String> {
+    let mut runs = load_records(&out.join("runs.jsonl"))?;
+    runs.extend(load_record_files(&out.join("records"))?);
+    Ok(runs)
+}
+
+/// The latest record with the task's settings (seeds and variant included).
+fn find<'a>(earlier: &'a [Run], task: &Task) -> Option<&'a Run> {
+    earlier.iter().rev().find(|r| r.settings == task.settings)
+}
+
+/// Runs the sweep, prints the table, writes the files; or, with `--task`, `--slurm` or
+/// `--collect`, one task of it, its job-array script, or its tables from the records so far.
+pub fn run(args: &SweepArgs) -> Result<(), String> {
+    let plan = plan(args)?;
+    std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    if let Some(i) = args.task {
+        return run_task(args, &plan, i);
+    }
+    if args.slurm.slurm {
+        return write_slurm(args, &plan);
+    }
+    if args.collect {
+        let earlier = recorded(&args.out)?;
+        let found: Vec<Run> = plan
+            .tasks
+            .iter()
+            .filter_map(|t| find(&earlier, t).cloned())
+            .collect();
+        let missing: Vec<String> = plan
+            .tasks
+            .iter()
+            .filter(|t| find(&earlier, t).is_none())
+            .map(|t| format!("{} demo {} seed {}", t.name(), t.demo, t.seed))
+            .collect();
+        if found.is_empty() {
+            return Err(format!(
+                "{}: no task of this sweep has a record yet ({} tasks)",
+                args.out.display(),
+                plan.tasks.len()
+            ));
+        }
+        eprintln!(
+            "dcil: {} of {} tasks recorded{}",
+            found.len(),
+            plan.tasks.len(),
+            if missing.is_empty() {
+                String::new()
+            } else {
+                format!("; missing: {}", missing.join(", "))
+            }
+        );
+        return finish(args, &plan, found);
+    }
+    let tasks = &plan.tasks;
+    let total = tasks.len();
+    let bar = crate::progress::bar(total as u64, "runs", args.quiet);
     let records = args.out.join("runs.jsonl");
     let earlier = if args.resume {
-        load_records(&records)?
+        recorded(&args.out)?
     } else {
         Vec::new()
     };
@@ -386,38 +540,22 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         use std::sync::atomic::Ordering::SeqCst;
         while !failed.load(SeqCst) {
             let i = next.fetch_add(1, SeqCst);
-            let Some(&(m, v, d, s)) = tasks.get(i) else {
+            let Some(task) = tasks.get(i) else {
                 break;
             };
-            let mut st = base.clone();
-            (st.ablation, st.env.demo_seed, st.seed, st.env.demo) = (v.ablation(), d, s, None);
-            st.method = m;
-            let name = if m == Method::Dcil {
-                v.name()
-            } else {
-                m.name()
-            };
-            let settings = st.to_toml();
-            // The latest record with the same settings (seeds and variant included) is reused.
-            let known = earlier.iter().rev().find(|r| r.settings == settings);
-            let r = if let Some(r) = known {
+            let r = if let Some(r) = find(&earlier, task) {
                 report(r.line(true));
                 Ok(r.clone())
             } else {
                 if args.jobs == 1 {
-                    bar.set_message(format!("{name} demo {d} seed {s}"));
+                    bar.set_message(format!(
+                        "{} demo {} seed {}",
+                        task.name(),
+                        task.demo,
+                        task.seed
+                    ));
                 }
-                job::run(&st, |_, _| {}).and_then(|o| {
-                    let run = Run::new(d, settings, o);
-                    tracing::info!(
-                        variant = name,
-                        demo = d,
-                        seed = s,
-                        chained = run.summary.chain_success,
-                        skills = run.summary.skills_reached,
-                        zone = run.summary.max_zone,
-                        "run finished"
-                    );
+                train(task).and_then(|run| {
                     let mut json = serde_json::to_string(&run).map_err(|e| e.to_string())?;
                     json.push('\n');
                     // Recorded as soon as it finishes, in one write, so a stopped sweep loses
@@ -451,11 +589,118 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         .into_inner()
         .map_err(|_| "a sweep worker panicked".to_string())?;
     for slot in slots.into_iter().flatten() {
-        let run = slot?;
-        csv.push_str(&run.row());
-        runs.push(run);
+        runs.push(slot?);
     }
     bar.finish_and_clear();
+    finish(args, &plan, runs)
+}
+
+/// Trains one task.
+fn train(task: &Task) -> Result<Run, String> {
+    let o = job::run(&task.config, |_, _| {})?;
+    let run = Run::new(task.demo, task.settings.clone(), o);
+    tracing::info!(
+        variant = task.name(),
+        demo = task.demo,
+        seed = task.seed,
+        chained = run.summary.chain_success,
+        skills = run.summary.skills_reached,
+        zone = run.summary.max_zone,
+        "run finished"
+    );
+    Ok(run)
+}
+
+/// `--task I`: the sweep's task I alone (an array task's job), its record written into
+/// `OUT/records/` in one rename; a task already recorded is not run again.
+fn run_task(args: &SweepArgs, plan: &Plan, i: usize) -> Result<(), String> {
+    let task = plan.tasks.get(i).ok_or_else(|| {
+        format!(
+            "--task {i}: the sweep has {} tasks (0..{})",
+            plan.tasks.len(),
+            plan.tasks.len().saturating_sub(1)
+        )
+    })?;
+    if let Some(r) = find(&recorded(&args.out)?, task) {
+        eprintln!("{}", r.line(true));
+        return Ok(());
+    }
+    let run = train(task)?;
+    let dir = args.out.join("records");
+    std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let mut json = serde_json::to_string(&run).map_err(|e| e.to_string())?;
+    json.push('\n');
+    crate::slurm::write_atomic(&dir.join(task.record_file()), &json)?;
+    eprintln!("{}", run.line(false));
+    Ok(())
+}
+
+/// `--slurm`: the job-array script of the tasks without a record (and `--submit`s it).
+fn write_slurm(args: &SweepArgs, plan: &Plan) -> Result<(), String> {
+    use crate::slurm;
+    let earlier = recorded(&args.out)?;
+    let missing: Vec<usize> = (0..plan.tasks.len())
+        .filter(|&i| find(&earlier, &plan.tasks[i]).is_none())
+        .collect();
+    if missing.is_empty() {
+        println!(
+            "every one of the {} tasks has a record: `dcil sweep … --collect` builds the tables",
+            plan.tasks.len()
+        );
+        return Ok(());
+    }
+    let out = slurm::absolute(&args.out)?;
+    let dir = out.join("slurm");
+    std::fs::create_dir_all(dir.join("logs")).map_err(|e| format!("{}: {e}", dir.display()))?;
+    // The settings the sweep resolved (file and flags), so every task reads the same.
+    let config = dir.join("config.toml");
+    slurm::write_atomic(&config, &plan.base.to_toml())?;
+    let names = |v: Vec<&str>| v.join(",");
+    let cmd = slurm::TaskCommand {
+        config: &config,
+        grid: [
+            ("--demos", args.demos.clone()),
+            ("--seeds", args.seeds.clone()),
+            (
+                "--variants",
+                names(args.variants.iter().map(|v| v.name()).collect()),
+            ),
+            (
+                "--methods",
+                names(args.methods.iter().map(|m| m.name()).collect()),
+            ),
+        ],
+        out: &out,
+    };
+    let exe = std::env::current_exe().map_err(|e| format!("the dcil binary's path: {e}"))?;
+    let workdir = std::env::current_dir().map_err(|e| format!("the working directory: {e}"))?;
+    let text = slurm::script(&args.slurm, &exe, &workdir, &cmd, &missing);
+    let path = dir.join("sweep.sbatch");
+    slurm::write_atomic(&path, &text)?;
+    println!(
+        "wrote {} ({} of {} tasks: --array={})",
+        path.display(),
+        missing.len(),
+        plan.tasks.len(),
+        slurm::array_spec(&missing)
+    );
+    if args.slurm.submit {
+        let id = slurm::submit(&path)?;
+        println!("submitted job {id}; when it is done: the same `dcil sweep` with --collect");
+    }
+    Ok(())
+}
+
+/// runs.csv, summary.md, curves.csv and the figures of `runs` (in task order).
+fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<(), String> {
+    let base = &plan.base;
+    let baselines = plan.baselines;
+    let mut csv = String::from(
+        "variant,demo,seed,chain_success,env_steps_to_first_chain,wall_seconds_to_first_chain,env_steps,wall_seconds,env_steps_per_second,skills_reached,skills_total,max_zone,env_steps_to_first_strict_chain\n",
+    );
+    for r in &runs {
+        csv.push_str(&r.row());
+    }
     let write = |name: &str, text: &str| {
         let p = args.out.join(name);
         std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))

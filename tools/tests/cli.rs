@@ -422,27 +422,30 @@ fn train_from_a_config_file_writes_config_and_plots_and_plot_redraws_them() {
     assert_eq!(String::from_utf8_lossy(&o.stderr).lines().count(), 1);
 }
 
+/// `dcil sweep` of full DCIL and no-bonus over `demos` × `seeds`, 200 env steps each, into `out`.
+fn full_and_no_bonus(out: &Path, demos: &str, seeds: &str, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "sweep",
+        "--demos",
+        demos,
+        "--seeds",
+        seeds,
+        "--variants",
+        "full,no-bonus",
+        "--max-steps",
+        "200",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    dcil(&args)
+}
+
 #[test]
 fn sweep_writes_the_table_the_rows_and_the_figures() {
     // Demo 1, seeds 1–2, full and no-bonus, 200 env steps each, into `out`.
-    let small_sweep = |out: &Path, extra: &[&str]| {
-        let mut args = vec![
-            "sweep",
-            "--demos",
-            "1",
-            "--seeds",
-            "1..2",
-            "--variants",
-            "full,no-bonus",
-            "--max-steps",
-            "200",
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ];
-        args.extend_from_slice(extra);
-        dcil(&args)
-    };
+    let small_sweep = |out: &Path, extra: &[&str]| full_and_no_bonus(out, "1", "1..2", extra);
     let out = tmp("sweep");
     let o = small_sweep(&out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -799,4 +802,101 @@ fn train_a_baseline_writes_its_run_without_a_blob() {
     assert_eq!(rows.lines().count(), 4);
     let o = dcil(&["train", "--method", "nope", "--out", out.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown method"));
+}
+
+/// runs.csv without its wall-time columns (wall seconds to the first chain, wall seconds,
+/// env steps/s).
+fn rows_without_wall_times(path: &Path) -> String {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            [&c[..5], &[c[6]], &c[9..]].concat().join(",") + "\n"
+        })
+        .collect()
+}
+
+#[test]
+fn a_sweep_as_array_tasks_collects_to_the_local_sweep() {
+    let grid = |out: &Path, extra: &[&str]| full_and_no_bonus(out, "1..2", "1", extra);
+    let ok = |o: &std::process::Output| {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let local = tmp("slurm-local");
+    ok(&grid(&local, &[]));
+    let arr = tmp("slurm-array");
+    // The script: one array task per sweep task, its threads from Slurm.
+    let o = grid(&arr, &["--slurm", "--array-throttle", "2", "--mem", "1G"]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("4 of 4 tasks: --array=0-3"));
+    let script_path = arr.join("slurm/sweep.sbatch");
+    let script = std::fs::read_to_string(&script_path).unwrap();
+    for line in [
+        "#SBATCH --array=0-3%2",
+        "#SBATCH --cpus-per-task=1",
+        "#SBATCH --mem=1G",
+        "RAYON_NUM_THREADS=\"${SLURM_CPUS_PER_TASK:-1}\"",
+        "--task \"$SLURM_ARRAY_TASK_ID\"",
+    ] {
+        assert!(script.contains(line), "{line} not in\n{script}");
+    }
+    assert!(arr.join("slurm/config.toml").is_file());
+    // Tasks 0, 1 and 3 finish; task 2 is killed while writing (a temporary file is left).
+    for i in ["0", "1", "3"] {
+        ok(&grid(&arr, &["--task", i]));
+    }
+    let records = arr.join("records");
+    std::fs::write(records.join(".no-bonus-demo-1.json.tmp-99"), "{\"half").unwrap();
+    let o = grid(&arr, &["--collect"]);
+    ok(&o);
+    assert!(
+        String::from_utf8_lossy(&o.stderr)
+            .contains("3 of 4 tasks recorded; missing: no-bonus demo 1 seed 1"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(
+        std::fs::read_to_string(arr.join("runs.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        4
+    );
+    // Resubmitted: only the missing task.
+    let o = grid(&arr, &["--slurm"]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("1 of 4 tasks: --array=2"));
+    let script = std::fs::read_to_string(&script_path).unwrap();
+    assert!(script.contains("#SBATCH --array=2\n"), "{script}");
+    // The script itself runs the task, as an array task would.
+    let o = Command::new("bash")
+        .arg(&script_path)
+        .env("SLURM_ARRAY_TASK_ID", "2")
+        .output()
+        .unwrap();
+    ok(&o);
+    ok(&grid(&arr, &["--collect"]));
+    assert_eq!(
+        rows_without_wall_times(&arr.join("runs.csv")),
+        rows_without_wall_times(&local.join("runs.csv"))
+    );
+    // A task recorded is not run again; one outside the grid is refused.
+    let o = grid(&arr, &["--task", "2"]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("(recorded earlier)"));
+    let o = grid(&arr, &["--task", "4"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--task 4: the sweep has 4 tasks"));
+    // Every task recorded: nothing to submit.
+    let o = grid(&arr, &["--slurm"]);
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("every one of the 4 tasks has a record"));
+    // A damaged record is named, not skipped.
+    std::fs::write(records.join("x.json"), "{").unwrap();
+    let o = grid(&arr, &["--collect"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("x.json: not a run record"));
+    let _ = std::fs::remove_dir_all(&local);
+    let _ = std::fs::remove_dir_all(&arr);
 }

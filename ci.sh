@@ -19,9 +19,10 @@ setup() {
     rustup component list --installed | grep -q '^clippy' || rustup component add clippy
     rustup component list --installed | grep -q '^rustfmt' || rustup component add rustfmt
     rustup component list --installed | grep -q '^llvm-tools' || rustup component add llvm-tools
-    if ! command -v qemu-system-arm >/dev/null; then
+    if ! command -v qemu-system-arm >/dev/null || ! command -v qemu-system-riscv32 >/dev/null; then
         apt-get update -qq
-        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends qemu-system-arm
+        DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+            qemu-system-arm qemu-system-misc
     fi
 }
 
@@ -35,7 +36,10 @@ fmt() {
 clippy() {
     stage clippy
     cargo clippy --workspace --all-targets --locked -- -D warnings
-    (cd firmware && cargo clippy --locked --release --features panic-check -- -D warnings)
+    local t
+    for t in "${NOSTD_TARGETS[@]}"; do
+        (cd firmware && cargo clippy --locked --release --features panic-check --target "$t" -- -D warnings)
+    done
 }
 
 nostd() {
@@ -69,18 +73,16 @@ tests() {
 # not touched). It runs a small sweep as a job array, kills one task, resubmits only that one,
 # collects, and checks the rows equal a local sweep's. It stops the daemons it started, by their
 # pid files. `docs/cluster.md`.
-slurm() {
-    stage slurm
+slurm_up() {
+    local dir=$1 host
     if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
         apt-get update -qq
         DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
             slurmctld slurmd slurm-client munge
     fi
-    cargo build --release --locked -p dcil-tools
-    local dir="$PWD/target/slurm" dcil="$PWD/target/release/dcil" host
     host=$(hostname)
-    # Only what this stage made before is removed.
-    rm -rf "$dir"
+    # Only what this script made before is removed.
+    [ -f "$dir/slurm.conf" ] && rm -rf "$dir"
     mkdir -p "$dir/spool/slurmd" "$dir/spool/slurmctld" "$dir/run"
     export SLURM_CONF="$dir/slurm.conf"
     cat > "$SLURM_CONF" <<CONF
@@ -106,7 +108,9 @@ SlurmdLogFile=$dir/slurmd.log
 NodeName=$host CPUs=$(nproc) RealMemory=8000 State=UNKNOWN
 PartitionName=ci Nodes=$host Default=YES MaxTime=INFINITE State=UP
 CONF
-    SLURM_STARTED=()
+    # The pid files of the daemons started here, for slurm_down.
+    local started="$dir/run/started"
+    : > "$started"
     # munge: the package's key; a munged already running (not ours) is used and left running.
     if [ ! -f /etc/munge/munge.key ]; then
         dd if=/dev/urandom bs=1 count=1024 of=/etc/munge/munge.key 2>/dev/null
@@ -115,17 +119,38 @@ CONF
     mkdir -p /run/munge && chown munge:munge /run/munge
     if ! { [ -f /run/munge/munged.pid ] && kill -0 "$(cat /run/munge/munged.pid)" 2>/dev/null; }; then
         su -s /bin/sh munge -c /usr/sbin/munged
-        SLURM_STARTED+=(/run/munge/munged.pid)
+        echo /run/munge/munged.pid >> "$started"
     fi
-    slurmctld -f "$SLURM_CONF"; SLURM_STARTED+=("$dir/run/slurmctld.pid")
-    slurmd -f "$SLURM_CONF"; SLURM_STARTED+=("$dir/run/slurmd.pid")
-    trap slurm_down EXIT
+    slurmctld -f "$SLURM_CONF"; echo "$dir/run/slurmctld.pid" >> "$started"
+    slurmd -f "$SLURM_CONF"; echo "$dir/run/slurmd.pid" >> "$started"
     local i
     for i in $(seq 60); do
         sinfo -h -o %t 2>/dev/null | grep -q idle && break
         sleep 0.5
     done
     sinfo
+}
+
+# Stops the daemons slurm_up DIR started (DIR/run/started: their pid files), and waits for them.
+slurm_down() {
+    local started="$1/run/started" p pid
+    [ -f "$started" ] || return 0
+    while read -r p; do
+        [ -f "$p" ] || continue
+        pid=$(cat "$p")
+        kill "$pid" 2>/dev/null || continue
+        for _ in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    done < "$started"
+    rm -f "$started"
+}
+
+slurm() {
+    stage slurm
+    cargo build --release --locked -p dcil-tools
+    local dir="$PWD/target/slurm" dcil="$PWD/target/release/dcil"
+    # shellcheck disable=SC2064
+    trap "slurm_down '$dir'" EXIT
+    slurm_up "$dir"
     # The grid: 2 demos × 1 seed × 2 variants, 2,000 env steps each.
     local grid=(--demos 1..2 --seeds 1 --variants full,no-bonus --max-steps 2000 --eval-every 500 --quiet)
     "$dcil" sweep "${grid[@]}" --out "$dir/local" > /dev/null
@@ -160,48 +185,46 @@ CONF
     else
         echo "Slurm and local rows differ"; exit 1
     fi
-    slurm_down
+    slurm_down "$dir"
     trap - EXIT
 }
 
-# Stops the daemons the slurm stage started (SLURM_STARTED: their pid files) and waits for them.
-slurm_down() {
-    local p pid
-    for p in "${SLURM_STARTED[@]}"; do
-        [ -f "$p" ] || continue
-        pid=$(cat "$p")
-        kill "$pid" 2>/dev/null || continue
-        for _ in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
-    done
-    SLURM_STARTED=()
-}
 
-# The whole closed-loop maze run on an emulated Cortex-M4F: its events and action-trace hash must
-# equal the host's (tests/expected/qemu/maze.trace, checked on the host by the runtime tests).
-# The release build links with a panic handler that references an undefined symbol, so it
-# links only if no panic path is left.
+# The whole closed-loop maze run on three emulated boards: the Cortex-M4F (mps2-an386), the
+# Cortex-M0 (microbit, soft-float) and RISC-V (virt, riscv32imac, soft-float). On each, its
+# events and action-trace hash must equal the host's (tests/expected/qemu/maze.trace, checked on
+# the host by the runtime tests). The release builds link with a panic handler that references
+# an undefined symbol, so they link only if no panic path is left.
+QEMU_BOARDS=(
+    "thumbv7em-none-eabihf|qemu-system-arm -M mps2-an386 -cpu cortex-m4"
+    "thumbv6m-none-eabi|qemu-system-arm -M microbit"
+    "riscv32imac-unknown-none-elf|qemu-system-riscv32 -M virt -bios none"
+)
 qemu() {
     stage qemu
-    (cd firmware && cargo build --locked --release --features panic-check)
-    local elf=firmware/target/thumbv7em-none-eabihf/release/dcil-firmware
-    local out=firmware/target/qemu.out
-    timeout 120 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -nographic -monitor none \
-        -serial none -semihosting-config enable=on,target=native -icount shift=0 \
-        -kernel "$elf" > "$out"
-    # The controller-only image (footprint) must run and exit 0 too.
-    timeout 60 qemu-system-arm -M mps2-an386 -cpu cortex-m4 -nographic -monitor none \
-        -serial none -semihosting-config enable=on,target=native \
-        -kernel firmware/target/thumbv7em-none-eabihf/release/controller-only
-    grep -E '^(event|ticks|skills reached|trace hash)' "$out" | diff - tests/expected/qemu/maze.trace
-    echo "firmware trace identical to the host's ($(grep 'trace hash' "$out"))"
-    grep -E '^(forward pass|stack)' "$out"
-    local size
+    local size board target machine elf out passed=0
     size="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/host: //p')/bin/llvm-size"
-    if [ -x "$size" ]; then
-        "$size" "$elf" firmware/target/thumbv7em-none-eabihf/release/controller-only
-        echo "blob embedded: $(stat -c %s envs/maze/data/policy.dcil) bytes"
-    fi
-    echo "2 passed, 0 failed"
+    for board in "${QEMU_BOARDS[@]}"; do
+        target=${board%%|*}; machine=${board#*|}
+        (cd firmware && cargo build --locked --release --features panic-check --target "$target")
+        elf=firmware/target/$target/release/dcil-firmware
+        out=firmware/target/qemu-$target.out
+        # shellcheck disable=SC2086
+        timeout 120 $machine -nographic -monitor none -serial none \
+            -semihosting-config enable=on,target=native -icount shift=0 -kernel "$elf" > "$out"
+        # The controller-only image (footprint) must run and exit 0 too.
+        # shellcheck disable=SC2086
+        timeout 60 $machine -nographic -monitor none -serial none \
+            -semihosting-config enable=on,target=native \
+            -kernel "firmware/target/$target/release/controller-only"
+        grep -E '^(event|ticks|skills reached|trace hash)' "$out" | diff - tests/expected/qemu/maze.trace
+        echo "$target: firmware trace identical to the host's ($(grep 'trace hash' "$out"))"
+        grep -E '^(forward pass|stack)' "$out"
+        [ -x "$size" ] && "$size" "$elf" "firmware/target/$target/release/controller-only"
+        passed=$((passed + 2))
+    done
+    echo "blob embedded: $(stat -c %s envs/maze/data/policy.dcil) bytes"
+    echo "$passed passed, 0 failed"
 }
 
 # MuJoCo for the Fetch environment (feature `mujoco` of envs/fetch), fetched from PyPI and
@@ -311,8 +334,11 @@ case "${1:-all}" in
     fetch) fetch ;;
     fuzz) fuzz ;;
     slurm) slurm ;;
+    # A cluster for experiments: `bash ci.sh slurm-up DIR`, then SLURM_CONF=DIR/slurm.conf.
+    slurm-up) slurm_up "$(realpath -m "${2:?slurm-up DIR}")" ;;
+    slurm-down) slurm_down "$(realpath -m "${2:?slurm-down DIR}")" ;;
     docs) docs ;;
     policy) policy ;;
     all) setup; fmt; clippy; nostd; tests; slurm; qemu; fetch; fuzz; docs ;;
-    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|slurm|qemu|fetch|fuzz|docs|policy]"; exit 2 ;;
+    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|slurm|qemu|fetch|fuzz|docs|policy] | slurm-up DIR | slurm-down DIR"; exit 2 ;;
 esac

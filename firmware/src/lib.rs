@@ -1,8 +1,10 @@
-//! What both firmware images share: the embedded policy blob, loading it with its weights read
-//! in place from flash, exiting QEMU with a status, and the link-time no-panic check.
+//! What the firmware images share: the embedded policy blob, loading it with its weights read
+//! in place from flash, the board's instruction counter, semihosting output and exit, the
+//! stack measure, and the link-time no-panic check. Boards (`build.rs` sets `cfg(board)` from
+//! the target): `mps2_an386` (Cortex-M4F), `microbit` (nRF51, Cortex-M0, soft-float),
+//! `riscv_virt` (QEMU's RISC-V `virt`, riscv32imac, soft-float).
 #![no_std]
 
-use cortex_m_rt::{ExceptionFrame, exception};
 use dcil_core::format;
 use dcil_maze::committed::BLOB;
 use dcil_maze::policy;
@@ -38,19 +40,160 @@ pub fn load() -> Result<Loaded, LoadFailure> {
     policy::load_in_place(bytes, weights).map_err(|_| LoadFailure::Refused)
 }
 
+/// The board's free-running counter, started by [`start_counter`]; under QEMU's
+/// `-icount shift=0` one tick is [`INSTRUCTIONS_PER_TICK`] instructions.
+#[cfg(board = "mps2_an386")]
+pub fn counter() -> u32 {
+    // SAFETY: the MPS2 FPGAIO 25 MHz counter, a read-only memory-mapped register.
+    unsafe { core::ptr::read_volatile(0x4002_8018 as *const u32) }
+}
+
+/// Instructions per counter tick under `-icount shift=0` (1 ns per instruction), as a
+/// fraction: the MPS2 counter runs at 25 MHz.
+#[cfg(board = "mps2_an386")]
+pub const INSTRUCTIONS_PER_TICK: (u64, u64) = (40, 1);
+
+/// The MPS2 counter runs from reset.
+#[cfg(board = "mps2_an386")]
+pub fn start_counter() {}
+
+/// nRF51 TIMER0, the microbit's 16 MHz timer.
+#[cfg(board = "microbit")]
+const TIMER0: usize = 0x4000_8000;
+
+/// TIMER0 as a 32-bit timer at 16 MHz (prescaler 0), started.
+#[cfg(board = "microbit")]
+pub fn start_counter() {
+    // SAFETY: TIMER0's MODE (timer), BITMODE (32 bit), PRESCALER and TASKS_START registers.
+    unsafe {
+        core::ptr::write_volatile((TIMER0 + 0x504) as *mut u32, 0);
+        core::ptr::write_volatile((TIMER0 + 0x508) as *mut u32, 3);
+        core::ptr::write_volatile((TIMER0 + 0x510) as *mut u32, 0);
+        core::ptr::write_volatile(TIMER0 as *mut u32, 1);
+    }
+}
+
+/// TIMER0's count, captured into CC[0].
+#[cfg(board = "microbit")]
+pub fn counter() -> u32 {
+    // SAFETY: TIMER0's TASKS_CAPTURE[0] and CC[0] registers.
+    unsafe {
+        core::ptr::write_volatile((TIMER0 + 0x040) as *mut u32, 1);
+        core::ptr::read_volatile((TIMER0 + 0x540) as *const u32)
+    }
+}
+
+/// 16 MHz: 62.5 instructions per tick at 1 ns each.
+#[cfg(board = "microbit")]
+pub const INSTRUCTIONS_PER_TICK: (u64, u64) = (125, 2);
+
+/// The RISC-V hart's retired-instruction counter: exact under QEMU's `-icount`.
+#[cfg(board = "riscv_virt")]
+pub fn counter() -> u32 {
+    riscv::register::minstret::read() as u32
+}
+
+/// `minstret` counts instructions.
+#[cfg(board = "riscv_virt")]
+pub const INSTRUCTIONS_PER_TICK: (u64, u64) = (1, 1);
+
+/// `minstret` runs from reset.
+#[cfg(board = "riscv_virt")]
+pub fn start_counter() {}
+
+/// Semihosting output (the host's stdout).
+#[cfg(target_arch = "arm")]
+pub use cortex_m_semihosting::hio;
+/// Semihosting output (the host's stdout).
+#[cfg(target_arch = "riscv32")]
+pub use riscv_semihosting::hio;
+
 /// Semihosting SYS_EXIT_EXTENDED: QEMU exits with `code`.
 pub fn exit(code: u32) -> ! {
     let block: [u32; 2] = [0x20026, code];
     // SAFETY: semihosting call 0x20 with a valid parameter block.
-    unsafe { cortex_m_semihosting::syscall(0x20, &block) };
+    #[cfg(target_arch = "arm")]
+    unsafe {
+        cortex_m_semihosting::syscall(0x20, &block)
+    };
+    // SAFETY: as above.
+    #[cfg(target_arch = "riscv32")]
+    unsafe {
+        riscv_semihosting::syscall(0x20, &block)
+    };
     loop {
-        cortex_m::asm::wfi();
+        core::hint::spin_loop();
     }
 }
 
-#[exception]
-unsafe fn HardFault(_ef: &ExceptionFrame) -> ! {
+#[cfg(target_arch = "arm")]
+#[cortex_m_rt::exception]
+unsafe fn HardFault(_ef: &cortex_m_rt::ExceptionFrame) -> ! {
     exit(99)
+}
+
+/// A trap (an illegal instruction, a bad address) ends the run with status 99, as a HardFault
+/// does on the Cortex-M boards.
+#[cfg(target_arch = "riscv32")]
+#[unsafe(export_name = "ExceptionHandler")]
+fn exception_handler(_frame: &riscv_rt::TrapFrame) -> ! {
+    exit(99)
+}
+
+/// The stack's lowest and highest address (exclusive).
+fn stack_bounds() -> (usize, usize) {
+    #[cfg(target_arch = "arm")]
+    unsafe extern "C" {
+        static _stack_start: u32;
+        static _stack_end: u32;
+    }
+    #[cfg(target_arch = "arm")]
+    let (low, high) = (
+        core::ptr::addr_of!(_stack_end) as usize,
+        core::ptr::addr_of!(_stack_start) as usize,
+    );
+    #[cfg(target_arch = "riscv32")]
+    unsafe extern "C" {
+        static __estack: u32;
+        static __sstack: u32;
+    }
+    #[cfg(target_arch = "riscv32")]
+    let (low, high) = (
+        core::ptr::addr_of!(__estack) as usize,
+        core::ptr::addr_of!(__sstack) as usize,
+    );
+    (low, high)
+}
+
+/// Fills the unused stack below the caller's frame with 0xCCCCCCCC, for [`stack_used`]
+/// (cortex-m-rt's `paint-stack` does it before `main` on the Cortex-M boards).
+#[inline(never)]
+pub fn paint_stack() {
+    #[cfg(target_arch = "riscv32")]
+    {
+        let (low, _) = stack_bounds();
+        let sp: usize;
+        // SAFETY: reads the stack pointer.
+        unsafe { core::arch::asm!("mv {}, sp", out(reg) sp) };
+        let mut p = low;
+        // 256 bytes of margin below this function's own frame.
+        while p + 256 < sp {
+            // SAFETY: a word of the stack region below every live frame.
+            unsafe { core::ptr::write_volatile(p as *mut u32, 0xCCCC_CCCC) };
+            p += 4;
+        }
+    }
+}
+
+/// Deepest stack use so far: the painted words still untouched, counted from the bottom.
+pub fn stack_used() -> usize {
+    let (low, high) = stack_bounds();
+    let mut p = low;
+    // SAFETY: reads words inside the stack region the linker script defines.
+    while p < high && unsafe { core::ptr::read_volatile(p as *const u32) } == 0xCCCC_CCCC {
+        p += 4;
+    }
+    high - p
 }
 
 /// With `panic-check`, the handler calls a symbol that does not exist, so an image links only

@@ -7,16 +7,19 @@
 
 use core::convert::Infallible;
 
-use cortex_m_rt::entry;
 use dcil_core::TimeoutRule;
 use dcil_firmware::exit;
 use dcil_maze::policy::{self, ACTION, STATE};
 use dcil_runtime::{Actuator, ControllerConfig, Sensor};
 
-/// Where a real board's state estimate would be: here a RAM word block.
-const STATE_REG: usize = 0x2000_f000;
-/// Where a real board's steering command would go.
-const STEER_REG: usize = 0x2000_f010;
+/// Where a real board's state estimate and steering command would be: here a RAM block, read
+/// and written as registers are.
+static mut REGS: [f32; STATE + ACTION] = [0.0; STATE + ACTION];
+
+fn reg(k: usize) -> *mut f32 {
+    // A pointer into REGS (k < STATE + ACTION at every call), made without a reference.
+    core::ptr::addr_of_mut!(REGS).cast::<f32>().wrapping_add(k)
+}
 
 struct Regs;
 
@@ -24,8 +27,8 @@ impl Sensor<STATE> for Regs {
     type Error = Infallible;
     fn read(&mut self, out: &mut [f32; STATE]) -> Result<bool, Infallible> {
         for (k, v) in out.iter_mut().enumerate() {
-            // SAFETY: a word-aligned RAM address inside the board's RAM.
-            *v = unsafe { core::ptr::read_volatile((STATE_REG + 4 * k) as *const f32) };
+            // SAFETY: k < STATE: a word of REGS.
+            *v = unsafe { core::ptr::read_volatile(reg(k)) };
         }
         Ok(true)
     }
@@ -34,13 +37,14 @@ impl Sensor<STATE> for Regs {
 impl Actuator<ACTION> for Regs {
     type Error = Infallible;
     fn write(&mut self, a: &[f32; ACTION]) -> Result<(), Infallible> {
-        // SAFETY: a word-aligned RAM address inside the board's RAM.
-        unsafe { core::ptr::write_volatile(STEER_REG as *mut f32, a[0]) };
+        // SAFETY: the word of REGS after the state.
+        unsafe { core::ptr::write_volatile(reg(STATE), a[0]) };
         Ok(())
     }
 }
 
-#[entry]
+#[cfg_attr(target_arch = "arm", cortex_m_rt::entry)]
+#[cfg_attr(target_arch = "riscv32", riscv_rt::entry)]
 fn main() -> ! {
     let loaded = match dcil_firmware::load() {
         Ok(l) => l,
@@ -58,8 +62,8 @@ fn main() -> ! {
     };
     let start = *loaded.skills.initial_state();
     for (k, v) in start.iter().enumerate() {
-        // SAFETY: as in `Regs`.
-        unsafe { core::ptr::write_volatile((STATE_REG + 4 * k) as *mut f32, *v) };
+        // SAFETY: k < STATE: a word of REGS.
+        unsafe { core::ptr::write_volatile(reg(k), *v) };
     }
     let mut regs = Regs;
     for t in 0..1000u64 {

@@ -1,4 +1,5 @@
-//! dcil on a Cortex-M4F under QEMU (`mps2-an386`): loads the embedded policy blob with its
+//! dcil on a microcontroller under QEMU (the Cortex-M4F `mps2-an386`, the Cortex-M0 `microbit`,
+//! RISC-V `virt`): loads the embedded policy blob with its
 //! weights read in place from flash, runs the whole closed-loop maze run on the MCU (the car
 //! simulated with dcil-maze's dynamics), prints the skill events and the action-trace
 //! hash over semihosting, and exits with a status: 0 when the run ends, 4 when the controller
@@ -11,34 +12,10 @@
 #![no_std]
 #![no_main]
 
-use cortex_m_rt::entry;
-use cortex_m_semihosting::hio;
 use dcil_core::TimeoutRule;
-use dcil_firmware::exit;
+use dcil_firmware::{exit, hio, stack_used};
 use dcil_maze::{MazePlant, policy};
 use dcil_runtime::{ActionHash, ControllerConfig, Mode};
-
-/// MPS2 FPGAIO free-running counter (25 MHz); under `-icount shift=0` one tick is 40
-/// instructions.
-fn ticks() -> u32 {
-    // SAFETY: a read-only memory-mapped counter of the mps2-an386 board.
-    unsafe { core::ptr::read_volatile(0x4002_8018 as *const u32) }
-}
-
-/// Deepest stack use so far (cortex-m-rt's `paint-stack` fills the stack with 0xCCCCCCCC).
-fn stack_used() -> usize {
-    unsafe extern "C" {
-        static _stack_start: u32;
-        static _stack_end: u32;
-    }
-    let top = core::ptr::addr_of!(_stack_start) as usize;
-    let mut p = core::ptr::addr_of!(_stack_end) as usize;
-    // SAFETY: reads words inside the stack region the linker script defines.
-    while p < top && unsafe { core::ptr::read_volatile(p as *const u32) } == 0xCCCC_CCCC {
-        p += 4;
-    }
-    top - p
-}
 
 /// A line writer without core::fmt (it would cost kilobytes of flash).
 struct Out(Option<hio::HostStream>);
@@ -104,8 +81,10 @@ fn event_line(out: &mut Out, tick: u32, e: &dcil_core::ChainEvent) {
         .s("\n");
 }
 
-#[entry]
+#[cfg_attr(target_arch = "arm", cortex_m_rt::entry)]
+#[cfg_attr(target_arch = "riscv32", riscv_rt::entry)]
 fn main() -> ! {
+    dcil_firmware::paint_stack();
     let mut out = Out(hio::hstdout().ok());
     let loaded = match dcil_firmware::load() {
         Ok(l) => l,
@@ -123,14 +102,17 @@ fn main() -> ! {
         .first()
         .map_or([0.0; policy::GOAL], |s| s.goal);
     let mut a = [0.0f32; policy::ACTION];
-    let t0 = ticks();
+    dcil_firmware::start_counter();
+    let t0 = dcil_firmware::counter();
     for _ in 0..100 {
         loaded
             .policy
             .act_into(loaded.skills.initial_state(), &goal, &mut scratch, &mut a);
         core::hint::black_box(&a);
     }
-    let insns = ticks().wrapping_sub(t0).saturating_mul(40) / 100;
+    let (num, den) = dcil_firmware::INSTRUCTIONS_PER_TICK;
+    let dt = u64::from(dcil_firmware::counter().wrapping_sub(t0));
+    let insns = u32::try_from(dt * num / den / 100).unwrap_or(u32::MAX);
 
     let cfg = ControllerConfig {
         limits: policy::sensor_limits(),
@@ -168,7 +150,7 @@ fn main() -> ! {
     out.s("forward pass ")
         .u(insns)
         .s(" instructions, ")
-        .u(insns * 100 / policy::MACS as u32)
+        .u(u32::try_from(u64::from(insns) * 100 / policy::MACS as u64).unwrap_or(u32::MAX))
         .s(" per 100 MACs\n");
     out.s("stack ").u(stack_used() as u32).s(" bytes\n");
     exit(if matches!(mode, Mode::Done | Mode::Failed) {

@@ -217,7 +217,7 @@ qemu() {
         timeout 60 $machine -nographic -monitor none -serial none \
             -semihosting-config enable=on,target=native \
             -kernel "firmware/target/$target/release/controller-only"
-        grep -E '^(event|ticks|skills reached|trace hash)' "$out" | diff - tests/expected/qemu/maze.trace
+        grep -E '^(event|ticks|skills reached|trace hash|pushed)' "$out" | diff - tests/expected/qemu/maze.trace
         echo "$target: firmware trace identical to the host's ($(grep 'trace hash' "$out"))"
         grep -E '^(forward pass|stack)' "$out"
         [ -x "$size" ] && "$size" "$elf" "firmware/target/$target/release/controller-only"

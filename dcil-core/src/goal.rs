@@ -151,6 +151,39 @@ impl<const S: usize, const G: usize> GoalSpace<S, G> {
         libm::sqrtf(sq)
     }
 
+    /// Distance from `p` to the segment from `a` to `b`: Euclidean over positions to the
+    /// nearest point of the segment, `+inf` when a flag of `p` equals neither `a`'s nor `b`'s.
+    pub fn distance_to_segment(&self, p: &[f32; G], a: &[f32; G], b: &[f32; G]) -> f32 {
+        let (mut ab2, mut dot) = (0.0f32, 0.0f32);
+        for (((p, a), b), d) in p.iter().zip(a).zip(b).zip(&self.dims) {
+            match d.kind {
+                GoalKind::Position => {
+                    ab2 += (b - a) * (b - a);
+                    dot += (p - a) * (b - a);
+                }
+                GoalKind::Flag => {
+                    if flag(*p) != flag(*a) && flag(*p) != flag(*b) {
+                        return f32::INFINITY;
+                    }
+                }
+            }
+        }
+        // The nearest point's place along the segment, in [0, 1] (a point segment: its start).
+        let t = if ab2 > 0.0 {
+            (dot / ab2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let mut sq = 0.0f32;
+        for (((p, a), b), d) in p.iter().zip(a).zip(b).zip(&self.dims) {
+            if d.kind == GoalKind::Position {
+                let e = p - (a + t * (b - a));
+                sq += e * e;
+            }
+        }
+        libm::sqrtf(sq)
+    }
+
     /// Rewrites the goal part of a raw policy input `[state (S), goal (G)]` as `enc` says.
     pub fn encode_input(&self, enc: GoalEncoding, input: &mut [f32]) {
         if enc == GoalEncoding::Absolute {
@@ -191,6 +224,26 @@ mod tests {
         assert!(gs.reached(&g, &[1.06, 2.08], 0.1));
         assert!(!gs.reached(&g, &[1.07, 2.08], 0.1));
         assert_eq!(gs.distance(&[0.0, 0.0], &[3.0, 4.0]), 5.0);
+    }
+
+    #[test]
+    fn distance_to_a_segment() {
+        let gs = GoalSpace::<3, 2>::prefix();
+        let (a, b) = ([0.0, 0.0], [2.0, 0.0]);
+        assert_eq!(gs.distance_to_segment(&[1.0, 0.5], &a, &b), 0.5);
+        assert_eq!(gs.distance_to_segment(&[3.0, 0.0], &a, &b), 1.0);
+        assert_eq!(gs.distance_to_segment(&[-3.0, 4.0], &a, &b), 5.0);
+        // A point segment is its point.
+        assert_eq!(gs.distance_to_segment(&[3.0, 4.0], &a, &a), 5.0);
+        assert!(gs.distance_to_segment(&[f32::NAN, 0.0], &a, &b).is_nan());
+        let flagged = GoalSpace::<2, 2>::new([GoalDim::position(0), GoalDim::flag(1)]).unwrap();
+        let (a, b) = ([0.0, 0.0], [1.0, 1.0]);
+        assert_eq!(flagged.distance_to_segment(&[0.5, 1.0], &a, &b), 0.0);
+        assert_eq!(flagged.distance_to_segment(&[0.5, 0.0], &a, &b), 0.0);
+        assert_eq!(
+            flagged.distance_to_segment(&[0.5, 0.0], &b, &b),
+            f32::INFINITY
+        );
     }
 
     #[test]

@@ -34,7 +34,7 @@ pub mod nn;
 pub mod policy;
 pub mod skill;
 
-pub use chain::{ChainEvent, ChainState, SkillChain, Step, TimeoutRule};
+pub use chain::{ChainEvent, ChainState, Recovery, SkillChain, Step, TimeoutRule};
 pub use goal::{GoalDim, GoalEncoding, GoalKind, GoalSpace};
 pub use nn::{Dense, Mlp, MlpParams, MlpScratch, ObsNormalizer};
 pub use policy::{ActionBounds, GoalPolicy, PolicyScratch};

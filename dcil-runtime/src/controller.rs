@@ -2,7 +2,8 @@
 
 use dcil_core::format::LoadedPolicy;
 use dcil_core::{
-    ChainEvent, ChainState, GoalPolicy, GoalSpace, PolicyScratch, SkillChain, TimeoutRule,
+    ChainEvent, ChainState, GoalPolicy, GoalSpace, PolicyScratch, Recovery, SkillChain,
+    TimeoutRule,
 };
 
 use crate::hal::{Actuator, Clock, Sensor};
@@ -21,11 +22,22 @@ pub struct ControllerConfig<const S: usize, const A: usize> {
     pub safe_action: [f32; A],
     /// What the chain does when a skill times out.
     pub timeout_rule: TimeoutRule,
+    /// Chain recovery: re-entry at the nearest skill when the state leaves the running
+    /// skill's path (`None`: the paper's forward-only chain). See [`Recovery`].
+    pub recovery: Option<Recovery>,
 }
 
 /// The most ticks without a fresh sample a controller may tolerate: a budget is a short gap in
 /// the sensor stream (at a 40 ms period, this is 43 minutes), never "no limit".
 pub const MAX_STALE_BUDGET: u32 = 65_535;
+
+/// The recovery rule `dcil eval --pushes` measures by default (`docs/robustness.md`: chosen on
+/// push seeds the reported runs do not use).
+pub const DEFAULT_RECOVERY: Recovery = Recovery {
+    track_radius: 0.25,
+    hold: 1,
+    max_reentries: 4,
+};
 
 /// Controller settings no controller can run with (checked once, by [`Controller::new`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,6 +58,8 @@ pub enum ConfigError {
         /// The action coordinate.
         index: usize,
     },
+    /// The recovery rule has a radius that is not finite and positive, or a hold of 0 ticks.
+    Recovery,
 }
 
 impl core::fmt::Display for ConfigError {
@@ -58,6 +72,10 @@ impl core::fmt::Display for ConfigError {
                 write!(f, "stale budget {found} is above {MAX_STALE_BUDGET}")
             }
             Self::SafeAction { index } => write!(f, "safe action {index} is not finite"),
+            Self::Recovery => write!(
+                f,
+                "recovery: the track radius must be finite and positive, the hold at least 1 tick"
+            ),
         }
     }
 }
@@ -75,6 +93,9 @@ impl<const S: usize, const A: usize> ControllerConfig<S, A> {
         }
         if let Some(index) = self.safe_action.iter().position(|a| !a.is_finite()) {
             return Err(ConfigError::SafeAction { index });
+        }
+        if self.recovery.is_some_and(|r| !r.is_valid()) {
+            return Err(ConfigError::Recovery);
         }
         Ok(())
     }
@@ -179,7 +200,8 @@ impl<
         Ok(Self {
             policy: &loaded.policy,
             space: &loaded.goal_space,
-            chain: SkillChain::new(&loaded.skills, &loaded.goal_space, cfg.timeout_rule),
+            chain: SkillChain::new(&loaded.skills, &loaded.goal_space, cfg.timeout_rule)
+                .with_recovery(cfg.recovery),
             cfg,
             safe,
             scratch: PolicyScratch::ZERO,

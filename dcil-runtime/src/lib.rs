@@ -22,7 +22,8 @@ pub mod safety;
 pub mod trace;
 
 pub use controller::{
-    ConfigError, Controller, ControllerConfig, MAX_STALE_BUDGET, Mode, RuntimeError, TickReport,
+    ConfigError, Controller, ControllerConfig, DEFAULT_RECOVERY, MAX_STALE_BUDGET, Mode,
+    RuntimeError, TickReport,
 };
 pub use hal::{Actuator, Clock, Sensor};
 pub use safety::{FaultKind, SensorLimits};

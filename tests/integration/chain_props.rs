@@ -1,4 +1,6 @@
-use dcil_core::{ChainEvent, ChainState, GoalSpace, Skill, SkillChain, SkillTable, TimeoutRule};
+use dcil_core::{
+    ChainEvent, ChainState, GoalSpace, Recovery, Skill, SkillChain, SkillTable, TimeoutRule,
+};
 use proptest::prelude::*;
 
 const CAP: usize = 8;
@@ -63,7 +65,7 @@ proptest! {
                 ChainEvent::SkillReached { skill, .. } | ChainEvent::SkillTimedOut { skill } |
                 ChainEvent::ChainFailed { skill } => skill,
                 ChainEvent::ChainDone { .. } => budgets.len() - 1,
-                ChainEvent::Started { .. } => unreachable!(),
+                ChainEvent::Started { .. } | ChainEvent::ReEntered { .. } => unreachable!(),
             };
             prop_assert_eq!(skill, next);
         }
@@ -113,6 +115,43 @@ proptest! {
         for g in &goals {
             let _ = c.step(g);
         }
+    }
+}
+
+proptest! {
+    /// With recovery, arbitrary achieved goals (pushes anywhere): at most `max_reentries`
+    /// re-entries, each to another skill after `hold` ticks off the path, and the chain still
+    /// ends within (max_reentries + 1) · (Σ T_i + 1) steps.
+    #[test]
+    fn recovery_is_bounded(
+        budgets in prop::collection::vec(1u32..12, 1..=CAP),
+        goals in prop::collection::vec(prop::array::uniform2(-2.0f32..10.0), 1..64),
+        hold in 1u32..4,
+        max_reentries in 0u16..4,
+    ) {
+        let t = table(&budgets);
+        let gs = GoalSpace::prefix();
+        let rule = Recovery { track_radius: 0.3, hold, max_reentries };
+        let mut c = SkillChain::new(&t, &gs, TimeoutRule::Continue).with_recovery(Some(rule));
+        c.start();
+        let (mut steps, mut reentries, mut quiet) = (0u32, 0u16, 0u32);
+        for g in goals.iter().cycle().take(100_000) {
+            if c.is_finished() {
+                break;
+            }
+            let e = c.step(g).event;
+            steps += 1;
+            if let Some(ChainEvent::ReEntered { from, to }) = e {
+                prop_assert_ne!(from, to);
+                prop_assert!(quiet + 1 >= hold, "re-entered after {} quiet ticks", quiet);
+                reentries += 1;
+            }
+            quiet = if e.is_none() { quiet + 1 } else { 0 };
+        }
+        prop_assert!(c.is_finished());
+        prop_assert!(reentries <= max_reentries);
+        let bound = (u32::from(max_reentries) + 1) * (budgets.iter().sum::<u32>() + 1);
+        prop_assert!(steps <= bound, "{} steps, bound {}", steps, bound);
     }
 }
 

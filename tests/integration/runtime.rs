@@ -262,6 +262,7 @@ fn maze_config() -> ControllerConfig<STATE, ACTION> {
         stale_budget: 0,
         safe_action: [0.0],
         timeout_rule: TimeoutRule::Continue,
+        recovery: None,
     }
 }
 
@@ -315,6 +316,7 @@ fn host_trace(blob: &[u8]) -> String {
                 SkillTimedOut { skill } => ("timed-out", skill),
                 ChainDone { reached } => ("chain-done", reached),
                 ChainFailed { skill } => ("chain-failed", skill),
+                ReEntered { to, .. } => ("re-entered", to),
             };
             writeln!(out, "event tick {} {name} {a}", r.tick).unwrap();
         }
@@ -322,6 +324,32 @@ fn host_trace(blob: &[u8]) -> String {
     writeln!(out, "ticks {}", reports.len()).unwrap();
     writeln!(out, "skills reached {reached}").unwrap();
     writeln!(out, "trace hash 0x{:016x}", hash.value()).unwrap();
+    // The pushed episode: the same car pushed once (`dcil_maze::DEMO_PUSH`), chain recovery on.
+    let cfg = ControllerConfig {
+        recovery: Some(dcil_runtime::DEFAULT_RECOVERY),
+        ..maze_config()
+    };
+    let mut c = dcil_maze::policy::Controller::<'_, '_, 8>::new(&l, cfg).unwrap();
+    let mut plant = MazePlant::new(*l.skills.initial_state());
+    let mut hash = dcil_runtime::ActionHash::new();
+    let mut n = 0u32;
+    loop {
+        if n == dcil_maze::DEMO_PUSH.tick {
+            plant.push(dcil_maze::DEMO_PUSH.delta);
+        }
+        let mut sensor = plant;
+        let r = c.tick(u64::from(n) * 200_000, &mut sensor, &mut plant).unwrap();
+        hash.add(&r.action);
+        n += 1;
+        if let Some(dcil_core::ChainEvent::ReEntered { from, to }) = r.event {
+            writeln!(out, "pushed event tick {} re-entered {from} {to}", r.tick).unwrap();
+        }
+        if matches!(r.mode, Mode::Done | Mode::Failed) {
+            writeln!(out, "pushed ticks {n} mode {:?}", r.mode).unwrap();
+            break;
+        }
+    }
+    writeln!(out, "pushed trace hash 0x{:016x}", hash.value()).unwrap();
     out
 }
 
@@ -360,4 +388,34 @@ fn the_committed_policy_was_made_with_its_committed_settings() {
         dcil_train::config::TrainConfig::from_toml(dcil_maze::committed::SETTINGS).unwrap();
     assert_eq!(l.provenance.config_hash, settings.hash());
     assert_eq!(l.provenance.seed, settings.seed);
+}
+
+
+/// `dcil_maze::DEMO_PUSH`, the firmware's pushed episode: the committed policy's car, pushed
+/// once, reaches the end with chain recovery and not with the paper's forward-only chain.
+#[test]
+fn the_demo_push_is_recovered_only_with_recovery() {
+    let mut p = dcil_maze::policy::Params::ZERO;
+    let l = dcil_maze::policy::load_into(&dcil_maze::committed::BLOB.0, &mut p).unwrap();
+    let run = |recovery| {
+        let cfg = ControllerConfig {
+            recovery,
+            ..maze_config()
+        };
+        let mut c = dcil_maze::policy::Controller::<'_, '_, 8>::new(&l, cfg).unwrap();
+        let mut plant = MazePlant::new(*l.skills.initial_state());
+        for n in 0..2_000u32 {
+            if n == dcil_maze::DEMO_PUSH.tick {
+                plant.push(dcil_maze::DEMO_PUSH.delta);
+            }
+            let mut sensor = plant;
+            let r = c.tick(u64::from(n) * 200_000, &mut sensor, &mut plant).unwrap();
+            if matches!(r.mode, Mode::Done | Mode::Failed) {
+                return r.mode;
+            }
+        }
+        c.mode()
+    };
+    assert_eq!(run(Some(dcil_runtime::DEFAULT_RECOVERY)), Mode::Done);
+    assert_ne!(run(None), Mode::Done);
 }

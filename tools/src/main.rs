@@ -13,6 +13,7 @@ mod figures;
 mod job;
 mod plot;
 mod progress;
+mod pushes;
 mod rundir;
 mod slurm;
 mod sweep;
@@ -102,6 +103,32 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
+        /// Push the car this many times per run (random displacements and heading changes at
+        /// random ticks) and compare the forward-only chain with chain recovery on the same
+        /// pushes, over --runs runs.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100))]
+        pushes: Option<u32>,
+        /// With --pushes: runs.
+        #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+        runs: u64,
+        /// With --pushes: seed of the first run's pushes (run r uses seed + r).
+        #[arg(long, default_value_t = 1)]
+        push_seed: u64,
+        /// With --pushes: largest displacement of a push.
+        #[arg(long, default_value_t = 0.4)]
+        push_radius: f32,
+        /// With --pushes: largest heading change of a push (radians).
+        #[arg(long, default_value_t = 1.0)]
+        push_turn: f32,
+        /// Recovery: how far from the running skill's path the car may be (goal-space units).
+        #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.track_radius)]
+        track_radius: f32,
+        /// Recovery: ticks in a row off the path before a re-entry.
+        #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.hold)]
+        hold: u32,
+        /// Recovery: re-entries at most per run.
+        #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.max_reentries)]
+        max_reentries: u16,
     },
     /// Make a demonstration (the maze's RRT, Fetch's scripted expert), or check a
     /// demonstration file; write it as CSV (maze) or dcil-fetch-demo JSON (Fetch).
@@ -135,6 +162,77 @@ enum Command {
     Plot(figures::PlotArgs),
     /// Print the tool version and the policy blob format version.
     Version,
+}
+
+/// `dcil eval POLICY --pushes K`: the pushed runs' table.
+fn push_eval(
+    path: &std::path::Path,
+    json: bool,
+    plan: &pushes::PushPlan,
+    recovery: dcil_core::Recovery,
+) -> Result<(), String> {
+    if !(plan.radius.is_finite() && plan.radius >= 0.0 && plan.turn.is_finite() && plan.turn >= 0.0)
+    {
+        return Err("--push-radius and --push-turn must be finite and at least 0".into());
+    }
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let (plain, with) =
+        pushes::compare(&bytes, plan, recovery).map_err(|e| format!("{}: {e}", path.display()))?;
+    let row = |t: &pushes::Tally| {
+        serde_json::json!({
+            "runs": plan.runs, "chain_done": t.done, "at_end": t.at_end,
+            "reentries": t.reentries, "pushes_applied": t.pushes, "stuck": t.stuck,
+        })
+    };
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "pushes_per_run": plan.pushes, "push_seed": plan.seed,
+                "push_radius": plan.radius, "push_turn": plan.turn,
+                "recovery": {"track_radius": recovery.track_radius, "hold": recovery.hold,
+                             "max_reentries": recovery.max_reentries},
+                "forward_only": row(&plain), "with_recovery": row(&with),
+            })
+        );
+        return Ok(());
+    }
+    let pct = |n: u64| 100.0 * n as f64 / plan.runs as f64;
+    println!(
+        "{} runs, {} pushes each (up to {} away, up to ±{} rad; {} applied), seeds {}..{}",
+        plan.runs,
+        plan.pushes,
+        plan.radius,
+        plan.turn,
+        plain.pushes,
+        plan.seed,
+        plan.seed.saturating_add(plan.runs - 1)
+    );
+    println!(
+        "| chain | reached the last goal | car in zone 23 at the end | ended against a wall | re-entries |"
+    );
+    println!("|---|---|---|---|---|");
+    for (name, t) in [
+        ("forward only (the paper)".to_string(), plain),
+        (
+            format!(
+                "with recovery (radius {}, hold {}, at most {})",
+                recovery.track_radius, recovery.hold, recovery.max_reentries
+            ),
+            with,
+        ),
+    ] {
+        println!(
+            "| {name} | {} ({:.1} %) | {} ({:.1} %) | {} | {} |",
+            t.done,
+            pct(t.done),
+            t.at_end,
+            pct(t.at_end),
+            t.stuck,
+            t.reentries
+        );
+    }
+    Ok(())
 }
 
 fn demo(
@@ -268,7 +366,39 @@ fn main() -> ExitCode {
         }
         Command::Plot(args) => figures::run(&args),
         Command::Inspect { policy, json } => blob::inspect(&policy, json),
-        Command::Eval { policy, json } => blob::eval(&policy, json),
+        Command::Eval {
+            policy,
+            json,
+            pushes: None,
+            ..
+        } => blob::eval(&policy, json),
+        Command::Eval {
+            policy,
+            json,
+            pushes: Some(k),
+            runs,
+            push_seed,
+            push_radius,
+            push_turn,
+            track_radius,
+            hold,
+            max_reentries,
+        } => push_eval(
+            &policy,
+            json,
+            &pushes::PushPlan {
+                runs,
+                pushes: k,
+                seed: push_seed,
+                radius: push_radius,
+                turn: push_turn,
+            },
+            dcil_core::Recovery {
+                track_radius,
+                hold,
+                max_reentries,
+            },
+        ),
         Command::Demo {
             env,
             seed,

@@ -115,6 +115,41 @@ fn inspect_and_eval_report_a_valid_blob() {
 }
 
 #[test]
+fn pushed_runs_compare_the_forward_chain_with_recovery() {
+    let p = policy();
+    let pushed = |extra: &[&str]| {
+        let mut args = vec!["eval", p.to_str().unwrap(), "--json", "--runs", "40"];
+        args.extend_from_slice(extra);
+        let o = dcil(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    // Pushes of size 0 change nothing: every run ends, and recovery never re-enters.
+    let v = pushed(&["--pushes", "1", "--push-radius", "0", "--push-turn", "0"]);
+    for k in ["forward_only", "with_recovery"] {
+        assert_eq!(v[k]["chain_done"], 40, "{v}");
+        assert_eq!(v[k]["reentries"], 0, "{v}");
+        assert_eq!(v[k]["stuck"], 0, "{v}");
+    }
+    // Real pushes: the same pushes for both, and the same result twice.
+    let a = pushed(&["--pushes", "1", "--push-seed", "7"]);
+    assert_eq!(a, pushed(&["--pushes", "1", "--push-seed", "7"]));
+    assert_eq!(
+        a["forward_only"]["pushes_applied"],
+        a["with_recovery"]["pushes_applied"]
+    );
+    assert!(a["forward_only"]["chain_done"].as_u64().unwrap() < 40, "{a}");
+    assert!(a["with_recovery"]["reentries"].as_u64().unwrap() > 0, "{a}");
+    // A rule the controller cannot run with is refused, in words.
+    let o = dcil(&["eval", p.to_str().unwrap(), "--pushes", "1", "--hold", "0"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--hold at least 1"));
+    let o = dcil(&["eval", p.to_str().unwrap(), "--pushes", "1", "--push-radius", "nan"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--push-radius"));
+}
+
+#[test]
 fn corrupt_or_missing_files_get_a_one_line_error_and_a_failure_status() {
     let dir = tmp("bad");
     std::fs::create_dir_all(&dir).unwrap();

@@ -65,6 +65,41 @@ pub enum ChainEvent {
         /// The skill that timed out.
         skill: usize,
     },
+    /// With [`Recovery`]: the state left skill `from`'s path and the chain re-entered at skill
+    /// `to`, the skill whose path is nearest, with its whole budget.
+    ReEntered {
+        /// The skill that was running.
+        from: usize,
+        /// The skill now running.
+        to: usize,
+    },
+}
+
+/// Chain recovery, a rule beyond the paper (whose chain only moves forward): when the achieved
+/// goal has stayed farther than `track_radius` from the running skill's path — the segment from
+/// the projection of its start to its goal, in goal space — for `hold` ticks in a row, the
+/// chain re-enters at the skill whose path is nearest (ties: the later skill), with that
+/// skill's whole budget, at most `max_reentries` times per start. If the nearest path is the
+/// running skill's own, nothing changes (its budget runs on) and the count starts again.
+/// Flags count as in the goal distance: a path is out of reach unless the achieved flags
+/// equal its start's or its goal's.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Recovery {
+    /// How far from its path the state may be and still be on the running skill.
+    pub track_radius: f32,
+    /// Ticks in a row off the path before a re-entry (hysteresis: a brief excursion is not
+    /// one). At least 1.
+    pub hold: u32,
+    /// Re-entries at most, per start of the chain (so a chain still ends within a bounded
+    /// number of ticks).
+    pub max_reentries: u16,
+}
+
+impl Recovery {
+    /// A usable rule: a finite, positive radius and a hold of at least one tick.
+    pub fn is_valid(&self) -> bool {
+        self.track_radius.is_finite() && self.track_radius > 0.0 && self.hold >= 1
+    }
 }
 
 /// What one step asks of the controller.
@@ -104,6 +139,11 @@ pub struct SkillChain<'t, const S: usize, const G: usize, const N: usize> {
     rule: TimeoutRule,
     state: ChainState,
     reached: usize,
+    recovery: Option<Recovery>,
+    /// Ticks in a row the state has been off the running skill's path (with `recovery`).
+    off: u32,
+    /// Re-entries since the last start.
+    reentries: u16,
 }
 
 impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N> {
@@ -119,7 +159,23 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
             rule,
             state: ChainState::Idle,
             reached: 0,
+            recovery: None,
+            off: 0,
+            reentries: 0,
         }
+    }
+
+    /// The same chain with a [`Recovery`] rule (`None`, or an invalid rule: none, the paper's
+    /// forward-only chain).
+    #[must_use]
+    pub fn with_recovery(mut self, recovery: Option<Recovery>) -> Self {
+        self.recovery = recovery.filter(Recovery::is_valid);
+        self
+    }
+
+    /// Re-entries since the last start.
+    pub fn reentries(&self) -> u16 {
+        self.reentries
     }
 
     /// The current state.
@@ -185,7 +241,13 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
     /// Takes the transition for `input` and counts the goals reached: the only place the
     /// state changes.
     fn apply(&mut self, input: Input<'_, G>) -> Option<ChainEvent> {
-        let (next, event) = self.transition(input);
+        let (next, event, off) = self.transition(input);
+        self.off = off;
+        self.reentries = match (input, event) {
+            (Input::Reset, _) | (_, Some(ChainEvent::Started { .. })) => 0,
+            (_, Some(ChainEvent::ReEntered { .. })) => self.reentries.saturating_add(1),
+            _ => self.reentries,
+        };
         self.reached = match (input, event) {
             (Input::Reset, _) | (_, Some(ChainEvent::Started { .. })) => 0,
             (_, Some(ChainEvent::SkillReached { .. })) => self.reached.saturating_add(1),
@@ -196,22 +258,65 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
         event
     }
 
-    /// The transition table of the module docs, as a function of (state, input). A tick that
-    /// leaves the chain running also counts the action it asks for (`ticks + 1`).
-    fn transition(&self, input: Input<'_, G>) -> (ChainState, Option<ChainEvent>) {
+    /// Distance in goal space from `achieved` to skill `k`'s path (the segment from the
+    /// projection of its start to its goal).
+    fn path_distance(&self, k: &Skill<S, G>, achieved: &[f32; G]) -> f32 {
+        self.space
+            .distance_to_segment(achieved, &self.space.project(&k.start), &k.goal)
+    }
+
+    /// With recovery, on a tick of skill `skill` that did not reach its goal: the off-path
+    /// count after this tick, and the skill to re-enter at, if it is time to.
+    fn track(&self, skill: &Skill<S, G>, index: usize, achieved: &[f32; G]) -> (u32, Option<usize>) {
+        let Some(r) = self.recovery else {
+            return (0, None);
+        };
+        // NaN counts as off the path.
+        let on = self.path_distance(skill, achieved) <= r.track_radius;
+        let off = if on { 0 } else { self.off.saturating_add(1) };
+        if off < r.hold || self.reentries >= r.max_reentries {
+            return (off, None);
+        }
+        let mut best: Option<(usize, f32)> = None;
+        for (k, s) in self.table.skills().iter().enumerate() {
+            let d = self.path_distance(s, achieved);
+            // `<=`: ties go to the later skill; NaN never wins.
+            if best.is_none_or(|(_, b)| d <= b) && !d.is_nan() {
+                best = Some((k, d));
+            }
+        }
+        match best {
+            Some((k, _)) if k != index => (0, Some(k)),
+            // Its own path is the nearest: it runs on, and the count starts again.
+            _ => (0, None),
+        }
+    }
+
+    /// The transition table of the module docs, as a function of (state, input), and the
+    /// off-path count after it. A tick that leaves the chain running also counts the action it
+    /// asks for (`ticks + 1`).
+    fn transition(&self, input: Input<'_, G>) -> (ChainState, Option<ChainEvent>, u32) {
         use ChainState::{Done, Failed, Idle, Running};
         let running = |skill: usize, ticks: u32| Running { skill, ticks };
         match (self.state, input) {
-            (_, Input::Start(skill)) => (running(skill, 0), Some(ChainEvent::Started { skill })),
-            (_, Input::Reset) => (Idle, None),
-            (Idle | Done | Failed { .. }, Input::Tick(_)) => (self.state, None),
+            (_, Input::Start(skill)) => {
+                (running(skill, 0), Some(ChainEvent::Started { skill }), 0)
+            }
+            (_, Input::Reset) => (Idle, None, 0),
+            (Idle | Done | Failed { .. }, Input::Tick(_)) => (self.state, None, 0),
             (Running { skill, ticks }, Input::Tick(achieved)) => {
                 // Indices come from the table, so `None` cannot happen; it fails closed.
                 let Some(current) = self.table.get(skill) else {
-                    return (Failed { skill }, Some(ChainEvent::ChainFailed { skill }));
+                    return (Failed { skill }, Some(ChainEvent::ChainFailed { skill }), 0);
                 };
                 let last = skill + 1 >= self.table.len();
-                if self.space.reached(achieved, &current.goal, current.eps) {
+                let reached = self.space.reached(achieved, &current.goal, current.eps);
+                let (off, reenter) = if reached {
+                    (0, None)
+                } else {
+                    self.track(current, skill, achieved)
+                };
+                let (next, event) = if reached {
                     if last {
                         let reached = self.reached + 1;
                         (Done, Some(ChainEvent::ChainDone { reached }))
@@ -219,6 +324,8 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
                         let event = ChainEvent::SkillReached { skill, ticks };
                         (running(skill + 1, 1), Some(event))
                     }
+                } else if let Some(to) = reenter {
+                    (running(to, 1), Some(ChainEvent::ReEntered { from: skill, to }))
                 } else if ticks >= current.budget {
                     if last || self.rule == TimeoutRule::Stop {
                         (Failed { skill }, Some(ChainEvent::ChainFailed { skill }))
@@ -228,7 +335,8 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
                     }
                 } else {
                     (running(skill, ticks.saturating_add(1)), None)
-                }
+                };
+                (next, event, if matches!(next, Running { skill: k, .. } if k == skill) { off } else { 0 })
             }
         }
     }
@@ -365,5 +473,100 @@ mod tests {
         );
         c.reset();
         assert_eq!(c.state(), ChainState::Idle);
+    }
+
+    /// Three skills of budget 10 along the x axis: paths 0→1, 1→2, 2→3.
+    fn line() -> SkillTable<3, 2, 4> {
+        let s = |x: f32| Skill {
+            start: [x - 1.0, 0.0, 0.0],
+            goal: [x, 0.0],
+            eps: 0.1,
+            budget: 10,
+        };
+        SkillTable::new(&[s(1.0), s(2.0), s(3.0)]).unwrap()
+    }
+
+    const RULE: Recovery = Recovery {
+        track_radius: 0.3,
+        hold: 2,
+        max_reentries: 1,
+    };
+
+    #[test]
+    fn recovery_re_enters_at_the_nearest_path_after_the_hold() {
+        let t = line();
+        let gs = GoalSpace::prefix();
+        let mut c = SkillChain::new(&t, &gs, TimeoutRule::Continue).with_recovery(Some(RULE));
+        c.start();
+        assert_eq!(c.step(&[0.2, 0.1]).event, None);
+        // Pushed onto skill 2's path: one tick off is not enough (hold 2).
+        assert_eq!(c.step(&[2.5, 0.0]).event, None);
+        let s = c.step(&[2.5, 0.1]);
+        assert_eq!(s.event, Some(ChainEvent::ReEntered { from: 0, to: 2 }));
+        assert_eq!(s.active.map(|a| a.0), Some(2));
+        assert_eq!(c.state(), ChainState::Running { skill: 2, ticks: 1 });
+        assert_eq!(c.reentries(), 1);
+        // At most one re-entry: pushed back onto skill 0's path, skill 2 runs on.
+        for _ in 0..5 {
+            assert_eq!(c.step(&[0.5, 0.0]).event, None);
+        }
+        assert_eq!(c.step(&[3.0, 0.0]).event, Some(ChainEvent::ChainDone { reached: 1 }));
+        // A new start clears the count.
+        c.start();
+        assert_eq!(c.reentries(), 0);
+    }
+
+    #[test]
+    fn recovery_leaves_a_chain_on_its_path_and_brief_excursions_alone() {
+        let t = line();
+        let gs = GoalSpace::prefix();
+        let run = |recovery| {
+            let mut c = SkillChain::new(&t, &gs, TimeoutRule::Continue).with_recovery(recovery);
+            let mut events = [None; 12];
+            events[0] = Some(c.start());
+            // On the path, with one tick 0.5 off it (shorter than the hold), then far off skill
+            // 2's path where it is still the nearest one (skill 2 runs on).
+            let xs = [
+                [0.5, 0.0],
+                [1.0, 0.0],
+                [1.5, 0.5],
+                [1.6, 0.0],
+                [2.0, 0.0],
+                [2.5, 0.9],
+                [2.5, 0.9],
+                [2.5, 0.9],
+                [3.0, 0.0],
+            ];
+            for (e, x) in events[1..].iter_mut().zip(&xs) {
+                *e = c.step(x).event;
+            }
+            (events, c.reentries())
+        };
+        let (plain, _) = run(None);
+        let (with, reentries) = run(Some(RULE));
+        assert_eq!(plain, with);
+        assert_eq!(reentries, 0);
+        // An invalid rule is no rule.
+        let bad = Recovery {
+            track_radius: f32::NAN,
+            ..RULE
+        };
+        assert_eq!(run(Some(bad)).0, plain);
+        assert!(!Recovery { hold: 0, ..RULE }.is_valid());
+    }
+
+    #[test]
+    fn recovery_never_re_enters_on_nan() {
+        let t = line();
+        let gs = GoalSpace::prefix();
+        let mut c = SkillChain::new(&t, &gs, TimeoutRule::Continue).with_recovery(Some(RULE));
+        c.start();
+        for _ in 0..10 {
+            assert_eq!(c.step(&[f32::NAN, 0.0]).event, None);
+        }
+        assert_eq!(
+            c.step(&[f32::NAN, 0.0]).event,
+            Some(ChainEvent::SkillTimedOut { skill: 0 })
+        );
     }
 }

@@ -11,6 +11,7 @@
 //! | `Idle` | `step` | `Idle` | none (no action) |
 //! | `Running{i, t}` | goal i reached, i < last | `Running{i+1, 0}` | `SkillReached{i, t}` |
 //! | `Running{i, t}` | goal i reached, i = last | `Done` | `ChainDone{reached}` |
+//! | `Running{i, t}` | not reached, with [`Recovery`]: off skill i's path for `hold` ticks, skill k ≠ i's path nearest | `Running{k, 0}` | `ReEntered{i, k}` |
 //! | `Running{i, t}` | not reached, t ≥ T_i, rule `Continue`, i < last | `Running{i+1, 0}` | `SkillTimedOut{i}` |
 //! | `Running{i, t}` | not reached, t ≥ T_i, rule `Continue`, i = last | `Failed{i}` | `ChainFailed{i}` |
 //! | `Running{i, t}` | not reached, t ≥ T_i, rule `Stop` | `Failed{i}` | `ChainFailed{i}` |
@@ -21,8 +22,10 @@
 //! skill and its `ticks` grows by one. Reaching is tested before the budget, so a goal reached
 //! on the last allowed step counts. Hence every skill gets at most T_i actions, skills run in
 //! order without skipping, and a chain started at skill 0 ends after at most Σ T_i + 1 steps.
+//! With a [`Recovery`] rule (off by default) a re-entry restarts a skill's budget, so a chain
+//! ends after at most (max_reentries + 1) · (Σ T_i + 1) steps.
 //! `docs/chaining.md` has the diagram.
 
 mod machine;
 
-pub use machine::{ChainEvent, ChainState, NoSuchSkill, SkillChain, Step, TimeoutRule};
+pub use machine::{ChainEvent, ChainState, NoSuchSkill, Recovery, SkillChain, Step, TimeoutRule};

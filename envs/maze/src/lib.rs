@@ -29,4 +29,4 @@ pub mod env;
 #[cfg(feature = "train")]
 pub mod rrt;
 
-pub use plant::MazePlant;
+pub use plant::{DEMO_PUSH, MazePlant, Push};

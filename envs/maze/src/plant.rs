@@ -19,7 +19,31 @@ impl MazePlant {
     pub const fn new(state: [f32; 3]) -> Self {
         Self { state }
     }
+
+    /// Moves the car by `delta` (x, y, θ) at once: a push.
+    pub fn push(&mut self, delta: [f32; 3]) {
+        for (s, d) in self.state.iter_mut().zip(delta) {
+            *s += d;
+        }
+    }
 }
+
+/// A push at a control tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Push {
+    /// The tick before whose sensor read the car is pushed.
+    pub tick: u32,
+    /// The displacement (x, y) and heading change.
+    pub delta: [f32; 3],
+}
+
+/// The push of the pushed episode the firmware and the host both run (`docs/robustness.md`): the
+/// committed policy's car, pushed at tick 30, does not reach the end with the paper's
+/// forward-only chain and does with chain recovery (one re-entry).
+pub const DEMO_PUSH: Push = Push {
+    tick: 30,
+    delta: [0.1, -0.1, -0.5],
+};
 
 impl Sensor<3> for MazePlant {
     type Error = Infallible;

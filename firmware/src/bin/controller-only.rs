@@ -55,6 +55,7 @@ fn main() -> ! {
         stale_budget: 3,
         safe_action: [0.0],
         timeout_rule: TimeoutRule::Continue,
+        recovery: None,
     };
     let mut ctl = match policy::Controller::<'_, '_, 8>::new(&loaded, cfg) {
         Ok(c) => c,

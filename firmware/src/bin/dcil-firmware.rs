@@ -14,7 +14,7 @@
 
 use dcil_core::TimeoutRule;
 use dcil_firmware::{exit, hio, stack_used};
-use dcil_maze::{MazePlant, policy};
+use dcil_maze::{DEMO_PUSH, MazePlant, policy};
 use dcil_runtime::{ActionHash, ControllerConfig, Mode};
 
 /// A line writer without core::fmt (it would cost kilobytes of flash).
@@ -71,6 +71,7 @@ fn event_line(out: &mut Out, tick: u32, e: &dcil_core::ChainEvent) {
         SkillTimedOut { skill } => ("timed-out", skill),
         ChainDone { reached } => ("chain-done", reached),
         ChainFailed { skill } => ("chain-failed", skill),
+        ReEntered { to, .. } => ("re-entered", to),
     };
     out.s("event tick ")
         .u(tick)
@@ -79,6 +80,59 @@ fn event_line(out: &mut Out, tick: u32, e: &dcil_core::ChainEvent) {
         .s(" ")
         .u(a as u32)
         .s("\n");
+}
+
+/// One closed-loop run of the chain on the simulated car, pushed by `push` if given: its ticks,
+/// final mode, skills reached and action-trace hash. Every chain event is printed (with
+/// `prefix`), except that a pushed run prints only its re-entries. Not inlined, so the two runs
+/// share one stack frame.
+#[inline(never)]
+fn episode(
+    loaded: &dcil_firmware::Loaded,
+    cfg: ControllerConfig<{ policy::STATE }, { policy::ACTION }>,
+    push: Option<dcil_maze::Push>,
+    out: &mut Out,
+    prefix: &str,
+) -> (u32, Mode, u32, u64) {
+    let mut ctl = match policy::Controller::<'_, '_, 8>::new(loaded, cfg) {
+        Ok(c) => c,
+        Err(_) => exit(4),
+    };
+    let mut plant = MazePlant::new(*loaded.skills.initial_state());
+    let mut hash = ActionHash::new();
+    let mut n = 0u32;
+    let mut mode = Mode::Ready;
+    while !matches!(mode, Mode::Done | Mode::Failed | Mode::Fault(_)) && n < 10_000 {
+        if let Some(p) = push
+            && p.tick == n
+        {
+            plant.push(p.delta);
+        }
+        let mut sensor = plant;
+        match ctl.tick(u64::from(n) * 200_000, &mut sensor, &mut plant) {
+            Ok(r) => {
+                hash.add(&r.action);
+                match &r.event {
+                    Some(dcil_core::ChainEvent::ReEntered { from, to }) if push.is_some() => {
+                        out.s(prefix)
+                            .s("event tick ")
+                            .u(r.tick)
+                            .s(" re-entered ")
+                            .u(*from as u32)
+                            .s(" ")
+                            .u(*to as u32)
+                            .s("\n");
+                    }
+                    Some(e) if push.is_none() => event_line(out, r.tick, e),
+                    _ => {}
+                }
+                mode = r.mode;
+            }
+            Err(_) => mode = ctl.mode(),
+        }
+        n += 1;
+    }
+    (n, mode, ctl.skills_reached() as u32, hash.value())
 }
 
 #[cfg_attr(target_arch = "arm", cortex_m_rt::entry)]
@@ -119,41 +173,33 @@ fn main() -> ! {
         stale_budget: 0,
         safe_action: [0.0],
         timeout_rule: TimeoutRule::Continue,
+        recovery: None,
     };
-    let mut ctl = match policy::Controller::<'_, '_, 8>::new(&loaded, cfg) {
-        Ok(c) => c,
-        Err(_) => exit(4),
-    };
-    let mut plant = MazePlant::new(*loaded.skills.initial_state());
-    let mut hash = ActionHash::new();
-    let mut n = 0u32;
-    let mut mode = Mode::Ready;
-    while !matches!(mode, Mode::Done | Mode::Failed | Mode::Fault(_)) && n < 10_000 {
-        let mut sensor = plant;
-        match ctl.tick(u64::from(n) * 200_000, &mut sensor, &mut plant) {
-            Ok(r) => {
-                hash.add(&r.action);
-                if let Some(e) = &r.event {
-                    event_line(&mut out, r.tick, e);
-                }
-                mode = r.mode;
-            }
-            Err(_) => mode = ctl.mode(),
-        }
-        n += 1;
-    }
+    let (n, mode, reached, hash) = episode(&loaded, cfg, None, &mut out, "");
     out.s("ticks ").u(n).s("\n");
-    out.s("skills reached ")
-        .u(ctl.skills_reached() as u32)
-        .s("\n");
-    out.s("trace hash ").hex(hash.value()).s("\n");
+    out.s("skills reached ").u(reached).s("\n");
+    out.s("trace hash ").hex(hash).s("\n");
+    let first_ok = matches!(mode, Mode::Done | Mode::Failed);
+
+    // The pushed episode: the car pushed once (`DEMO_PUSH`), chain recovery on.
+    let cfg = ControllerConfig {
+        recovery: Some(dcil_runtime::DEFAULT_RECOVERY),
+        ..cfg
+    };
+    let (n, mode, _, hash) = episode(&loaded, cfg, Some(DEMO_PUSH), &mut out, "pushed ");
+    out.s("pushed ticks ").u(n).s(match mode {
+        Mode::Done => " mode Done\n",
+        Mode::Failed => " mode Failed\n",
+        _ => " mode Fault\n",
+    });
+    out.s("pushed trace hash ").hex(hash).s("\n");
     out.s("forward pass ")
         .u(insns)
         .s(" instructions, ")
         .u(u32::try_from(u64::from(insns) * 100 / policy::MACS as u64).unwrap_or(u32::MAX))
         .s(" per 100 MACs\n");
     out.s("stack ").u(stack_used() as u32).s(" bytes\n");
-    exit(if matches!(mode, Mode::Done | Mode::Failed) {
+    exit(if first_ok && matches!(mode, Mode::Done | Mode::Failed) {
         0
     } else {
         1

@@ -2,8 +2,7 @@
 
 use dcil_core::format::LoadedPolicy;
 use dcil_core::{
-    ChainEvent, ChainState, GoalPolicy, GoalSpace, PolicyScratch, Recovery, SkillChain,
-    TimeoutRule,
+    ChainEvent, ChainState, GoalPolicy, GoalSpace, PolicyScratch, Recovery, SkillChain, TimeoutRule,
 };
 
 use crate::hal::{Actuator, Clock, Sensor};

@@ -338,7 +338,9 @@ fn host_trace(blob: &[u8]) -> String {
             plant.push(dcil_maze::DEMO_PUSH.delta);
         }
         let mut sensor = plant;
-        let r = c.tick(u64::from(n) * 200_000, &mut sensor, &mut plant).unwrap();
+        let r = c
+            .tick(u64::from(n) * 200_000, &mut sensor, &mut plant)
+            .unwrap();
         hash.add(&r.action);
         n += 1;
         if let Some(dcil_core::ChainEvent::ReEntered { from, to }) = r.event {
@@ -390,7 +392,6 @@ fn the_committed_policy_was_made_with_its_committed_settings() {
     assert_eq!(l.provenance.seed, settings.seed);
 }
 
-
 /// `dcil_maze::DEMO_PUSH`, the firmware's pushed episode: the committed policy's car, pushed
 /// once, reaches the end with chain recovery and not with the paper's forward-only chain.
 #[test]
@@ -409,7 +410,9 @@ fn the_demo_push_is_recovered_only_with_recovery() {
                 plant.push(dcil_maze::DEMO_PUSH.delta);
             }
             let mut sensor = plant;
-            let r = c.tick(u64::from(n) * 200_000, &mut sensor, &mut plant).unwrap();
+            let r = c
+                .tick(u64::from(n) * 200_000, &mut sensor, &mut plant)
+                .unwrap();
             if matches!(r.mode, Mode::Done | Mode::Failed) {
                 return r.mode;
             }

@@ -57,7 +57,9 @@ fn run(
     tally: &mut Tally,
 ) -> Result<(), String> {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
-    let mut at: Vec<u32> = (0..plan.pushes).map(|_| 5 + below(&mut rng, 85) as u32).collect();
+    let mut at: Vec<u32> = (0..plan.pushes)
+        .map(|_| 5 + below(&mut rng, 85) as u32)
+        .collect();
     at.sort_unstable();
     let cfg = ControllerConfig {
         limits: policy::sensor_limits(),
@@ -84,7 +86,11 @@ fn run(
             }
             Err(_) => ctl.mode(),
         };
-        still = if plant.state[..2] == last[..2] { still + 1 } else { 0 };
+        still = if plant.state[..2] == last[..2] {
+            still + 1
+        } else {
+            0
+        };
         last = plant.state;
         n += 1;
     }
@@ -120,9 +126,7 @@ pub fn compare(
     recovery: Recovery,
 ) -> Result<(Tally, Tally), String> {
     if !recovery.is_valid() {
-        return Err(
-            "--track-radius must be finite and positive and --hold at least 1".to_string(),
-        );
+        return Err("--track-radius must be finite and positive and --hold at least 1".to_string());
     }
     let mut params = Params::ZERO;
     let loaded = policy::load_into(bytes, &mut params).map_err(|e| e.to_string())?;

@@ -138,13 +138,23 @@ fn pushed_runs_compare_the_forward_chain_with_recovery() {
         a["forward_only"]["pushes_applied"],
         a["with_recovery"]["pushes_applied"]
     );
-    assert!(a["forward_only"]["chain_done"].as_u64().unwrap() < 40, "{a}");
+    assert!(
+        a["forward_only"]["chain_done"].as_u64().unwrap() < 40,
+        "{a}"
+    );
     assert!(a["with_recovery"]["reentries"].as_u64().unwrap() > 0, "{a}");
     // A rule the controller cannot run with is refused, in words.
     let o = dcil(&["eval", p.to_str().unwrap(), "--pushes", "1", "--hold", "0"]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--hold at least 1"));
-    let o = dcil(&["eval", p.to_str().unwrap(), "--pushes", "1", "--push-radius", "nan"]);
+    let o = dcil(&[
+        "eval",
+        p.to_str().unwrap(),
+        "--pushes",
+        "1",
+        "--push-radius",
+        "nan",
+    ]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("--push-radius"));
 }

@@ -267,7 +267,12 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
 
     /// With recovery, on a tick of skill `skill` that did not reach its goal: the off-path
     /// count after this tick, and the skill to re-enter at, if it is time to.
-    fn track(&self, skill: &Skill<S, G>, index: usize, achieved: &[f32; G]) -> (u32, Option<usize>) {
+    fn track(
+        &self,
+        skill: &Skill<S, G>,
+        index: usize,
+        achieved: &[f32; G],
+    ) -> (u32, Option<usize>) {
         let Some(r) = self.recovery else {
             return (0, None);
         };
@@ -299,9 +304,7 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
         use ChainState::{Done, Failed, Idle, Running};
         let running = |skill: usize, ticks: u32| Running { skill, ticks };
         match (self.state, input) {
-            (_, Input::Start(skill)) => {
-                (running(skill, 0), Some(ChainEvent::Started { skill }), 0)
-            }
+            (_, Input::Start(skill)) => (running(skill, 0), Some(ChainEvent::Started { skill }), 0),
             (_, Input::Reset) => (Idle, None, 0),
             (Idle | Done | Failed { .. }, Input::Tick(_)) => (self.state, None, 0),
             (Running { skill, ticks }, Input::Tick(achieved)) => {
@@ -325,7 +328,10 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
                         (running(skill + 1, 1), Some(event))
                     }
                 } else if let Some(to) = reenter {
-                    (running(to, 1), Some(ChainEvent::ReEntered { from: skill, to }))
+                    (
+                        running(to, 1),
+                        Some(ChainEvent::ReEntered { from: skill, to }),
+                    )
                 } else if ticks >= current.budget {
                     if last || self.rule == TimeoutRule::Stop {
                         (Failed { skill }, Some(ChainEvent::ChainFailed { skill }))
@@ -336,7 +342,15 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
                 } else {
                     (running(skill, ticks.saturating_add(1)), None)
                 };
-                (next, event, if matches!(next, Running { skill: k, .. } if k == skill) { off } else { 0 })
+                (
+                    next,
+                    event,
+                    if matches!(next, Running { skill: k, .. } if k == skill) {
+                        off
+                    } else {
+                        0
+                    },
+                )
             }
         }
     }
@@ -510,7 +524,10 @@ mod tests {
         for _ in 0..5 {
             assert_eq!(c.step(&[0.5, 0.0]).event, None);
         }
-        assert_eq!(c.step(&[3.0, 0.0]).event, Some(ChainEvent::ChainDone { reached: 1 }));
+        assert_eq!(
+            c.step(&[3.0, 0.0]).event,
+            Some(ChainEvent::ChainDone { reached: 1 })
+        );
         // A new start clears the count.
         c.start();
         assert_eq!(c.reentries(), 0);

@@ -333,6 +333,7 @@ fn the_controller_drives_mujoco_from_a_blob_as_the_trainer_evaluates() {
         stale_budget: 0,
         safe_action: [0.0; layout::ACTION],
         timeout_rule: TimeoutRule::Continue,
+        recovery: None,
     };
     let mut ctl = policy::Controller::<'_, '_, 8>::new(&l, config).unwrap();
     let mut s = sim();

@@ -49,7 +49,7 @@ nostd() {
         cargo build --locked -p dcil-core --target "$t"
         cargo build --locked --release -p dcil-core --target "$t"
     done
-    for t in thumbv7em-none-eabihf thumbv6m-none-eabi; do
+    for t in "${NOSTD_TARGETS[@]}"; do
         cargo build --locked --release -p dcil-runtime --target "$t"
         cargo build --locked --release -p dcil-maze --target "$t"
     done

@@ -4,7 +4,8 @@
 //! It also prints the target critics' value of every skill start at the demonstrated heading
 //! and at ±0.25, ±0.5, ±0.75, ±1 rad from it: what the chaining bonus tells the previous skill
 //! about the heading to arrive with. `HER=0.2` sets the relabelled fraction, `SNAP=0` turns off
-//! [`HerConfig::snap_to_real_goal`](dcil_train::replay::HerConfig).
+//! [`HerConfig::snap_to_real_goal`](dcil_train::replay::HerConfig), `CLEARANCE=0.1` the RRT's
+//! clearance from the walls (the held-out demonstrations').
 //! `cargo run --release -p dcil-maze --features train --example chain_diag -- DEMO SEED STEPS [EPS_DIST]`
 #![allow(clippy::unwrap_used, missing_docs)]
 use dcil_core::ChainEvent;
@@ -22,7 +23,11 @@ fn main() {
         .collect();
     let (d, seed, steps) = (a[0] as u64, a[1] as u64, a[2] as u64);
 
-    let demo = dcil_maze::rrt::demo(d, &Default::default()).unwrap();
+    let rrt = dcil_maze::rrt::RrtConfig {
+        clearance: std::env::var("CLEARANCE").map_or(0.2, |v| v.parse().unwrap()),
+        ..Default::default()
+    };
+    let demo = dcil_maze::rrt::demo(d, &rrt).unwrap();
     let mut env = DubinsMaze::new();
     let mut cfg = TrainConfig {
         seed,

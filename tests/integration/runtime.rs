@@ -325,15 +325,35 @@ fn host_trace(blob: &[u8]) -> String {
     writeln!(out, "skills reached {reached}").unwrap();
     writeln!(out, "trace hash 0x{:016x}", hash.value()).unwrap();
     // The pushed episode: the same car pushed once (`dcil_maze::DEMO_PUSH`), chain recovery on.
+    let pushed = demo_push_run(&l, Some(dcil_runtime::DEFAULT_RECOVERY));
+    let mut hash = dcil_runtime::ActionHash::new();
+    for r in &pushed {
+        hash.add(&r.action);
+        if let Some(dcil_core::ChainEvent::ReEntered { from, to }) = r.event {
+            writeln!(out, "pushed event tick {} re-entered {from} {to}", r.tick).unwrap();
+        }
+    }
+    if let Some(last) = pushed.last() {
+        writeln!(out, "pushed ticks {} mode {:?}", pushed.len(), last.mode).unwrap();
+    }
+    writeln!(out, "pushed trace hash 0x{:016x}", hash.value()).unwrap();
+    out
+}
+
+/// The firmware's pushed episode on the host: the car pushed by `dcil_maze::DEMO_PUSH`, the
+/// chain with `recovery`, until it ends (at most 2,000 ticks); every tick's report.
+fn demo_push_run(
+    l: &dcil_maze::policy::Loaded<'_>,
+    recovery: Option<dcil_core::Recovery>,
+) -> Vec<dcil_runtime::TickReport<ACTION>> {
     let cfg = ControllerConfig {
-        recovery: Some(dcil_runtime::DEFAULT_RECOVERY),
+        recovery,
         ..maze_config()
     };
-    let mut c = dcil_maze::policy::Controller::<'_, '_, 8>::new(&l, cfg).unwrap();
+    let mut c = dcil_maze::policy::Controller::<'_, '_, 8>::new(l, cfg).unwrap();
     let mut plant = MazePlant::new(*l.skills.initial_state());
-    let mut hash = dcil_runtime::ActionHash::new();
-    let mut n = 0u32;
-    loop {
+    let mut reports = Vec::new();
+    for n in 0..2_000u32 {
         if n == dcil_maze::DEMO_PUSH.tick {
             plant.push(dcil_maze::DEMO_PUSH.delta);
         }
@@ -341,18 +361,12 @@ fn host_trace(blob: &[u8]) -> String {
         let r = c
             .tick(u64::from(n) * 200_000, &mut sensor, &mut plant)
             .unwrap();
-        hash.add(&r.action);
-        n += 1;
-        if let Some(dcil_core::ChainEvent::ReEntered { from, to }) = r.event {
-            writeln!(out, "pushed event tick {} re-entered {from} {to}", r.tick).unwrap();
-        }
+        reports.push(r);
         if matches!(r.mode, Mode::Done | Mode::Failed) {
-            writeln!(out, "pushed ticks {n} mode {:?}", r.mode).unwrap();
             break;
         }
     }
-    writeln!(out, "pushed trace hash 0x{:016x}", hash.value()).unwrap();
-    out
+    reports
 }
 
 #[test]
@@ -398,27 +412,7 @@ fn the_committed_policy_was_made_with_its_committed_settings() {
 fn the_demo_push_is_recovered_only_with_recovery() {
     let mut p = dcil_maze::policy::Params::ZERO;
     let l = dcil_maze::policy::load_into(&dcil_maze::committed::BLOB.0, &mut p).unwrap();
-    let run = |recovery| {
-        let cfg = ControllerConfig {
-            recovery,
-            ..maze_config()
-        };
-        let mut c = dcil_maze::policy::Controller::<'_, '_, 8>::new(&l, cfg).unwrap();
-        let mut plant = MazePlant::new(*l.skills.initial_state());
-        for n in 0..2_000u32 {
-            if n == dcil_maze::DEMO_PUSH.tick {
-                plant.push(dcil_maze::DEMO_PUSH.delta);
-            }
-            let mut sensor = plant;
-            let r = c
-                .tick(u64::from(n) * 200_000, &mut sensor, &mut plant)
-                .unwrap();
-            if matches!(r.mode, Mode::Done | Mode::Failed) {
-                return r.mode;
-            }
-        }
-        c.mode()
-    };
-    assert_eq!(run(Some(dcil_runtime::DEFAULT_RECOVERY)), Mode::Done);
-    assert_ne!(run(None), Mode::Done);
+    let run = |recovery| demo_push_run(&l, recovery).last().map(|r| r.mode);
+    assert_eq!(run(Some(dcil_runtime::DEFAULT_RECOVERY)), Some(Mode::Done));
+    assert_ne!(run(None), Some(Mode::Done));
 }

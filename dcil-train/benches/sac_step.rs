@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use dcil_train::nn::gemm::{MatMut, MatRef, gemm};
+use dcil_train::nn::gemm::{MatMut, MatRef, blocked_gemm};
 use dcil_train::sac::{Batch, EntropyCoef, Sac, SacConfig};
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -55,7 +55,7 @@ fn gemm_flops_per_s(m: usize, k: usize, n: usize, windows: usize, min_secs: f64)
         let t = Instant::now();
         let mut reps = 0u64;
         while t.elapsed().as_secs_f64() < min_secs {
-            gemm(
+            blocked_gemm(
                 1.0,
                 MatRef::row_major(&a, m, k),
                 MatRef::row_major(&b, k, n),

@@ -1,6 +1,7 @@
-//! Times the thin-shape path against matrixmultiply for the shapes SAC uses.
+//! Times, for the shapes SAC uses, the thin-shape path, `gemm` (the path it chooses: thin,
+//! direct or blocked) and matrixmultiply's blocked kernel.
 #![allow(clippy::unwrap_used, missing_docs)]
-use dcil_train::nn::gemm::{MatMut, MatRef, blocked_gemm, small_gemm};
+use dcil_train::nn::gemm::{MatMut, MatRef, blocked_gemm, gemm, small_gemm};
 use std::time::Instant;
 
 fn main() {
@@ -15,14 +16,11 @@ fn main() {
         ("fwd hidden 256x64 · (64x64)ᵀ", 256, 64, 64, false, true),
         ("dW hidden  (256x64)ᵀ · 256x64", 64, 256, 64, true, false),
         ("dIn hidden 256x64 · 64x64", 256, 64, 64, false, false),
-        (
-            "fwd hidden 256x256 · (256x256)ᵀ",
-            256,
-            256,
-            256,
-            false,
-            true,
-        ),
+        ("fwd hidden 256x256 · (256x256)ᵀ", 256, 256, 256, false, true),
+        ("dW hidden  (256x256)ᵀ · 256x256", 256, 256, 256, true, false),
+        ("dIn hidden 256x256 · 256x256", 256, 256, 256, false, false),
+        ("fwd hidden 256x400 · (300x400)ᵀ", 256, 400, 300, false, true),
+        ("dW hidden  (256x300)ᵀ · 256x400", 300, 256, 400, true, false),
     ];
     for (name, m, k, n, ta, tb) in shapes {
         let a: Vec<f32> = (0..m * k).map(|i| (i as f32).sin()).collect();
@@ -42,7 +40,7 @@ fn main() {
                 MatRef::row_major(&b, k, n)
             }
         };
-        let reps = 20000;
+        let reps = (2_000_000_000 / (m * k * n)).clamp(50, 20000);
         let t = Instant::now();
         for _ in 0..reps {
             small_gemm(1.0, av(), bv(), 0.0, MatMut::row_major(&mut c, m, n));
@@ -53,6 +51,11 @@ fn main() {
             blocked_gemm(1.0, av(), bv(), 0.0, MatMut::row_major(&mut c, m, n));
         }
         let tb_ = t.elapsed().as_secs_f64() / reps as f64 * 1e6;
-        println!("{name:32} small {ts:6.2} us  blocked {tb_:6.2} us");
+        let t = Instant::now();
+        for _ in 0..reps {
+            gemm(1.0, av(), bv(), 0.0, MatMut::row_major(&mut c, m, n));
+        }
+        let tg = t.elapsed().as_secs_f64() / reps as f64 * 1e6;
+        println!("{name:34} small {ts:8.2} us  gemm {tg:8.2} us  blocked {tb_:8.2} us");
     }
 }

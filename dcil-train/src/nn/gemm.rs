@@ -94,7 +94,7 @@ impl<'a> MatMut<'a> {
 }
 
 /// `C ← α·A·B + β·C`. With `β = 0`, C's old contents are ignored (NaN included).
-pub fn gemm(alpha: f32, a: MatRef<'_>, b: MatRef<'_>, beta: f32, c: MatMut<'_>) {
+pub fn gemm(alpha: f32, a: MatRef<'_>, b: MatRef<'_>, beta: f32, mut c: MatMut<'_>) {
     assert_eq!(a.cols, b.rows, "gemm: inner dimensions differ");
     assert_eq!(
         (c.rows, c.cols),
@@ -118,7 +118,67 @@ pub fn gemm(alpha: f32, a: MatRef<'_>, b: MatRef<'_>, beta: f32, c: MatMut<'_>) 
         small_gemm(alpha, a, b, beta, c);
         return;
     }
+    if alpha == 1.0
+        && (beta == 0.0 || beta == 1.0)
+        && c.cs == 1
+        && n <= DIRECT_MAX_COLS
+        && direct_gemm(a, b, beta, &mut c)
+    {
+        return;
+    }
     blocked_gemm(alpha, a, b, beta, c);
+}
+
+/// Up to this many output columns the direct kernel beats matrixmultiply's packing (twice as
+/// fast at the [64, 64] networks' shapes); wider, matrixmultiply's cache blocking wins
+/// (`cargo run --release -p dcil-train --example gemm_shapes`).
+const DIRECT_MAX_COLS: usize = 128;
+
+thread_local! {
+    /// B copied to contiguous rows for the direct kernel (a weight matrix's transpose).
+    static B_ROWS: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// `C ← A·B + β·C` (β ∈ {0, 1}, row-major C) by the packing-free kernel, whose bits are
+/// matrixmultiply's; B is first copied to contiguous rows if its rows are strided. Returns
+/// `false` when the machine lacks the kernel's instructions.
+fn direct_gemm(a: MatRef<'_>, b: MatRef<'_>, beta: f32, c: &mut MatMut<'_>) -> bool {
+    let k = a.cols;
+    let ain = super::direct::In {
+        data: a.data,
+        rs: a.rs,
+        cs: a.cs,
+    };
+    let out = super::direct::Out {
+        data: &mut *c.data,
+        rows: c.rows,
+        cols: c.cols,
+        rs: c.rs,
+    };
+    let accumulate = beta == 1.0;
+    if b.cs == 1 {
+        let bin = super::direct::In {
+            data: b.data,
+            rs: b.rs,
+            cs: 1,
+        };
+        return super::direct::gemm(ain, bin, k, accumulate, out);
+    }
+    B_ROWS.with_borrow_mut(|rows| {
+        rows.resize(b.rows * b.cols, 0.0);
+        for (p, row) in rows.chunks_exact_mut(b.cols).enumerate() {
+            let from = &b.data[p * b.rs..];
+            for (j, o) in row.iter_mut().enumerate() {
+                *o = from[j * b.cs];
+            }
+        }
+        let bin = super::direct::In {
+            data: rows,
+            rs: b.cols,
+            cs: 1,
+        };
+        super::direct::gemm(ain, bin, k, accumulate, out)
+    })
 }
 
 #[doc(hidden)]
@@ -319,6 +379,45 @@ mod tests {
             for i in 0..m {
                 for j in 0..n {
                     assert!((c[j * m + i] - want[i * n + j]).abs() < 1e-3);
+                }
+            }
+        }
+    }
+
+    /// The direct kernel's contract: matrixmultiply's bits, for every layout the networks use
+    /// (plain, transposed A, strided B rows) and depths past one block of k (shapes that are
+    /// not thin: those take `small_gemm`).
+    #[test]
+    fn the_direct_kernel_gives_matrixmultiplys_bits() {
+        let shapes = [
+            (256, 6, 64),
+            (256, 64, 64),
+            (64, 256, 64),
+            (64, 256, 7),
+            (7, 300, 70),
+            (5, 513, 33),
+            (3, 9, 17),
+        ];
+        for (m, k, n) in shapes {
+            let a: Vec<f32> = (0..m * k).map(|i| (i as f32 * 0.37).sin()).collect();
+            let b: Vec<f32> = (0..k * n).map(|i| (i as f32 * 0.11).cos() * 3.0).collect();
+            let start: Vec<f32> = (0..m * n).map(|i| (i as f32 * 0.7).sin()).collect();
+            // A as m × k row-major and as the transpose of a k × m buffer; B as k × n
+            // row-major and as the transpose of an n × k buffer.
+            let at: Vec<f32> = (0..k * m).map(|i| a[(i % m) * k + i / m]).collect();
+            let bt: Vec<f32> = (0..n * k).map(|i| b[(i % k) * n + i / k]).collect();
+            let a_views = [MatRef::row_major(&a, m, k), MatRef::row_major(&at, k, m).t()];
+            let b_views = [MatRef::row_major(&b, k, n), MatRef::row_major(&bt, n, k).t()];
+            for av in a_views {
+                for bv in b_views {
+                    for beta in [0.0, 1.0] {
+                        let mut got = start.clone();
+                        let mut want = start.clone();
+                        gemm(1.0, av, bv, beta, MatMut::row_major(&mut got, m, n));
+                        blocked_gemm(1.0, av, bv, beta, MatMut::row_major(&mut want, m, n));
+                        let same = got.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits());
+                        assert!(same, "{m}x{k}x{n} β={beta}");
+                    }
                 }
             }
         }

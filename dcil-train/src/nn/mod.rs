@@ -5,6 +5,7 @@
 //! dcil-core's kernels on the same memory.
 
 mod adam;
+mod direct;
 pub mod gemm;
 mod mlp;
 

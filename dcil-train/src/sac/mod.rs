@@ -419,14 +419,32 @@ impl Sac {
         self.critic_targets(batch, &noise, alpha);
         fill_normal(rng, &mut noise[..n * ad]);
 
-        // The critics' steps (one per core) overlap with nothing else; then the actor samples.
+        // The critics' steps, each followed by its target's Polyak step (the actor step reads
+        // neither target), run beside each other and beside the actor's sampling for its own
+        // step (which reads only the actor): three tasks on the two cores, the same numbers as
+        // one after the other.
         fill_q_in(&mut self.w.q_in, &batch.obs, &batch.act, n, od, ad);
-        let (q_in, y) = (&self.w.q_in, &self.w.y);
+        let (q_in, y) = (std::mem::take(&mut self.w.q_in), std::mem::take(&mut self.w.y));
+        let tau = self.cfg.tau;
         let [c0, c1] = &mut self.critics;
-        let (l0, l1) = rayon::join(|| c0.update(q_in, y, n), || c1.update(q_in, y, n));
-        let mean_q = c0.work.output()[..n].iter().sum::<f32>() / n as f32;
+        let step = |c: &mut CriticSlot| {
+            let loss = c.update(&q_in, &y, n);
+            polyak(&mut c.target, &c.net, tau);
+            loss
+        };
+        let (actor, w, cfg) = (&self.actor, &mut self.w, &self.cfg);
+        let (l0, (l1, ())) = rayon::join(
+            || step(c0),
+            || {
+                rayon::join(
+                    || step(c1),
+                    || Self::sample(actor, w, cfg, &batch.obs, n, &noise),
+                )
+            },
+        );
+        (self.w.q_in, self.w.y) = (q_in, y);
+        let mean_q = self.critics[0].work.output()[..n].iter().sum::<f32>() / n as f32;
 
-        Self::sample(&self.actor, &mut self.w, &self.cfg, &batch.obs, n, &noise);
         let mut grads = std::mem::take(&mut self.w.grads_actor);
         let (actor_loss, mean_logp) =
             self.actor_loss_grad_sampled(&batch.obs, n, alpha, &mut grads);
@@ -440,12 +458,6 @@ impl Sac {
             opt.step(&mut la, &[g]);
             self.log_alpha = la[0];
         }
-        let tau = self.cfg.tau;
-        let [c0, c1] = &mut self.critics;
-        rayon::join(
-            || polyak(&mut c0.target, &c0.net, tau),
-            || polyak(&mut c1.target, &c1.net, tau),
-        );
         UpdateStats {
             critic_loss: l0 + l1,
             actor_loss,

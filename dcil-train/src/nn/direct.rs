@@ -1,0 +1,172 @@
+//! A packing-free kernel for the products of the networks here: `C ← A·B` or `C ← A·B + C`
+//! with C row-major, A at any strides (its entries are broadcast) and B's rows contiguous
+//! (streamed into vector registers).
+//!
+//! The contract is matrixmultiply's bits: every entry of C is the same chain of fused
+//! multiply-adds over k, from zero, in blocks of matrixmultiply's `KC`, added to C as its FMA
+//! kernels add it (`C + acc` once per block, the first block overwriting C when `β = 0`). So
+//! on a machine with AVX-512 this gives exactly `blocked_gemm`'s result, and choosing it
+//! changes no trained number; elsewhere [`gemm`] returns `false` and the caller uses
+//! matrixmultiply. What it saves is the packing of both operands on every call: half of
+//! matrixmultiply's time at the [64, 64] networks' sizes
+//! (`cargo run --release -p dcil-train --example gemm_shapes`).
+#![allow(unsafe_code)]
+
+/// matrixmultiply's `archparam::S_KC`: the depth of one block of k.
+const KC: usize = 256;
+
+/// A row-major output view: `rows × cols`, row stride `rs`.
+pub(super) struct Out<'a> {
+    pub data: &'a mut [f32],
+    pub rows: usize,
+    pub cols: usize,
+    pub rs: usize,
+}
+
+/// A read view: element (r, c) at `r·rs + c·cs`.
+#[derive(Clone, Copy)]
+pub(super) struct In<'a> {
+    pub data: &'a [f32],
+    pub rs: usize,
+    pub cs: usize,
+}
+
+/// `C ← A·B` (`accumulate = false`) or `C ← A·B + C`, `A` being `c.rows × k` and `B` being
+/// `k × c.cols` with `b.cs == 1`. The views' spans must lie inside their buffers (the caller
+/// checked them). Returns `false`, touching nothing, when this machine has no AVX-512.
+pub(super) fn gemm(a: In<'_>, b: In<'_>, k: usize, accumulate: bool, c: Out<'_>) -> bool {
+    debug_assert_eq!(b.cs, 1);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F (checked just above); every index the kernel forms
+            // lies inside the views' spans, which the caller checked against the buffers.
+            unsafe { avx512::gemm(a, b, k, accumulate, c) };
+            return true;
+        }
+    }
+    let _ = (a, b, k, accumulate, c);
+    false
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::{In, KC, Out};
+    use std::arch::x86_64::*;
+
+    /// Columns of one tile: four 16-lane vectors.
+    const W: usize = 64;
+
+    /// C in tiles of up to 4 rows × 64 columns: 16 accumulators in registers, the last
+    /// vector of a row masked when the width is not a multiple of 16.
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn gemm(a: In<'_>, b: In<'_>, k: usize, accumulate: bool, c: Out<'_>) {
+        let (m, n) = (c.rows, c.cols);
+        let cp = c.data.as_mut_ptr();
+        let mut j0 = 0;
+        while j0 < n {
+            let w = (n - j0).min(W);
+            let mut r0 = 0;
+            while r0 < m {
+                let rows = (m - r0).min(4);
+                let mut k0 = 0;
+                while k0 < k {
+                    let k1 = (k0 + KC).min(k);
+                    let first = k0 == 0 && !accumulate;
+                    // SAFETY (all calls): as for this function.
+                    unsafe {
+                        match (w.div_ceil(16), rows) {
+                            (4, 4) => tile::<4, 4>(a, b, k0, k1, first, cp, c.rs, r0, j0, w),
+                            (4, r) => rows_of::<4>(r, a, b, k0, k1, first, cp, c.rs, r0, j0, w),
+                            (3, 4) => tile::<4, 3>(a, b, k0, k1, first, cp, c.rs, r0, j0, w),
+                            (3, r) => rows_of::<3>(r, a, b, k0, k1, first, cp, c.rs, r0, j0, w),
+                            (2, 4) => tile::<4, 2>(a, b, k0, k1, first, cp, c.rs, r0, j0, w),
+                            (2, r) => rows_of::<2>(r, a, b, k0, k1, first, cp, c.rs, r0, j0, w),
+                            (_, 4) => tile::<4, 1>(a, b, k0, k1, first, cp, c.rs, r0, j0, w),
+                            (_, r) => rows_of::<1>(r, a, b, k0, k1, first, cp, c.rs, r0, j0, w),
+                        }
+                    }
+                    k0 = k1;
+                }
+                r0 += rows;
+            }
+            j0 += w;
+        }
+    }
+
+    /// Fewer than four rows: one row at a time.
+    #[target_feature(enable = "avx512f")]
+    #[allow(clippy::too_many_arguments)]
+    unsafe fn rows_of<const V: usize>(
+        rows: usize,
+        a: In<'_>,
+        b: In<'_>,
+        k0: usize,
+        k1: usize,
+        first: bool,
+        cp: *mut f32,
+        crs: usize,
+        r0: usize,
+        j0: usize,
+        w: usize,
+    ) {
+        for r in r0..r0 + rows {
+            // SAFETY: as for `gemm`.
+            unsafe { tile::<1, V>(a, b, k0, k1, first, cp, crs, r, j0, w) };
+        }
+    }
+
+    /// Rows `r0..r0 + R`, columns `j0..j0 + w` (`16·(V − 1) < w ≤ 16·V`), depths `k0..k1`:
+    /// `acc = Σ a·b` as one FMA chain from zero per entry, then `C ← acc` (`first`) or
+    /// `C ← C + acc`.
+    #[target_feature(enable = "avx512f")]
+    #[allow(clippy::too_many_arguments)]
+    #[inline]
+    unsafe fn tile<const R: usize, const V: usize>(
+        a: In<'_>,
+        b: In<'_>,
+        k0: usize,
+        k1: usize,
+        first: bool,
+        cp: *mut f32,
+        crs: usize,
+        r0: usize,
+        j0: usize,
+        w: usize,
+    ) {
+        let tail = w - 16 * (V - 1);
+        let last: __mmask16 = if tail >= 16 { 0xFFFF } else { (1u16 << tail) - 1 };
+        let mask = |v: usize| if v + 1 == V { last } else { 0xFFFF };
+        let ap = a.data.as_ptr();
+        let bp = b.data.as_ptr();
+        let mut acc = [[_mm512_setzero_ps(); V]; R];
+        // SAFETY (the block): indices inside the checked spans; masked lanes are not read.
+        unsafe {
+            for p in k0..k1 {
+                let brow = bp.add(p * b.rs + j0);
+                let mut bv = [_mm512_setzero_ps(); V];
+                for (v, x) in bv.iter_mut().enumerate() {
+                    *x = _mm512_maskz_loadu_ps(mask(v), brow.add(16 * v));
+                }
+                for (rr, acc_r) in acc.iter_mut().enumerate() {
+                    let av = _mm512_set1_ps(*ap.add((r0 + rr) * a.rs + p * a.cs));
+                    for (s, x) in acc_r.iter_mut().zip(&bv) {
+                        *s = _mm512_fmadd_ps(av, *x, *s);
+                    }
+                }
+            }
+            for (rr, acc_r) in acc.iter().enumerate() {
+                let crow = cp.add((r0 + rr) * crs + j0);
+                for (v, s) in acc_r.iter().enumerate() {
+                    let at = crow.add(16 * v);
+                    let out = if first {
+                        *s
+                    } else {
+                        _mm512_add_ps(_mm512_maskz_loadu_ps(mask(v), at), *s)
+                    };
+                    _mm512_mask_storeu_ps(at, mask(v), out);
+                }
+            }
+        }
+    }
+}

@@ -674,6 +674,8 @@ pub fn maze_animation(
     every: usize,
     delay_ms: u32,
 ) -> Result<PathBuf, String> {
+    use rayon::prelude::*;
+    const DIM: (u32, u32) = (540, 600);
     register_font();
     let at = |e: String| format!("{}: {e}", path.display());
     let n = scene.trajectory.len();
@@ -684,15 +686,39 @@ pub fn maze_animation(
             (1000 / delay_ms.max(1)) as usize + 1,
         ));
     }
-    let root = BitMapBackend::gif(path, (540, 600), delay_ms)
-        .map_err(|e| at(err(e)))?
-        .into_drawing_area();
-    let mut frame = scene.clone();
-    for k in frames {
-        frame.cursor = Some(k);
-        draw_maze(&root, &frame).map_err(at)?;
-        root.present().map_err(|e| at(err(e)))?;
+    // Drawing and quantising a frame (NeuQuant, the slow part) needs no other frame: they run
+    // on all cores, and the encoder writes them in order, as plotters' GIF backend would.
+    let draw = |k: usize| -> Result<gif::Frame<'static>, String> {
+        let mut rgb = vec![0u8; (DIM.0 * DIM.1 * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut rgb, DIM).into_drawing_area();
+            let mut frame = scene.clone();
+            frame.cursor = Some(k);
+            draw_maze(&root, &frame)?;
+            root.present().map_err(err)?;
+        }
+        let mut frame = gif::Frame::from_rgb_speed(DIM.0 as u16, DIM.1 as u16, &rgb, 10);
+        frame.delay = ((delay_ms + 5) / 10) as u16;
+        Ok(frame)
+    };
+    let frames: Vec<gif::Frame<'static>> = frames
+        .into_par_iter()
+        .map(draw)
+        .collect::<Result<_, _>>()
+        .map_err(at)?;
+    let file = std::fs::File::create(path).map_err(|e| at(e.to_string()))?;
+    let mut gif = gif::Encoder::new(std::io::BufWriter::new(file), DIM.0 as u16, DIM.1 as u16, &[])
+        .map_err(|e| at(e.to_string()))?;
+    gif.set_repeat(gif::Repeat::Infinite)
+        .map_err(|e| at(e.to_string()))?;
+    for frame in &frames {
+        gif.write_frame(frame).map_err(|e| at(e.to_string()))?;
     }
+    // The buffer's flush, whose error a drop would swallow.
+    gif.into_inner()
+        .map_err(|e| at(e.to_string()))?
+        .into_inner()
+        .map_err(|e| at(e.to_string()))?;
     Ok(path.to_path_buf())
 }
 

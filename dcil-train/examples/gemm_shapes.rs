@@ -16,11 +16,39 @@ fn main() {
         ("fwd hidden 256x64 · (64x64)ᵀ", 256, 64, 64, false, true),
         ("dW hidden  (256x64)ᵀ · 256x64", 64, 256, 64, true, false),
         ("dIn hidden 256x64 · 64x64", 256, 64, 64, false, false),
-        ("fwd hidden 256x256 · (256x256)ᵀ", 256, 256, 256, false, true),
-        ("dW hidden  (256x256)ᵀ · 256x256", 256, 256, 256, true, false),
+        (
+            "fwd hidden 256x256 · (256x256)ᵀ",
+            256,
+            256,
+            256,
+            false,
+            true,
+        ),
+        (
+            "dW hidden  (256x256)ᵀ · 256x256",
+            256,
+            256,
+            256,
+            true,
+            false,
+        ),
         ("dIn hidden 256x256 · 256x256", 256, 256, 256, false, false),
-        ("fwd hidden 256x400 · (300x400)ᵀ", 256, 400, 300, false, true),
-        ("dW hidden  (256x300)ᵀ · 256x400", 300, 256, 400, true, false),
+        (
+            "fwd hidden 256x400 · (300x400)ᵀ",
+            256,
+            400,
+            300,
+            false,
+            true,
+        ),
+        (
+            "dW hidden  (256x300)ᵀ · 256x400",
+            300,
+            256,
+            400,
+            true,
+            false,
+        ),
     ];
     for (name, m, k, n, ta, tb) in shapes {
         let a: Vec<f32> = (0..m * k).map(|i| (i as f32).sin()).collect();

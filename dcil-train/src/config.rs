@@ -316,6 +316,12 @@ impl TrainConfig {
             positive,
             "must be a positive length",
         )?;
+        check(
+            "skills.eps_turn",
+            k.eps_turn,
+            |t| *t > 0.0,
+            "must be a positive angle in radians, or inf (no turn cut)",
+        )?;
         check("skills.beta", k.beta, positive, "must be positive")?;
         check(
             "skills.samples_per_step",

@@ -16,6 +16,11 @@
 //! then rests again — at the price of the skills around it (`docs/fetch.md` has the
 //! measurement).
 //!
+//! A turn cut (`eps_turn`, off by default) also ends a piece where the demonstrated heading
+//! has turned by `eps_turn` since the piece's start (signed turns summed, so noise on a
+//! straight stretch does not add up): a hairpin is cut into pieces whose goals fix the line
+//! through it, where one position goal past it leaves the arrival heading free.
+//!
 //! Skill i = (start state s_i, goal g_i = p_G(end state), budget T_i) with
 //! `T_i = max(1, floor(β · k_i / samples_per_step))`, k_i the number of demonstration steps
 //! in the piece. With `samples_per_step = 1` (the default) this is the reference code's
@@ -63,6 +68,20 @@ pub struct SkillCut {
     /// Goals without flags ignore it.
     #[serde(skip_serializing_if = "is_default_hold")]
     pub flag_hold: u32,
+    /// The most a piece's demonstrated heading may turn (radians, the signed turns summed)
+    /// before the piece ends, whatever its length: a hairpin becomes pieces whose goals pin
+    /// the line through it. Infinite (the default): arc length alone, the paper's rule. Needs
+    /// the state's heading coordinate ([`extract_turning`]).
+    #[serde(skip_serializing_if = "is_no_turn_cut")]
+    pub eps_turn: f32,
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_no_turn_cut(t: &f32) -> bool {
+    *t == f32::INFINITY
 }
 
 /// Every flag change is an event (the cut every Fetch measurement so far was made with).
@@ -97,6 +116,7 @@ impl Default for SkillCut {
             samples_per_step: 1.0,
             eps_success: 0.1,
             flag_hold: DEFAULT_FLAG_HOLD,
+            eps_turn: f32::INFINITY,
         }
     }
 }
@@ -110,6 +130,8 @@ pub enum CutError {
     NoMotion,
     /// More skills than a policy blob holds.
     TooManySkills(usize),
+    /// A turn cut (`eps_turn`) on a state without a heading coordinate.
+    NoHeading,
 }
 
 impl std::fmt::Display for CutError {
@@ -122,17 +144,32 @@ impl std::fmt::Display for CutError {
                 "{n} skills: more than the {} a policy blob holds (raise eps_dist)",
                 dcil_core::format::MAX_SKILLS
             ),
+            Self::NoHeading => write!(
+                f,
+                "skill cut: eps_turn needs a heading in the state, which this environment has not"
+            ),
         }
     }
 }
 
 impl std::error::Error for CutError {}
 
-/// Cuts `demo` into skills.
+/// Cuts `demo` into skills (states without a heading: `eps_turn` must be infinite).
 pub fn extract<const S: usize, const G: usize>(
     demo: &Demo<S>,
     space: &GoalSpace<S, G>,
     cut: &SkillCut,
+) -> Result<Cut<S, G>, CutError> {
+    extract_turning(demo, space, cut, None)
+}
+
+/// Cuts `demo` into skills, `heading` being the state coordinate of the heading (radians)
+/// that `eps_turn` measures.
+pub fn extract_turning<const S: usize, const G: usize>(
+    demo: &Demo<S>,
+    space: &GoalSpace<S, G>,
+    cut: &SkillCut,
+    heading: Option<usize>,
 ) -> Result<Cut<S, G>, CutError> {
     for (name, v) in [
         ("eps_dist", cut.eps_dist),
@@ -144,23 +181,40 @@ pub fn extract<const S: usize, const G: usize>(
             return Err(CutError::BadParameter(name));
         }
     }
+    if cut.eps_turn.is_nan() || cut.eps_turn <= 0.0 {
+        return Err(CutError::BadParameter("eps_turn"));
+    }
+    let heading = match heading {
+        Some(h) if h < S => Some(h),
+        _ if cut.eps_turn.is_finite() => return Err(CutError::NoHeading),
+        _ => None,
+    };
+    // The signed turn between consecutive states, wrapped into [−π, π].
+    let turn = |a: &[f32; S], b: &[f32; S]| {
+        heading.map_or(0.0, |h| {
+            let d = b[h] - a[h];
+            libm::atan2f(libm::sinf(d), libm::cosf(d))
+        })
+    };
     let goals: Vec<[f32; G]> = demo.states.iter().map(|s| space.project(s)).collect();
     let budget = |k: usize| cut.budget(k);
     let held = flags_held(space, &goals, cut.flag_hold.max(1) as usize);
     let mut skills: Vec<Skill<S, G>> = Vec::new();
     let mut ranges: Vec<(usize, usize)> = Vec::new();
-    let (mut first, mut acc) = (0usize, 0.0f32);
+    let (mut first, mut acc, mut turned) = (0usize, 0.0f32, 0.0f32);
     let Some(&(mut settled)) = goals.first() else {
         return Err(CutError::NoMotion);
     };
     let threshold = cut.eps_dist * (1.0 - 1e-5);
     for j in 1..goals.len() {
         acc += position_distance(space, &goals[j - 1], &goals[j]);
+        turned += turn(&demo.states[j - 1], &demo.states[j]);
         let event = held[j] && !same_flags(space, &goals[j], &settled);
         if held[j] {
             settled = goals[j];
         }
-        if event || (acc >= threshold && held[j]) {
+        let long = acc >= threshold || turned.abs() >= cut.eps_turn;
+        if event || (long && held[j]) {
             skills.push(Skill {
                 start: demo.states[first],
                 goal: goals[j],
@@ -170,6 +224,7 @@ pub fn extract<const S: usize, const G: usize>(
             ranges.push((first, j));
             first = j;
             acc = 0.0;
+            turned = 0.0;
         }
     }
     let last = goals.len() - 1;
@@ -276,6 +331,71 @@ mod tests {
         );
         assert_eq!(s[1].start, d.states[10]);
         assert_eq!(s[0].start, d.states[0]);
+    }
+
+    /// 1.0 straight along +x, a U-turn on a 0.5 radius (heading 0 → π, through the ±π
+    /// wrap when `offset` shifts the headings), 1.0 straight back; steps of about 0.1.
+    fn hairpin(offset: f32) -> Demo<3> {
+        let wrap = |t: f32| libm::atan2f(libm::sinf(t), libm::cosf(t));
+        let mut states: Vec<[f32; 3]> = (0..10)
+            .map(|i| [i as f32 * 0.1, 0.0, wrap(offset)])
+            .collect();
+        for k in 0..=16 {
+            let t = core::f32::consts::PI * k as f32 / 16.0;
+            states.push([
+                1.0 + 0.5 * libm::sinf(t),
+                0.5 - 0.5 * libm::cosf(t),
+                wrap(t + offset),
+            ]);
+        }
+        states.extend((1..=10).map(|i| {
+            [
+                1.0 - i as f32 * 0.1,
+                1.0,
+                wrap(core::f32::consts::PI + offset),
+            ]
+        }));
+        Demo { states }
+    }
+
+    #[test]
+    fn a_turn_cut_ends_pieces_inside_a_hairpin() {
+        let space = GoalSpace::<3, 2>::prefix();
+        let plain = SkillCut::default();
+        let d = hairpin(0.0);
+        // Arc length alone: pieces of 2.0 (the U-turn is 1.57 of arc); infinite eps_turn is
+        // the same cut with or without a heading.
+        let by_arc = extract(&d, &space, &plain).unwrap();
+        assert_eq!(
+            by_arc,
+            extract_turning(&d, &space, &plain, Some(2)).unwrap()
+        );
+        let turning = SkillCut {
+            eps_turn: 1.5,
+            ..plain
+        };
+        for offset in [0.0, 2.5, -2.0] {
+            let c = extract_turning(&hairpin(offset), &space, &turning, Some(2)).unwrap();
+            // The turn of π is cut at 1.5 rad and again at π: two boundaries in the U-turn.
+            let inside = c.ranges.iter().filter(|r| (10..=26).contains(&r.1)).count();
+            assert_eq!(inside, 2, "offset {offset}: {:?}", c.ranges);
+            assert!(c.skills.len() > by_arc.skills.len());
+        }
+        assert_eq!(
+            extract(&d, &space, &turning),
+            Err(CutError::NoHeading),
+            "a turn cut without a heading is an error, not a silent arc cut"
+        );
+        for bad in [0.0, -1.0, f32::NAN] {
+            let c = SkillCut {
+                eps_turn: bad,
+                ..plain
+            };
+            assert_eq!(
+                extract_turning(&d, &space, &c, Some(2)),
+                Err(CutError::BadParameter("eps_turn"))
+            );
+        }
     }
 
     #[test]

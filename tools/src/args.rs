@@ -119,6 +119,9 @@ overrides! {
     strict_stop: bool => dcil.strict_stop;
     /// Skill arc length ε_dist; the paper's is 1.0 [key: skills.eps_dist].
     eps_dist: f32 => skills.eps_dist;
+    /// Also end a skill where the demonstration's heading has turned this far (radians),
+    /// cutting hairpins finer; off (inf) by default [key: skills.eps_turn].
+    eps_turn: f32 => skills.eps_turn;
     /// Budget slack β [key: skills.beta].
     beta: f32 => skills.beta;
     /// Success radius of every skill [key: skills.eps_success].

@@ -263,8 +263,13 @@ pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
         return crate::fetch::prepare(c);
     }
     let demo = load_demo(c)?;
-    let cut = skills::extract(&demo, &policy::goal_space(), &c.skills)
-        .map_err(|e| format!("{}: {e}", demo_name(c)))?;
+    let cut = skills::extract_turning(
+        &demo,
+        &policy::goal_space(),
+        &c.skills,
+        Some(policy::HEADING),
+    )
+    .map_err(|e| format!("{}: {e}", demo_name(c)))?;
     let table = cut
         .table()
         .map_err(|e| format!("{}: skill table: {e}", demo_name(c)))?;

@@ -707,8 +707,13 @@ pub fn maze_animation(
         .collect::<Result<_, _>>()
         .map_err(at)?;
     let file = std::fs::File::create(path).map_err(|e| at(e.to_string()))?;
-    let mut gif = gif::Encoder::new(std::io::BufWriter::new(file), DIM.0 as u16, DIM.1 as u16, &[])
-        .map_err(|e| at(e.to_string()))?;
+    let mut gif = gif::Encoder::new(
+        std::io::BufWriter::new(file),
+        DIM.0 as u16,
+        DIM.1 as u16,
+        &[],
+    )
+    .map_err(|e| at(e.to_string()))?;
     gif.set_repeat(gif::Repeat::Infinite)
         .map_err(|e| at(e.to_string()))?;
     for frame in &frames {

@@ -135,7 +135,11 @@ mod avx512 {
         w: usize,
     ) {
         let tail = w - 16 * (V - 1);
-        let last: __mmask16 = if tail >= 16 { 0xFFFF } else { (1u16 << tail) - 1 };
+        let last: __mmask16 = if tail >= 16 {
+            0xFFFF
+        } else {
+            (1u16 << tail) - 1
+        };
         let mask = |v: usize| if v + 1 == V { last } else { 0xFFFF };
         let ap = a.data.as_ptr();
         let bp = b.data.as_ptr();

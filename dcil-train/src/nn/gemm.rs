@@ -406,8 +406,14 @@ mod tests {
             // row-major and as the transpose of an n × k buffer.
             let at: Vec<f32> = (0..k * m).map(|i| a[(i % m) * k + i / m]).collect();
             let bt: Vec<f32> = (0..n * k).map(|i| b[(i % k) * n + i / k]).collect();
-            let a_views = [MatRef::row_major(&a, m, k), MatRef::row_major(&at, k, m).t()];
-            let b_views = [MatRef::row_major(&b, k, n), MatRef::row_major(&bt, n, k).t()];
+            let a_views = [
+                MatRef::row_major(&a, m, k),
+                MatRef::row_major(&at, k, m).t(),
+            ];
+            let b_views = [
+                MatRef::row_major(&b, k, n),
+                MatRef::row_major(&bt, n, k).t(),
+            ];
             for av in a_views {
                 for bv in b_views {
                     for beta in [0.0, 1.0] {
@@ -415,7 +421,10 @@ mod tests {
                         let mut want = start.clone();
                         gemm(1.0, av, bv, beta, MatMut::row_major(&mut got, m, n));
                         blocked_gemm(1.0, av, bv, beta, MatMut::row_major(&mut want, m, n));
-                        let same = got.iter().zip(&want).all(|(x, y)| x.to_bits() == y.to_bits());
+                        let same = got
+                            .iter()
+                            .zip(&want)
+                            .all(|(x, y)| x.to_bits() == y.to_bits());
                         assert!(same, "{m}x{k}x{n} β={beta}");
                     }
                 }

@@ -424,7 +424,10 @@ impl Sac {
         // step (which reads only the actor): three tasks on the two cores, the same numbers as
         // one after the other.
         fill_q_in(&mut self.w.q_in, &batch.obs, &batch.act, n, od, ad);
-        let (q_in, y) = (std::mem::take(&mut self.w.q_in), std::mem::take(&mut self.w.y));
+        let (q_in, y) = (
+            std::mem::take(&mut self.w.q_in),
+            std::mem::take(&mut self.w.y),
+        );
         let tau = self.cfg.tau;
         let [c0, c1] = &mut self.critics;
         let step = |c: &mut CriticSlot| {

@@ -37,7 +37,13 @@ fn main() {
     cfg.skills.eps_dist = a.get(3).map_or(cfg.skills.eps_dist, |&e| e as f32);
     cfg.her.relabel_fraction = std::env::var("HER").map_or(0.5, |v| v.parse().unwrap());
     cfg.her.snap_to_real_goal = std::env::var("SNAP").map_or(true, |v| v != "0");
-    let cut = skills::extract(&demo, env.goal_space(), &cfg.skills).unwrap();
+    let cut = skills::extract_turning(
+        &demo,
+        env.goal_space(),
+        &cfg.skills,
+        Some(dcil_maze::policy::HEADING),
+    )
+    .unwrap();
     let table = cut.table::<{ dcil_maze::policy::SKILLS }>().unwrap();
     let sk = cut.skills;
     let mut last = 0;

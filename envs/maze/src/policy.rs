@@ -13,6 +13,8 @@ pub const STATE: usize = 3;
 pub const GOAL: usize = 2;
 /// The state's coordinates by name (CSV headers).
 pub const STATE_NAMES: [&str; STATE] = ["x", "y", "theta"];
+/// The state coordinate of the heading (radians): what a turn cut (`skills.eps_turn`) measures.
+pub const HEADING: usize = 2;
 /// Policy input `[state, goal]`.
 pub const INPUT: usize = STATE + GOAL;
 /// The actor's hidden widths on the device (and so in training).

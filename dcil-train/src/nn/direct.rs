@@ -57,12 +57,28 @@ mod avx512 {
     /// Columns of one tile: four 16-lane vectors.
     const W: usize = 64;
 
+    /// What the tiles of one block of C share: the operands, the depths `k0..k1`, whether the
+    /// block overwrites C (`first`), C's pointer and row stride, and the columns
+    /// `j0..j0 + w`.
+    #[derive(Clone, Copy)]
+    struct Block<'a> {
+        a: In<'a>,
+        b: In<'a>,
+        k0: usize,
+        k1: usize,
+        first: bool,
+        cp: *mut f32,
+        crs: usize,
+        j0: usize,
+        w: usize,
+    }
+
     /// C in tiles of up to 4 rows × 64 columns: 16 accumulators in registers, the last
     /// vector of a row masked when the width is not a multiple of 16.
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn gemm(a: In<'_>, b: In<'_>, k: usize, accumulate: bool, c: Out<'_>) {
         let (m, n) = (c.rows, c.cols);
-        let cp = c.data.as_mut_ptr();
+        let (cp, crs) = (c.data.as_mut_ptr(), c.rs);
         let mut j0 = 0;
         while j0 < n {
             let w = (n - j0).min(W);
@@ -73,17 +89,28 @@ mod avx512 {
                 while k0 < k {
                     let k1 = (k0 + KC).min(k);
                     let first = k0 == 0 && !accumulate;
+                    let blk = Block {
+                        a,
+                        b,
+                        k0,
+                        k1,
+                        first,
+                        cp,
+                        crs,
+                        j0,
+                        w,
+                    };
                     // SAFETY (all calls): as for this function.
                     unsafe {
                         match (w.div_ceil(16), rows) {
-                            (4, 4) => tile::<4, 4>(a, b, k0, k1, first, cp, c.rs, r0, j0, w),
-                            (4, r) => rows_of::<4>(r, a, b, k0, k1, first, cp, c.rs, r0, j0, w),
-                            (3, 4) => tile::<4, 3>(a, b, k0, k1, first, cp, c.rs, r0, j0, w),
-                            (3, r) => rows_of::<3>(r, a, b, k0, k1, first, cp, c.rs, r0, j0, w),
-                            (2, 4) => tile::<4, 2>(a, b, k0, k1, first, cp, c.rs, r0, j0, w),
-                            (2, r) => rows_of::<2>(r, a, b, k0, k1, first, cp, c.rs, r0, j0, w),
-                            (_, 4) => tile::<4, 1>(a, b, k0, k1, first, cp, c.rs, r0, j0, w),
-                            (_, r) => rows_of::<1>(r, a, b, k0, k1, first, cp, c.rs, r0, j0, w),
+                            (4, 4) => tile::<4, 4>(blk, r0),
+                            (4, _) => single_rows::<4>(blk, r0, rows),
+                            (3, 4) => tile::<4, 3>(blk, r0),
+                            (3, _) => single_rows::<3>(blk, r0, rows),
+                            (2, 4) => tile::<4, 2>(blk, r0),
+                            (2, _) => single_rows::<2>(blk, r0, rows),
+                            (_, 4) => tile::<4, 1>(blk, r0),
+                            (_, _) => single_rows::<1>(blk, r0, rows),
                         }
                     }
                     k0 = k1;
@@ -96,44 +123,29 @@ mod avx512 {
 
     /// Fewer than four rows: one row at a time.
     #[target_feature(enable = "avx512f")]
-    #[allow(clippy::too_many_arguments)]
-    unsafe fn rows_of<const V: usize>(
-        rows: usize,
-        a: In<'_>,
-        b: In<'_>,
-        k0: usize,
-        k1: usize,
-        first: bool,
-        cp: *mut f32,
-        crs: usize,
-        r0: usize,
-        j0: usize,
-        w: usize,
-    ) {
+    unsafe fn single_rows<const V: usize>(blk: Block<'_>, r0: usize, rows: usize) {
         for r in r0..r0 + rows {
             // SAFETY: as for `gemm`.
-            unsafe { tile::<1, V>(a, b, k0, k1, first, cp, crs, r, j0, w) };
+            unsafe { tile::<1, V>(blk, r) };
         }
     }
 
-    /// Rows `r0..r0 + R`, columns `j0..j0 + w` (`16·(V − 1) < w ≤ 16·V`), depths `k0..k1`:
-    /// `acc = Σ a·b` as one FMA chain from zero per entry, then `C ← acc` (`first`) or
-    /// `C ← C + acc`.
+    /// Rows `r0..r0 + R` of the block (`16·(V − 1) < w ≤ 16·V`): `acc = Σ a·b` as one FMA
+    /// chain from zero per entry, then `C ← acc` (`first`) or `C ← C + acc`.
     #[target_feature(enable = "avx512f")]
-    #[allow(clippy::too_many_arguments)]
     #[inline]
-    unsafe fn tile<const R: usize, const V: usize>(
-        a: In<'_>,
-        b: In<'_>,
-        k0: usize,
-        k1: usize,
-        first: bool,
-        cp: *mut f32,
-        crs: usize,
-        r0: usize,
-        j0: usize,
-        w: usize,
-    ) {
+    unsafe fn tile<const R: usize, const V: usize>(blk: Block<'_>, r0: usize) {
+        let Block {
+            a,
+            b,
+            k0,
+            k1,
+            first,
+            cp,
+            crs,
+            j0,
+            w,
+        } = blk;
         let tail = w - 16 * (V - 1);
         let last: __mmask16 = if tail >= 16 {
             0xFFFF

@@ -31,6 +31,18 @@ pub(super) struct In<'a> {
     pub cs: usize,
 }
 
+/// Whether this machine runs the kernel (AVX-512F): callers ask before preparing operands.
+pub(super) fn available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// `C ← A·B` (`accumulate = false`) or `C ← A·B + C`, `A` being `c.rows × k` and `B` being
 /// `k × c.cols` with `b.cs == 1`. The views' spans must lie inside their buffers (the caller
 /// checked them). Returns `false`, touching nothing, when this machine has no AVX-512.

@@ -122,6 +122,7 @@ pub fn gemm(alpha: f32, a: MatRef<'_>, b: MatRef<'_>, beta: f32, mut c: MatMut<'
         && (beta == 0.0 || beta == 1.0)
         && c.cs == 1
         && n <= DIRECT_MAX_COLS
+        && super::direct::available()
         && direct_gemm(a, b, beta, &mut c)
     {
         return;

@@ -7,7 +7,8 @@ cd "$(dirname "$0")"
 
 NOSTD_TARGETS=(thumbv7em-none-eabihf thumbv6m-none-eabi riscv32imac-unknown-none-elf)
 
-stage() { printf '\n=== %s ===\n' "$1"; }
+# Each stage's header tells the seconds since ci.sh started, so a slow stage shows in CI's log.
+stage() { printf '\n=== %s (at %d s) ===\n' "$1" "$SECONDS"; }
 
 setup() {
     stage setup
@@ -191,9 +192,10 @@ slurm() {
 
 
 # The whole closed-loop maze run on three emulated boards: the Cortex-M4F (mps2-an386), the
-# Cortex-M0 (microbit, soft-float) and RISC-V (virt, riscv32imac, soft-float). On each, its
-# events and action-trace hash must equal the host's (tests/expected/qemu/maze.trace, checked on
-# the host by the runtime tests). The release builds link with a panic handler that references
+# Cortex-M0 (microbit, soft-float) and RISC-V (virt, riscv32imac, soft-float), once with the
+# committed f32 policy and once with its int8 form. On each, its events and action-trace hash
+# must equal the host's (tests/expected/qemu/maze.trace and maze-int8.trace, checked on the host
+# by the runtime tests). The release builds link with a panic handler that references
 # an undefined symbol, so they link only if no panic path is left.
 QEMU_BOARDS=(
     "thumbv7em-none-eabihf|qemu-system-arm -M mps2-an386 -cpu cortex-m4"
@@ -202,28 +204,37 @@ QEMU_BOARDS=(
 )
 qemu() {
     stage qemu
-    local size board target machine elf out passed=0
+    local size board target machine elf out passed=0 feature features want
     size="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/host: //p')/bin/llvm-size"
     for board in "${QEMU_BOARDS[@]}"; do
         target=${board%%|*}; machine=${board#*|}
-        (cd firmware && cargo build --locked --release --features panic-check --target "$target")
-        elf=firmware/target/$target/release/dcil-firmware
-        out=firmware/target/qemu-$target.out
-        # shellcheck disable=SC2086
-        timeout 120 $machine -nographic -monitor none -serial none \
-            -semihosting-config enable=on,target=native -icount shift=0 -kernel "$elf" > "$out"
+        # The committed policy as trained (f32) and its int8 quantisation.
+        for feature in f32 int8; do
+            features=panic-check want=tests/expected/qemu/maze.trace
+            if [ "$feature" = int8 ]; then
+                features=panic-check,int8 want=tests/expected/qemu/maze-int8.trace
+            fi
+            (cd firmware && cargo build --locked --release --features "$features" --target "$target")
+            elf=firmware/target/$target/release/dcil-firmware
+            out=firmware/target/qemu-$target-$feature.out
+            # shellcheck disable=SC2086
+            timeout 120 $machine -nographic -monitor none -serial none \
+                -semihosting-config enable=on,target=native -icount shift=0 -kernel "$elf" > "$out"
+            grep -E '^(event|ticks|skills reached|trace hash|pushed)' "$out" | diff - "$want"
+            echo "$target $feature: firmware trace identical to the host's ($(grep '^trace hash' "$out"))"
+            grep -E '^(forward pass|stack)' "$out"
+            [ -x "$size" ] && "$size" "$elf"
+            passed=$((passed + 1))
+        done
         # The controller-only image (footprint) must run and exit 0 too.
         # shellcheck disable=SC2086
         timeout 60 $machine -nographic -monitor none -serial none \
             -semihosting-config enable=on,target=native \
             -kernel "firmware/target/$target/release/controller-only"
-        grep -E '^(event|ticks|skills reached|trace hash|pushed)' "$out" | diff - tests/expected/qemu/maze.trace
-        echo "$target: firmware trace identical to the host's ($(grep 'trace hash' "$out"))"
-        grep -E '^(forward pass|stack)' "$out"
-        [ -x "$size" ] && "$size" "$elf" "firmware/target/$target/release/controller-only"
-        passed=$((passed + 2))
+        [ -x "$size" ] && "$size" "firmware/target/$target/release/controller-only"
+        passed=$((passed + 1))
     done
-    echo "blob embedded: $(stat -c %s envs/maze/data/policy.dcil) bytes"
+    echo "blobs embedded: f32 $(stat -c %s envs/maze/data/policy.dcil) bytes, int8 $(stat -c %s envs/maze/data/policy-int8.dcil) bytes"
     echo "$passed passed, 0 failed"
 }
 
@@ -292,7 +303,7 @@ fuzz() {
     command -v cargo-fuzz >/dev/null || cargo install --locked cargo-fuzz --version 0.13.2
     local seeds="$PWD/fuzz/target/seeds"
     mkdir -p "$seeds"/{blob_loaders,demo_files,config_toml}
-    cp envs/maze/data/policy.dcil "$seeds/blob_loaders/"
+    cp envs/maze/data/policy.dcil envs/maze/data/policy-int8.dcil "$seeds/blob_loaders/"
     cp tests/data/demos/rrt1.npy "$seeds/demo_files/"
     cp envs/maze/data/policy.toml "$seeds/config_toml/"
     (cd fuzz && cargo fuzz build -s none)
@@ -312,14 +323,16 @@ docs() {
     RUSTDOCFLAGS="-D warnings" cargo doc --locked --no-deps -p dcil-core -p dcil-runtime -p dcil-maze
 }
 
-# The committed maze policy (envs/maze/data/policy.dcil, embedded by the firmware and loaded by
-# the host tests) and the settings that made it: `dcil train` at the defaults. Then the host
-# test prints the expected firmware trace if it changed (tests/expected/qemu/maze.trace).
+# The committed maze policy (envs/maze/data/policy.dcil and its int8 form policy-int8.dcil,
+# embedded by the firmware and loaded by the host tests) and the settings that made it:
+# `dcil train` at the defaults. Then the host tests print the expected firmware traces if they
+# changed (tests/expected/qemu/maze.trace, maze-int8.trace).
 policy() {
     stage policy
     local run=target/committed-policy
     cargo run --locked --release -p dcil-tools -- train --out "$run" --force --quiet
     cp "$run/policy.dcil" envs/maze/data/policy.dcil
+    cp "$run/policy-int8.dcil" envs/maze/data/policy-int8.dcil
     cp "$run/config.toml" envs/maze/data/policy.toml
     cargo run --locked --release -p dcil-tools -- inspect envs/maze/data/policy.dcil | head -3
 }
@@ -339,6 +352,6 @@ case "${1:-all}" in
     slurm-down) slurm_down "$(realpath -m "${2:?slurm-down DIR}")" ;;
     docs) docs ;;
     policy) policy ;;
-    all) setup; fmt; clippy; nostd; tests; slurm; qemu; fetch; fuzz; docs ;;
+    all) setup; fmt; clippy; nostd; tests; slurm; qemu; fetch; fuzz; docs; stage "done" ;;
     *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|slurm|qemu|fetch|fuzz|docs|policy] | slurm-up DIR | slurm-down DIR"; exit 2 ;;
 esac

@@ -1,5 +1,5 @@
 #![no_std]
-#![forbid(unsafe_code)]
+#![deny(unsafe_code)]
 #![cfg_attr(
     not(test),
     deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)
@@ -8,7 +8,8 @@
 //! # dcil-core
 //!
 //! The one definition of a dcil policy, shared by the trainer (`dcil-train`), the controller
-//! (`dcil-runtime`) and the firmware. No `std`, no `alloc`, no `unsafe`.
+//! (`dcil-runtime`) and the firmware. No `std`, no `alloc`, and no `unsafe` but the int8
+//! kernel's DSP instructions on Cortex-M4/M7 (`nn::quant`, register-only inline assembly).
 //!
 //! Layers, in dependency order:
 //!
@@ -36,6 +37,6 @@ pub mod skill;
 
 pub use chain::{ChainEvent, ChainState, Recovery, SkillChain, Step, TimeoutRule};
 pub use goal::{GoalDim, GoalEncoding, GoalKind, GoalSpace};
-pub use nn::{Dense, Mlp, MlpParams, MlpScratch, ObsNormalizer};
+pub use nn::{Actor, Dense, Mlp, MlpParams, MlpScratch, ObsNormalizer, QMlp};
 pub use policy::{ActionBounds, GoalPolicy, PolicyScratch};
 pub use skill::{Skill, SkillTable};

@@ -4,7 +4,7 @@
 //! clamped to the action bounds.
 
 use crate::goal::{GoalEncoding, GoalSpace};
-use crate::nn::{Mlp, MlpScratch, ObsNormalizer, activation};
+use crate::nn::{Actor, MlpScratch, ObsNormalizer, QScratch, activation};
 
 /// Action bounds `[low, high]`; the policy's tanh output is mapped onto them.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -132,6 +132,8 @@ pub struct PolicyScratch<const IN: usize, const H1: usize, const H2: usize, cons
     pub normalized: [f32; IN],
     /// The MLP's hidden activations.
     pub mlp: MlpScratch<H1, H2>,
+    /// Their quantised forms (an int8 actor only).
+    pub quant: QScratch<IN, H1, H2>,
     /// The MLP's output before tanh (the Gaussian mean).
     pub pre_tanh: [f32; A],
 }
@@ -144,6 +146,7 @@ impl<const IN: usize, const H1: usize, const H2: usize, const A: usize>
         input: [0.0; IN],
         normalized: [0.0; IN],
         mlp: MlpScratch::ZERO,
+        quant: QScratch::ZERO,
         pre_tanh: [0.0; A],
     };
 }
@@ -161,7 +164,7 @@ pub struct GoalPolicy<
     const A: usize,
 > {
     normalizer: ObsNormalizer<IN>,
-    mlp: Mlp<'w, IN, H1, H2, A>,
+    actor: Actor<'w, IN, H1, H2, A>,
     bounds: ActionBounds<A>,
     /// The goal space, when the goal is encoded relative to p_G(state).
     relative: Option<GoalSpace<S, G>>,
@@ -181,10 +184,11 @@ impl<
     const A: usize,
 > GoalPolicy<'w, S, G, IN, H1, H2, A>
 {
-    /// A policy from its parts; the normaliser must be valid.
+    /// A policy from its parts (an f32 [`Mlp`](crate::Mlp) or an int8
+    /// [`QMlp`](crate::QMlp)); the normaliser must be valid.
     pub fn new(
         normalizer: ObsNormalizer<IN>,
-        mlp: Mlp<'w, IN, H1, H2, A>,
+        actor: impl Into<Actor<'w, IN, H1, H2, A>>,
         bounds: ActionBounds<A>,
     ) -> Result<Self, InvalidNormalizer> {
         const { assert!(IN == S + G, "policy input must be state followed by goal") };
@@ -193,7 +197,7 @@ impl<
         }
         Ok(Self {
             normalizer,
-            mlp,
+            actor: actor.into(),
             bounds,
             relative: None,
         })
@@ -219,8 +223,8 @@ impl<
         &self.normalizer
     }
     /// The network.
-    pub fn mlp(&self) -> &Mlp<'w, IN, H1, H2, A> {
-        &self.mlp
+    pub fn actor(&self) -> &Actor<'w, IN, H1, H2, A> {
+        &self.actor
     }
     /// The action bounds.
     pub fn bounds(&self) -> &ActionBounds<A> {
@@ -256,8 +260,12 @@ impl<
         }
         self.normalizer
             .normalize_into(&scratch.input, &mut scratch.normalized);
-        self.mlp
-            .forward_into(&scratch.normalized, &mut scratch.mlp, &mut scratch.pre_tanh);
+        self.actor.forward_into(
+            &scratch.normalized,
+            &mut scratch.mlp,
+            &mut scratch.quant,
+            &mut scratch.pre_tanh,
+        );
         self.bounds.squash(&scratch.pre_tanh, out);
     }
 }

@@ -124,14 +124,53 @@ where
     E: GoalEnv<S, G, A>,
 {
     let bounds = *env.action_bounds();
+    run_normalised(env, table, codec, rule, norm, |obs| {
+        let mut a = [0.0f32; A];
+        sac.act_deterministic(obs, &mut a);
+        bounds.scale(&a)
+    })
+}
+
+/// [`run_chain`] with `act` given the normalised, encoded input of each tick.
+fn run_normalised<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    codec: &InputCodec<S, G>,
+    rule: TimeoutRule,
+    norm: &RunningNorm,
+    mut act: impl FnMut(&[f32]) -> [f32; A],
+) -> ChainRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
     let mut x = vec![0.0f32; S + G];
     let mut obs = vec![0.0f32; S + G];
     run_chain(env, table, &codec.space, rule, |s, g| {
         codec.write(s, g, &mut x);
         norm.normalize(&x, &mut obs);
+        act(&obs)
+    })
+}
+
+/// The chained run of an int8 actor (bit for bit its int8 blob's).
+pub fn evaluate_int8<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    codec: &InputCodec<S, G>,
+    rule: TimeoutRule,
+    q: &crate::quant::Int8Actor,
+    norm: &RunningNorm,
+) -> ChainRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
+    let bounds = *env.action_bounds();
+    run_normalised(env, table, codec, rule, norm, |obs| {
+        let mut pre = [0.0f32; A];
+        q.forward(obs, &mut pre);
         let mut a = [0.0f32; A];
-        sac.act_deterministic(&obs, &mut a);
-        bounds.scale(&a)
+        bounds.squash(&pre, &mut a);
+        a
     })
 }
 

@@ -7,6 +7,7 @@
 use dcil_core::MlpParams;
 
 use crate::nn::Mlp;
+use crate::quant::Int8Actor;
 
 /// The trained actor does not have the shape of the fixed-size policy type.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -166,33 +167,134 @@ fn vec<const C: usize>(
     heapless::Vec::from_slice(v).map_err(|_| ExportError::Capacity(what))
 }
 
+/// What a policy blob is made of: the trained agent, its frozen normaliser, the skills, the
+/// task's goal space and action bounds, the goal encoding and the provenance.
+#[derive(Debug, Clone, Copy)]
+pub struct BlobSource<'a, const S: usize, const G: usize, const A: usize, const N: usize> {
+    /// The trained agent (its actor is exported).
+    pub sac: &'a crate::sac::Sac,
+    /// The observation statistics, frozen.
+    pub norm: &'a crate::norm::RunningNorm,
+    /// The skills, in chain order.
+    pub table: &'a dcil_core::SkillTable<S, G, N>,
+    /// The goal projection.
+    pub space: &'a dcil_core::GoalSpace<S, G>,
+    /// The action bounds.
+    pub bounds: &'a dcil_core::ActionBounds<A>,
+    /// How the goal enters the policy input.
+    pub encoding: dcil_core::GoalEncoding,
+    /// The training seed.
+    pub seed: u64,
+    /// The hash of the training configuration.
+    pub config_hash: u64,
+}
+
 /// Writes the trained actor, the frozen normaliser, the skills and the provenance as a policy
 /// blob. The golden vector is the deterministic action at the chain's first input
 /// `[initial state, g_0]`, computed with dcil-core's kernels (so the typed loader reproduces it
 /// bit for bit).
-#[allow(clippy::too_many_arguments)]
 pub fn policy_blob<const S: usize, const G: usize, const A: usize, const N: usize>(
+    src: &BlobSource<'_, S, G, A, N>,
+) -> Result<Vec<u8>, ExportError> {
+    actor_sizes::<S, G, A>(src.sac)?;
+    let weights = mean_head(src.sac.actor(), A);
+    let meta = blob_meta(src, |obs| {
+        let mut raw = vec![0.0f32; 2 * A];
+        let mut scratch = [Vec::new(), Vec::new()];
+        src.sac.actor().forward_one(obs, &mut raw, &mut scratch);
+        raw.truncate(A);
+        raw
+    })?;
+    let mut buf = vec![0u8; dcil_core::format::max_encoded_len(weights.len())];
+    let n =
+        dcil_core::format::encode_into(&meta, &weights, &mut buf).map_err(ExportError::Encode)?;
+    buf.truncate(n);
+    Ok(buf)
+}
+
+/// The trained actor quantised to int8 ([`Int8Actor`]), its activations calibrated on
+/// `calibration`: raw `[state, goal]` rows (`S + G` values each) the policy saw, such as
+/// [`DcilRun::calibration`](crate::dcil::DcilRun::calibration), encoded and normalised as the
+/// policy's input.
+pub fn quantize<const S: usize, const G: usize, const A: usize>(
     sac: &crate::sac::Sac,
     norm: &crate::norm::RunningNorm,
-    table: &dcil_core::SkillTable<S, G, N>,
-    space: &dcil_core::GoalSpace<S, G>,
-    bounds: &dcil_core::ActionBounds<A>,
-    encoding: dcil_core::GoalEncoding,
-    seed: u64,
-    config_hash: u64,
+    codec: &crate::codec::InputCodec<S, G>,
+    calibration: &[f32],
+) -> Result<Int8Actor, ExportError> {
+    let [i, h1, h2, _] = actor_sizes::<S, G, A>(sac)?;
+    let mut inputs = Vec::with_capacity(calibration.len());
+    let (mut x, mut obs) = (vec![0.0f32; S + G], vec![0.0f32; S + G]);
+    for row in calibration.chunks_exact(S + G) {
+        let (s, g) = row.split_at(S);
+        let (Ok(s), Ok(g)) = (<&[f32; S]>::try_from(s), <&[f32; G]>::try_from(g)) else {
+            continue;
+        };
+        codec.write(s, g, &mut x);
+        norm.normalize(&x, &mut obs);
+        inputs.extend_from_slice(&obs);
+    }
+    Ok(Int8Actor::calibrate(
+        &mean_head(sac.actor(), A),
+        [i, h1, h2, A],
+        &inputs,
+    ))
+}
+
+/// The policy of [`policy_blob`] with the int8 network `q` (from [`quantize`]) in place of the
+/// f32 one; the golden vector is `q`'s.
+pub fn int8_policy_blob<const S: usize, const G: usize, const A: usize, const N: usize>(
+    src: &BlobSource<'_, S, G, A, N>,
+    q: &Int8Actor,
 ) -> Result<Vec<u8>, ExportError> {
-    use dcil_core::format::{self, Arch, Meta, Provenance, SkillSpec};
+    let meta = blob_meta(src, |obs| {
+        let mut pre = vec![0.0f32; A];
+        q.forward(obs, &mut pre);
+        pre
+    })?;
+    let words = dcil_core::format::int8_section_words(&meta.arch);
+    let mut buf = vec![0u8; dcil_core::format::max_encoded_len(words)];
+    let n = dcil_core::format::encode_int8_into(&meta, &q.blob_layers(), &mut buf)
+        .map_err(ExportError::Encode)?;
+    buf.truncate(n);
+    Ok(buf)
+}
+
+/// The actor's layer sizes `[S + G, h1, h2, 2·A]`, or why it cannot be exported.
+fn actor_sizes<const S: usize, const G: usize, const A: usize>(
+    sac: &crate::sac::Sac,
+) -> Result<[usize; 4], ExportError> {
     let sizes = sac.actor().sizes();
-    if sizes.len() != 4 || sizes[0] != S + G || sizes[3] != 2 * A {
-        return Err(ExportError::Shape(format!(
+    match sizes[..] {
+        [i, h1, h2, o] if i == S + G && o == 2 * A => Ok([i, h1, h2, o]),
+        _ => Err(ExportError::Shape(format!(
             "actor layers {sizes:?}, need [{}, h1, h2, {}]",
             S + G,
             2 * A
-        )));
+        ))),
     }
+}
+
+/// Everything but the weights; `pre_tanh(obs)` is the network's output for the golden input,
+/// normalised.
+fn blob_meta<const S: usize, const G: usize, const A: usize, const N: usize>(
+    src: &BlobSource<'_, S, G, A, N>,
+    pre_tanh: impl FnOnce(&[f32]) -> Vec<f32>,
+) -> Result<dcil_core::format::Meta, ExportError> {
+    use dcil_core::format::{Arch, Meta, Provenance, SkillSpec};
+    let BlobSource {
+        sac,
+        norm,
+        table,
+        space,
+        bounds,
+        encoding,
+        seed,
+        config_hash,
+    } = *src;
+    let sizes = actor_sizes::<S, G, A>(sac)?;
     let hidden = [sizes[1], sizes[2]];
     let to16 = |v: usize, what| u16::try_from(v).map_err(|_| ExportError::Capacity(what));
-    let weights = mean_head(sac.actor(), A);
 
     let mut golden_input = vec![0.0f32; S + G];
     let first_goal = table.skills().first().map(|s| s.goal).unwrap_or([0.0; G]);
@@ -205,11 +307,11 @@ pub fn policy_blob<const S: usize, const G: usize, const A: usize, const N: usiz
     codec.write(table.initial_state(), &first_goal, &mut encoded);
     let mut obs = vec![0.0f32; S + G];
     norm.normalize(&encoded, &mut obs);
-    let mut raw = vec![0.0f32; 2 * A];
-    let mut scratch = [Vec::new(), Vec::new()];
-    sac.actor().forward_one(&obs, &mut raw, &mut scratch);
+    let raw = pre_tanh(&obs);
     let mut pre = [0.0f32; A];
-    pre.copy_from_slice(&raw[..A]);
+    for (p, r) in pre.iter_mut().zip(&raw) {
+        *p = *r;
+    }
     let mut golden_output = [0.0f32; A];
     bounds.squash(&pre, &mut golden_output);
 
@@ -225,7 +327,7 @@ pub fn policy_blob<const S: usize, const G: usize, const A: usize, const N: usiz
             .push(spec)
             .map_err(|_| ExportError::Capacity("skills"))?;
     }
-    let meta = Meta {
+    Ok(Meta {
         arch: Arch {
             state: to16(S, "state dimensions")?,
             goal: to16(G, "goal dimensions")?,
@@ -252,9 +354,5 @@ pub fn policy_blob<const S: usize, const G: usize, const A: usize, const N: usiz
             code_rev: heapless::String::try_from(&CODE_REV[..CODE_REV.len().min(40)])
                 .unwrap_or_default(),
         },
-    };
-    let mut buf = vec![0u8; format::max_encoded_len(weights.len())];
-    let n = format::encode_into(&meta, &weights, &mut buf).map_err(ExportError::Encode)?;
-    buf.truncate(n);
-    Ok(buf)
+    })
 }

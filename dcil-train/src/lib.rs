@@ -12,6 +12,7 @@
 //! - [`dcil`]: the "conquer" step, DCIL's training loop.
 //! - [`chain_eval`]: the chained evaluation, of the trainer's policy or of a loaded blob.
 //! - [`export`]: the trained actor, normaliser and skills as a dcil-core policy blob.
+//! - [`quant`]: the actor's post-training int8 quantisation, for an int8 blob.
 //! - [`baselines`]: the paper's baselines on the same engine: BC, Backplay, PWIL.
 //! - [`her_train`]: goal-conditioned SAC + HER on random goals (the engine's own test task).
 //!
@@ -36,6 +37,7 @@ pub mod export;
 pub mod her_train;
 pub mod nn;
 pub mod norm;
+pub mod quant;
 pub mod replay;
 pub mod rng;
 pub mod sac;

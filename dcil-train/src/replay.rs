@@ -140,6 +140,14 @@ impl<const S: usize, const G: usize, const A: usize> ReplayBuffer<S, G, A> {
         self.data.is_empty()
     }
 
+    /// Up to `k` stored transitions, evenly spread over the buffer (every one if it holds at
+    /// most `k`), in storage order.
+    pub fn spread(&self, k: usize) -> impl Iterator<Item = &Transition<S, G, A>> {
+        let n = self.data.len();
+        let take = n.min(k);
+        (0..take).filter_map(move |i| self.data.get(i * n / take))
+    }
+
     /// Appends a transition to the open episode.
     pub fn push(&mut self, t: Transition<S, G, A>) {
         let slot = (self.next % self.cap as u64) as usize;

@@ -6,7 +6,6 @@
 #![no_std]
 
 use dcil_core::format;
-use dcil_maze::committed::BLOB;
 use dcil_maze::policy;
 
 /// The maze policy type of the embedded blob (the committed maze policy, `dcil_maze::committed`).
@@ -25,7 +24,12 @@ pub enum LoadFailure {
 /// policy is built where the caller keeps it (no copy of it on the stack).
 #[inline(always)]
 pub fn load() -> Result<Loaded, LoadFailure> {
-    let bytes: &'static [u8] = &BLOB.0;
+    #[cfg(not(feature = "int8"))]
+    let bytes: &'static [u8] = &dcil_maze::committed::BLOB.0;
+    // The int8 blob's network reads its section in place as bytes; the f32 view below is only
+    // compared with it.
+    #[cfg(feature = "int8")]
+    let bytes: &'static [u8] = &dcil_maze::committed::BLOB_INT8.0;
     let (offset, count) = format::weights_section(bytes).ok_or(LoadFailure::Refused)?;
     let section = bytes
         .get(offset..offset + 4 * count)

@@ -33,16 +33,16 @@ fn blob_of(
     cfg: &TrainConfig,
 ) -> Result<Vec<u8>, export::ExportError> {
     let env = DubinsMaze::new();
-    export::policy_blob(
-        &run.sac,
-        &run.norm,
+    export::policy_blob(&export::BlobSource {
+        sac: &run.sac,
+        norm: &run.norm,
         table,
-        env.goal_space(),
-        env.action_bounds(),
-        cfg.dcil.goal_encoding,
-        cfg.seed,
-        cfg.hash(),
-    )
+        space: env.goal_space(),
+        bounds: env.action_bounds(),
+        encoding: cfg.dcil.goal_encoding,
+        seed: cfg.seed,
+        config_hash: cfg.hash(),
+    })
 }
 
 /// The default configuration with this seed, step budget and evaluation period.
@@ -86,6 +86,44 @@ fn dcil_chains_a_short_maze_and_the_blob_replays_it_bit_for_bit() {
         bits(&run.final_run),
         "blob replay differs from the trainer's evaluation"
     );
+
+    // The int8 policy, calibrated on the run's replay states: its blob replays the trainer's
+    // int8 evaluation bit for bit too.
+    let codec = dcil_train::codec::InputCodec {
+        space: *env.goal_space(),
+        encoding: cfg.dcil.goal_encoding,
+    };
+    assert_eq!(
+        run.calibration.len(),
+        5 * (run.env_steps as usize).min(dcil::CALIBRATION_STATES),
+        "calibrated on replay rows (every one, or 4096 spread over the buffer)"
+    );
+    let q = export::quantize::<3, 2, 1>(&run.sac, &run.norm, &codec, &run.calibration).unwrap();
+    let src = export::BlobSource {
+        sac: &run.sac,
+        norm: &run.norm,
+        table: &table,
+        space: env.goal_space(),
+        bounds: env.action_bounds(),
+        encoding: cfg.dcil.goal_encoding,
+        seed: cfg.seed,
+        config_hash: cfg.hash(),
+    };
+    let int8 = export::int8_policy_blob(&src, &q).unwrap();
+    assert!(int8.len() * 3 < blob.len());
+    let loaded = policy::load_into(&int8, &mut params).unwrap();
+    assert!(matches!(loaded.policy.actor(), dcil_core::Actor::Int8(_)));
+    let replay = chain_eval::run_loaded(&mut env, &loaded);
+    let trainer = chain_eval::evaluate_int8(
+        &mut env,
+        &table,
+        &codec,
+        dcil_core::TimeoutRule::Continue,
+        &q,
+        &run.norm,
+    );
+    assert_eq!(replay.events, trainer.events);
+    assert_eq!(bits(&replay), bits(&trainer), "int8 blob replay differs");
 }
 
 #[test]

@@ -48,7 +48,10 @@ fn round_trip_reproduces_weights_meta_and_actions() {
     let view = BlobView::parse(&blob).unwrap();
     assert_view_is(view.meta(), &meta);
     assert_eq!(view.weights_offset() % 4, 0);
-    assert_eq!(view.weights().iter().collect::<Vec<_>>(), flat_weights(&p));
+    assert_eq!(
+        view.weights().unwrap().iter().collect::<Vec<_>>(),
+        flat_weights(&p)
+    );
 
     let mut params = Params::ZERO;
     let loaded: Loaded<'_> = format::load_into(&blob, &mut params).unwrap();
@@ -88,10 +91,13 @@ fn same_inputs_give_the_same_bytes() {
 fn in_place_load_uses_the_callers_weights() {
     let blob = sample_blob();
     let view = BlobView::parse(&blob).unwrap();
-    let weights: Vec<f32> = view.weights().iter().collect();
+    let weights: Vec<f32> = view.weights().unwrap().iter().collect();
     let loaded: Loaded<'_> = format::load_in_place(&blob, &weights).unwrap();
+    let dcil_core::Actor::F32(mlp) = loaded.policy.actor() else {
+        panic!("an f32 blob loads an f32 network")
+    };
     assert!(std::ptr::eq(
-        loaded.policy.mlp().l1.weights().as_flattened().as_ptr(),
+        mlp.l1.weights().as_flattened().as_ptr(),
         weights.as_ptr()
     ));
     let mut other = weights.clone();
@@ -162,8 +168,8 @@ fn header_errors_name_the_reason() {
         LoadError::UnsupportedVersion { found: 1 }
     );
     let mut b = blob.clone();
-    b[6] = 1;
-    assert_eq!(load(&b).unwrap_err(), LoadError::ReservedFlags { found: 1 });
+    b[6] = 2;
+    assert_eq!(load(&b).unwrap_err(), LoadError::ReservedFlags { found: 2 });
     let mut b = blob.clone();
     let last = b.len() - 5;
     b[last] ^= 0x40;
@@ -234,7 +240,7 @@ fn a_golden_vector_that_does_not_reproduce_is_refused() {
     let blob = sample_blob();
     let view = BlobView::parse(&blob).unwrap();
     let last = view.weight_count() - 1;
-    let b3 = view.weights().get(last).unwrap();
+    let b3 = view.weights().unwrap().get(last).unwrap();
     let err = load(&with_weight(&blob, last, b3 + 0.5)).unwrap_err();
     assert!(
         matches!(err, LoadError::GoldenMismatch { index: 0, .. }),
@@ -407,4 +413,153 @@ fn a_manipulation_sized_state_fits_the_format() {
     assert_eq!(l.skills.len(), format::MAX_SKILLS);
     assert_eq!(l.skills.get(3).map(|s| s.start[133]), Some(0.03));
     assert_eq!(l.goal_space.project(&[1.0; S]), [1.0; G]);
+}
+
+/// The int8 form of `params(seed)`, calibrated on inputs around the sample's, and its blob.
+fn int8_blob(seed: u64) -> (dcil_train::quant::Int8Actor, Vec<u8>) {
+    let p = params(seed);
+    let n = normalizer();
+    let mut calib = Vec::new();
+    for k in 0..200 {
+        let x: [f32; IN] =
+            std::array::from_fn(|i| GOLDEN_INPUT[i] + ((k * IN + i) as f32 * 0.37).sin());
+        let mut z = [0.0; IN];
+        n.normalize_into(&x, &mut z);
+        calib.extend_from_slice(&z);
+    }
+    let q = dcil_train::quant::Int8Actor::calibrate(&flat_weights(&p), [IN, H1, H2, A], &calib);
+    let mut m = meta(&p);
+    let mut z = [0.0; IN];
+    n.normalize_into(&GOLDEN_INPUT, &mut z);
+    let mut pre = [0.0; A];
+    q.forward(&z, &mut pre);
+    let mut out = [0.0; A];
+    bounds().squash(&pre, &mut out);
+    m.golden_output = heapless::Vec::from_slice(&out).unwrap();
+    let mut buf = vec![0u8; format::max_encoded_len(format::int8_section_words(&m.arch))];
+    let len = format::encode_int8_into(&m, &q.blob_layers(), &mut buf).unwrap();
+    buf.truncate(len);
+    (q, buf)
+}
+
+#[test]
+fn an_int8_blob_loads_and_acts_as_the_quantiser_computes() {
+    let (q, blob) = int8_blob(42);
+    let view = BlobView::parse(&blob).unwrap();
+    assert_eq!(view.kind(), format::WeightKind::Int8);
+    assert!(view.weights().is_none());
+    assert_eq!(view.param_count(), Params::ZERO.iter().count());
+    // 3 multipliers, scales and biases of 16 + 16 + 1 outputs, 5·16 + 16·16 + 16 weight bytes.
+    assert_eq!(view.weight_count(), 3 + 2 * 33 + (80 + 256 + 16) / 4);
+    assert!(blob.len() < sample_blob().len());
+    let mut unused = Params::ZERO;
+    let loaded: Loaded<'_> = format::load_into(&blob, &mut unused).unwrap();
+    assert!(matches!(loaded.policy.actor(), dcil_core::Actor::Int8(_)));
+    let words: Vec<f32> = view
+        .weights_le()
+        .chunks_exact(4)
+        .map(|w| f32::from_le_bytes(w.try_into().unwrap()))
+        .collect();
+    let in_place: Loaded<'_> = format::load_in_place(&blob, &words).unwrap();
+    let n = normalizer();
+    let mut rng = <rand_xoshiro::Xoshiro128PlusPlus as rand_core::SeedableRng>::seed_from_u64(7);
+    let mut differs = 0;
+    let f32_params = dcil_tests::params(42);
+    let f32_policy = Policy::new(n, f32_params.view(), bounds()).unwrap();
+    for _ in 0..2000 {
+        // Within the calibrated range (beyond it the input saturates at ±127 steps).
+        let x: [f32; IN] = std::array::from_fn(|i| GOLDEN_INPUT[i] + uniform(&mut rng, 1.0));
+        let mut z = [0.0; IN];
+        n.normalize_into(&x, &mut z);
+        let mut pre = [0.0; A];
+        q.forward(&z, &mut pre);
+        let mut want = [0.0; A];
+        bounds().squash(&pre, &mut want);
+        let got = act(&loaded.policy, &x);
+        assert_eq!(got.map(f32::to_bits), want.map(f32::to_bits), "input {x:?}");
+        assert_eq!(
+            act(&in_place.policy, &x).map(f32::to_bits),
+            want.map(f32::to_bits)
+        );
+        let exact = act(&f32_policy, &x);
+        assert!(
+            (exact[0] - got[0]).abs() < 0.05,
+            "{exact:?} vs {got:?} at {x:?}"
+        );
+        differs += usize::from(exact[0].to_bits() != got[0].to_bits());
+    }
+    assert!(
+        differs > 1000,
+        "int8 is not the f32 policy ({differs} of 2000 differ)"
+    );
+}
+
+#[test]
+fn int8_blobs_are_checked_as_f32_ones() {
+    let (_, blob) = int8_blob(42);
+    assert_eq!(load(&blob), Ok(()));
+    // Any flipped bit is refused (CRC), every truncation too.
+    for bit in (0..blob.len() * 8).step_by(7) {
+        let mut b = blob.clone();
+        b[bit / 8] ^= 1 << (bit % 8);
+        assert!(load(&b).is_err(), "bit {bit}");
+    }
+    for len in 0..blob.len() {
+        assert!(load(&blob[..len]).is_err(), "length {len}");
+    }
+    // An unknown flag bit is refused.
+    let mut b = blob.clone();
+    b[6] = 3;
+    assert_eq!(
+        BlobView::parse(&sealed(b)).unwrap_err(),
+        LoadError::ReservedFlags { found: 3 }
+    );
+    let view = BlobView::parse(&blob).unwrap();
+    let at = view.weights_offset();
+    // A zero input multiplier, a NaN scale, non-zero padding: each refused by name.
+    let mut b = blob.clone();
+    b[at..at + 4].copy_from_slice(&0.0f32.to_le_bytes());
+    assert_eq!(
+        load(&sealed(b)),
+        Err(LoadError::InvalidValue {
+            what: "int8 input multiplier (> 0)",
+            index: 0
+        })
+    );
+    let mut b = blob.clone();
+    b[at + 12..at + 16].copy_from_slice(&f32::NAN.to_le_bytes());
+    assert_eq!(
+        load(&sealed(b)),
+        Err(LoadError::NonFinite {
+            what: "int8 scales and biases",
+            index: 3
+        })
+    );
+    // The f32 flag on int8 bytes: the section's length is wrong for f32 weights.
+    let mut b = blob.clone();
+    b[6] = 0;
+    assert!(matches!(
+        load(&sealed(b)),
+        Err(LoadError::ShapeMismatch {
+            what: "weight count",
+            ..
+        })
+    ));
+    // Changed weight bytes are caught by the golden vector once the CRC is mended: here the
+    // output row's 16 (a hidden unit that is 0 at the golden input would hide one).
+    let w3 = at + 4 * (3 + 2 * 33) + 80 + 256;
+    let mut b = blob.clone();
+    for v in &mut b[w3..w3 + 16] {
+        *v = v.wrapping_add(60);
+    }
+    assert!(matches!(
+        load(&sealed(b)),
+        Err(LoadError::GoldenMismatch { .. })
+    ));
+}
+
+/// `b` with its CRC re-computed.
+fn sealed(mut b: Vec<u8>) -> Vec<u8> {
+    reseal(&mut b);
+    b
 }

@@ -49,7 +49,7 @@ impl Actuator<1> for Recorder {
     }
 }
 
-fn loaded<'w>(params: &'w mut Params, blob: &[u8]) -> Loaded<'w> {
+fn loaded<'w>(params: &'w mut Params, blob: &'w [u8]) -> Loaded<'w> {
     format::load_into(blob, params).unwrap()
 }
 
@@ -394,6 +394,27 @@ fn the_committed_policy_gives_the_expected_trace_on_the_host() {
     assert_eq!(last_zone, Some(dcil_maze::dynamics::LAST_ZONE));
     assert_eq!(eval.skills_reached, 10);
     assert!(eval.chain_success);
+}
+
+#[test]
+fn the_committed_int8_policy_gives_its_expected_trace_on_the_host() {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let blob = &dcil_maze::committed::BLOB_INT8.0;
+    let got = host_trace(blob);
+    let want =
+        std::fs::read_to_string(format!("{dir}/expected/qemu/maze-int8.trace")).unwrap_or_default();
+    assert_eq!(
+        got, want,
+        "tests/expected/qemu/maze-int8.trace must be:\n{got}"
+    );
+    // The controller runs what the trainer's chain runner runs, with the int8 network.
+    let mut p = dcil_maze::policy::Params::ZERO;
+    let l = dcil_maze::policy::load_into(blob, &mut p).unwrap();
+    assert!(matches!(l.policy.actor(), dcil_core::Actor::Int8(_)));
+    let (states, reports, _) = sil_run(&l);
+    let eval = chain_eval::run_loaded(&mut DubinsMaze::new(), &l);
+    assert_eq!(events(&reports), eval.events);
+    assert_eq!(states, eval.states);
 }
 
 #[test]

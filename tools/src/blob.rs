@@ -35,7 +35,9 @@ pub fn inspect(path: &Path, json: bool) -> Result<(), String> {
             "format_version": format::FORMAT_VERSION,
             "crc32": format!("{:#010x}", view.crc()),
             "arch": {"state": m.arch.state, "goal": m.arch.goal, "hidden": m.arch.hidden, "action": m.arch.action},
-            "weights": view.weight_count(),
+            "weight_kind": kind_name(view.kind()),
+            "params": view.param_count(),
+            "weight_section_bytes": view.weights_le().len(),
             "weights_offset": view.weights_offset(),
             "normaliser": {"mean": list(m.norm_mean), "inv_std": list(m.norm_inv_std), "clip": m.norm_clip},
             "action_bounds": {"low": list(m.action_low), "high": list(m.action_high)},
@@ -53,13 +55,15 @@ pub fn inspect(path: &Path, json: bool) -> Result<(), String> {
             view.crc()
         );
         println!(
-            "policy   [state {} + goal {}] -> {} -> {} -> {} actions, {} f32 weights at offset {}",
+            "policy   [state {} + goal {}] -> {} -> {} -> {} actions, {} {} parameters ({} bytes at offset {})",
             m.arch.state,
             m.arch.goal,
             m.arch.hidden[0],
             m.arch.hidden[1],
             m.arch.action,
-            view.weight_count(),
+            view.param_count(),
+            kind_name(view.kind()),
+            view.weights_le().len(),
             view.weights_offset()
         );
         let dims: Vec<String> = m
@@ -110,6 +114,14 @@ pub fn inspect(path: &Path, json: bool) -> Result<(), String> {
         }
     }
     golden.map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// How `dcil inspect` names a weight kind.
+fn kind_name(k: format::WeightKind) -> &'static str {
+    match k {
+        format::WeightKind::F32 => "f32",
+        format::WeightKind::Int8 => "int8",
+    }
 }
 
 /// Loads a blob as the maze's device policy and runs `f` on it.

@@ -97,11 +97,13 @@ mod built {
             ));
         }
         let placed = t.run.final_run.states.last().is_some_and(box_placed);
-        let summary = job::summarize(c, &t.run, table.len(), Some(placed));
+        let mut summary = job::summarize(c, &t.run, table.len(), Some(placed));
+        summary.int8 = Some(job::Int8Summary::of(&t));
         let goals = table.skills().iter().map(|s| s.goal).collect();
         Ok(Ended::Done(Box::new(Outcome {
             summary,
             blob: t.blob,
+            int8_blob: t.int8_blob,
             demo: DemoData::Fetch(Box::new(FetchRun {
                 demo,
                 goals,

@@ -8,6 +8,8 @@ use dcil_core::{ChainEvent, SkillTable};
 use dcil_maze::env::DubinsMaze;
 use dcil_maze::policy::{self, STATE};
 use dcil_train::baselines::{self, BaselineRun, DemoPairs, Method};
+use dcil_train::chain_eval::{self, ChainRun};
+use dcil_train::codec::InputCodec;
 use dcil_train::config::{EnvName, TrainConfig, Variant};
 use dcil_train::dcil::{DcilRun, EvalPoint, Flow, Stop, Trainer};
 use dcil_train::demo::Demo;
@@ -75,6 +77,9 @@ pub struct Summary {
     /// Training was stopped because updates kept diverging (the policy is the best evaluated).
     #[serde(default)]
     pub diverged: bool,
+    /// The int8 policy's chained run (DCIL runs; absent in older records).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub int8: Option<Int8Summary>,
     /// The run directory, when one was written.
     pub out: Option<String>,
 }
@@ -96,6 +101,8 @@ pub struct Outcome {
     pub evals: Vec<EvalPoint>,
     /// The policy blob.
     pub blob: Vec<u8>,
+    /// The int8 policy blob (empty for a baseline).
+    pub int8_blob: Vec<u8>,
     /// The demonstration and the final chained run, for the run directory's files and figures.
     pub demo: DemoData,
 }
@@ -285,6 +292,7 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
                 summary: summarize_baseline(c, &run),
                 evals: run.evals,
                 blob: Vec::new(),
+                int8_blob: Vec::new(),
                 demo: DemoData::Maze(demo),
             })))
         }
@@ -294,11 +302,13 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
                 TrainEnd::Trained(t) => t,
                 TrainEnd::Stopped(at) => return Ok(Ended::Stopped(at)),
             };
-            let summary = summarize(c, &t.run, table.len(), None);
+            let mut summary = summarize(c, &t.run, table.len(), None);
+            summary.int8 = Some(Int8Summary::of(&t));
             Ok(Ended::Done(Box::new(Outcome {
                 summary,
                 evals: t.run.evals,
                 blob: t.blob,
+                int8_blob: t.int8_blob,
                 demo: DemoData::Maze(demo),
             })))
         }
@@ -392,6 +402,7 @@ fn summarize_baseline(c: &TrainConfig, run: &BaselineRun) -> Summary {
         method: c.method,
         divergences: u32::from(run.diverged),
         diverged: run.diverged,
+        int8: None,
         out: None,
     }
 }
@@ -402,6 +413,10 @@ pub struct Trained<const S: usize> {
     pub run: DcilRun<S>,
     /// The policy blob.
     pub blob: Vec<u8>,
+    /// The same policy quantised to int8, calibrated on the replay states.
+    pub int8_blob: Vec<u8>,
+    /// The int8 policy's chained run (the same rule as the final evaluation's).
+    pub int8_run: ChainRun<S>,
 }
 
 /// How [`train_in`] ended.
@@ -486,18 +501,63 @@ where
             "updates diverged and were rolled back"
         );
     }
-    let blob = export::policy_blob(
-        &run.sac,
-        &run.norm,
+    let src = export::BlobSource {
+        sac: &run.sac,
+        norm: &run.norm,
         table,
-        env.goal_space(),
-        env.action_bounds(),
-        c.dcil.goal_encoding,
-        c.seed,
-        c.hash(),
-    )
-    .map_err(|e| e.to_string())?;
-    Ok(TrainEnd::Trained(Box::new(Trained { run, blob })))
+        space: env.goal_space(),
+        bounds: env.action_bounds(),
+        encoding: c.dcil.goal_encoding,
+        seed: c.seed,
+        config_hash: c.hash(),
+    };
+    let blob = export::policy_blob(&src).map_err(|e| e.to_string())?;
+    let codec = InputCodec {
+        space: *env.goal_space(),
+        encoding: c.dcil.goal_encoding,
+    };
+    let q = export::quantize::<S, G, A>(&run.sac, &run.norm, &codec, &run.calibration)
+        .map_err(|e| e.to_string())?;
+    let int8_blob = export::int8_policy_blob(&src, &q).map_err(|e| e.to_string())?;
+    let int8_run =
+        chain_eval::evaluate_int8(env, table, &codec, c.dcil.eval_timeout, &q, &run.norm);
+    Ok(TrainEnd::Trained(Box::new(Trained {
+        run,
+        blob,
+        int8_blob,
+        int8_run,
+    })))
+}
+
+/// What the int8 policy of a run does, beside the f32 one.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Int8Summary {
+    /// Its chained evaluation reached the last goal with the task done.
+    pub chain_success: bool,
+    /// And every goal, none after a timeout.
+    pub chain_strict: bool,
+    /// Skills reached.
+    pub skills_reached: usize,
+    /// Highest zone of the chained run (0 on Fetch).
+    pub max_zone: u8,
+    /// Bytes of the int8 blob.
+    pub bytes: usize,
+    /// Bytes of the f32 blob.
+    pub f32_bytes: usize,
+}
+
+impl Int8Summary {
+    /// The summary of `t`'s int8 policy.
+    pub fn of<const S: usize>(t: &Trained<S>) -> Self {
+        Self {
+            chain_success: t.int8_run.task_done,
+            chain_strict: t.int8_run.strict(),
+            skills_reached: t.int8_run.skills_reached,
+            max_zone: t.int8_run.max_zone,
+            bytes: t.int8_blob.len(),
+            f32_bytes: t.blob.len(),
+        }
+    }
 }
 
 /// The summary of a finished run.
@@ -536,6 +596,7 @@ pub fn summarize<const S: usize>(
         method: Method::Dcil,
         divergences: run.divergences,
         diverged: run.diverged,
+        int8: None,
         out: None,
     }
 }

@@ -28,9 +28,10 @@ use crate::job::{DemoData, Outcome};
 use crate::plot::CurvePoint;
 
 /// The files a run directory holds: the only names this tool removes.
-const OURS: [&str; 18] = [
+const OURS: [&str; 19] = [
     ".dcil-run",
     "policy.dcil",
+    "policy-int8.dcil",
     "config.toml",
     "config.txt",
     "metrics.csv",
@@ -290,6 +291,9 @@ impl RunDir {
         // A baseline exports no blob (its policy is not a chain of skills).
         if !o.blob.is_empty() {
             write_durably(&self.tmp.join("policy.dcil"), &o.blob)?;
+        }
+        if !o.int8_blob.is_empty() {
+            write_durably(&self.tmp.join("policy-int8.dcil"), &o.int8_blob)?;
         }
         let curve: Vec<CurvePoint> = o
             .evals

@@ -236,7 +236,7 @@ impl Run {
         let m = &self.summary;
         let opt = |x: Option<String>| x.unwrap_or_default();
         format!(
-            "{},{},{},{},{},{},{},{:.3},{:.1},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{:.3},{:.1},{},{},{},{},{},{},{},{}\n",
             // A baseline's row names its method where DCIL's names its variant.
             if m.method == Method::Dcil {
                 m.variant.name()
@@ -259,7 +259,18 @@ impl Run {
                 Some(Some(x)) => x.to_string(),
                 Some(None) => String::new(),
                 None => "?".into(),
-            }
+            },
+            // The int8 policy's final chain; empty for a baseline or an older record.
+            opt(m
+                .int8
+                .as_ref()
+                .map(|q| u8::from(q.chain_success).to_string())),
+            opt(m
+                .int8
+                .as_ref()
+                .map(|q| u8::from(q.chain_strict).to_string())),
+            opt(m.int8.as_ref().map(|q| q.skills_reached.to_string())),
+            opt(m.int8.as_ref().map(|q| q.bytes.to_string())),
         )
     }
 }
@@ -696,7 +707,7 @@ fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<(), String> {
     let base = &plan.base;
     let baselines = plan.baselines;
     let mut csv = String::from(
-        "variant,demo,seed,chain_success,env_steps_to_first_chain,wall_seconds_to_first_chain,env_steps,wall_seconds,env_steps_per_second,skills_reached,skills_total,max_zone,env_steps_to_first_strict_chain\n",
+        "variant,demo,seed,chain_success,env_steps_to_first_chain,wall_seconds_to_first_chain,env_steps,wall_seconds,env_steps_per_second,skills_reached,skills_total,max_zone,env_steps_to_first_strict_chain,int8_chain_success,int8_chain_strict,int8_skills_reached,int8_bytes\n",
     );
     for r in &runs {
         csv.push_str(&r.row());
@@ -717,6 +728,9 @@ fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<(), String> {
     } else {
         (String::new(), Vec::new())
     };
+    if with_dcil {
+        table.push_str(&int8_table(&args.variants, &dcil_runs));
+    }
     let fetch = base.env.name == dcil_train::config::EnvName::Fetch;
     let mut curves = String::new();
     if with_dcil {
@@ -1018,6 +1032,46 @@ fn summary_table(
         );
     }
     (t, json)
+}
+
+/// The int8 policies beside the f32 ones, over the runs that have one (empty if none does).
+fn int8_table(variants: &[Variant], runs: &[Run]) -> String {
+    let mut t = String::new();
+    for &v in variants {
+        let r: Vec<&Run> = of(runs, v)
+            .into_iter()
+            .filter(|s| s.summary.int8.is_some())
+            .collect();
+        let q: Vec<&crate::job::Int8Summary> =
+            r.iter().filter_map(|s| s.summary.int8.as_ref()).collect();
+        if q.is_empty() {
+            continue;
+        }
+        if t.is_empty() {
+            t.push_str("\n| variant | runs with an int8 policy | f32 policy: final chain (strict) | int8 policy: final chain (strict) | int8 skills chained (mean) | blob bytes f32 → int8 (median) |\n|---|---|---|---|---|---|\n");
+        }
+        let f32_chains = r.iter().filter(|s| s.summary.chain_success).count();
+        let f32_strict = r.iter().filter(|s| s.summary.chain_strict).count();
+        let chains = q.iter().filter(|x| x.chain_success).count();
+        let strict = q.iter().filter(|x| x.chain_strict).count();
+        let (km, _) = mean_std(
+            &r.iter()
+                .zip(&q)
+                .map(|(s, x)| {
+                    100.0 * x.skills_reached as f64 / s.summary.skills_total.max(1) as f64
+                })
+                .collect::<Vec<_>>(),
+        );
+        let f32_bytes = median(q.iter().map(|x| x.f32_bytes as f64).collect());
+        let bytes = median(q.iter().map(|x| x.bytes as f64).collect());
+        let _ = writeln!(
+            t,
+            "| {} | {} | {f32_chains} ({f32_strict}) | {chains} ({strict}) | {km:.0}% | {f32_bytes:.0} → {bytes:.0} |",
+            v.name(),
+            q.len(),
+        );
+    }
+    t
 }
 
 /// The sweep figures (the zone figure with `zones`) and their data as CSV.

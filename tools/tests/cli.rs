@@ -64,6 +64,26 @@ fn train_writes_a_complete_run_directory_and_a_json_summary() {
     );
     let i = dcil(&["inspect", out.join("policy.dcil").to_str().unwrap()]);
     assert!(i.status.success());
+    // The int8 policy beside it: a valid blob whose golden vector the int8 kernels reproduce.
+    let q = dcil(&[
+        "inspect",
+        "--json",
+        out.join("policy-int8.dcil").to_str().unwrap(),
+    ]);
+    assert!(q.status.success(), "{}", String::from_utf8_lossy(&q.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&q.stdout).unwrap();
+    assert_eq!(v["weight_kind"], "int8");
+    assert_eq!(v["golden_check"], "ok");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let int8_bytes = summary["int8"]["bytes"].as_u64().unwrap();
+    assert_eq!(
+        int8_bytes,
+        std::fs::metadata(out.join("policy-int8.dcil"))
+            .unwrap()
+            .len()
+    );
+    assert!(int8_bytes < summary["int8"]["f32_bytes"].as_u64().unwrap());
     // A second run into the same non-empty directory is refused unless forced.
     let again = dcil(&[
         "train",

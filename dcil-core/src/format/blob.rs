@@ -1,14 +1,16 @@
+use super::int8::{self, Int8Layer, int8_section_words};
 use super::{
-    EncodeError, F32s, FORMAT_VERSION, LoadError, MAGIC, MAX_META_LEN, Meta, MetaView, PREFIX_LEN,
-    crc::crc32,
+    EncodeError, F32s, FLAG_INT8, FORMAT_VERSION, LoadError, MAGIC, MAX_META_LEN, Meta, MetaView,
+    PREFIX_LEN, WeightKind, crc::crc32,
 };
 
-/// A blob whose structure, CRC, metadata and weights have been checked: every weight is
-/// finite and the count matches the layer sizes. The golden vector is checked by the typed
-/// loaders, which can run the policy.
+/// A blob whose structure, CRC, metadata and weights have been checked: every f32 of the
+/// weight section is finite and its length matches the layer sizes and the weight kind. The
+/// golden vector is checked by the typed loaders, which can run the policy.
 #[derive(Debug, Clone)]
 pub struct BlobView<'a> {
     meta: MetaView<'a>,
+    kind: WeightKind,
     weights: &'a [u8],
     weights_offset: usize,
     crc: u32,
@@ -43,7 +45,9 @@ pub(crate) struct Frame<'a> {
     pub(crate) meta: &'a [u8],
     pub(crate) weights: &'a [u8],
     pub(crate) weights_offset: usize,
+    /// The header's count: f32 weights, or the int8 section's 32-bit words.
     pub(crate) weight_count: usize,
+    pub(crate) kind: WeightKind,
     pub(crate) crc: u32,
 }
 
@@ -69,9 +73,11 @@ pub(crate) fn frame(bytes: &[u8]) -> Result<Frame<'_>, LoadError> {
         return Err(LoadError::UnsupportedVersion { found: version });
     }
     let flags = u16_at(bytes, 6);
-    if flags != 0 {
-        return Err(LoadError::ReservedFlags { found: flags });
-    }
+    let kind = match flags {
+        0 => WeightKind::F32,
+        FLAG_INT8 => WeightKind::Int8,
+        _ => return Err(LoadError::ReservedFlags { found: flags }),
+    };
     let meta_len = u32_at(bytes, 8) as usize;
     let weight_count = u32_at(bytes, 12) as usize;
     // Checked: on a 32-bit target a declared length near u32::MAX must not wrap.
@@ -118,8 +124,35 @@ pub(crate) fn frame(bytes: &[u8]) -> Result<Frame<'_>, LoadError> {
         weights,
         weights_offset,
         weight_count,
+        kind,
         crc: stored,
     })
+}
+
+/// Checks the weight section of a frame against its metadata's layer sizes: its length, and
+/// every f32 finite (an int8 section: also its multipliers and padding).
+pub(crate) fn check_weights(f: &Frame<'_>, meta: &MetaView<'_>) -> Result<(), LoadError> {
+    let expected = match f.kind {
+        WeightKind::F32 => meta.arch.param_count(),
+        WeightKind::Int8 => int8_section_words(&meta.arch),
+    };
+    if f.weight_count != expected {
+        return Err(LoadError::ShapeMismatch {
+            what: "weight count",
+            expected,
+            found: f.weight_count,
+        });
+    }
+    match f.kind {
+        WeightKind::F32 => match first_non_finite(f.weights) {
+            Some(index) => Err(LoadError::NonFinite {
+                what: "weights",
+                index,
+            }),
+            None => Ok(()),
+        },
+        WeightKind::Int8 => int8::check(&meta.arch, f.weights),
+    }
 }
 
 /// Index of the first non-finite weight.
@@ -138,22 +171,10 @@ impl<'a> BlobView<'a> {
     pub fn parse(bytes: &'a [u8]) -> Result<Self, LoadError> {
         let f = frame(bytes)?;
         let meta = MetaView::parse(f.meta)?;
-        let expected_count = meta.arch.param_count();
-        if f.weight_count != expected_count {
-            return Err(LoadError::ShapeMismatch {
-                what: "weight count",
-                expected: expected_count,
-                found: f.weight_count,
-            });
-        }
-        if let Some(index) = first_non_finite(f.weights) {
-            return Err(LoadError::NonFinite {
-                what: "weights",
-                index,
-            });
-        }
+        check_weights(&f, &meta)?;
         Ok(Self {
             meta,
+            kind: f.kind,
             weights: f.weights,
             weights_offset: f.weights_offset,
             crc: f.crc,
@@ -165,19 +186,29 @@ impl<'a> BlobView<'a> {
         &self.meta
     }
 
-    /// The weights as little-endian f32 bytes (`4 × weight_count()`).
+    /// How the weights are stored.
+    pub fn kind(&self) -> WeightKind {
+        self.kind
+    }
+
+    /// The weight section's bytes: little-endian f32 weights, or the int8 section.
     pub fn weights_le(&self) -> &'a [u8] {
         self.weights
     }
 
-    /// Number of f32 weights.
+    /// The header's count: f32 weights, or the int8 section's 32-bit words.
     pub fn weight_count(&self) -> usize {
         self.weights.len() / 4
     }
 
-    /// The weights, decoded on access (all finite, checked).
-    pub fn weights(&self) -> F32s<'a> {
-        F32s::new(self.weights)
+    /// Number of parameters of the network (weights and biases), whatever their kind.
+    pub fn param_count(&self) -> usize {
+        self.meta.arch.param_count()
+    }
+
+    /// The f32 weights, decoded on access (all finite, checked); `None` for an int8 blob.
+    pub fn weights(&self) -> Option<F32s<'a>> {
+        (self.kind == WeightKind::F32).then(|| F32s::new(self.weights))
     }
 
     /// Offset of the weights from the blob's start: a multiple of 4, so a 4-aligned blob
@@ -209,7 +240,7 @@ pub fn weights_section(bytes: &[u8]) -> Option<(usize, usize)> {
     (end <= bytes.len()).then_some((offset, count))
 }
 
-/// The most bytes a blob with `weight_count` weights can take.
+/// The most bytes a blob with `weight_count` weights (or int8 section words) can take.
 pub const fn max_encoded_len(weight_count: usize) -> usize {
     PREFIX_LEN + MAX_META_LEN + 3 + 4 * weight_count + 4
 }
@@ -232,16 +263,53 @@ pub fn encode_into(meta: &Meta, weights: &[f32], out: &mut [u8]) -> Result<usize
             index,
         }));
     }
-    let weight_count = u32::try_from(weights.len()).map_err(|_| EncodeError::TooManyWeights)?;
+    encode_section(meta, WeightKind::F32, weights.len(), out, |area| {
+        for (d, w) in area.chunks_exact_mut(4).zip(weights) {
+            d.copy_from_slice(&w.to_le_bytes());
+        }
+        Ok(())
+    })
+}
+
+/// Writes an int8 blob (flag [`FLAG_INT8`]) of the three `layers` into `out` and returns its
+/// length, checked as [`encode_into`]'s (the section too: lengths, finite values, positive
+/// multipliers).
+pub fn encode_int8_into(
+    meta: &Meta,
+    layers: &[Int8Layer<'_>; 3],
+    out: &mut [u8],
+) -> Result<usize, EncodeError> {
+    let words = int8_section_words(&meta.arch);
+    encode_section(meta, WeightKind::Int8, words, out, |area| {
+        int8::write(&meta.arch, layers, area).ok_or(EncodeError::Invalid(
+            LoadError::ShapeMismatch {
+                what: "int8 layer sizes",
+                expected: words,
+                found: 0,
+            },
+        ))?;
+        int8::check(&meta.arch, area).map_err(EncodeError::Invalid)
+    })
+}
+
+/// The frame around a weight section of `words` 32-bit words that `fill` writes.
+fn encode_section(
+    meta: &Meta,
+    kind: WeightKind,
+    words: usize,
+    out: &mut [u8],
+    fill: impl FnOnce(&mut [u8]) -> Result<(), EncodeError>,
+) -> Result<usize, EncodeError> {
+    let weight_count = u32::try_from(words).map_err(|_| EncodeError::TooManyWeights)?;
     let too_small = EncodeError::BufferTooSmall {
-        needed: max_encoded_len(weights.len()),
+        needed: max_encoded_len(words),
     };
     let meta_area = out.get_mut(PREFIX_LEN..).ok_or(too_small)?;
     let written = postcard::to_slice(meta, meta_area).map_err(|_| too_small)?;
     MetaView::parse(written).map_err(EncodeError::Invalid)?;
     let meta_len = written.len();
     let weights_offset = PREFIX_LEN + meta_len + padding(meta_len);
-    let total = weights_offset + 4 * weights.len() + 4;
+    let total = weights_offset + 4 * words + 4;
     if out.len() < total {
         return Err(EncodeError::BufferTooSmall { needed: total });
     }
@@ -249,10 +317,14 @@ pub fn encode_into(meta: &Meta, weights: &[f32], out: &mut [u8]) -> Result<usize
     let (content, crc_area) = blob.split_at_mut(total - 4);
     let (prefix, rest) = content.split_at_mut(PREFIX_LEN);
     prefix.copy_from_slice(&[0u8; PREFIX_LEN]);
+    let flags = match kind {
+        WeightKind::F32 => 0u16,
+        WeightKind::Int8 => FLAG_INT8,
+    };
     let fields: [&[u8]; 4] = [
         &MAGIC,
         &FORMAT_VERSION.to_le_bytes(),
-        &0u16.to_le_bytes(),
+        &flags.to_le_bytes(),
         &(meta_len as u32).to_le_bytes(),
     ];
     let mut at = 0;
@@ -268,9 +340,7 @@ pub fn encode_into(meta: &Meta, weights: &[f32], out: &mut [u8]) -> Result<usize
     let (_, rest) = rest.split_at_mut(meta_len);
     let (pad, weight_area) = rest.split_at_mut(weights_offset - PREFIX_LEN - meta_len);
     pad.fill(0);
-    for (d, w) in weight_area.chunks_exact_mut(4).zip(weights) {
-        d.copy_from_slice(&w.to_le_bytes());
-    }
+    fill(weight_area)?;
     crc_area.copy_from_slice(&crc32(content).to_le_bytes());
     Ok(total)
 }

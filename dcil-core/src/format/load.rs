@@ -1,10 +1,10 @@
 //! The typed loaders: a blob, checked by the one metadata decoder ([`MetaView`]), read into
 //! the compiled policy type.
 
-use super::blob::{Frame, first_non_finite, frame};
-use super::{F32s, LoadError, MetaView, Provenance};
+use super::blob::{Frame, check_weights, frame};
+use super::{F32s, LoadError, MetaView, Provenance, WeightKind, int8};
 use crate::goal::GoalSpace;
-use crate::nn::{Mlp, MlpParams, ObsNormalizer};
+use crate::nn::{Actor, Mlp, MlpParams, ObsNormalizer};
 use crate::policy::{ActionBounds, GoalPolicy, PolicyScratch};
 use crate::skill::{Skill, SkillError, SkillTable};
 
@@ -32,8 +32,9 @@ pub struct LoadedPolicy<
     pub crc: u32,
 }
 
-/// Loads a blob whose weights are decoded into the caller's `params` (RAM). On error `params`
-/// holds unspecified values and no policy exists.
+/// Loads a blob whose f32 weights are decoded into the caller's `params` (RAM); an int8 blob's
+/// network borrows the blob instead (`params` is not used). On error `params` holds
+/// unspecified values and no policy exists.
 pub fn load_into<
     'w,
     const S: usize,
@@ -44,10 +45,13 @@ pub fn load_into<
     const A: usize,
     const N: usize,
 >(
-    blob: &[u8],
+    blob: &'w [u8],
     params: &'w mut MlpParams<IN, H1, H2, A>,
 ) -> Result<LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, LoadError> {
     let (f, meta) = checked::<S, G, IN, H1, H2, A>(blob)?;
+    if f.kind == WeightKind::Int8 {
+        return finish(&meta, f.crc, int8_actor(&f)?);
+    }
     params
         .fill_from_le_bytes(f.weights)
         .map_err(|e| LoadError::ShapeMismatch {
@@ -56,12 +60,24 @@ pub fn load_into<
             found: e.found,
         })?;
     let params: &'w MlpParams<IN, H1, H2, A> = params;
-    finish(&meta, f.crc, params.view())
+    finish(&meta, f.crc, params.view().into())
+}
+
+/// The int8 network over a checked frame's section.
+fn int8_actor<'w, const IN: usize, const H1: usize, const H2: usize, const A: usize>(
+    f: &Frame<'w>,
+) -> Result<Actor<'w, IN, H1, H2, A>, LoadError> {
+    int8::qmlp(f.weights)
+        .map(Actor::Int8)
+        .ok_or(LoadError::WeightViewMismatch {
+            index: f.weight_count,
+        })
 }
 
 /// Loads a blob whose weights the caller already holds as `f32` (for example the blob's own
 /// weight section in flash, viewed as `[f32]` at [`weights_section`](super::weights_section)).
-/// Every weight of `weights` must equal the blob's, bit for bit.
+/// Every word of `weights` must equal the blob's weight section, bit for bit; an int8 blob's
+/// network reads its section in place from `blob`.
 pub fn load_in_place<
     'w,
     const S: usize,
@@ -72,7 +88,7 @@ pub fn load_in_place<
     const A: usize,
     const N: usize,
 >(
-    blob: &[u8],
+    blob: &'w [u8],
     weights: &'w [f32],
 ) -> Result<LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, LoadError> {
     let (f, meta) = checked::<S, G, IN, H1, H2, A>(blob)?;
@@ -89,14 +105,19 @@ pub fn load_in_place<
     {
         return Err(LoadError::WeightViewMismatch { index });
     }
-    let mlp = Mlp::from_flat(weights).map_err(|_| LoadError::WeightViewMismatch {
-        index: f.weight_count,
-    })?;
-    finish(&meta, f.crc, mlp)
+    let actor = match f.kind {
+        WeightKind::Int8 => int8_actor(&f)?,
+        WeightKind::F32 => Mlp::from_flat(weights)
+            .map_err(|_| LoadError::WeightViewMismatch {
+                index: f.weight_count,
+            })?
+            .into(),
+    };
+    finish(&meta, f.crc, actor)
 }
 
-/// The frame, the metadata with its sizes compared with the compiled ones, and the weights'
-/// count and values.
+/// The frame, the metadata with its sizes compared with the compiled ones, and the weight
+/// section's length and values.
 fn checked<
     const S: usize,
     const G: usize,
@@ -126,20 +147,7 @@ fn checked<
             });
         }
     }
-    let expected = Mlp::<IN, H1, H2, A>::PARAM_COUNT;
-    if f.weight_count != expected {
-        return Err(LoadError::ShapeMismatch {
-            what: "weight count",
-            expected,
-            found: f.weight_count,
-        });
-    }
-    if let Some(index) = first_non_finite(f.weights) {
-        return Err(LoadError::NonFinite {
-            what: "weights",
-            index,
-        });
-    }
+    check_weights(&f, &meta)?;
     Ok((f, meta))
 }
 
@@ -165,7 +173,7 @@ fn finish<
 >(
     meta: &MetaView<'_>,
     crc: u32,
-    mlp: Mlp<'w, IN, H1, H2, A>,
+    actor: Actor<'w, IN, H1, H2, A>,
 ) -> Result<LoadedPolicy<'w, S, G, IN, H1, H2, A, N>, LoadError> {
     let normalizer = ObsNormalizer {
         mean: array("normaliser mean", meta.norm_mean)?,
@@ -223,7 +231,7 @@ fn finish<
             found: skills.len(),
         });
     }
-    let policy = GoalPolicy::new(normalizer, mlp, bounds)
+    let policy = GoalPolicy::new(normalizer, actor, bounds)
         .map_err(|_| LoadError::InvalidValue {
             what: "normaliser",
             index: 0,

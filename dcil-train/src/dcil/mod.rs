@@ -229,7 +229,13 @@ pub struct DcilRun<const S: usize> {
     /// Training stopped because updates kept diverging ([`MAX_ROLLBACKS`] in a row between two
     /// evaluations); the returned policy is the best evaluated one.
     pub diverged: bool,
+    /// Raw `[state, goal]` inputs of up to [`CALIBRATION_STATES`] replay transitions, evenly
+    /// spread over the buffer: what an int8 export calibrates its activations on.
+    pub calibration: Vec<f32>,
 }
+
+/// Replay transitions an int8 export is calibrated on.
+pub const CALIBRATION_STATES: usize = 4096;
 
 /// Rollbacks tolerated between two evaluations before a run is stopped as diverged.
 pub const MAX_ROLLBACKS: u32 = 3;
@@ -609,8 +615,13 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             step,
             divergences,
             diverged,
+            buffer,
             ..
         } = self.st;
+        let calibration = buffer
+            .spread(CALIBRATION_STATES)
+            .flat_map(|t| t.state.iter().chain(&t.goal).copied())
+            .collect();
         let codec = InputCodec {
             space: *env.goal_space(),
             encoding: cfg.goal_encoding,
@@ -642,6 +653,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             policy_from_step,
             divergences,
             diverged,
+            calibration,
         }
     }
 }

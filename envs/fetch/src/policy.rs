@@ -22,7 +22,7 @@ pub type Loaded<'w> =
     LoadedPolicy<'w, STATE, GOAL, INPUT, { HIDDEN[0] }, { HIDDEN[1] }, ACTION, SKILLS>;
 
 /// Loads a Fetch blob with its weights decoded into `params`.
-pub fn load_into<'w>(blob: &[u8], params: &'w mut Params) -> Result<Loaded<'w>, LoadError> {
+pub fn load_into<'w>(blob: &'w [u8], params: &'w mut Params) -> Result<Loaded<'w>, LoadError> {
     format::load_into(blob, params)
 }
 

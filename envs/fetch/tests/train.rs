@@ -256,16 +256,16 @@ fn dcil_trains_on_fetch_and_a_resumed_run_is_the_same_run() {
     assert!(whole.sac.is_finite() && !whole.diverged);
     assert_eq!(env.misses(), 0);
     let blob = |run: &dcil_train::dcil::DcilRun<STATE>, env: &FetchEnv| {
-        export::policy_blob(
-            &run.sac,
-            &run.norm,
-            &table,
-            env.goal_space(),
-            env.action_bounds(),
-            c.dcil.goal_encoding,
-            c.seed,
-            c.hash(),
-        )
+        export::policy_blob(&export::BlobSource {
+            sac: &run.sac,
+            norm: &run.norm,
+            table: &table,
+            space: env.goal_space(),
+            bounds: env.action_bounds(),
+            encoding: c.dcil.goal_encoding,
+            seed: c.seed,
+            config_hash: c.hash(),
+        })
         .unwrap()
     };
     let whole_blob = blob(&whole, &env);
@@ -309,16 +309,16 @@ fn the_controller_drives_mujoco_from_a_blob_as_the_trainer_evaluates() {
         &mut rng,
     );
     let norm = dcil_train::norm::RunningNorm::new(policy::INPUT, 10.0);
-    let blob = export::policy_blob(
-        &sac,
-        &norm,
-        &table,
-        &layout::goal_space(),
-        &policy::action_bounds(),
-        GoalEncoding::Relative,
-        1,
-        0,
-    )
+    let blob = export::policy_blob(&export::BlobSource {
+        sac: &sac,
+        norm: &norm,
+        table: &table,
+        space: &layout::goal_space(),
+        bounds: &policy::action_bounds(),
+        encoding: GoalEncoding::Relative,
+        seed: 1,
+        config_hash: 0,
+    })
     .unwrap();
     let mut p = Params::ZERO;
     let l = policy::load_into(&blob, &mut p).unwrap();

@@ -47,12 +47,12 @@ pub type Controller<'t, 'w, const D: usize> = dcil_runtime::Controller<
 >;
 
 /// Loads a maze blob with its weights decoded into `params`.
-pub fn load_into<'w>(blob: &[u8], params: &'w mut Params) -> Result<Loaded<'w>, LoadError> {
+pub fn load_into<'w>(blob: &'w [u8], params: &'w mut Params) -> Result<Loaded<'w>, LoadError> {
     format::load_into(blob, params)
 }
 
 /// Loads a maze blob whose weights the caller holds as `f32` (in place, from flash).
-pub fn load_in_place<'w>(blob: &[u8], weights: &'w [f32]) -> Result<Loaded<'w>, LoadError> {
+pub fn load_in_place<'w>(blob: &'w [u8], weights: &'w [f32]) -> Result<Loaded<'w>, LoadError> {
     format::load_in_place(blob, weights)
 }
 

@@ -203,3 +203,57 @@ pub fn eval(path: &Path, json: bool) -> Result<(), String> {
     }
     Ok(())
 }
+
+/// `dcil eval BLOB --action-noise A`: the blob's chain with uniform noise in `[-amp, amp]` on
+/// every action (clamped to the bounds), `runs` runs of seeds `seed + r`.
+pub fn noisy_eval(path: &Path, amp: f32, runs: u64, seed: u64, json: bool) -> Result<(), String> {
+    use rand_core::SeedableRng;
+    if !(amp.is_finite() && amp >= 0.0) {
+        return Err("--action-noise must be finite and at least 0".into());
+    }
+    let bytes = read(path)?;
+    let (strict, full, reached, total) = with_maze_policy(&bytes, |l| {
+        let (mut strict, mut full, mut reached) = (0u64, 0u64, 0u64);
+        let bounds = l.policy.bounds();
+        for r in 0..runs {
+            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed.wrapping_add(r));
+            let mut scratch = dcil_core::PolicyScratch::ZERO;
+            let run = chain_eval::run_chain(
+                &mut DubinsMaze::new(),
+                &l.skills,
+                &l.goal_space,
+                dcil_core::TimeoutRule::Continue,
+                |s, g| {
+                    let mut a = [0.0f32; ACTION];
+                    l.policy.act_into(s, g, &mut scratch, &mut a);
+                    for ((a, lo), hi) in a.iter_mut().zip(bounds.low()).zip(bounds.high()) {
+                        let u = 2.0 * dcil_train::rng::uniform_f32(&mut rng) - 1.0;
+                        *a = (*a + amp * u).clamp(*lo, *hi);
+                    }
+                    a
+                },
+            );
+            strict += u64::from(run.strict());
+            full += u64::from(run.task_done);
+            reached += run.skills_reached as u64;
+        }
+        (strict, full, reached, l.skills.len())
+    })
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    let mean = reached as f64 / runs as f64;
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({
+                "action_noise": amp, "runs": runs, "seed": seed, "chain_strict": strict,
+                "chain_success": full, "skills_reached_mean": mean, "skills_total": total,
+            })
+        );
+    } else {
+        println!(
+            "{}: action noise ±{amp}: {strict} of {runs} runs chain strictly, {full} fully; {mean:.1} of {total} skills on average",
+            path.display()
+        );
+    }
+    Ok(())
+}

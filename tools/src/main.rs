@@ -14,6 +14,7 @@ mod job;
 mod plot;
 mod progress;
 mod pushes;
+mod quantize;
 mod rundir;
 mod slurm;
 mod sweep;
@@ -108,10 +109,15 @@ enum Command {
         /// pushes, over --runs runs.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100))]
         pushes: Option<u32>,
-        /// With --pushes: runs.
+        /// Add uniform noise in [-A, A] to every action (clamped to the bounds) and report how
+        /// many of --runs runs still chain: how much action error (an int8 policy's, an
+        /// actuator's) the chain tolerates.
+        #[arg(long, value_name = "A", conflicts_with = "pushes")]
+        action_noise: Option<f32>,
+        /// With --pushes or --action-noise: runs.
         #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
         runs: u64,
-        /// With --pushes: seed of the first run's pushes (run r uses seed + r).
+        /// With --pushes or --action-noise: seed of the first run (run r uses seed + r).
         #[arg(long, default_value_t = 1)]
         push_seed: u64,
         /// With --pushes: largest displacement of a push.
@@ -129,6 +135,19 @@ enum Command {
         /// Recovery: re-entries at most per run.
         #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.max_reentries)]
         max_reentries: u16,
+    },
+    /// Quantise a run's f32 policy to int8, calibrated on the states of its own chained run
+    /// (a finished run already holds policy-int8.dcil, calibrated on its replay states), and
+    /// chain both.
+    Quantize {
+        /// The run directory (policy.dcil; demo.json for a Fetch run).
+        run: PathBuf,
+        /// Write the int8 blob here (default RUN/policy-int8-chain.dcil); never replaced.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Make a demonstration (the maze's RRT, Fetch's scripted expert), or check a
     /// demonstration file; write it as CSV (maze) or dcil-fetch-demo JSON (Fetch).
@@ -366,6 +385,15 @@ fn main() -> ExitCode {
         }
         Command::Plot(args) => figures::run(&args),
         Command::Inspect { policy, json } => blob::inspect(&policy, json),
+        Command::Quantize { run, out, json } => quantize::run(&run, out, json),
+        Command::Eval {
+            policy,
+            json,
+            action_noise: Some(amp),
+            runs,
+            push_seed,
+            ..
+        } => blob::noisy_eval(&policy, amp, runs, push_seed, json),
         Command::Eval {
             policy,
             json,
@@ -383,6 +411,7 @@ fn main() -> ExitCode {
             track_radius,
             hold,
             max_reentries,
+            ..
         } => push_eval(
             &policy,
             json,

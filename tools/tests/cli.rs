@@ -965,3 +965,63 @@ fn a_sweep_as_array_tasks_collects_to_the_local_sweep() {
     let _ = std::fs::remove_dir_all(&local);
     let _ = std::fs::remove_dir_all(&arr);
 }
+
+#[test]
+fn quantize_writes_an_int8_blob_beside_the_run_and_never_replaces_one() {
+    let run = tmp("quantize");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::copy(policy(), run.join("policy.dcil")).unwrap();
+    let o = dcil(&["quantize", run.to_str().unwrap(), "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // The committed f32 policy chains all 10 skills strictly; its int8 form is a valid blob.
+    assert_eq!(v["skills_reached"][0], 10);
+    assert_eq!(v["chain_strict"][0], true);
+    assert!(v["calibration_ticks"].as_u64().unwrap() > 50);
+    let out = run.join("policy-int8-chain.dcil");
+    let i = dcil(&["inspect", "--json", out.to_str().unwrap()]);
+    let iv: serde_json::Value = serde_json::from_slice(&i.stdout).unwrap();
+    assert_eq!(
+        (iv["weight_kind"].as_str(), iv["golden_check"].as_str()),
+        (Some("int8"), Some("ok"))
+    );
+    assert_eq!(
+        v["bytes"][1].as_u64(),
+        Some(std::fs::metadata(&out).unwrap().len())
+    );
+    let again = dcil(&["quantize", run.to_str().unwrap()]);
+    assert!(!again.status.success());
+    assert!(String::from_utf8_lossy(&again.stderr).contains("does not replace"));
+    // An int8 blob is not quantised again.
+    let twice = tmp("quantize-int8");
+    std::fs::create_dir_all(&twice).unwrap();
+    std::fs::copy(&out, twice.join("policy.dcil")).unwrap();
+    let o = dcil(&["quantize", twice.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("already an int8 blob"));
+}
+
+#[test]
+fn eval_with_action_noise_counts_the_chains_that_survive_it() {
+    let run = |amp: &str, runs: &str| -> serde_json::Value {
+        let o = dcil(&[
+            "eval",
+            "--json",
+            "--action-noise",
+            amp,
+            "--runs",
+            runs,
+            policy().to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    // No noise: every run is the committed chain.
+    assert_eq!(run("0", "3")["chain_strict"], 3);
+    // Noise as large as the steering range: the car cannot follow the demonstration.
+    let v = run("1.0", "4");
+    assert!(v["chain_strict"].as_u64().unwrap() < 4, "{v}");
+    // The same seed gives the same count.
+    assert_eq!(run("0.01", "6"), run("0.01", "6"));
+    let bad = dcil(&["eval", "--action-noise", "-1", policy().to_str().unwrap()]);
+    assert!(!bad.status.success());
+}

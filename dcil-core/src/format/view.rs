@@ -12,7 +12,10 @@
 //!
 //! [`Meta`]: super::Meta
 
-use super::{Arch, LoadError, MAX_ACTION, MAX_GOAL, MAX_REV_LEN, MAX_SKILLS, MAX_STATE};
+use super::{
+    Arch, LoadError, MAX_ACTION, MAX_GOAL, MAX_REV_LEN, MAX_SKILLS, MAX_STATE, Meta, Provenance,
+    SkillSpec,
+};
 use crate::goal::{GoalDim, GoalEncoding, GoalKind};
 
 /// A run of little-endian f32 inside a blob (checked finite by [`MetaView::parse`]).
@@ -372,6 +375,48 @@ impl<'a> MetaView<'a> {
     /// Number of skills (1 ..= `MAX_SKILLS`).
     pub fn skill_count(&self) -> usize {
         self.skill_count
+    }
+
+    /// The metadata as the encoder takes it (to write a blob again, for example with other
+    /// weights). A parsed view always fits; the error is for a caller's own view only.
+    pub fn to_meta(&self) -> Result<Meta, LoadError> {
+        fn vec<const C: usize>(r: F32s<'_>) -> Result<heapless::Vec<f32, C>, LoadError> {
+            let mut v = heapless::Vec::new();
+            for x in r.iter() {
+                v.push(x).map_err(|_| LoadError::Decode)?;
+            }
+            Ok(v)
+        }
+        let mut skills = heapless::Vec::new();
+        for s in self.skills() {
+            skills
+                .push(SkillSpec {
+                    start: vec(s.start)?,
+                    goal: vec(s.goal)?,
+                    eps: s.eps,
+                    budget: s.budget,
+                })
+                .map_err(|_| LoadError::Decode)?;
+        }
+        Ok(Meta {
+            arch: self.arch,
+            goal_space: self.goal_space.clone(),
+            goal_encoding: self.goal_encoding,
+            norm_mean: vec(self.norm_mean)?,
+            norm_inv_std: vec(self.norm_inv_std)?,
+            norm_clip: self.norm_clip,
+            action_low: vec(self.action_low)?,
+            action_high: vec(self.action_high)?,
+            skills,
+            golden_input: vec(self.golden_input)?,
+            golden_output: vec(self.golden_output)?,
+            provenance: Provenance {
+                seed: self.seed,
+                config_hash: self.config_hash,
+                code_rev: heapless::String::try_from(self.code_rev)
+                    .map_err(|_| LoadError::Decode)?,
+            },
+        })
     }
 
     /// The skills, in chain order.

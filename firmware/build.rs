@@ -8,6 +8,10 @@ fn main() {
     let (board, memory) = match target.as_str() {
         "thumbv6m-none-eabi" => ("microbit", "memory-microbit.x"),
         "riscv32imac-unknown-none-elf" => ("riscv_virt", "memory-riscv-virt.x"),
+        // The Fetch image needs a bigger part (memory-mps2-an386-fetch.x says which).
+        _ if env::var_os("CARGO_FEATURE_FETCH").is_some() => {
+            ("mps2_an386", "memory-mps2-an386-fetch.x")
+        }
         _ => ("mps2_an386", "memory-mps2-an386.x"),
     };
     fs::copy(memory, out.join("memory.x")).expect("the board's memory file is readable");
@@ -17,6 +21,7 @@ fn main() {
     );
     println!("cargo:rustc-cfg=board=\"{board}\"");
     println!("cargo:rerun-if-changed=memory-mps2-an386.x");
+    println!("cargo:rerun-if-changed=memory-mps2-an386-fetch.x");
     println!("cargo:rerun-if-changed=memory-microbit.x");
     println!("cargo:rerun-if-changed=memory-riscv-virt.x");
     println!("cargo:rerun-if-changed=../tests/data/policies/maze.dcil");

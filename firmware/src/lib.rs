@@ -26,10 +26,15 @@ pub enum LoadFailure {
 pub fn load() -> Result<Loaded, LoadFailure> {
     #[cfg(not(feature = "int8"))]
     let bytes: &'static [u8] = &dcil_maze::committed::BLOB.0;
-    // The int8 blob's network reads its section in place as bytes; the f32 view below is only
-    // compared with it.
     #[cfg(feature = "int8")]
     let bytes: &'static [u8] = &dcil_maze::committed::BLOB_INT8.0;
+    policy::load_in_place(bytes, weight_words(bytes)?).map_err(|_| LoadFailure::Refused)
+}
+
+/// The weight section of an embedded blob as the `[f32]` the in-place loaders take (an int8
+/// blob's network reads the section's bytes; the loader compares this view with them).
+#[inline(always)]
+pub fn weight_words(bytes: &'static [u8]) -> Result<&'static [f32], LoadFailure> {
     let (offset, count) = format::weights_section(bytes).ok_or(LoadFailure::Refused)?;
     let section = bytes
         .get(offset..offset + 4 * count)
@@ -39,9 +44,7 @@ pub fn load() -> Result<Loaded, LoadFailure> {
     }
     // SAFETY: `section` is 4-aligned (checked), 4·count bytes long, lives in flash for the whole
     // program, and every bit pattern is a valid f32; the loader re-checks every value.
-    let weights: &'static [f32] =
-        unsafe { core::slice::from_raw_parts(section.as_ptr().cast::<f32>(), count) };
-    policy::load_in_place(bytes, weights).map_err(|_| LoadFailure::Refused)
+    Ok(unsafe { core::slice::from_raw_parts(section.as_ptr().cast::<f32>(), count) })
 }
 
 /// The board's free-running counter, started by [`start_counter`]; under QEMU's
@@ -104,6 +107,50 @@ pub const INSTRUCTIONS_PER_TICK: (u64, u64) = (1, 1);
 /// `minstret` runs from reset.
 #[cfg(board = "riscv_virt")]
 pub fn start_counter() {}
+
+/// The MPS2's first CMSDK APB UART (QEMU's `-serial`): the processor-in-the-loop link.
+#[cfg(board = "mps2_an386")]
+pub mod uart {
+    const BASE: usize = 0x4000_4000;
+    const DATA: usize = BASE;
+    const STATE: usize = BASE + 0x4;
+    const CTRL: usize = BASE + 0x8;
+    const BAUDDIV: usize = BASE + 0x10;
+    const TX_FULL: u32 = 1;
+    const RX_FULL: u32 = 2;
+
+    fn read(reg: usize) -> u32 {
+        // SAFETY: a register of the UART, a 32-bit memory-mapped word.
+        unsafe { core::ptr::read_volatile(reg as *const u32) }
+    }
+
+    fn write(reg: usize, v: u32) {
+        // SAFETY: as above.
+        unsafe { core::ptr::write_volatile(reg as *mut u32, v) }
+    }
+
+    /// Transmitter and receiver on (the divider only has to be valid under QEMU).
+    pub fn init() {
+        write(BAUDDIV, 16);
+        write(CTRL, 0b11);
+    }
+
+    /// Sends `bytes`, waiting while the transmit buffer is full.
+    pub fn send(bytes: &[u8]) {
+        for b in bytes {
+            while read(STATE) & TX_FULL != 0 {}
+            write(DATA, u32::from(*b));
+        }
+    }
+
+    /// Fills `buf`, waiting for every byte.
+    pub fn receive(buf: &mut [u8]) {
+        for b in buf {
+            while read(STATE) & RX_FULL == 0 {}
+            *b = read(DATA) as u8;
+        }
+    }
+}
 
 /// Semihosting output (the host's stdout).
 #[cfg(target_arch = "arm")]

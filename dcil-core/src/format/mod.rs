@@ -36,6 +36,12 @@ pub use load::{LoadedPolicy, load_in_place, load_into};
 pub use meta::{Arch, Meta, Provenance, SkillSpec};
 pub use view::{F32s, MetaView, SkillView};
 
+/// Bytes kept at a 4-byte boundary: a blob embedded as `&Aligned(*include_bytes!(…))` holds
+/// its weight section as an aligned `[f32]` (`load_in_place`).
+#[repr(C, align(4))]
+#[derive(Debug)]
+pub struct Aligned<T: ?Sized>(pub T);
+
 /// The first four bytes of every blob.
 pub const MAGIC: [u8; 4] = *b"DCIL";
 /// The format version this crate reads and writes. Every change of layout or of `Meta` bumps it.

@@ -1,4 +1,5 @@
 #![forbid(unsafe_code)]
+#![cfg_attr(not(feature = "mujoco"), no_std)]
 //! # dcil-fetch
 //!
 //! The Fetch shelf task of the DCIL paper (its Figure 7) as a dcil environment: the Fetch arm
@@ -11,9 +12,11 @@
 //!   mujoco-rs: 7 arm torques and 2 finger positions per action, 20 substeps of 2 ms, and a
 //!   reset to any saved simulator state, bit for bit.
 //!
-//! `bash ci.sh fetch` installs MuJoCo and the assets from PyPI and runs the tests
-//! (`docs/fetch.md`).
+//! Without features the crate is `no_std` (the layout, the device policy's shape and the
+//! committed Fetch policy, for firmware); `bash ci.sh fetch` installs MuJoCo and the assets
+//! from PyPI and runs the tests (`docs/fetch.md`).
 
+pub mod committed;
 #[cfg(feature = "train")]
 pub mod env;
 pub mod layout;
@@ -28,6 +31,7 @@ pub mod sim;
 pub const SCENE_TEMPLATE: &str = include_str!("../scene.xml");
 
 /// The scene with its assets at `assets` (the directory `ci.sh` fills).
+#[cfg(feature = "mujoco")]
 pub fn scene_xml(assets: &std::path::Path) -> String {
     SCENE_TEMPLATE.replace("{ASSETS}", &assets.display().to_string())
 }

@@ -26,13 +26,17 @@ pub fn load_into<'w>(blob: &'w [u8], params: &'w mut Params) -> Result<Loaded<'w
     format::load_into(blob, params)
 }
 
+/// Loads a Fetch blob whose weights the caller holds as `f32` (in place, from flash).
+pub fn load_in_place<'w>(blob: &'w [u8], weights: &'w [f32]) -> Result<Loaded<'w>, LoadError> {
+    format::load_in_place(blob, weights)
+}
+
 /// Every action in [−1, 1] (the simulator maps each onto its actuator's range).
 pub const fn action_bounds() -> ActionBounds<ACTION> {
     ActionBounds::UNIT
 }
 
 /// The controller over a Fetch policy, with a trace of the last `D` ticks.
-#[cfg(feature = "mujoco")]
 pub type Controller<'t, 'w, const D: usize> = dcil_runtime::Controller<
     't,
     'w,
@@ -48,7 +52,6 @@ pub type Controller<'t, 'w, const D: usize> = dcil_runtime::Controller<
 
 /// The range a real robot's state can take: body positions within 3 m of the world's origin,
 /// unit quaternions, joint speeds below 100 (rad or m)/s, flags 0 or 1.
-#[cfg(feature = "mujoco")]
 pub fn sensor_limits() -> dcil_runtime::SensorLimits<STATE> {
     use crate::layout::{BODIES, CONTACTS, NV, POSE};
     let mut low = [0.0f32; STATE];

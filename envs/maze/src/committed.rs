@@ -4,10 +4,7 @@
 //! the same run's replay states). The firmware embeds one of them from here and the host tests
 //! load both.
 
-/// Bytes kept at a 4-byte boundary, so that a blob's weight section is an aligned `[f32]`.
-#[repr(C, align(4))]
-#[derive(Debug)]
-pub struct Aligned<T: ?Sized>(pub T);
+pub use dcil_core::format::Aligned;
 
 /// The committed policy blob, 4-aligned.
 pub static BLOB: &Aligned<[u8]> = &Aligned(*include_bytes!("../data/policy.dcil"));

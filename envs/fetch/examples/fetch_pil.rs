@@ -1,0 +1,217 @@
+//! Processor in the loop, host side: MuJoCo steps the Fetch arm here, the emulated Cortex-M4F
+//! runs the skill chain and the policy (`firmware`'s `fetch-pil` image under QEMU), and the two
+//! talk over the MCU's UART, one frame each way per 40 ms control period. The host runs the same
+//! controller on the same states and checks that every MCU action, mode and chain event equals
+//! its own, bit for bit; the arm is driven by the MCU's actions.
+//!
+//! `cargo run --release -p dcil-fetch --features train --example fetch_pil -- ELF [--int8]`
+//! (`bash ci.sh pil` builds the image and runs it). Prints the episode and the instructions per
+//! tick against the control period at 168 MHz.
+
+use std::io::{Read, Write};
+use std::process::{Command, Stdio};
+
+use dcil_core::{ChainEvent, TimeoutRule};
+use dcil_fetch::committed;
+use dcil_fetch::env::{box_placed, expert_demo};
+use dcil_fetch::layout::{ACTION, STATE};
+use dcil_fetch::policy::{self, Params};
+use dcil_fetch::sim::{FetchSim, Observed, assets_dir};
+use dcil_runtime::{Actuator, ControllerConfig, Mode};
+
+/// The host controller's action, kept to compare.
+struct Kept([f32; ACTION]);
+
+impl Actuator<ACTION> for Kept {
+    type Error = std::convert::Infallible;
+    fn write(&mut self, a: &[f32; ACTION]) -> Result<(), Self::Error> {
+        self.0 = *a;
+        Ok(())
+    }
+}
+
+fn mode_byte(m: Mode) -> u8 {
+    match m {
+        Mode::Ready => 0,
+        Mode::Running => 1,
+        Mode::Done => 2,
+        Mode::Failed => 3,
+        Mode::Fault(_) => 4,
+    }
+}
+
+fn event_bytes(e: Option<ChainEvent>) -> [u8; 2] {
+    let (k, s) = match e {
+        None => (0, 0),
+        Some(ChainEvent::Started { skill }) => (1, skill),
+        Some(ChainEvent::SkillReached { skill, .. }) => (2, skill),
+        Some(ChainEvent::SkillTimedOut { skill }) => (3, skill),
+        Some(ChainEvent::ChainDone { reached }) => (4, reached),
+        Some(ChainEvent::ChainFailed { skill }) => (5, skill),
+        Some(ChainEvent::ReEntered { to, .. }) => (6, to),
+    };
+    [k, s as u8]
+}
+
+fn main() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let elf = args.first().ok_or("usage: fetch_pil ELF [--int8]")?;
+    let int8 = args.iter().any(|a| a == "--int8");
+    let blob: &[u8] = if int8 {
+        &committed::BLOB_INT8.0
+    } else {
+        &committed::BLOB.0
+    };
+
+    // The UART as two FIFOs (QEMU's `-serial pipe:BASE` opens BASE.in and BASE.out).
+    let dir = std::env::temp_dir().join(format!("dcil-pil-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).map_err(|e| e.to_string())?;
+    let base = dir.join("uart");
+    for end in ["in", "out"] {
+        let p = base.with_extension(end);
+        let ok = Command::new("mkfifo")
+            .arg(&p)
+            .status()
+            .map_err(|e| e.to_string())?;
+        if !ok.success() {
+            return Err(format!("mkfifo {} failed", p.display()));
+        }
+    }
+    let qemu = Command::new("qemu-system-arm")
+        .args([
+            "-M",
+            "mps2-an386",
+            "-cpu",
+            "cortex-m4",
+            "-nographic",
+            "-monitor",
+            "none",
+        ])
+        .arg("-serial")
+        .arg(format!("pipe:{}", base.display()))
+        .args([
+            "-semihosting-config",
+            "enable=on,target=native",
+            "-icount",
+            "shift=0",
+        ])
+        .arg("-kernel")
+        .arg(elf)
+        .stdout(Stdio::piped())
+        .spawn()
+        .map_err(|e| format!("qemu-system-arm: {e}"))?;
+    let mut to_mcu = std::fs::OpenOptions::new()
+        .write(true)
+        .open(base.with_extension("in"))
+        .map_err(|e| e.to_string())?;
+    let mut from_mcu =
+        std::fs::File::open(base.with_extension("out")).map_err(|e| e.to_string())?;
+
+    // The host's side: the same blob, the same controller, MuJoCo from the skills' first start.
+    let demo = expert_demo(committed::DEMO_SEED).map_err(|e| e.to_string())?;
+    let mut params = Box::new(Params::ZERO);
+    let loaded = policy::load_into(blob, &mut params).map_err(|e| e.to_string())?;
+    let cfg = ControllerConfig {
+        limits: policy::sensor_limits(),
+        stale_budget: 0,
+        safe_action: [0.0; ACTION],
+        timeout_rule: TimeoutRule::Continue,
+        recovery: None,
+    };
+    let mut host =
+        policy::Controller::<'_, '_, 4>::new(&loaded, cfg).map_err(|e| format!("{e:?}"))?;
+    let mut sim =
+        FetchSim::load(&assets_dir().map_err(|e| e.to_string())?).map_err(|e| e.to_string())?;
+    sim.restore(&demo.sims[0]).map_err(|e| e.to_string())?;
+
+    let (mut insns, mut equal, mut events) = (Vec::new(), 0usize, Vec::new());
+    let mut last_state = [0.0f32; STATE];
+    let mut mode = Mode::Ready;
+    let mut first_difference = None;
+    for t in 0u64..5_000 {
+        let obs = sim.observe();
+        last_state = obs;
+        let mut frame = Vec::with_capacity(1 + 4 * STATE);
+        frame.push(b'S');
+        for v in &obs {
+            frame.extend_from_slice(&v.to_le_bytes());
+        }
+        to_mcu.write_all(&frame).map_err(|e| e.to_string())?;
+        let mut kept = Kept([0.0; ACTION]);
+        let r = host
+            .tick(t * 40_000, &mut Observed(obs), &mut kept)
+            .map_err(|e| format!("host tick {t}: {e:?}"))?;
+        let mut reply = [0u8; 1 + 4 * ACTION + 3 + 4];
+        from_mcu
+            .read_exact(&mut reply)
+            .map_err(|e| format!("tick {t}: {e}"))?;
+        let mut mcu = [0.0f32; ACTION];
+        for (a, w) in mcu.iter_mut().zip(reply[1..].chunks_exact(4)) {
+            *a = f32::from_le_bytes([w[0], w[1], w[2], w[3]]);
+        }
+        let at = 1 + 4 * ACTION;
+        let same = reply[0] == b'A'
+            && mcu.map(f32::to_bits) == kept.0.map(f32::to_bits)
+            && reply[at] == mode_byte(r.mode)
+            && reply[at + 1..at + 3] == event_bytes(r.event);
+        if same {
+            equal += 1;
+        } else if first_difference.is_none() {
+            first_difference = Some(t);
+        }
+        insns.push(u32::from_le_bytes([
+            reply[at + 3],
+            reply[at + 4],
+            reply[at + 5],
+            reply[at + 6],
+        ]));
+        events.extend(r.event);
+        // The arm moves by the MCU's action.
+        sim.write(&mcu).map_err(|e| format!("{e:?}"))?;
+        mode = r.mode;
+        if matches!(mode, Mode::Done | Mode::Failed | Mode::Fault(_)) {
+            break;
+        }
+    }
+    to_mcu.write_all(b"Q").map_err(|e| e.to_string())?;
+    let output = qemu.wait_with_output().map_err(|e| e.to_string())?;
+    let status = output.status;
+    let printed = String::from_utf8_lossy(&output.stdout);
+    let _ = std::fs::remove_dir_all(&dir);
+    let ticks = insns.len();
+    let mut sorted = insns.clone();
+    sorted.sort_unstable();
+    let median = sorted.get(ticks / 2).copied().unwrap_or(0);
+    let max = sorted.last().copied().unwrap_or(0);
+    let budget = 168_000_000.0 * 0.040;
+    let reached = events
+        .iter()
+        .filter(|e| {
+            matches!(
+                e,
+                ChainEvent::SkillReached { .. } | ChainEvent::ChainDone { .. }
+            )
+        })
+        .count();
+    println!(
+        "fetch PIL ({} policy): {ticks} ticks, mode {mode:?}, {reached} of {} skills, box in the compartment: {}",
+        if int8 { "int8" } else { "f32" },
+        loaded.skills.len(),
+        box_placed(&last_state)
+    );
+    println!("MCU actions, modes and events equal to the host's: {equal} of {ticks} ticks");
+    for line in printed.lines() {
+        println!("MCU: {line}");
+    }
+    println!(
+        "instructions per tick: median {median}, max {max}; {:.2} % of the 40 ms period at 168 MHz ({budget:.0} cycles, one instruction per cycle)",
+        100.0 * f64::from(max) / budget
+    );
+    if !status.success() {
+        return Err(format!("the MCU image exited with {status}"));
+    }
+    match first_difference {
+        None => Ok(()),
+        Some(t) => Err(format!("the MCU differs from the host from tick {t}")),
+    }
+}

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # dcil's checks, cheapest first. `bash ci.sh all` is what CI runs (through .ci/run);
-# `bash ci.sh STAGE` runs one stage: setup fmt clippy nostd test slurm qemu fetch fuzz docs.
+# `bash ci.sh STAGE` runs one stage: setup fmt clippy nostd test slurm qemu fetch pil fuzz docs
+# (pil needs fetch's MuJoCo; fetch runs it).
 # `bash ci.sh policy` (not part of `all`) re-makes the committed maze policy.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -41,6 +42,8 @@ clippy() {
     for t in "${NOSTD_TARGETS[@]}"; do
         (cd firmware && cargo clippy --locked --release --features panic-check --target "$t" -- -D warnings)
     done
+    (cd firmware && cargo clippy --locked --release --features fetch,panic-check,int8 \
+        --target thumbv7em-none-eabihf -- -D warnings)
 }
 
 nostd() {
@@ -293,6 +296,31 @@ fetch() {
         [ -s "$run/$f" ] || { echo "the Fetch run wrote no $f"; exit 1; }
     done
     ./target/release/dcil demo --env fetch --check "$run/demo.json"
+    pil
+}
+
+# Processor in the loop (docs/firmware.md): the committed Fetch policy's chain on the emulated
+# Cortex-M4F (firmware `fetch-pil`, f32 and int8), MuJoCo stepping the arm on the host, a frame
+# each way over the UART per control period. Every MCU action, mode and event must equal the
+# host controller's (the host side exits non-zero otherwise). Needs MuJoCo: run after `fetch`.
+pil() {
+    stage pil
+    # shellcheck source=/dev/null
+    source target/mujoco/env.sh
+    cargo build --release --locked -p dcil-fetch --features train --example fetch_pil
+    local feature
+    for feature in "" ",int8"; do
+        (cd firmware && cargo build --locked --release --features "fetch,panic-check$feature" \
+            --bin fetch-pil --target thumbv7em-none-eabihf)
+        timeout 600 ./target/release/examples/fetch_pil \
+            firmware/target/thumbv7em-none-eabihf/release/fetch-pil ${feature:+--int8}
+    done
+    # The check can fail: the int8 image against the host's f32 controller must differ.
+    if timeout 600 ./target/release/examples/fetch_pil \
+        firmware/target/thumbv7em-none-eabihf/release/fetch-pil > /dev/null 2>&1; then
+        echo "the PIL check did not see an int8 MCU against an f32 host"; exit 1
+    fi
+    echo "PIL: a mismatched MCU is caught"
 }
 
 # A bounded run of every fuzz target (cargo-fuzz, libFuzzer without sanitizer: stable Rust),
@@ -345,6 +373,7 @@ case "${1:-all}" in
     test) tests ;;
     qemu) qemu ;;
     fetch) fetch ;;
+    pil) pil ;;
     fuzz) fuzz ;;
     slurm) slurm ;;
     # A cluster for experiments: `bash ci.sh slurm-up DIR`, then SLURM_CONF=DIR/slurm.conf.
@@ -353,5 +382,5 @@ case "${1:-all}" in
     docs) docs ;;
     policy) policy ;;
     all) setup; fmt; clippy; nostd; tests; slurm; qemu; fetch; fuzz; docs; stage "done" ;;
-    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|slurm|qemu|fetch|fuzz|docs|policy] | slurm-up DIR | slurm-down DIR"; exit 2 ;;
+    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|slurm|qemu|fetch|pil|fuzz|docs|policy] | slurm-up DIR | slurm-down DIR"; exit 2 ;;
 esac

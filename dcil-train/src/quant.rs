@@ -110,14 +110,9 @@ impl Int8Actor {
     pub fn forward(&self, x: &[f32], out: &mut [f32]) {
         let mut input = x.to_vec();
         for (k, l) in self.layers.iter().enumerate() {
-            let first: Vec<i16> = if k == 0 {
-                input
-                    .iter()
-                    .map(|v| quant::quantize_input(*v, l.in_mul))
-                    .collect()
-            } else {
-                Vec::new()
-            };
+            // The first layer's input, kept as the device keeps it (`quant::input_slot`).
+            let mut first = vec![0i16; if k == 0 { l.fan_in } else { 0 }];
+            quant::quantize_input_into(&input, l.in_mul, &mut first);
             let hidden: Vec<u8> = if k > 0 {
                 input
                     .iter()

@@ -69,10 +69,78 @@ pub fn quantize_hidden(x: f32, mul: f32) -> u8 {
     round_clamped(x * mul, 0.0, HIDDEN_MAX) as u8
 }
 
-/// `Σ w[i]·x[i]` over the common prefix, `w` read as i8 (the first layer).
+/// Where the first layer's input `i` (of `n`) is kept once quantised: in whole groups of four
+/// as `(x0, x2, x1, x3)`, the order in which SXTB16 unpacks a word of four weights, so that the
+/// DSP path multiplies word by word; a last partial group in order. The permutation is its own
+/// inverse.
+#[inline(always)]
+pub const fn input_slot(i: usize, n: usize) -> usize {
+    if i < n - n % 4 {
+        match i % 4 {
+            1 => i + 1,
+            2 => i - 1,
+            _ => i,
+        }
+    } else {
+        i
+    }
+}
+
+/// Quantises the first layer's input `x` into `q` (the common prefix), each value at its
+/// [`input_slot`].
 #[inline]
-pub fn dot_input(w: &[u8], x: &[i16]) -> i32 {
-    dot_scalar(w, x)
+pub fn quantize_input_into(x: &[f32], mul: f32, q: &mut [i16]) {
+    let n = x.len().min(q.len());
+    for (i, v) in x.iter().take(n).enumerate() {
+        if let Some(d) = q.get_mut(input_slot(i, n)) {
+            *d = quantize_input(*v, mul);
+        }
+    }
+}
+
+/// `Σ w[i]·x[i]` over the common prefix `n`, `w` read as i8, `q` the input as
+/// [`quantize_input_into`] keeps it (the first layer).
+#[inline]
+pub fn dot_input(w: &[u8], q: &[i16]) -> i32 {
+    #[cfg(dcil_dsp)]
+    {
+        dsp::dot_input_pair(w, w, q).0
+    }
+    #[cfg(not(dcil_dsp))]
+    {
+        dot_input_scalar(w, q)
+    }
+}
+
+/// [`dot_input`] of two rows with the same input.
+#[inline]
+pub fn dot_input_pair(w0: &[u8], w1: &[u8], q: &[i16]) -> (i32, i32) {
+    #[cfg(dcil_dsp)]
+    {
+        dsp::dot_input_pair(w0, w1, q)
+    }
+    #[cfg(not(dcil_dsp))]
+    {
+        (dot_input_scalar(w0, q), dot_input_scalar(w1, q))
+    }
+}
+
+/// [`dot_input`] a group of four at a time (what the DSP path must equal).
+#[inline]
+pub fn dot_input_scalar(w: &[u8], q: &[i16]) -> i32 {
+    let n = w.len().min(q.len());
+    let (wc, wt) = w.get(..n).unwrap_or_default().as_chunks::<4>();
+    let (qc, qt) = q.get(..n).unwrap_or_default().as_chunks::<4>();
+    let mut acc = 0i32;
+    for ([w0, w1, w2, w3], [x0, x2, x1, x3]) in wc.iter().zip(qc) {
+        let p = |w: &u8, x: &i16| i32::from(*w as i8) * i32::from(*x);
+        acc = acc
+            .wrapping_add(p(w0, x0))
+            .wrapping_add(p(w1, x1))
+            .wrapping_add(p(w2, x2))
+            .wrapping_add(p(w3, x3));
+    }
+    acc.wrapping_add(dot_scalar(wt, qt))
 }
 
 /// `Σ w[i]·x[i]` one product at a time, `w` read as i8 (wrapping, which the contract's bounds
@@ -192,6 +260,45 @@ mod dsp {
         acc.wrapping_add(super::dot_hidden_scalar(wt, xt))
     }
 
+    /// Two halves as one word: `lo` in bits 0–15, `hi` in 16–31.
+    #[inline(always)]
+    fn halves(lo: i16, hi: i16) -> u32 {
+        u32::from(lo as u16) | (u32::from(hi as u16) << 16)
+    }
+
+    #[inline]
+    pub(super) fn dot_input_pair(w0: &[u8], w1: &[u8], q: &[i16]) -> (i32, i32) {
+        let n = w0.len().min(w1.len()).min(q.len());
+        let (c0, _) = w0.get(..n).unwrap_or_default().as_chunks::<4>();
+        let (c1, _) = w1.get(..n).unwrap_or_default().as_chunks::<4>();
+        let (qc, _) = q.get(..n).unwrap_or_default().as_chunks::<4>();
+        let (mut a0, mut a1) = (0i32, 0i32);
+        for ((w0, w1), &[x0, x2, x1, x3]) in c0.iter().zip(c1).zip(qc) {
+            // The group is kept as (x0, x2, x1, x3): two words that match SXTB16's halves.
+            let (even, odd) = (halves(x0, x2), halves(x1, x3));
+            let (w0, w1) = (u32::from_le_bytes(*w0), u32::from_le_bytes(*w1));
+            a0 = smlad(sxtb16(w0), even, a0);
+            a0 = smlad(sxtb16_ror8(w0), odd, a0);
+            a1 = smlad(sxtb16(w1), even, a1);
+            a1 = smlad(sxtb16_ror8(w1), odd, a1);
+        }
+        // The last partial group, in order.
+        let full = n - n % 4;
+        let tail = |w: &[u8]| {
+            let mut acc = 0i32;
+            for (w, x) in w
+                .get(full..n)
+                .unwrap_or_default()
+                .iter()
+                .zip(q.get(full..n).unwrap_or_default())
+            {
+                acc = acc.wrapping_add(i32::from(*w as i8) * i32::from(*x));
+            }
+            acc
+        };
+        (a0.wrapping_add(tail(w0)), a1.wrapping_add(tail(w1)))
+    }
+
     #[inline]
     pub(super) fn dot_pair(w0: &[u8], w1: &[u8], x: &[u8]) -> (i32, i32) {
         let n = w0.len().min(w1.len()).min(x.len());
@@ -255,10 +362,8 @@ impl<'w, const I: usize, const O: usize> QDense<'w, I, O> {
     /// As the first layer: quantises `x` to i16 into `xq`, writes `relu(y)` into `out`.
     #[inline]
     pub fn forward_input(&self, x: &[f32; I], xq: &mut [i16; I], out: &mut [f32; O]) {
-        for (q, x) in xq.iter_mut().zip(x) {
-            *q = quantize_input(*x, self.in_mul);
-        }
-        self.outputs::<true>(|row| dot_input(row, xq), out);
+        quantize_input_into(x, self.in_mul, xq);
+        self.outputs_paired::<true>(|a, b| dot_input_pair(a, b, xq), |r| dot_input(r, xq), out);
     }
 
     /// As a hidden or output layer: quantises `x` (ReLU outputs) to u8 into `xq`, writes `y`
@@ -273,14 +378,7 @@ impl<'w, const I: usize, const O: usize> QDense<'w, I, O> {
         for (q, x) in xq.iter_mut().zip(x) {
             *q = quantize_hidden(*x, self.in_mul);
         }
-        self.outputs_hidden::<RELU>(xq, out);
-    }
-
-    #[inline(always)]
-    fn outputs<const RELU: bool>(&self, dot: impl Fn(&[u8; I]) -> i32, out: &mut [f32; O]) {
-        for (((o, row), s), b) in out.iter_mut().zip(self.w).zip(self.scale).zip(self.bias) {
-            *o = self.output::<RELU>(dot(row), s, b);
-        }
+        self.outputs_paired::<RELU>(|a, b| dot_hidden_pair(a, b, xq), |r| dot_hidden(r, xq), out);
     }
 
     /// One output from its integer sum.
@@ -290,10 +388,15 @@ impl<'w, const I: usize, const O: usize> QDense<'w, I, O> {
         if RELU { activation::relu(y) } else { y }
     }
 
-    /// The hidden layers' outputs, two rows at a time (each input word is loaded and unpacked
-    /// once for both: [`dot_hidden_pair`]).
+    /// The outputs, two rows at a time (`pair`: each input word is loaded and unpacked once for
+    /// both), an odd last row with `one`.
     #[inline(always)]
-    fn outputs_hidden<const RELU: bool>(&self, xq: &[u8; I], out: &mut [f32; O]) {
+    fn outputs_paired<const RELU: bool>(
+        &self,
+        pair: impl Fn(&[u8; I], &[u8; I]) -> (i32, i32),
+        one: impl Fn(&[u8; I]) -> i32,
+        out: &mut [f32; O],
+    ) {
         let mut rows = self.w.chunks_exact(2);
         let mut outs = out.chunks_exact_mut(2);
         let mut scales = self.scale.chunks_exact(2);
@@ -302,7 +405,7 @@ impl<'w, const I: usize, const O: usize> QDense<'w, I, O> {
             let ([r0, r1], [o0, o1], [s0, s1], [b0, b1]) = (r, o, s, b) else {
                 continue;
             };
-            let (a0, a1) = dot_hidden_pair(r0, r1, xq);
+            let (a0, a1) = pair(r0, r1);
             *o0 = self.output::<RELU>(a0, s0, b0);
             *o1 = self.output::<RELU>(a1, s1, b1);
         }
@@ -313,7 +416,7 @@ impl<'w, const I: usize, const O: usize> QDense<'w, I, O> {
             .zip(scales.remainder())
             .zip(biases.remainder())
         {
-            *o = self.output::<RELU>(dot_hidden(r, xq), s, b);
+            *o = self.output::<RELU>(one(r), s, b);
         }
     }
 }
@@ -321,7 +424,7 @@ impl<'w, const I: usize, const O: usize> QDense<'w, I, O> {
 /// The quantised activations of a [`QMlp`] forward pass (caller-owned).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QScratch<const I: usize, const H1: usize, const H2: usize> {
-    /// The quantised input (i16).
+    /// The quantised input (i16), each value at its [`input_slot`].
     pub input: [i16; I],
     /// The quantised first hidden layer.
     pub h1: [u8; H1],
@@ -410,6 +513,22 @@ mod tests {
             (dot_hidden_scalar(&w, &x), dot_hidden_scalar(&v, &x))
         );
         assert_eq!(dot_input(&w[..2], &[-32767, 3]), 32767 + 6);
+        // A whole group is kept as (x0, x2, x1, x3).
+        let x: [f32; 6] = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        let mut q = [0i16; 6];
+        quantize_input_into(&x, 1.0, &mut q);
+        assert_eq!(q, [1, 3, 2, 4, 5, 6]);
+        let w6 = [1u8, 0xFF, 2, 0, 3, 0xFE];
+        // 1·1 − 1·2 + 2·3 + 0·4 + 3·5 − 2·6
+        assert_eq!(dot_input_scalar(&w6, &q), 1 - 2 + 6 + 15 - 12);
+        assert_eq!(dot_input(&w6, &q), dot_input_scalar(&w6, &q));
+        assert_eq!(dot_input_pair(&w6, &w, &q).0, dot_input_scalar(&w6, &q));
+        assert_eq!(
+            (0..9)
+                .map(|i| input_slot(i, 9))
+                .collect::<heapless::Vec<usize, 9>>(),
+            [0, 2, 1, 3, 4, 6, 5, 7, 8]
+        );
     }
 
     #[test]
@@ -428,7 +547,8 @@ mod tests {
         let mut out = [0.0f32; 2];
         let mut xi = [0i16; 2];
         l.forward_input(&[0.31, -0.5], &mut xi, &mut out);
-        // x_q = (3, −5); row 0: 2·3 − 1·(−5) = 11 → 5.5 + 1; row 1: −5 → −1.25 − 8, ReLU.
+        // x_q = (3, −5) (two inputs: no whole group, kept in order); row 0: 2·3 − 1·(−5) = 11
+        // → 5.5 + 1; row 1: −5 → −1.25 − 8, ReLU.
         assert_eq!(xi, [3, -5]);
         assert_eq!(out, [6.5, 0.0]);
         let mut xh = [0u8; 2];

@@ -15,6 +15,7 @@ use dcil_core::{ChainEvent, TimeoutRule};
 use dcil_fetch::committed;
 use dcil_fetch::env::{box_placed, expert_demo};
 use dcil_fetch::layout::{ACTION, STATE};
+use dcil_fetch::pil::{self, Reply};
 use dcil_fetch::policy::{self, Params};
 use dcil_fetch::sim::{FetchSim, Observed, assets_dir};
 use dcil_runtime::{Actuator, ControllerConfig, Mode};
@@ -28,29 +29,6 @@ impl Actuator<ACTION> for Kept {
         self.0 = *a;
         Ok(())
     }
-}
-
-fn mode_byte(m: Mode) -> u8 {
-    match m {
-        Mode::Ready => 0,
-        Mode::Running => 1,
-        Mode::Done => 2,
-        Mode::Failed => 3,
-        Mode::Fault(_) => 4,
-    }
-}
-
-fn event_bytes(e: Option<ChainEvent>) -> [u8; 2] {
-    let (k, s) = match e {
-        None => (0, 0),
-        Some(ChainEvent::Started { skill }) => (1, skill),
-        Some(ChainEvent::SkillReached { skill, .. }) => (2, skill),
-        Some(ChainEvent::SkillTimedOut { skill }) => (3, skill),
-        Some(ChainEvent::ChainDone { reached }) => (4, reached),
-        Some(ChainEvent::ChainFailed { skill }) => (5, skill),
-        Some(ChainEvent::ReEntered { to, .. }) => (6, to),
-    };
-    [k, s as u8]
 }
 
 fn main() -> Result<(), String> {
@@ -131,40 +109,28 @@ fn main() -> Result<(), String> {
     for t in 0u64..5_000 {
         let obs = sim.observe();
         last_state = obs;
-        let mut frame = Vec::with_capacity(1 + 4 * STATE);
-        frame.push(b'S');
-        for v in &obs {
-            frame.extend_from_slice(&v.to_le_bytes());
-        }
-        to_mcu.write_all(&frame).map_err(|e| e.to_string())?;
+        to_mcu
+            .write_all(&pil::encode_state(&obs))
+            .map_err(|e| e.to_string())?;
         let mut kept = Kept([0.0; ACTION]);
         let r = host
             .tick(t * 40_000, &mut Observed(obs), &mut kept)
             .map_err(|e| format!("host tick {t}: {e:?}"))?;
-        let mut reply = [0u8; 1 + 4 * ACTION + 3 + 4];
+        let mut bytes = [0u8; pil::REPLY_LEN];
         from_mcu
-            .read_exact(&mut reply)
+            .read_exact(&mut bytes)
             .map_err(|e| format!("tick {t}: {e}"))?;
-        let mut mcu = [0.0f32; ACTION];
-        for (a, w) in mcu.iter_mut().zip(reply[1..].chunks_exact(4)) {
-            *a = f32::from_le_bytes([w[0], w[1], w[2], w[3]]);
-        }
-        let at = 1 + 4 * ACTION;
-        let same = reply[0] == b'A'
-            && mcu.map(f32::to_bits) == kept.0.map(f32::to_bits)
-            && reply[at] == mode_byte(r.mode)
-            && reply[at + 1..at + 3] == event_bytes(r.event);
+        let reply = Reply::decode(&bytes).ok_or(format!("tick {t}: not a reply"))?;
+        let mcu = reply.action;
+        let same = mcu.map(f32::to_bits) == kept.0.map(f32::to_bits)
+            && reply.mode == pil::mode_byte(r.mode)
+            && reply.event == pil::event_bytes(r.event);
         if same {
             equal += 1;
         } else if first_difference.is_none() {
             first_difference = Some(t);
         }
-        insns.push(u32::from_le_bytes([
-            reply[at + 3],
-            reply[at + 4],
-            reply[at + 5],
-            reply[at + 6],
-        ]));
+        insns.push(reply.instructions);
         events.extend(r.event);
         // The arm moves by the MCU's action.
         sim.write(&mcu).map_err(|e| format!("{e:?}"))?;
@@ -173,7 +139,7 @@ fn main() -> Result<(), String> {
             break;
         }
     }
-    to_mcu.write_all(b"Q").map_err(|e| e.to_string())?;
+    to_mcu.write_all(&[pil::STOP]).map_err(|e| e.to_string())?;
     let output = qemu.wait_with_output().map_err(|e| e.to_string())?;
     let status = output.status;
     let printed = String::from_utf8_lossy(&output.stdout);

@@ -20,6 +20,7 @@ pub mod committed;
 #[cfg(feature = "train")]
 pub mod env;
 pub mod layout;
+pub mod pil;
 pub mod policy;
 
 #[cfg(feature = "mujoco")]

@@ -2,21 +2,17 @@
 //! QEMU `mps2-an386`), the arm simulated by MuJoCo on the host. Each control period the host
 //! sends the state over the UART and the MCU answers with the controller's tick: the action,
 //! the mode, the chain's event and the instructions the tick took (`docs/firmware.md` has the
-//! frame layout; the host side is `dcil-fetch`'s example `fetch_pil`).
-//!
-//! Host → MCU: `b'S'` and the state (`STATE` f32, little-endian), or `b'Q'` to stop.
-//! MCU → host: `b'A'`, the action (`ACTION` f32), the mode (0 ready, 1 running, 2 done,
-//! 3 failed, 4 fault), the event (0 none, 1 started, 2 reached, 3 timed out, 4 chain done,
-//! 5 chain failed, 6 re-entered) and its skill, and the tick's instructions (u32).
+//! frames are `dcil_fetch::pil`'s; the host side is `dcil-fetch`'s example `fetch_pil`).
 #![no_std]
 #![no_main]
 
 use core::convert::Infallible;
 
-use dcil_core::{ChainEvent, TimeoutRule};
+use dcil_core::TimeoutRule;
+use dcil_fetch::pil::{self, Reply};
 use dcil_fetch::policy::{self, ACTION, STATE};
 use dcil_firmware::{exit, hio, stack_used, uart};
-use dcil_runtime::{Actuator, ControllerConfig, Mode, Sensor};
+use dcil_runtime::{Actuator, ControllerConfig, Sensor};
 
 /// The state the host sent this period.
 struct Received([f32; STATE]);
@@ -38,29 +34,6 @@ impl Actuator<ACTION> for Command {
         self.0 = *a;
         Ok(())
     }
-}
-
-fn mode_byte(m: Mode) -> u8 {
-    match m {
-        Mode::Ready => 0,
-        Mode::Running => 1,
-        Mode::Done => 2,
-        Mode::Failed => 3,
-        Mode::Fault(_) => 4,
-    }
-}
-
-fn event_bytes(e: Option<ChainEvent>) -> [u8; 2] {
-    let (k, s) = match e {
-        None => (0, 0),
-        Some(ChainEvent::Started { skill }) => (1, skill),
-        Some(ChainEvent::SkillReached { skill, .. }) => (2, skill),
-        Some(ChainEvent::SkillTimedOut { skill }) => (3, skill),
-        Some(ChainEvent::ChainDone { reached }) => (4, reached),
-        Some(ChainEvent::ChainFailed { skill }) => (5, skill),
-        Some(ChainEvent::ReEntered { to, .. }) => (6, to),
-    };
-    [k, s as u8]
 }
 
 #[cortex_m_rt::entry]
@@ -90,38 +63,33 @@ fn main() -> ! {
     };
     uart::init();
     let (num, den) = dcil_firmware::INSTRUCTIONS_PER_TICK;
-    let mut frame = [0u8; 4 * STATE];
-    let mut reply = [0u8; 1 + 4 * ACTION + 3 + 4];
+    let mut frame = [0u8; pil::STATE_LEN];
     let mut sensor = Received([0.0; STATE]);
     let mut command = Command([0.0; ACTION]);
     let mut n = 0u64;
     loop {
         let mut cmd = [0u8];
         uart::receive(&mut cmd);
-        if cmd[0] != b'S' {
+        if cmd[0] != pil::STATE_TAG {
             break;
         }
         uart::receive(&mut frame);
-        for (v, w) in sensor.0.iter_mut().zip(frame.chunks_exact(4)) {
-            *v = f32::from_le_bytes([w[0], w[1], w[2], w[3]]);
-        }
+        sensor.0 = pil::decode_state(&frame);
         let t0 = dcil_firmware::counter();
         let r = ctl.tick(n * 40_000, &mut sensor, &mut command);
         let dt = u64::from(dcil_firmware::counter().wrapping_sub(t0));
         let insns = u32::try_from(dt * num / den).unwrap_or(u32::MAX);
         let (mode, event) = match r {
-            Ok(r) => (mode_byte(r.mode), event_bytes(r.event)),
-            Err(_) => (mode_byte(ctl.mode()), [0, 0]),
+            Ok(r) => (pil::mode_byte(r.mode), pil::event_bytes(r.event)),
+            Err(_) => (pil::mode_byte(ctl.mode()), [0, 0]),
         };
-        reply[0] = b'A';
-        for (d, a) in reply[1..1 + 4 * ACTION].chunks_exact_mut(4).zip(&command.0) {
-            d.copy_from_slice(&a.to_le_bytes());
-        }
-        let at = 1 + 4 * ACTION;
-        reply[at] = mode;
-        reply[at + 1..at + 3].copy_from_slice(&event);
-        reply[at + 3..].copy_from_slice(&insns.to_le_bytes());
-        uart::send(&reply);
+        let reply = Reply {
+            action: command.0,
+            mode,
+            event,
+            instructions: insns,
+        };
+        uart::send(&reply.encode());
         n += 1;
     }
     // The deepest stack of the run, for the host's report (semihosting stdout).

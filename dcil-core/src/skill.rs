@@ -73,6 +73,7 @@ impl<const S: usize, const G: usize, const N: usize> SkillTable<S, G, N> {
 
     /// [`Self::new`] over skills produced one at a time, built in place (the loader's path: no
     /// list of skills besides the table).
+    #[inline(always)]
     pub fn from_skills(skills: impl IntoIterator<Item = Skill<S, G>>) -> Result<Self, SkillError> {
         let mut table = heapless::Vec::new();
         for (i, s) in skills.into_iter().enumerate() {

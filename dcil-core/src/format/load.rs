@@ -35,6 +35,7 @@ pub struct LoadedPolicy<
 /// Loads a blob whose f32 weights are decoded into the caller's `params` (RAM); an int8 blob's
 /// network borrows the blob instead (`params` is not used). On error `params` holds
 /// unspecified values and no policy exists.
+#[inline(always)]
 pub fn load_into<
     'w,
     const S: usize,
@@ -78,6 +79,7 @@ fn int8_actor<'w, const IN: usize, const H1: usize, const H2: usize, const A: us
 /// weight section in flash, viewed as `[f32]` at [`weights_section`](super::weights_section)).
 /// Every word of `weights` must equal the blob's weight section, bit for bit; an int8 blob's
 /// network reads its section in place from `blob`.
+#[inline(always)]
 pub fn load_in_place<
     'w,
     const S: usize,
@@ -118,6 +120,7 @@ pub fn load_in_place<
 
 /// The frame, the metadata with its sizes compared with the compiled ones, and the weight
 /// section's length and values.
+#[inline(always)]
 fn checked<
     const S: usize,
     const G: usize,
@@ -161,6 +164,7 @@ fn array<const K: usize>(what: &'static str, run: F32s<'_>) -> Result<[f32; K], 
     })
 }
 
+#[inline(always)]
 fn finish<
     'w,
     const S: usize,

@@ -211,8 +211,9 @@ qemu() {
     size="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/host: //p')/bin/llvm-size"
     for board in "${QEMU_BOARDS[@]}"; do
         target=${board%%|*}; machine=${board#*|}
-        # The committed policy as trained (f32) and its int8 quantisation.
-        for feature in f32 int8; do
+        # The committed policy's int8 form and the policy as trained (f32), last, so that the
+        # controller-only image below is the f32 one.
+        for feature in int8 f32; do
             features=panic-check want=tests/expected/qemu/maze.trace
             if [ "$feature" = int8 ]; then
                 features=panic-check,int8 want=tests/expected/qemu/maze-int8.trace

@@ -525,11 +525,14 @@ fn sweep_writes_the_table_the_rows_and_the_figures() {
     assert!(rows.lines().nth(1).unwrap().starts_with("full,1,1,"));
     let curves = std::fs::read_to_string(out.join("curves.csv")).unwrap();
     assert_eq!(curves.lines().count(), 1 + 2 * 101);
+    // summary.md is the printed table, the int8 policies' table included, without the last
+    // line (where the rows and figures are).
+    assert!(table.contains("| full | 2 | 0 (0) | 0 (0) |"), "{table}");
     assert_eq!(
         std::fs::read_to_string(out.join("summary.md")).unwrap(),
         table
             .lines()
-            .take(4)
+            .filter(|l| !l.starts_with("(per-run rows"))
             .map(|l| format!("{l}\n"))
             .collect::<String>()
     );

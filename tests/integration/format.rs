@@ -563,3 +563,17 @@ fn sealed(mut b: Vec<u8>) -> Vec<u8> {
     reseal(&mut b);
     b
 }
+
+#[test]
+fn an_int8_encoder_given_sizes_no_buffer_holds_refuses_them() {
+    // The widest layers the format allows: the section's size saturates, nothing wraps.
+    let (_, blob) = int8_blob(42);
+    let mut m = BlobView::parse(&blob).unwrap().meta().to_meta().unwrap();
+    m.arch.hidden = [u16::MAX, u16::MAX];
+    let words = format::int8_section_words(&m.arch);
+    assert!(words > 1 << 30);
+    assert!(format::max_encoded_len(usize::MAX) == usize::MAX);
+    let (q, _) = int8_blob(42);
+    let mut out = vec![0u8; 1 << 12];
+    assert!(format::encode_int8_into(&m, &q.blob_layers(), &mut out).is_err());
+}

@@ -241,8 +241,12 @@ pub fn weights_section(bytes: &[u8]) -> Option<(usize, usize)> {
 }
 
 /// The most bytes a blob with `weight_count` weights (or int8 section words) can take.
+/// Saturating: a count no buffer can hold gives `usize::MAX` rather than wrapping on a 32-bit
+/// target.
 pub const fn max_encoded_len(weight_count: usize) -> usize {
-    PREFIX_LEN + MAX_META_LEN + 3 + 4 * weight_count + 4
+    weight_count
+        .saturating_mul(4)
+        .saturating_add(PREFIX_LEN + MAX_META_LEN + 3 + 4)
 }
 
 /// Writes a blob into `out` and returns its length. What it wrote must pass the loader's checks
@@ -309,7 +313,10 @@ fn encode_section(
     MetaView::parse(written).map_err(EncodeError::Invalid)?;
     let meta_len = written.len();
     let weights_offset = PREFIX_LEN + meta_len + padding(meta_len);
-    let total = weights_offset + 4 * words + 4;
+    let total = words
+        .checked_mul(4)
+        .and_then(|w| w.checked_add(weights_offset + 4))
+        .ok_or(EncodeError::TooManyWeights)?;
     if out.len() < total {
         return Err(EncodeError::BufferTooSmall { needed: total });
     }

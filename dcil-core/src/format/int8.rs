@@ -40,7 +40,10 @@ pub fn int8_section_words(a: &Arch) -> usize {
 /// positive, its padding zero.
 pub(crate) fn check(a: &Arch, section: &[u8]) -> Result<(), LoadError> {
     let f = f32_words(a);
-    let (floats, rest) = section.split_at_checked(4 * f).ok_or(LoadError::Decode)?;
+    let (floats, rest) = f
+        .checked_mul(4)
+        .and_then(|n| section.split_at_checked(n))
+        .ok_or(LoadError::Decode)?;
     if let Some(index) = super::blob::first_non_finite(floats) {
         return Err(LoadError::NonFinite {
             what: "int8 scales and biases",
@@ -137,7 +140,7 @@ pub(crate) fn write(a: &Arch, layers_in: &[Int8Layer<'_>; 3], out: &mut [u8]) ->
     for l in layers_in {
         put(l.weights)?;
     }
-    let total = 4 * int8_section_words(a);
+    let total = int8_section_words(a).checked_mul(4)?;
     out.get_mut(at..total)?.fill(0);
     Some(())
 }

@@ -161,16 +161,7 @@ fn quantize_loaded<
 where
     E: GoalEnv<S, G, A>,
 {
-    let norm = l.policy.normalizer();
-    let encoding = l.policy.goal_encoding();
-    let normalised = |s: &[f32; S], g: &[f32; G]| {
-        let mut x = [0.0f32; IN];
-        dcil_train::codec::policy_input(s, g, &mut x);
-        l.goal_space.encode_input(encoding, &mut x);
-        let mut z = [0.0f32; IN];
-        norm.normalize_into(&x, &mut z);
-        z
-    };
+    // The policy's own evaluation leaves the encoded, normalised input in its scratch.
     let mut inputs = Vec::new();
     let mut scratch = dcil_core::PolicyScratch::ZERO;
     let f32_run = chain_eval::run_chain(
@@ -179,22 +170,18 @@ where
         &l.goal_space,
         TimeoutRule::Continue,
         |s, g| {
-            inputs.extend_from_slice(&normalised(s, g));
             let mut a = [0.0f32; A];
             l.policy.act_into(s, g, &mut scratch, &mut a);
+            inputs.extend_from_slice(&scratch.normalized);
             a
         },
     );
     let q = Int8Actor::calibrate(flat, [IN, H1, H2, A], &inputs);
     let mut m = meta.to_meta().map_err(|e| e.to_string())?;
-    let golden: [f32; IN] = meta.golden_input.to_array().ok_or("golden input")?;
-    let (s, g) = golden.split_at(S);
-    let (s, g): (&[f32; S], &[f32; G]) = (
-        s.try_into().map_err(|_| "golden input")?,
-        g.try_into().map_err(|_| "golden input")?,
-    );
+    scratch.input = meta.golden_input.to_array().ok_or("golden input")?;
+    l.policy.act_on_input(&mut scratch, &mut [0.0f32; A]);
     let mut pre = [0.0f32; A];
-    q.forward(&normalised(s, g), &mut pre);
+    q.forward(&scratch.normalized, &mut pre);
     let mut out = [0.0f32; A];
     l.policy.bounds().squash(&pre, &mut out);
     m.golden_output = heapless::Vec::from_slice(&out).map_err(|_| "golden output")?;

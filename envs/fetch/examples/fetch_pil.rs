@@ -11,25 +11,14 @@
 use std::io::{Read, Write};
 use std::process::{Command, Stdio};
 
-use dcil_core::{ChainEvent, TimeoutRule};
+use dcil_core::ChainEvent;
 use dcil_fetch::committed;
 use dcil_fetch::env::{box_placed, expert_demo};
 use dcil_fetch::layout::{ACTION, STATE};
 use dcil_fetch::pil::{self, Reply};
-use dcil_fetch::policy::{self, Params};
-use dcil_fetch::sim::{FetchSim, Observed, assets_dir};
-use dcil_runtime::{Actuator, ControllerConfig, Mode};
-
-/// The host controller's action, kept to compare.
-struct Kept([f32; ACTION]);
-
-impl Actuator<ACTION> for Kept {
-    type Error = std::convert::Infallible;
-    fn write(&mut self, a: &[f32; ACTION]) -> Result<(), Self::Error> {
-        self.0 = *a;
-        Ok(())
-    }
-}
+use dcil_fetch::policy::{self, Held, Observed, Params};
+use dcil_fetch::sim::{FetchSim, assets_dir};
+use dcil_runtime::{Actuator, Mode};
 
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -89,13 +78,7 @@ fn main() -> Result<(), String> {
     let demo = expert_demo(committed::DEMO_SEED).map_err(|e| e.to_string())?;
     let mut params = Box::new(Params::ZERO);
     let loaded = policy::load_into(blob, &mut params).map_err(|e| e.to_string())?;
-    let cfg = ControllerConfig {
-        limits: policy::sensor_limits(),
-        stale_budget: 0,
-        safe_action: [0.0; ACTION],
-        timeout_rule: TimeoutRule::Continue,
-        recovery: None,
-    };
+    let cfg = pil::controller_config();
     let mut host =
         policy::Controller::<'_, '_, 4>::new(&loaded, cfg).map_err(|e| format!("{e:?}"))?;
     let mut sim =
@@ -112,7 +95,7 @@ fn main() -> Result<(), String> {
         to_mcu
             .write_all(&pil::encode_state(&obs))
             .map_err(|e| e.to_string())?;
-        let mut kept = Kept([0.0; ACTION]);
+        let mut kept = Held([0.0; ACTION]);
         let r = host
             .tick(t * 40_000, &mut Observed(obs), &mut kept)
             .map_err(|e| format!("host tick {t}: {e:?}"))?;

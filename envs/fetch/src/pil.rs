@@ -5,10 +5,23 @@
 //! MCU → host: [`REPLY_TAG`], the action (`ACTION` f32), the mode byte, the event byte and its
 //! skill, and the tick's instructions (u32): [`REPLY_LEN`] bytes.
 
-use dcil_core::ChainEvent;
-use dcil_runtime::Mode;
+use dcil_core::{ChainEvent, TimeoutRule};
+use dcil_runtime::{ControllerConfig, Mode};
 
 use crate::layout::{ACTION, STATE};
+
+/// The controller settings both sides of the loop run with: the sensor limits of
+/// [`sensor_limits`](crate::policy::sensor_limits), no stale samples, zero as the safe action,
+/// the chain going on after a timeout, no recovery.
+pub fn controller_config() -> ControllerConfig<STATE, ACTION> {
+    ControllerConfig {
+        limits: crate::policy::sensor_limits(),
+        stale_budget: 0,
+        safe_action: [0.0; ACTION],
+        timeout_rule: TimeoutRule::Continue,
+        recovery: None,
+    }
+}
 
 /// Starts a state frame.
 pub const STATE_TAG: u8 = b'S';

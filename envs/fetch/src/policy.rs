@@ -50,6 +50,31 @@ pub type Controller<'t, 'w, const D: usize> = dcil_runtime::Controller<
     D,
 >;
 
+/// One state as the runtime's sensor: it reads the same fresh sample every tick (a simulator's
+/// observation on the host, a frame received over the link on the MCU).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Observed(pub [f32; STATE]);
+
+impl dcil_runtime::Sensor<STATE> for Observed {
+    type Error = core::convert::Infallible;
+    fn read(&mut self, out: &mut [f32; STATE]) -> Result<bool, Self::Error> {
+        *out = self.0;
+        Ok(true)
+    }
+}
+
+/// An actuator that keeps the last action written (to send it, or to compare it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Held(pub [f32; ACTION]);
+
+impl dcil_runtime::Actuator<ACTION> for Held {
+    type Error = core::convert::Infallible;
+    fn write(&mut self, a: &[f32; ACTION]) -> Result<(), Self::Error> {
+        self.0 = *a;
+        Ok(())
+    }
+}
+
 /// The range a real robot's state can take: body positions within 3 m of the world's origin,
 /// unit quaternions, joint speeds below 100 (rad or m)/s, flags 0 or 1.
 pub fn sensor_limits() -> dcil_runtime::SensorLimits<STATE> {

@@ -263,13 +263,4 @@ impl dcil_runtime::Actuator<ACTION> for FetchSim {
 
 /// One observation as the runtime's sensor (simulation in the loop: read [`FetchSim::observe`]
 /// into it each tick, then let the controller act on the simulator).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Observed(pub [f32; STATE]);
-
-impl dcil_runtime::Sensor<STATE> for Observed {
-    type Error = core::convert::Infallible;
-    fn read(&mut self, out: &mut [f32; STATE]) -> Result<bool, Self::Error> {
-        *out = self.0;
-        Ok(true)
-    }
-}
+pub use crate::policy::Observed;

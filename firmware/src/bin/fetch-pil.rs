@@ -6,35 +6,9 @@
 #![no_std]
 #![no_main]
 
-use core::convert::Infallible;
-
-use dcil_core::TimeoutRule;
 use dcil_fetch::pil::{self, Reply};
-use dcil_fetch::policy::{self, ACTION, STATE};
+use dcil_fetch::policy::{self, ACTION, Held, Observed, STATE};
 use dcil_firmware::{exit, hio, stack_used, uart};
-use dcil_runtime::{Actuator, ControllerConfig, Sensor};
-
-/// The state the host sent this period.
-struct Received([f32; STATE]);
-
-impl Sensor<STATE> for Received {
-    type Error = Infallible;
-    fn read(&mut self, out: &mut [f32; STATE]) -> Result<bool, Infallible> {
-        *out = self.0;
-        Ok(true)
-    }
-}
-
-/// The action to send back.
-struct Command([f32; ACTION]);
-
-impl Actuator<ACTION> for Command {
-    type Error = Infallible;
-    fn write(&mut self, a: &[f32; ACTION]) -> Result<(), Infallible> {
-        self.0 = *a;
-        Ok(())
-    }
-}
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
@@ -50,22 +24,15 @@ fn main() -> ! {
         Ok(l) => l,
         Err(_) => exit(2),
     };
-    let cfg = ControllerConfig {
-        limits: policy::sensor_limits(),
-        stale_budget: 0,
-        safe_action: [0.0; ACTION],
-        timeout_rule: TimeoutRule::Continue,
-        recovery: None,
-    };
-    let mut ctl = match policy::Controller::<'_, '_, 4>::new(&loaded, cfg) {
+    let mut ctl = match policy::Controller::<'_, '_, 4>::new(&loaded, pil::controller_config()) {
         Ok(c) => c,
         Err(_) => exit(4),
     };
     uart::init();
     let (num, den) = dcil_firmware::INSTRUCTIONS_PER_TICK;
     let mut frame = [0u8; pil::STATE_LEN];
-    let mut sensor = Received([0.0; STATE]);
-    let mut command = Command([0.0; ACTION]);
+    let mut sensor = Observed([0.0; STATE]);
+    let mut command = Held([0.0; ACTION]);
     let mut n = 0u64;
     loop {
         let mut cmd = [0u8];

@@ -28,6 +28,7 @@
 
 pub mod baselines;
 pub mod chain_eval;
+pub mod checkpoint;
 pub mod codec;
 pub mod config;
 pub mod dcil;

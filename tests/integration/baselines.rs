@@ -147,3 +147,82 @@ fn methods_parse_and_dcils_settings_do_not_name_them() {
     bad.baselines.backplay.advance_at = 0.0;
     assert!(bad.validate().is_err());
 }
+
+#[test]
+fn a_baseline_paused_checkpointed_and_resumed_is_the_run_never_stopped() {
+    use dcil_train::dcil::{Flow, Stop};
+    let s = demo(3);
+    let a = demo_actions(&s);
+    let pairs = DemoPairs {
+        states: &s,
+        actions: &a,
+    };
+    for method in [Method::Backplay, Method::Pwil] {
+        let mut c = config(1_200, 200);
+        c.method = method;
+        c.baselines.backplay.step_states = 10;
+        let bits = |r: &baselines::BaselineRun| {
+            r.evals
+                .iter()
+                .map(|e| {
+                    (
+                        e.env_steps,
+                        e.max_zone,
+                        e.train_success_rate.to_bits(),
+                        e.last_update.critic_loss.to_bits(),
+                        e.last_update.actor_loss.to_bits(),
+                    )
+                })
+                .collect::<Vec<_>>()
+        };
+        let mut env = DubinsMaze::new();
+        let mut whole = baselines::Resumable::new(&env, &pairs, &c).unwrap();
+        assert_eq!(
+            whole.run(&mut env, &pairs, &c, |_| Flow::Continue),
+            Stop::Finished
+        );
+        let whole = whole.finish();
+        // Paused at every other evaluation, each time through a checkpoint into a new
+        // process's worth of state and a fresh environment.
+        let mut env = DubinsMaze::new();
+        let mut run = baselines::Resumable::new(&env, &pairs, &c).unwrap();
+        let mut pauses = 0;
+        loop {
+            let stop = run.run(&mut env, &pairs, &c, |p| {
+                if p.env_steps % 400 == 0 {
+                    Flow::Pause
+                } else {
+                    Flow::Continue
+                }
+            });
+            if stop == Stop::Finished {
+                break;
+            }
+            pauses += 1;
+            let bytes = run.checkpoint(&c);
+            run = baselines::Resumable::<3, 1>::resume(&bytes, &c, s.len()).unwrap();
+            env = DubinsMaze::new();
+        }
+        let resumed = run.finish();
+        assert_eq!(pauses, 2, "{method:?}");
+        assert_eq!(bits(&resumed), bits(&whole), "{method:?}");
+        assert_eq!(resumed.window_starts, whole.window_starts, "{method:?}");
+        assert_eq!(resumed.env_steps, 1_200);
+        // Another method's or other settings' checkpoint is refused.
+        let mut paused = baselines::Resumable::new(&env, &pairs, &c).unwrap();
+        let _ = paused.run(&mut env, &pairs, &c, |_| Flow::Pause);
+        let bytes = paused.checkpoint(&c);
+        let mut other = c.clone();
+        other.seed += 1;
+        assert!(matches!(
+            baselines::Resumable::<3, 1>::resume(&bytes, &other, s.len()),
+            Err(dcil_train::checkpoint::CheckpointError::OtherSettings { .. })
+        ));
+        let mut damaged = bytes.clone();
+        damaged[40] ^= 1;
+        assert!(matches!(
+            baselines::Resumable::<3, 1>::resume(&damaged, &c, s.len()),
+            Err(dcil_train::checkpoint::CheckpointError::Corrupt)
+        ));
+    }
+}

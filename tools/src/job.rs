@@ -206,29 +206,6 @@ pub enum Ended {
     Stopped(u64),
 }
 
-/// Runs a job in one go; `progress` sees every evaluation and the number of skills.
-pub fn run(
-    c: &TrainConfig,
-    mut progress: impl FnMut(&EvalPoint, usize),
-) -> Result<Outcome, String> {
-    let never = AtomicBool::new(false);
-    let mut on_eval = |p: &EvalPoint, n: usize| {
-        progress(p, n);
-        Ok(())
-    };
-    let ctl = Control {
-        checkpoint_every: 0,
-        resume: None,
-        stop: &never,
-        on_eval: &mut on_eval,
-        save: &mut |_| Ok(()),
-    };
-    match run_with(c, prepare(c)?, ctl)? {
-        Ended::Done(o) => Ok(*o),
-        Ended::Stopped(at) => Err(format!("stopped at {at} env steps")),
-    }
-}
-
 /// A job's demonstration and skills: everything about its input that can fail, checked before
 /// the first env step.
 #[derive(Debug)]
@@ -287,7 +264,10 @@ pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
 pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ended, String> {
     match job {
         Prepared::Maze { demo, .. } if c.method != Method::Dcil => {
-            let run = baseline_in(c, &demo, ctl)?;
+            let run = match baseline_in(c, &demo, ctl)? {
+                Paused::Done(run) => run,
+                Paused::Stopped(at) => return Ok(Ended::Stopped(at)),
+            };
             Ok(Ended::Done(Box::new(Outcome {
                 summary: summarize_baseline(c, &run),
                 evals: run.evals,
@@ -317,25 +297,105 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
     }
 }
 
-/// A baseline of Figure 6 on the maze. It keeps no checkpoint: a stopped baseline run is
-/// started again.
+/// How a job with pauses ended.
+enum Paused<T> {
+    /// Trained.
+    Done(T),
+    /// Stopped on request, after a checkpoint at this many env steps.
+    Stopped(u64),
+}
+
+/// A run that pauses at evaluations: DCIL's trainer or a baseline's, with what it trains on.
+trait Pausable {
+    /// Trains on until it is over or `on_eval` pauses it.
+    fn go(&mut self, on_eval: &mut dyn FnMut(&EvalPoint) -> Flow) -> Stop;
+    fn checkpoint(&mut self) -> Vec<u8>;
+    fn env_steps(&self) -> u64;
+    fn evals(&self) -> &[EvalPoint];
+}
+
+/// Runs `job` to its end under `ctl`: its earlier evaluations first, a checkpoint every
+/// `ctl.checkpoint_every` env steps, and one on a stop request; `n` is the skill count shown.
+fn drive(job: &mut dyn Pausable, ctl: &mut Control<'_>, n: usize) -> Result<Paused<()>, String> {
+    for p in job.evals() {
+        (ctl.on_eval)(p, n)?;
+    }
+    let every = ctl.checkpoint_every;
+    let mut next = job.env_steps().saturating_add(every);
+    loop {
+        let mut failed = None;
+        let stop = job.go(&mut |p| {
+            tracing::debug!(
+                env_steps = p.env_steps,
+                skills = p.skills_reached,
+                zone = p.max_zone,
+                train_success = p.train_success_rate,
+                critic_loss = p.last_update.critic_loss,
+                "evaluation"
+            );
+            if let Err(e) = (ctl.on_eval)(p, n) {
+                failed = Some(e);
+                return Flow::Pause;
+            }
+            let due = every > 0 && p.env_steps >= next;
+            if due || ctl.stop.load(Ordering::SeqCst) {
+                Flow::Pause
+            } else {
+                Flow::Continue
+            }
+        });
+        if let Some(e) = failed {
+            return Err(e);
+        }
+        if stop == Stop::Finished {
+            return Ok(Paused::Done(()));
+        }
+        (ctl.save)(&job.checkpoint())?;
+        if ctl.stop.load(Ordering::SeqCst) {
+            return Ok(Paused::Stopped(job.env_steps()));
+        }
+        next = job.env_steps().saturating_add(every);
+    }
+}
+
+/// A baseline on the maze with its demonstration.
+struct BaselineJob<'a> {
+    trainer: baselines::Resumable<STATE, 1>,
+    env: DubinsMaze,
+    pairs: DemoPairs<'a, STATE, 1>,
+    c: &'a TrainConfig,
+}
+
+impl Pausable for BaselineJob<'_> {
+    fn go(&mut self, on_eval: &mut dyn FnMut(&EvalPoint) -> Flow) -> Stop {
+        self.trainer
+            .run(&mut self.env, &self.pairs, self.c, on_eval)
+    }
+    fn checkpoint(&mut self) -> Vec<u8> {
+        self.trainer.checkpoint(self.c)
+    }
+    fn env_steps(&self) -> u64 {
+        self.trainer.env_steps()
+    }
+    fn evals(&self) -> &[EvalPoint] {
+        self.trainer.evals()
+    }
+}
+
+/// A baseline of Figure 6 on the maze, with checkpoints, resume and a stop request (BC takes
+/// no env step and seconds: it keeps no checkpoint).
 fn baseline_in(
     c: &TrainConfig,
     demo: &Demo<STATE>,
-    ctl: Control<'_>,
-) -> Result<BaselineRun, String> {
-    if ctl.resume.is_some() {
-        return Err(format!(
-            "a {} run keeps no checkpoint to resume: start it again",
-            c.method.name()
-        ));
-    }
+    mut ctl: Control<'_>,
+) -> Result<Paused<BaselineRun>, String> {
     tracing::info!(
         demo = demo_name(c),
         states = demo.states.len(),
         seed = c.seed,
         method = c.method.name(),
         max_steps = c.dcil.max_steps,
+        resumed = ctl.resume.is_some(),
         "training a baseline"
     );
     let mut env = DubinsMaze::new();
@@ -344,34 +404,35 @@ fn baseline_in(
         states: &demo.states,
         actions: &actions,
     };
-    let mut failed = None;
-    let mut stopped = false;
-    let mut progress = |p: &baselines::EvalPoint| {
-        if failed.is_none()
-            && let Err(e) = (ctl.on_eval)(p, 1)
-        {
-            failed = Some(e);
+    if c.method == Method::Bc {
+        if ctl.resume.is_some() {
+            return Err("a bc run keeps no checkpoint to resume: start it again".into());
         }
-        stopped |= ctl.stop.load(Ordering::SeqCst);
-        failed.is_none() && !stopped
-    };
-    let run = match c.method {
-        Method::Bc => baselines::bc::train(&mut env, &pairs, c, &mut progress),
-        Method::Backplay => baselines::backplay::train(&mut env, &demo.states, c, &mut progress),
-        Method::Pwil => baselines::pwil::train(&mut env, &pairs, c, &mut progress),
-        Method::Dcil => return Err("not a baseline".into()),
-    };
-    if let Some(e) = failed {
-        return Err(e);
+        let mut failed = None;
+        let run = baselines::bc::train(&mut env, &pairs, c, |p| {
+            if let Err(e) = (ctl.on_eval)(p, 1) {
+                failed = Some(e);
+            }
+            true
+        });
+        return failed.map_or(Ok(Paused::Done(run)), Err);
     }
-    if stopped {
-        return Err(format!(
-            "stopped at {} env steps; a {} run keeps no checkpoint: start it again",
-            run.env_steps,
-            c.method.name()
-        ));
-    }
-    Ok(run)
+    let trainer = match &ctl.resume {
+        Some(bytes) => baselines::Resumable::resume(bytes, c, demo.states.len())
+            .map_err(|e| format!("--resume: {e}"))?,
+        None => baselines::Resumable::new(&env, &pairs, c)
+            .ok_or_else(|| format!("{} is not a baseline", c.method.name()))?,
+    };
+    let mut job = BaselineJob {
+        trainer,
+        env,
+        pairs,
+        c,
+    };
+    Ok(match drive(&mut job, &mut ctl, 1)? {
+        Paused::Done(()) => Paused::Done(job.trainer.finish()),
+        Paused::Stopped(at) => Paused::Stopped(at),
+    })
 }
 
 /// The summary of a finished baseline run: its one goal is the demonstration's end.
@@ -427,13 +488,40 @@ pub enum TrainEnd<const S: usize> {
     Stopped(u64),
 }
 
+/// DCIL in an environment on a skill table.
+struct DcilJob<'a, E, const S: usize, const G: usize, const A: usize, const N: usize> {
+    trainer: Trainer<S, G, A>,
+    env: &'a mut E,
+    table: &'a SkillTable<S, G, N>,
+    c: &'a TrainConfig,
+}
+
+impl<E, const S: usize, const G: usize, const A: usize, const N: usize> Pausable
+    for DcilJob<'_, E, S, G, A, N>
+where
+    E: GoalEnv<S, G, A>,
+{
+    fn go(&mut self, on_eval: &mut dyn FnMut(&EvalPoint) -> Flow) -> Stop {
+        self.trainer.run(self.env, self.table, self.c, on_eval)
+    }
+    fn checkpoint(&mut self) -> Vec<u8> {
+        self.trainer.checkpoint(self.c)
+    }
+    fn env_steps(&self) -> u64 {
+        self.trainer.env_steps()
+    }
+    fn evals(&self) -> &[EvalPoint] {
+        self.trainer.evals()
+    }
+}
+
 /// DCIL in `env` on `table`, with checkpoints, resume and a stop request.
 pub fn train_in<E, const S: usize, const G: usize, const A: usize, const N: usize>(
     c: &TrainConfig,
     env: &mut E,
     table: &SkillTable<S, G, N>,
     demo_states: usize,
-    ctl: Control<'_>,
+    mut ctl: Control<'_>,
 ) -> Result<TrainEnd<S>, String>
 where
     E: GoalEnv<S, G, A>,
@@ -450,49 +538,20 @@ where
         resumed = ctl.resume.is_some(),
         "training"
     );
-    let mut trainer = match &ctl.resume {
+    let trainer = match &ctl.resume {
         Some(bytes) => Trainer::resume(bytes, c, n).map_err(|e| format!("--resume: {e}"))?,
         None => Trainer::new(env, table, c),
     };
-    for p in trainer.evals() {
-        (ctl.on_eval)(p, n)?;
+    let mut job = DcilJob {
+        trainer,
+        env,
+        table,
+        c,
+    };
+    if let Paused::Stopped(at) = drive(&mut job, &mut ctl, n)? {
+        return Ok(TrainEnd::Stopped(at));
     }
-    let every = ctl.checkpoint_every;
-    let mut next = trainer.env_steps().saturating_add(every);
-    loop {
-        let mut failed = None;
-        let stop = trainer.run(env, table, c, |p| {
-            tracing::debug!(
-                env_steps = p.env_steps,
-                skills = p.skills_reached,
-                zone = p.max_zone,
-                train_success = p.train_success_rate,
-                critic_loss = p.last_update.critic_loss,
-                "evaluation"
-            );
-            if let Err(e) = (ctl.on_eval)(p, n) {
-                failed = Some(e);
-                return Flow::Pause;
-            }
-            let due = every > 0 && p.env_steps >= next;
-            if due || ctl.stop.load(Ordering::SeqCst) {
-                Flow::Pause
-            } else {
-                Flow::Continue
-            }
-        });
-        if let Some(e) = failed {
-            return Err(e);
-        }
-        if stop == Stop::Finished {
-            break;
-        }
-        (ctl.save)(&trainer.checkpoint(c))?;
-        if ctl.stop.load(Ordering::SeqCst) {
-            return Ok(TrainEnd::Stopped(trainer.env_steps()));
-        }
-        next = trainer.env_steps().saturating_add(every);
-    }
+    let DcilJob { trainer, env, .. } = job;
     let run = trainer.finish(env, table, c);
     if run.divergences > 0 {
         tracing::warn!(

@@ -454,8 +454,9 @@ struct TrainRun<'a> {
     quiet: bool,
 }
 
-/// Set by Ctrl-C (SIGINT) or SIGTERM: the run stops at its next evaluation with a checkpoint.
-static STOP: AtomicBool = AtomicBool::new(false);
+/// Set by Ctrl-C (SIGINT) or SIGTERM: the run (every run of a sweep) stops at its next
+/// evaluation with a checkpoint.
+pub(crate) static STOP: AtomicBool = AtomicBool::new(false);
 
 /// `dcil train`: one job, its run directory, its report.
 fn train_job(config: &TrainConfig, how: &TrainRun<'_>) -> Result<(), String> {

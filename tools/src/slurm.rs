@@ -137,7 +137,7 @@ pub fn script(
 
 /// Writes `text` to `path` through a temporary file in the same folder and a rename, so that
 /// `path` is either absent or whole (a killed task leaves no half record).
-pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
     let dir = path.parent().unwrap_or(Path::new("."));
     let name = path
         .file_name()
@@ -148,7 +148,7 @@ pub fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
     {
         use std::io::Write as _;
         let mut f = std::fs::File::create(&tmp).map_err(|x| e(&tmp, x))?;
-        f.write_all(text.as_bytes())
+        f.write_all(bytes)
             .and_then(|()| f.sync_all())
             .map_err(|x| e(&tmp, x))?;
     }

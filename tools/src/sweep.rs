@@ -60,6 +60,11 @@ pub struct SweepArgs {
     /// or --resume, an existing record is an error, never emptied).
     #[arg(long)]
     fresh: bool,
+    /// Save each unfinished run's checkpoint into OUT/checkpoints/ every N env steps (0: only
+    /// when stopped). A stopped sweep (Ctrl-C, SIGTERM, a Slurm time limit) checkpoints its
+    /// runs at their next evaluation; `--resume` (and `--task`) go on from there bit for bit.
+    #[arg(long, value_name = "N", default_value_t = 50_000)]
+    checkpoint_every: u64,
     /// Run only task I of the sweep (0-based, in the order of runs.csv) and write its record
     /// into OUT/records/ (what each array task of --slurm runs); a task already recorded is
     /// not run again.
@@ -338,8 +343,17 @@ impl Task {
     /// The file of its record in `OUT/records/` (the settings hash tells apart the runs of
     /// sweeps with other settings written into the same folder).
     fn record_file(&self) -> String {
+        format!("{}.json", self.stem())
+    }
+
+    /// The file of its checkpoint in `OUT/checkpoints/`.
+    fn checkpoint_file(&self) -> String {
+        format!("{}.dcilck", self.stem())
+    }
+
+    fn stem(&self) -> String {
         format!(
-            "{}-demo-{}-seed-{}-{:016x}.json",
+            "{}-demo-{}-seed-{}-{:016x}",
             self.name(),
             self.demo,
             self.seed,
@@ -516,16 +530,19 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         Vec::new()
     };
     let has_records = std::fs::metadata(&records).is_ok_and(|m| m.len() > 0);
-    if has_records && !args.resume {
-        if !args.fresh {
-            return Err(format!(
-                "{} holds the runs of an earlier sweep: --resume reuses them, --fresh keeps them as runs.jsonl.old and starts over",
-                records.display()
-            ));
-        }
+    let checkpoints = args.out.join(CHECKPOINTS);
+    let has_checkpoints = std::fs::read_dir(&checkpoints).is_ok_and(|mut d| d.next().is_some());
+    if (has_records || has_checkpoints) && !args.resume && !args.fresh {
+        return Err(format!(
+            "{} holds the runs of an earlier sweep: --resume reuses them (and goes on from the checkpoints of unfinished runs), --fresh keeps the records as runs.jsonl.old and starts over",
+            args.out.display()
+        ));
+    }
+    if has_records && args.fresh {
         let old = records.with_extension("jsonl.old");
         std::fs::rename(&records, &old).map_err(|e| format!("{}: {e}", old.display()))?;
     }
+    let _ = ctrlc::set_handler(|| crate::STOP.store(true, std::sync::atomic::Ordering::SeqCst));
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
@@ -536,7 +553,9 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     // the summary are the same whatever `--jobs` is.
     let next = std::sync::atomic::AtomicUsize::new(0);
     let failed = std::sync::atomic::AtomicBool::new(false);
-    let done: std::sync::Mutex<Vec<Option<Result<Run, String>>>> =
+    // Per task: not taken yet, or its record (None: stopped, checkpointed) or its error.
+    type Slot = Option<Result<Option<Run>, String>>;
+    let done: std::sync::Mutex<Vec<Slot>> =
         std::sync::Mutex::new((0..tasks.len()).map(|_| None).collect());
     let report = |line: String| {
         // Each run's line is a result: printed with or without the bar.
@@ -549,14 +568,14 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     };
     let worker = || {
         use std::sync::atomic::Ordering::SeqCst;
-        while !failed.load(SeqCst) {
+        while !failed.load(SeqCst) && !crate::STOP.load(SeqCst) {
             let i = next.fetch_add(1, SeqCst);
             let Some(task) = tasks.get(i) else {
                 break;
             };
             let r = if let Some(r) = find(&earlier, task) {
                 report(r.line(true));
-                Ok(r.clone())
+                Ok(Some(r.clone()))
             } else {
                 if args.jobs == 1 {
                     bar.set_message(format!(
@@ -566,7 +585,11 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                         task.seed
                     ));
                 }
-                train(task).and_then(|run| {
+                train(task, args, args.resume).and_then(|run| {
+                    let Some(run) = run else {
+                        // Stopped on request, its checkpoint saved.
+                        return Ok(None);
+                    };
                     let mut json = serde_json::to_string(&run).map_err(|e| e.to_string())?;
                     json.push('\n');
                     // Recorded as soon as it finishes, in one write, so a stopped sweep loses
@@ -578,8 +601,9 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
                         .and_then(|()| f.sync_data())
                         .map_err(|e| format!("{}: {e}", records.display()))?;
                     drop(f);
+                    remove_checkpoint(&args.out, task);
                     report(run.line(false));
-                    Ok(run)
+                    Ok(Some(run))
                 })
             };
             failed.fetch_or(r.is_err(), SeqCst);
@@ -600,15 +624,82 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         .into_inner()
         .map_err(|_| "a sweep worker panicked".to_string())?;
     for slot in slots.into_iter().flatten() {
-        runs.push(slot?);
+        runs.extend(slot?);
     }
     bar.finish_and_clear();
+    if runs.len() < total {
+        eprintln!(
+            "dcil: stopped with {} of {total} runs recorded in {}; the runs under way are saved in {} (the same command with --resume goes on)",
+            runs.len(),
+            records.display(),
+            checkpoints.display()
+        );
+        std::process::exit(130);
+    }
+    // Every run recorded: the sweep's own checkpoint folder goes if it is empty.
+    let _ = std::fs::remove_dir(&checkpoints);
     finish(args, &plan, runs)
 }
 
-/// Trains one task.
-fn train(task: &Task) -> Result<Run, String> {
-    let o = job::run(&task.config, |_, _| {})?;
+/// The folder of the checkpoints of unfinished runs, in a sweep's OUT.
+const CHECKPOINTS: &str = "checkpoints";
+
+/// Trains one task, saving its checkpoint into OUT/checkpoints/ (every `--checkpoint-every`
+/// env steps and when stopped) and, with `reuse`, going on from the one there; None when it
+/// was stopped on request, its checkpoint saved.
+fn train(task: &Task, args: &SweepArgs, reuse: bool) -> Result<Option<Run>, String> {
+    let dir = args.out.join(CHECKPOINTS);
+    let path = dir.join(task.checkpoint_file());
+    let resume = match std::fs::read(&path) {
+        Ok(bytes) if reuse => Some(bytes),
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            return Err(format!("{}: {e}", path.display()));
+        }
+        _ => None,
+    };
+    let resumed = resume.is_some();
+    let mut on_eval = |_: &dcil_train::dcil::EvalPoint, _: usize| Ok(());
+    let mut save = |bytes: &[u8]| {
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        crate::slurm::write_atomic(&path, bytes)
+    };
+    let ended = job::run_with(
+        &task.config,
+        job::prepare(&task.config)?,
+        job::Control {
+            checkpoint_every: args.checkpoint_every,
+            resume,
+            stop: &crate::STOP,
+            on_eval: &mut on_eval,
+            save: &mut save,
+        },
+    )
+    .map_err(|e| {
+        if resumed {
+            format!(
+                "{e} ({}: remove it to run {} demo {} seed {} from the start)",
+                path.display(),
+                task.name(),
+                task.demo,
+                task.seed
+            )
+        } else {
+            e
+        }
+    })?;
+    let o = match ended {
+        job::Ended::Done(o) => *o,
+        job::Ended::Stopped(at) => {
+            tracing::info!(
+                variant = task.name(),
+                demo = task.demo,
+                seed = task.seed,
+                env_steps = at,
+                "run stopped, checkpoint saved"
+            );
+            return Ok(None);
+        }
+    };
     let run = Run::new(task.demo, task.settings.clone(), o);
     tracing::info!(
         variant = task.name(),
@@ -619,7 +710,17 @@ fn train(task: &Task) -> Result<Run, String> {
         zone = run.summary.max_zone,
         "run finished"
     );
-    Ok(run)
+    Ok(Some(run))
+}
+
+/// Removes a recorded task's checkpoint (the sweep wrote it; a missing one is fine).
+fn remove_checkpoint(out: &std::path::Path, task: &Task) {
+    let path = out.join(CHECKPOINTS).join(task.checkpoint_file());
+    match std::fs::remove_file(&path) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => tracing::warn!("{}: {e}", path.display()),
+    }
 }
 
 /// `--task I`: the sweep's task I alone (an array task's job), its record written into
@@ -636,12 +737,20 @@ fn run_task(args: &SweepArgs, plan: &Plan, i: usize) -> Result<(), String> {
         eprintln!("{}", r.line(true));
         return Ok(());
     }
-    let run = train(task)?;
+    let _ = ctrlc::set_handler(|| crate::STOP.store(true, std::sync::atomic::Ordering::SeqCst));
+    let Some(run) = train(task, args, true)? else {
+        eprintln!(
+            "dcil: task {i} stopped; its checkpoint is in {} (the same command goes on)",
+            args.out.join(CHECKPOINTS).display()
+        );
+        std::process::exit(130);
+    };
     let dir = args.out.join("records");
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let mut json = serde_json::to_string(&run).map_err(|e| e.to_string())?;
     json.push('\n');
-    crate::slurm::write_atomic(&dir.join(task.record_file()), &json)?;
+    crate::slurm::write_atomic(&dir.join(task.record_file()), json.as_bytes())?;
+    remove_checkpoint(&args.out, task);
     eprintln!("{}", run.line(false));
     Ok(())
 }
@@ -665,7 +774,7 @@ fn write_slurm(args: &SweepArgs, plan: &Plan) -> Result<(), String> {
     std::fs::create_dir_all(dir.join("logs")).map_err(|e| format!("{}: {e}", dir.display()))?;
     // The settings the sweep resolved (file and flags), so every task reads the same.
     let config = dir.join("config.toml");
-    slurm::write_atomic(&config, &plan.base.to_toml())?;
+    slurm::write_atomic(&config, plan.base.to_toml().as_bytes())?;
     let names = |v: Vec<&str>| v.join(",");
     let cmd = slurm::TaskCommand {
         config: &config,
@@ -687,7 +796,7 @@ fn write_slurm(args: &SweepArgs, plan: &Plan) -> Result<(), String> {
     let workdir = std::env::current_dir().map_err(|e| format!("the working directory: {e}"))?;
     let text = slurm::script(&args.slurm, &exe, &workdir, &cmd, &missing);
     let path = dir.join("sweep.sbatch");
-    slurm::write_atomic(&path, &text)?;
+    slurm::write_atomic(&path, text.as_bytes())?;
     println!(
         "wrote {} ({} of {} tasks: --array={})",
         path.display(),

@@ -84,6 +84,16 @@ fn complete(dir: &Path) -> bool {
     .is_ok()
 }
 
+/// Ctrl-C to process `pid`.
+fn interrupt(pid: u32) {
+    let ok = Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok);
+}
+
 /// Pseudo-random kill delays (fixed seed: a failure can be repeated).
 fn delays(n: usize, max_ms: u64) -> Vec<u64> {
     let mut x = 0x9E37_79B9_7F4A_7C15u64;
@@ -353,12 +363,7 @@ fn ctrl_c_saves_a_checkpoint_and_resume_finishes_the_same_run() {
         );
         std::thread::sleep(Duration::from_millis(5));
     }
-    let ok = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok);
+    interrupt(child.id());
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr).to_string();
     assert_eq!(o.status.code(), Some(130), "{err}");
@@ -374,4 +379,81 @@ fn ctrl_c_saves_a_checkpoint_and_resume_finishes_the_same_run() {
         std::fs::read(out.join("policy.dcil")).unwrap(),
         std::fs::read(whole.join("policy.dcil")).unwrap()
     );
+}
+
+#[test]
+fn a_stopped_sweep_checkpoints_its_baselines_and_resume_finishes_the_same_rows() {
+    let dir = tmp("sweep-sigint");
+    let sweep = |out: &Path, extra: &[&str]| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_dcil"));
+        c.args([
+            "sweep",
+            "--methods",
+            "backplay,pwil",
+            "--demos",
+            "1",
+            "--seeds",
+            "1",
+            "--max-steps",
+            "3000",
+            "--jobs",
+            "2",
+            "--checkpoint-every",
+            "300",
+            "--quiet",
+            "--out",
+        ])
+        .arg(out)
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+        c
+    };
+    let whole = dir.join("whole");
+    let o = sweep(&whole, &[]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        !whole.join("checkpoints").exists(),
+        "a finished sweep leaves no checkpoint"
+    );
+    let out = dir.join("cut");
+    let child = sweep(&out, &[]).spawn().unwrap();
+    // Both runs under way with a checkpoint each, then Ctrl-C.
+    let t = Instant::now();
+    let count = || std::fs::read_dir(out.join("checkpoints")).map_or(0, |d| d.count());
+    while count() < 2 {
+        assert!(t.elapsed() < Duration::from_secs(120), "no checkpoints");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    interrupt(child.id());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("--resume goes on"), "{err}");
+    assert_eq!(count(), 2, "{err}");
+    // Without --resume the sweep refuses rather than start the runs over.
+    let o = sweep(&out, &[]).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--resume"));
+    let o = sweep(&out, &["--resume", "-v"]).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(o.status.success(), "{err}");
+    // Both went on from their checkpoints (a run started over would give the same rows).
+    assert_eq!(err.matches("resumed=true").count(), 2, "{err}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("curves.csv")).unwrap(),
+        std::fs::read_to_string(whole.join("curves.csv")).unwrap()
+    );
+    let rows = |p: &Path| -> Vec<String> {
+        std::fs::read_to_string(p.join("runs.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                [&f[..5], &f[6..7], &f[9..]].concat().join(",")
+            })
+            .collect()
+    };
+    assert_eq!(rows(&out), rows(&whole));
+    assert!(!out.join("checkpoints").exists());
 }

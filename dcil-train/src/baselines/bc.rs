@@ -155,6 +155,7 @@ where
         first_success: done.then_some(0),
         wall_seconds: t0.elapsed().as_secs_f64(),
         diverged: !clone.loss.is_finite(),
-        ..BaselineRun::empty()
+        env_steps: 0,
+        window_starts: Vec::new(),
     }
 }

@@ -15,10 +15,16 @@ use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
+use std::time::Instant;
+
+use crate::checkpoint::{self, CheckpointError};
+use crate::config::TrainConfig;
+use crate::dcil::{Flow, Stop};
 use crate::env::GoalEnv;
 use crate::norm::RunningNorm;
 use crate::rng::{below, uniform_f32};
 use crate::sac::{Batch, Sac, SacConfig, UpdateStats};
+use serde::de::DeserializeOwned;
 
 pub use crate::dcil::EvalPoint;
 
@@ -151,17 +157,21 @@ where
 
 /// A transition with its reward (the baselines' rewards are not goal rewards HER could
 /// recompute).
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Serialize, Deserialize)]
 struct Step<const S: usize, const A: usize> {
+    #[serde(with = "serde_big_array::BigArray")]
     state: [f32; S],
+    #[serde(with = "serde_big_array::BigArray")]
     action: [f32; A],
     reward: f32,
+    #[serde(with = "serde_big_array::BigArray")]
     next_state: [f32; S],
     terminal: bool,
 }
 
 /// SAC on the state alone, with its own replay of rewarded transitions: what Backplay and PWIL
-/// share.
+/// share. (Serialisable whole, work buffers included, so a checkpoint resumes bit for bit.)
+#[derive(Debug, Clone, Serialize, Deserialize)]
 struct Learner<const S: usize, const A: usize> {
     sac: Sac,
     norm: RunningNorm,
@@ -269,22 +279,234 @@ fn standardisation(rows: &[&[f32]], dim: usize) -> (Vec<f32>, Vec<f32>) {
     (mean, inv_std)
 }
 
-impl BaselineRun {
-    /// A run with nothing measured yet.
-    fn empty() -> Self {
+/// What Backplay and PWIL record as they train: the part of their checkpoint besides the
+/// learner and the method's own position.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+struct Record {
+    evals: Vec<EvalPoint>,
+    window_starts: Vec<usize>,
+    first_success: Option<u64>,
+    /// Env steps taken.
+    step: u64,
+    diverged: bool,
+    /// Training is over (the budget, early stop, or divergence).
+    finished: bool,
+    /// Wall seconds of the parts of the run before this process.
+    wall_before: f64,
+    tally: Tally,
+}
+
+impl Record {
+    fn wall(&self, t0: Instant) -> f64 {
+        self.wall_before + t0.elapsed().as_secs_f64()
+    }
+
+    /// The evaluation at the current step (`from_start`: it went from the demonstration's
+    /// start), recorded and shown to `on_eval`; whether training is over after it (early stop
+    /// at the first success from the start) and what `on_eval` asked.
+    fn evaluate(
+        &mut self,
+        t0: Instant,
+        (progress, done, from_start): (u8, bool, bool),
+        last_update: UpdateStats,
+        early_stop: bool,
+        on_eval: &mut impl FnMut(&EvalPoint) -> Flow,
+    ) -> Flow {
+        let wall = self.wall(t0);
+        let p = self
+            .tally
+            .evaluation(self.step, wall, progress, done, from_start, last_update);
+        let flow = on_eval(&p);
+        self.evals.push(p);
+        if p.chain_success && self.first_success.is_none() {
+            self.first_success = Some(self.step);
+            self.finished |= early_stop;
+        }
+        flow
+    }
+
+    fn into_run(self, t0: Instant) -> BaselineRun {
+        BaselineRun {
+            wall_seconds: self.wall(t0),
+            evals: self.evals,
+            first_success: self.first_success,
+            env_steps: self.step,
+            diverged: self.diverged,
+            window_starts: self.window_starts,
+        }
+    }
+}
+
+/// What a one-go `train` function's `progress` answer means for the run.
+fn go_on(yes: bool) -> Flow {
+    if yes { Flow::Continue } else { Flow::Pause }
+}
+
+/// A Backplay or PWIL run in progress: the learner, the record and the method's own place `P`
+/// (what its checkpoint holds), and this process's clock.
+#[derive(Debug)]
+pub struct Baseline<const S: usize, const A: usize, P> {
+    st: Parts<S, A, P>,
+    t0: Instant,
+}
+
+/// What a baseline's checkpoint holds.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Parts<const S: usize, const A: usize, P> {
+    learner: Learner<S, A>,
+    rec: Record,
+    pos: P,
+}
+
+impl<const S: usize, const A: usize, P: Serialize + DeserializeOwned> Baseline<S, A, P> {
+    /// A fresh run from `pos`, its learner seeded and shaped for environments `E`.
+    fn fresh<E, const G: usize>(config: &TrainConfig, pos: P) -> Self
+    where
+        E: GoalEnv<S, G, A>,
+    {
+        let learner = Learner::<S, A>::new(
+            &config.sac,
+            E::POLICY_HIDDEN,
+            config.seed,
+            config.dcil.norm_clip,
+        );
         Self {
-            evals: Vec::new(),
-            first_success: None,
-            env_steps: 0,
-            wall_seconds: 0.0,
-            diverged: false,
-            window_starts: Vec::new(),
+            st: Parts {
+                learner,
+                rec: Record::default(),
+                pos,
+            },
+            t0: Instant::now(),
+        }
+    }
+
+    /// The run in checkpoint `bytes`, made with the same `config`.
+    fn open(bytes: &[u8], config: &TrainConfig) -> Result<Self, CheckpointError> {
+        Ok(Self {
+            st: checkpoint::open(bytes, config)?,
+            t0: Instant::now(),
+        })
+    }
+
+    /// The run's state as checkpoint bytes (call it when the run has returned).
+    pub fn checkpoint(&mut self, config: &TrainConfig) -> Vec<u8> {
+        self.st.rec.wall_before = self.st.rec.wall(self.t0);
+        self.t0 = Instant::now();
+        checkpoint::seal(&self.st, config)
+    }
+
+    /// The finished run.
+    pub fn finish(self) -> BaselineRun {
+        self.st.rec.into_run(self.t0)
+    }
+}
+
+/// A Backplay or PWIL run in progress: `new` (or `resume` from a checkpoint), `run`, `finish`.
+/// A run paused, checkpointed and resumed goes on bit for bit as if it had never stopped.
+/// (Behavioural cloning takes no env step and seconds to fit: [`bc::train`] has no pause.)
+#[derive(Debug)]
+pub enum Resumable<const S: usize, const A: usize> {
+    /// Backplay.
+    Backplay(backplay::Backplay<S, A>),
+    /// PWIL.
+    Pwil(pwil::Pwil<S, A>),
+}
+
+impl<const S: usize, const A: usize> Resumable<S, A> {
+    /// A fresh run of `config.method` on `demo` in environments like `env` (None for the
+    /// methods that do not pause).
+    pub fn new<E, const G: usize>(
+        env: &E,
+        demo: &DemoPairs<'_, S, A>,
+        config: &TrainConfig,
+    ) -> Option<Self>
+    where
+        E: GoalEnv<S, G, A>,
+    {
+        match config.method {
+            Method::Backplay => Some(Self::Backplay(backplay::Backplay::new(
+                env,
+                demo.states,
+                config,
+            ))),
+            Method::Pwil => Some(Self::Pwil(pwil::Pwil::new(env, config))),
+            Method::Dcil | Method::Bc => None,
+        }
+    }
+
+    /// The run of `config.method` in checkpoint `bytes`, made with the same `config` for a
+    /// demonstration of `demo_states` states.
+    pub fn resume(
+        bytes: &[u8],
+        config: &TrainConfig,
+        demo_states: usize,
+    ) -> Result<Self, CheckpointError> {
+        match config.method {
+            Method::Backplay => {
+                backplay::Backplay::resume(bytes, config, demo_states).map(Self::Backplay)
+            }
+            Method::Pwil => pwil::Pwil::resume(bytes, config).map(Self::Pwil),
+            m @ (Method::Dcil | Method::Bc) => Err(CheckpointError::Decode(format!(
+                "{} is not a resumable baseline",
+                m.name()
+            ))),
+        }
+    }
+
+    /// Trains until the step budget, early stop, divergence, or a [`Flow::Pause`] from
+    /// `on_eval`, which sees every evaluation.
+    pub fn run<E, const G: usize>(
+        &mut self,
+        env: &mut E,
+        demo: &DemoPairs<'_, S, A>,
+        config: &TrainConfig,
+        on_eval: impl FnMut(&EvalPoint) -> Flow,
+    ) -> Stop
+    where
+        E: GoalEnv<S, G, A>,
+    {
+        match self {
+            Self::Backplay(b) => b.run(env, demo.states, config, on_eval),
+            Self::Pwil(p) => p.run(env, demo, config, on_eval),
+        }
+    }
+
+    /// The run's state as checkpoint bytes (call it when [`Resumable::run`] has returned).
+    pub fn checkpoint(&mut self, config: &TrainConfig) -> Vec<u8> {
+        match self {
+            Self::Backplay(b) => b.checkpoint(config),
+            Self::Pwil(p) => p.checkpoint(config),
+        }
+    }
+
+    /// The evaluations so far.
+    pub fn evals(&self) -> &[EvalPoint] {
+        &self.record().evals
+    }
+
+    /// Env steps taken so far.
+    pub fn env_steps(&self) -> u64 {
+        self.record().step
+    }
+
+    fn record(&self) -> &Record {
+        match self {
+            Self::Backplay(b) => &b.st.rec,
+            Self::Pwil(p) => &p.st.rec,
+        }
+    }
+
+    /// The finished run.
+    pub fn finish(self) -> BaselineRun {
+        match self {
+            Self::Backplay(b) => b.finish(),
+            Self::Pwil(p) => p.finish(),
         }
     }
 }
 
 /// Training rollouts since the last evaluation, and how many reached the last goal.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize)]
 struct Tally {
     attempts: u32,
     successes: u32,
@@ -302,7 +524,7 @@ impl Tally {
     fn evaluation(
         &mut self,
         env_steps: u64,
-        t0: std::time::Instant,
+        wall_seconds: f64,
         progress: u8,
         done: bool,
         from_start: bool,
@@ -310,7 +532,7 @@ impl Tally {
     ) -> EvalPoint {
         let p = EvalPoint {
             env_steps,
-            wall_seconds: t0.elapsed().as_secs_f64(),
+            wall_seconds,
             skills_reached: usize::from(done),
             max_zone: progress,
             chain_success: done && from_start,

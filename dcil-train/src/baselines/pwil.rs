@@ -5,12 +5,12 @@
 //! `α exp(−β T c / √(|S| + |A|))` with `c` the coupling's cost of the step, distances taken
 //! between pairs standardised by the demonstration's spread.
 
-use std::time::Instant;
-
 use serde::{Deserialize, Serialize};
 
-use super::{BaselineRun, DemoPairs, EvalPoint, Learner, Step, Tally, rollout};
+use super::{Baseline, BaselineRun, DemoPairs, EvalPoint, Parts, Step, rollout};
+use crate::checkpoint::CheckpointError;
 use crate::config::TrainConfig;
+use crate::dcil::{Flow, Stop};
 use crate::env::GoalEnv;
 
 /// PWIL's reward.
@@ -122,8 +122,135 @@ impl Coupling {
     }
 }
 
-/// Trains PWIL on the demonstration `demo` in `env`; `progress` sees every evaluation and returns false to stop
-/// (`max_zone`: the highest zone of a rollout from the demonstration's start).
+/// A PWIL run in progress (see [`super::Resumable`]).
+pub type Pwil<const S: usize, const A: usize> = Baseline<S, A, Place>;
+
+/// Where PWIL is in its episode (its checkpoint's part beside the learner's; the coupling is
+/// the demonstration's with every weight back at the start of an episode, the only place a
+/// run pauses).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Place {
+    /// The current episode's steps, and whether it has reached the last goal.
+    t: u32,
+    reached_any: bool,
+    /// The next step starts an episode (after an evaluation, an episode's end, and at the
+    /// start).
+    new_episode: bool,
+}
+
+impl<const S: usize, const A: usize> Pwil<S, A> {
+    /// A fresh run in environments like `env`.
+    pub fn new<E, const G: usize>(_env: &E, config: &TrainConfig) -> Self
+    where
+        E: GoalEnv<S, G, A>,
+    {
+        let place = Place {
+            t: 0,
+            reached_any: false,
+            new_episode: true,
+        };
+        Self::fresh::<E, G>(config, place)
+    }
+
+    /// The run in checkpoint `bytes`, made with the same `config`.
+    pub fn resume(bytes: &[u8], config: &TrainConfig) -> Result<Self, CheckpointError> {
+        let p = Self::open(bytes, config)?;
+        if !p.st.pos.new_episode {
+            return Err(CheckpointError::Decode(
+                "paused inside an episode, which a PWIL run never is".into(),
+            ));
+        }
+        Ok(p)
+    }
+
+    /// Trains on `demo` in `env` until the budget, early stop, divergence or a [`Flow::Pause`]
+    /// from `on_eval` (`max_zone`: the highest zone of a rollout from the demonstration's
+    /// start).
+    pub fn run<E, const G: usize>(
+        &mut self,
+        env: &mut E,
+        demo: &DemoPairs<'_, S, A>,
+        config: &TrainConfig,
+        mut on_eval: impl FnMut(&EvalPoint) -> Flow,
+    ) -> Stop
+    where
+        E: GoalEnv<S, G, A>,
+    {
+        let cfg = &config.dcil;
+        let states = demo.states;
+        let last = states.len().saturating_sub(1);
+        let goal = env.goal_space().project(&states[last]);
+        let eps = config.skills.eps_success;
+        let horizon = config.skills.budget(last);
+        // The coupling compares env-unit actions with the policy's, in [−1, 1]: the
+        // demonstration's actions are mapped back through the bounds.
+        let unit: Vec<[f32; A]> = demo
+            .actions
+            .iter()
+            .map(|a| super::to_unit(env.action_bounds(), a))
+            .collect();
+        let pairs = DemoPairs {
+            states,
+            actions: &unit,
+        };
+        let mut coupling = Coupling::new(&pairs, horizon, &config.baselines.pwil);
+        let t0 = self.t0;
+        let Parts { learner, rec, pos } = &mut self.st;
+        while !rec.finished && rec.step < cfg.max_steps {
+            if pos.new_episode {
+                (pos.t, pos.reached_any) = (0, false);
+                coupling.reset();
+                env.reset_to(&states[0]);
+                pos.new_episode = false;
+            }
+            rec.step += 1;
+            let step = rec.step;
+            let s = *env.state();
+            let a = learner.act(&s, step);
+            let reward = coupling.reward(&s, &a);
+            env.step(&env.action_bounds().scale(&a));
+            pos.t += 1;
+            pos.reached_any |= env.goal_space().reached(&env.achieved(), &goal, eps);
+            // Episodes end at the time limit only: a truncation, bootstrapped.
+            learner.push(Step {
+                state: s,
+                action: a,
+                reward,
+                next_state: *env.state(),
+                terminal: false,
+            });
+            if pos.t >= horizon {
+                rec.tally.record(pos.reached_any);
+                pos.new_episode = true;
+            }
+            if !learner.learn(step) {
+                (rec.diverged, rec.finished) = (true, true);
+                break;
+            }
+            if step.is_multiple_of(cfg.eval_every.max(1)) {
+                let (best, done, _) = rollout(env, &states[0], horizon, &goal, eps, |s| {
+                    learner.act_deterministic(s)
+                });
+                let flow = rec.evaluate(
+                    t0,
+                    (best, done, true),
+                    learner.last,
+                    cfg.early_stop,
+                    &mut on_eval,
+                );
+                pos.new_episode = true;
+                if flow == Flow::Pause && !rec.finished && step < cfg.max_steps {
+                    return Stop::Paused;
+                }
+            }
+        }
+        rec.finished = true;
+        Stop::Finished
+    }
+}
+
+/// Trains PWIL on the demonstration `demo` in `env` in one go; `progress` sees every
+/// evaluation and returns false to stop there.
 pub fn train<E, const S: usize, const G: usize, const A: usize>(
     env: &mut E,
     demo: &DemoPairs<'_, S, A>,
@@ -133,82 +260,9 @@ pub fn train<E, const S: usize, const G: usize, const A: usize>(
 where
     E: GoalEnv<S, G, A>,
 {
-    let t0 = Instant::now();
-    let cfg = &config.dcil;
-    let states = demo.states;
-    let last = states.len().saturating_sub(1);
-    let goal = env.goal_space().project(&states[last]);
-    let eps = config.skills.eps_success;
-    let horizon = config.skills.budget(last);
-    // The coupling compares env-unit actions with the policy's, in [−1, 1]: the demonstration's
-    // actions are mapped back through the bounds.
-    let unit: Vec<[f32; A]> = demo
-        .actions
-        .iter()
-        .map(|a| super::to_unit(env.action_bounds(), a))
-        .collect();
-    let pairs = DemoPairs {
-        states,
-        actions: &unit,
-    };
-    let mut coupling = Coupling::new(&pairs, horizon, &config.baselines.pwil);
-    let mut learner =
-        Learner::<S, A>::new(&config.sac, E::POLICY_HIDDEN, config.seed, cfg.norm_clip);
-    let mut run = BaselineRun::empty();
-    let mut tally = Tally::default();
-    env.reset_to(&states[0]);
-    let (mut t, mut step) = (0u32, 0u64);
-    let mut reached_any = false;
-    while step < cfg.max_steps {
-        step += 1;
-        let s = *env.state();
-        let a = learner.act(&s, step);
-        let reward = coupling.reward(&s, &a);
-        env.step(&env.action_bounds().scale(&a));
-        t += 1;
-        reached_any |= env.goal_space().reached(&env.achieved(), &goal, eps);
-        // Episodes end at the time limit only: a truncation, bootstrapped.
-        learner.push(Step {
-            state: s,
-            action: a,
-            reward,
-            next_state: *env.state(),
-            terminal: false,
-        });
-        if t >= horizon {
-            tally.record(reached_any);
-            (t, reached_any) = (0, false);
-            coupling.reset();
-            env.reset_to(&states[0]);
-        }
-        if !learner.learn(step) {
-            run.diverged = true;
-            break;
-        }
-        if step.is_multiple_of(cfg.eval_every.max(1)) {
-            let (best, done, _) = rollout(env, &states[0], horizon, &goal, eps, |s| {
-                learner.act_deterministic(s)
-            });
-            let p = tally.evaluation(step, t0, best, done, true, learner.last);
-            let go_on = progress(&p);
-            run.evals.push(p);
-            if !go_on {
-                break;
-            }
-            (t, reached_any) = (0, false);
-            coupling.reset();
-            env.reset_to(&states[0]);
-            if done && run.first_success.is_none() {
-                run.first_success = Some(step);
-                if cfg.early_stop {
-                    break;
-                }
-            }
-        }
-    }
-    run.env_steps = step;
-    run.wall_seconds = t0.elapsed().as_secs_f64();
-    run
+    let mut p = Pwil::new(env, config);
+    let _ = p.run(env, demo, config, |e| super::go_on(progress(e)));
+    p.finish()
 }
 
 #[cfg(test)]

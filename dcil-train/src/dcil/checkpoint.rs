@@ -1,62 +1,8 @@
-//! Checkpoints: the whole state of a paused run, so that a resumed run goes on bit for bit as
-//! if it had never stopped.
-//!
-//! ```text
-//! offset  size  field
-//! 0       8     magic "DCILCKPT"
-//! 8       2     checkpoint format version, u16 LE
-//! 10      8     the run's config hash (TrainConfig::hash), u64 LE
-//! 18      n     the state, postcard: networks, optimisers, normaliser, replay buffer,
-//!               random generator, skill statistics, the loop's position, the evaluations
-//! end-4   4     CRC-32 of every byte before it, u32 LE
-//! ```
+//! A DCIL run's checkpoint: its [`State`] in the envelope of [`crate::checkpoint`].
 
 use super::{State, Trainer};
+use crate::checkpoint::{self, CheckpointError};
 use crate::config::TrainConfig;
-
-const MAGIC: &[u8; 8] = b"DCILCKPT";
-const VERSION: u16 = 3;
-const HEAD: usize = 18;
-
-/// Why a checkpoint cannot be resumed.
-#[derive(Debug, Clone, PartialEq)]
-pub enum CheckpointError {
-    /// Not a dcil checkpoint, or cut short.
-    NotACheckpoint,
-    /// A checkpoint format this build does not read.
-    UnsupportedVersion(u16),
-    /// The CRC does not match: the file is damaged.
-    Corrupt,
-    /// The checkpoint was made with other settings.
-    OtherSettings {
-        /// The hash of the settings given.
-        expected: u64,
-        /// The hash in the checkpoint.
-        found: u64,
-    },
-    /// The state does not decode, or does not fit the skills given.
-    Decode(String),
-}
-
-impl std::fmt::Display for CheckpointError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::NotACheckpoint => write!(f, "not a dcil checkpoint (or cut short)"),
-            Self::UnsupportedVersion(v) => {
-                write!(f, "checkpoint format {v}, this build reads {VERSION}")
-            }
-            Self::Corrupt => write!(f, "damaged checkpoint (CRC mismatch)"),
-            Self::OtherSettings { expected, found } => write!(
-                f,
-                "the checkpoint was made with other settings (config hash {found:#018x}, these \
-                 are {expected:#018x})"
-            ),
-            Self::Decode(e) => write!(f, "checkpoint does not decode: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for CheckpointError {}
 
 impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
     /// The run's state as checkpoint bytes. Call it when [`Trainer::run`] has returned (the
@@ -64,17 +10,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
     pub fn checkpoint(&mut self, config: &TrainConfig) -> Vec<u8> {
         self.st.wall_before += self.t0.elapsed().as_secs_f64();
         self.t0 = std::time::Instant::now();
-        let mut out = Vec::with_capacity(HEAD + 4);
-        out.extend_from_slice(MAGIC);
-        out.extend_from_slice(&VERSION.to_le_bytes());
-        out.extend_from_slice(&config.hash().to_le_bytes());
-        // Every part of the state serialises (plain numbers and vectors).
-        if let Ok(body) = postcard::to_allocvec(&self.st) {
-            out.extend_from_slice(&body);
-        }
-        let crc = dcil_core::format::crc32(&out);
-        out.extend_from_slice(&crc.to_le_bytes());
-        out
+        checkpoint::seal(&self.st, config)
     }
 
     /// A run resumed from checkpoint `bytes`, made with the same `config` for a table of
@@ -84,29 +20,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         config: &TrainConfig,
         skills: usize,
     ) -> Result<Self, CheckpointError> {
-        if bytes.len() < HEAD + 4 || bytes.get(..8) != Some(&MAGIC[..]) {
-            return Err(CheckpointError::NotACheckpoint);
-        }
-        let (content, crc) = bytes.split_at(bytes.len() - 4);
-        let word = |b: &[u8]| -> [u8; 8] {
-            let mut w = [0u8; 8];
-            w[..b.len()].copy_from_slice(b);
-            w
-        };
-        let version = u16::from_le_bytes([content[8], content[9]]);
-        if version != VERSION {
-            return Err(CheckpointError::UnsupportedVersion(version));
-        }
-        if u64::from_le_bytes(word(crc)) as u32 != dcil_core::format::crc32(content) {
-            return Err(CheckpointError::Corrupt);
-        }
-        let found = u64::from_le_bytes(word(&content[10..18]));
-        let expected = config.hash();
-        if found != expected {
-            return Err(CheckpointError::OtherSettings { expected, found });
-        }
-        let st: State<S, G, A> = postcard::from_bytes(&content[HEAD..])
-            .map_err(|e| CheckpointError::Decode(e.to_string()))?;
+        let st: State<S, G, A> = checkpoint::open(bytes, config)?;
         if st.stats.len() != skills || st.skill >= skills {
             return Err(CheckpointError::Decode(format!(
                 "made for {} skills, not {skills}",

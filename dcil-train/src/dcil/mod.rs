@@ -28,7 +28,7 @@ mod bonus;
 mod checkpoint;
 mod stats;
 
-pub use checkpoint::CheckpointError;
+pub use crate::checkpoint::CheckpointError;
 
 use bonus::BonusWork;
 use stats::SkillStats;

@@ -1,7 +1,8 @@
 //! What an update consumes and reports.
 
 /// A batch of transitions; observations are already normalised, actions are in [−1, 1].
-#[derive(Debug, Clone)]
+/// (Serialisable, so a learner that owns one checkpoints whole.)
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Batch {
     /// Rows in use.
     pub n: usize,

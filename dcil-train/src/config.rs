@@ -236,7 +236,8 @@ from_serde_name!(
     Variant,
     EnvName,
     crate::dcil::BonusForm,
-    crate::dcil::Selection
+    crate::dcil::Selection,
+    crate::skills::ArcEnd
 );
 
 /// A setting no run can use: the key (`section.name`), the value and why.

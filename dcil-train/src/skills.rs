@@ -16,6 +16,10 @@
 //! then rests again — at the price of the skills around it (`docs/fetch.md` has the
 //! measurement).
 //!
+//! With `arc_end = one-past` a piece ends instead one state past the first state whose
+//! accumulated arc exceeds ε_dist, as the reference code's loop does (its subgoals are 1.1–1.2
+//! apart at ε_dist 1.0 on 0.1-spaced demonstrations).
+//!
 //! A turn cut (`eps_turn`, off by default) also ends a piece where the demonstrated heading
 //! has turned by `eps_turn` since the piece's start (signed turns summed, so noise on a
 //! straight stretch does not add up): a hairpin is cut into pieces whose goals fix the line
@@ -74,6 +78,33 @@ pub struct SkillCut {
     /// the state's heading coordinate ([`extract_turning`]).
     #[serde(skip_serializing_if = "is_no_turn_cut")]
     pub eps_turn: f32,
+    /// Where a piece ends along the arc: at ε_dist (the paper), or one state past the first
+    /// state beyond it (the reference code's loop).
+    #[serde(skip_serializing_if = "is_at_length")]
+    pub arc_end: ArcEnd,
+}
+
+/// Where a piece of the demonstration ends along its arc.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ArcEnd {
+    /// At the first state whose accumulated arc reaches ε_dist (within a relative 1e-5): pieces
+    /// of 0.1-spaced states at ε_dist 1.0 are 10 states, 1.0 of arc, as the paper says.
+    #[default]
+    AtLength,
+    /// The reference code's loop (`clean_demonstration_trajectory`): one state past the first
+    /// state whose accumulated arc exceeds ε_dist strictly (summed in f64), so 0.1-spaced
+    /// pieces at ε_dist 1.0 are 11 or 12 states, 1.1–1.2 of arc, as the rounding of the sum
+    /// falls.
+    OnePast,
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_at_length(e: &ArcEnd) -> bool {
+    *e == ArcEnd::AtLength
 }
 
 #[allow(
@@ -117,6 +148,7 @@ impl Default for SkillCut {
             eps_success: 0.1,
             flag_hold: DEFAULT_FLAG_HOLD,
             eps_turn: f32::INFINITY,
+            arc_end: ArcEnd::AtLength,
         }
     }
 }
@@ -202,18 +234,26 @@ pub fn extract_turning<const S: usize, const G: usize>(
     let mut skills: Vec<Skill<S, G>> = Vec::new();
     let mut ranges: Vec<(usize, usize)> = Vec::new();
     let (mut first, mut acc, mut turned) = (0usize, 0.0f32, 0.0f32);
+    // The reference's sum, in its precision.
+    let mut acc64 = 0.0f64;
     let Some(&(mut settled)) = goals.first() else {
         return Err(CutError::NoMotion);
     };
     let threshold = cut.eps_dist * (1.0 - 1e-5);
     for j in 1..goals.len() {
-        acc += position_distance(space, &goals[j - 1], &goals[j]);
+        let step = position_distance(space, &goals[j - 1], &goals[j]);
+        let past = acc64 > f64::from(cut.eps_dist);
+        acc += step;
+        acc64 += f64::from(step);
         turned += turn(&demo.states[j - 1], &demo.states[j]);
         let event = held[j] && !same_flags(space, &goals[j], &settled);
         if held[j] {
             settled = goals[j];
         }
-        let long = acc >= threshold || turned.abs() >= cut.eps_turn;
+        let long = match cut.arc_end {
+            ArcEnd::AtLength => acc >= threshold,
+            ArcEnd::OnePast => past,
+        } || turned.abs() >= cut.eps_turn;
         if event || (long && held[j]) {
             skills.push(Skill {
                 start: demo.states[first],
@@ -223,8 +263,7 @@ pub fn extract_turning<const S: usize, const G: usize>(
             });
             ranges.push((first, j));
             first = j;
-            acc = 0.0;
-            turned = 0.0;
+            (acc, acc64, turned) = (0.0, 0.0, 0.0);
         }
     }
     let last = goals.len() - 1;
@@ -331,6 +370,41 @@ mod tests {
         );
         assert_eq!(s[1].start, d.states[10]);
         assert_eq!(s[0].start, d.states[0]);
+    }
+
+    #[test]
+    fn the_reference_loop_ends_a_piece_one_state_past_the_arc() {
+        let space = GoalSpace::<3, 2>::prefix();
+        let reference = SkillCut {
+            arc_end: ArcEnd::OnePast,
+            ..paper()
+        };
+        // Steps of 0.125 sum exactly: 8 of them make 1.0, which is not beyond 1.0; the 9th
+        // is, and the piece takes one state more, as the reference's loop does.
+        let d = straight(31, 0.125);
+        let c = extract(&d, &space, &reference).unwrap();
+        assert_eq!(c.ranges, vec![(0, 10), (10, 20), (20, 30)]);
+        assert_eq!(
+            c.skills.iter().map(|k| k.budget).collect::<Vec<_>>(),
+            vec![12, 12, 12]
+        );
+        let at = extract(&d, &space, &paper()).unwrap();
+        assert_eq!(at.ranges[..3], [(0, 8), (8, 16), (16, 24)]);
+        // 0.1-spaced: 11 or 12 states a piece (1.1–1.2 of arc, budgets 13 or 15), by rounding.
+        let d = straight(60, 0.1);
+        let c = extract(&d, &space, &reference).unwrap();
+        let (last, whole) = c.ranges.split_last().unwrap();
+        assert!(whole.len() >= 4, "{:?}", c.ranges);
+        for (i, &(a, b)) in whole.iter().enumerate() {
+            assert!(matches!(b - a, 11 | 12), "{:?}", c.ranges);
+            assert_eq!(c.skills[i].budget, if b - a == 11 { 13 } else { 15 });
+        }
+        assert_eq!(last.1, 59);
+        // The key reads back and stays out of the TOML at its default.
+        let text = toml::to_string(&reference).unwrap();
+        assert!(text.contains("arc_end = \"one-past\""), "{text}");
+        assert!(!toml::to_string(&paper()).unwrap().contains("arc_end"));
+        assert_eq!(toml::from_str::<SkillCut>(&text).unwrap(), reference);
     }
 
     /// 1.0 straight along +x, a U-turn on a 0.5 radius (heading 0 → π, through the ±π

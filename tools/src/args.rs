@@ -122,6 +122,10 @@ overrides! {
     /// Also end a skill where the demonstration's heading has turned this far (radians),
     /// cutting hairpins finer; off (inf) by default [key: skills.eps_turn].
     eps_turn: f32 => skills.eps_turn;
+    /// Where a skill's piece ends along the arc: at-length (at ε_dist, the paper) or one-past
+    /// (one state past the first beyond ε_dist, the reference code: 1.1–1.2 of arc at 1.0)
+    /// [key: skills.arc_end].
+    arc_end: dcil_train::skills::ArcEnd => skills.arc_end;
     /// Budget slack β [key: skills.beta].
     beta: f32 => skills.beta;
     /// Success radius of every skill [key: skills.eps_success].

@@ -79,6 +79,9 @@ pub struct TaskCommand<'a> {
     pub grid: [(&'static str, String); 4],
     /// The sweep's output folder (shared by every task).
     pub out: &'a Path,
+    /// `--checkpoint-every`: a task stopped (its time limit, `scancel`) and run again goes on
+    /// from its checkpoint.
+    pub checkpoint_every: u64,
 }
 
 /// The job-array script for the tasks `missing` (indices into the sweep's task list).
@@ -127,8 +130,9 @@ pub fn script(
     }
     let _ = write!(
         line,
-        " --out {} --quiet --task \"$SLURM_ARRAY_TASK_ID\"",
-        sh(&cmd.out.display().to_string())
+        " --out {} --checkpoint-every {} --quiet --task \"$SLURM_ARRAY_TASK_ID\"",
+        sh(&cmd.out.display().to_string()),
+        cmd.checkpoint_every
     );
     s.push_str(&line);
     s.push('\n');

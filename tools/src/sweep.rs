@@ -791,6 +791,7 @@ fn write_slurm(args: &SweepArgs, plan: &Plan) -> Result<(), String> {
             ),
         ],
         out: &out,
+        checkpoint_every: args.checkpoint_every,
     };
     let exe = std::env::current_exe().map_err(|e| format!("the dcil binary's path: {e}"))?;
     let workdir = std::env::current_dir().map_err(|e| format!("the working directory: {e}"))?;

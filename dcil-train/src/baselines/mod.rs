@@ -301,9 +301,9 @@ impl Record {
         self.wall_before + t0.elapsed().as_secs_f64()
     }
 
-    /// The evaluation at the current step (`from_start`: it went from the demonstration's
-    /// start), recorded and shown to `on_eval`; whether training is over after it (early stop
-    /// at the first success from the start) and what `on_eval` asked.
+    /// Records the evaluation at the current step (`from_start`: it went from the
+    /// demonstration's start) and shows it to `on_eval`, whose answer it returns; with
+    /// `early_stop`, the first success from the start ends training (`finished`).
     fn evaluate(
         &mut self,
         t0: Instant,

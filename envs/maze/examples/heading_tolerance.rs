@@ -14,6 +14,7 @@
 //!
 //! The tolerance of a skill is the widest interval of δ around 0 (steps of 0.04 rad) all
 //! reachable; its half-width is the nearer of its two ends.
+//! `LINKS=D` also prints demonstration D's links one by one.
 //! `cargo run --release -p dcil-maze --features train --example heading_tolerance`
 #![allow(clippy::unwrap_used, missing_docs)]
 use dcil_train::skills::{self, ArcEnd, SkillCut};
@@ -148,6 +149,7 @@ fn main() {
     );
     println!("|---|---|---|---|---|---|---|---|---|");
     let mut tight_links = Vec::new();
+    let show: Option<u64> = std::env::var("LINKS").ok().and_then(|v| v.parse().ok());
     for (name, eps_dist, arc_end) in cuts {
         let cut = SkillCut {
             eps_dist,
@@ -172,6 +174,18 @@ fn main() {
                     let start = [k.start[0], k.start[1], k.start[2] + d as f32];
                     reachable_in_maze(start, k.goal, k.eps, k.budget)
                 }));
+                if show == Some(seed) {
+                    eprintln!(
+                        "{name}, demo {seed}, skill {}: start ({:.2}, {:.2}, {:.2}) zone {}, budget {}, tolerance ±{:.2}",
+                        maze.len() - before,
+                        k.start[0],
+                        k.start[1],
+                        k.start[2],
+                        dcil_maze::dynamics::zone(k.start[0], k.start[1]),
+                        k.budget,
+                        maze[maze.len() - 1]
+                    );
+                }
                 budgets.push(k.budget);
             }
             let tight = maze[before..].iter().filter(|t| **t < 0.3).count();

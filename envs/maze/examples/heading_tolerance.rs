@@ -14,7 +14,9 @@
 //!
 //! The tolerance of a skill is the widest interval of δ around 0 (steps of 0.04 rad) all
 //! reachable; its half-width is the nearer of its two ends.
-//! `LINKS=D` also prints demonstration D's links one by one.
+//! `LINKS=D` also prints demonstration D's links one by one; `DEMOS=A..B` (default 1..10) and
+//! `CLEARANCE=C` (default 0.2) choose the RRT demonstrations (the held-out ones: 11..30 at 0.1
+//! or 0.15).
 //! `cargo run --release -p dcil-maze --features train --example heading_tolerance`
 #![allow(clippy::unwrap_used, missing_docs)]
 use dcil_train::skills::{self, ArcEnd, SkillCut};
@@ -150,6 +152,14 @@ fn main() {
     println!("|---|---|---|---|---|---|---|---|---|");
     let mut tight_links = Vec::new();
     let show: Option<u64> = std::env::var("LINKS").ok().and_then(|v| v.parse().ok());
+    let demos = std::env::var("DEMOS").map_or(1..=10, |v| {
+        let (a, b) = v.split_once("..").unwrap();
+        a.parse().unwrap()..=b.parse().unwrap()
+    });
+    let rrt = dcil_maze::rrt::RrtConfig {
+        clearance: std::env::var("CLEARANCE").map_or(0.2, |v| v.parse().unwrap()),
+        ..Default::default()
+    };
     for (name, eps_dist, arc_end) in cuts {
         let cut = SkillCut {
             eps_dist,
@@ -158,9 +168,9 @@ fn main() {
         };
         let (mut maze, mut open, mut budgets, mut skills) = (Vec::new(), Vec::new(), Vec::new(), 0);
         let mut per_demo = Vec::new();
-        for seed in 1..=10 {
+        for seed in demos.clone() {
             let before = maze.len();
-            let demo = dcil_maze::rrt::demo(seed, &Default::default()).unwrap();
+            let demo = dcil_maze::rrt::demo(seed, &rrt).unwrap();
             let c = skills::extract(&demo, &dcil_maze::policy::goal_space(), &cut).unwrap();
             skills += c.skills.len();
             for k in c.skills.iter().skip(1) {

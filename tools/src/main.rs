@@ -458,6 +458,11 @@ struct TrainRun<'a> {
 /// evaluation with a checkpoint.
 pub(crate) static STOP: AtomicBool = AtomicBool::new(false);
 
+/// Lets Ctrl-C and SIGTERM set [`STOP`] (once per process; a second call changes nothing).
+pub(crate) fn stop_on_signal() {
+    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+}
+
 /// `dcil train`: one job, its run directory, its report.
 fn train_job(config: &TrainConfig, how: &TrainRun<'_>) -> Result<(), String> {
     // Everything that can be checked before the first env step is: the demonstration, the
@@ -485,7 +490,7 @@ fn drive(
     resume: Option<Vec<u8>>,
     how: &TrainRun<'_>,
 ) -> Result<(), String> {
-    let _ = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst));
+    stop_on_signal();
     let bar = progress::bar(config.dcil.max_steps, "env steps", how.quiet || how.json);
     let partial = dir.partial().to_path_buf();
     let mut metrics_error = None;

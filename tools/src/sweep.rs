@@ -346,9 +346,10 @@ impl Task {
         format!("{}.json", self.stem())
     }
 
-    /// The file of its checkpoint in `OUT/checkpoints/`.
-    fn checkpoint_file(&self) -> String {
-        format!("{}.dcilck", self.stem())
+    /// Its checkpoint while it is under way: `OUT/checkpoints/<stem>.dcilck`.
+    fn checkpoint_path(&self, out: &std::path::Path) -> PathBuf {
+        out.join(CHECKPOINTS)
+            .join(format!("{}.dcilck", self.stem()))
     }
 
     fn stem(&self) -> String {
@@ -542,7 +543,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         let old = records.with_extension("jsonl.old");
         std::fs::rename(&records, &old).map_err(|e| format!("{}: {e}", old.display()))?;
     }
-    let _ = ctrlc::set_handler(|| crate::STOP.store(true, std::sync::atomic::Ordering::SeqCst));
+    crate::stop_on_signal();
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
@@ -648,11 +649,11 @@ const CHECKPOINTS: &str = "checkpoints";
 /// env steps and when stopped) and, with `reuse`, going on from the one there; None when it
 /// was stopped on request, its checkpoint saved.
 fn train(task: &Task, args: &SweepArgs, reuse: bool) -> Result<Option<Run>, String> {
+    let path = task.checkpoint_path(&args.out);
     let dir = args.out.join(CHECKPOINTS);
-    let path = dir.join(task.checkpoint_file());
-    let resume = match std::fs::read(&path) {
-        Ok(bytes) if reuse => Some(bytes),
-        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+    let resume = match reuse.then(|| std::fs::read(&path)) {
+        Some(Ok(bytes)) => Some(bytes),
+        Some(Err(e)) if e.kind() != std::io::ErrorKind::NotFound => {
             return Err(format!("{}: {e}", path.display()));
         }
         _ => None,
@@ -715,7 +716,7 @@ fn train(task: &Task, args: &SweepArgs, reuse: bool) -> Result<Option<Run>, Stri
 
 /// Removes a recorded task's checkpoint (the sweep wrote it; a missing one is fine).
 fn remove_checkpoint(out: &std::path::Path, task: &Task) {
-    let path = out.join(CHECKPOINTS).join(task.checkpoint_file());
+    let path = task.checkpoint_path(out);
     match std::fs::remove_file(&path) {
         Ok(()) => {}
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
@@ -737,7 +738,7 @@ fn run_task(args: &SweepArgs, plan: &Plan, i: usize) -> Result<(), String> {
         eprintln!("{}", r.line(true));
         return Ok(());
     }
-    let _ = ctrlc::set_handler(|| crate::STOP.store(true, std::sync::atomic::Ordering::SeqCst));
+    crate::stop_on_signal();
     let Some(run) = train(task, args, true)? else {
         eprintln!(
             "dcil: task {i} stopped; its checkpoint is in {} (the same command goes on)",

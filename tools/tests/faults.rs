@@ -84,6 +84,31 @@ fn complete(dir: &Path) -> bool {
     .is_ok()
 }
 
+/// `dcil sweep GRID --out OUT EXTRA`, its stderr piped.
+fn sweep(grid: &[&str], out: &Path, extra: &[&str]) -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_dcil"));
+    c.arg("sweep")
+        .args(grid)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+    c
+}
+
+/// A sweep's runs.csv rows without their wall-time columns (env steps, chains, skills, zones).
+fn rows(out: &Path) -> Vec<String> {
+    std::fs::read_to_string(out.join("runs.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            [&f[..5], &f[6..7], &f[9..]].concat().join(",")
+        })
+        .collect()
+}
+
 /// Ctrl-C to process `pid`.
 fn interrupt(pid: u32) {
     let ok = Command::new("kill")
@@ -234,39 +259,20 @@ fn a_kill_at_the_rename_keeps_the_old_run_and_the_new_one_resumes() {
 #[test]
 fn sweep_killed_at_random_points_resumes_to_the_same_rows() {
     let dir = tmp("sweep");
-    let sweep = |out: &Path, extra: &[&str]| {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_dcil"));
-        c.args([
-            "sweep",
-            "--demos",
-            "1..2",
-            "--seeds",
-            "1..2",
-            "--variants",
-            "full",
-            "--max-steps",
-            "300",
-            "--out",
-        ])
-        .arg(out)
-        .arg("--quiet")
-        .args(extra)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped());
-        c
-    };
+    let grid = [
+        "--demos",
+        "1..2",
+        "--seeds",
+        "1..2",
+        "--variants",
+        "full",
+        "--max-steps",
+        "300",
+        "--quiet",
+    ];
+    let sweep = |out: &Path, extra: &[&str]| sweep(&grid, out, extra);
     let whole = dir.join("whole");
     assert!(sweep(&whole, &[]).output().unwrap().status.success());
-    let steps = |p: &Path| -> Vec<String> {
-        std::fs::read_to_string(p.join("runs.csv"))
-            .unwrap()
-            .lines()
-            .map(|l| {
-                let f: Vec<&str> = l.split(',').collect();
-                [&f[..5], &f[6..7], &f[9..]].concat().join(",")
-            })
-            .collect()
-    };
     let out = dir.join("cut");
     for d in delays(4, 400) {
         let mut child = sweep(&out, &["--resume"]).spawn().unwrap();
@@ -276,7 +282,7 @@ fn sweep_killed_at_random_points_resumes_to_the_same_rows() {
     }
     let o = sweep(&out, &["--resume"]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(steps(&out), steps(&whole));
+    assert_eq!(rows(&out), rows(&whole));
 }
 
 /// Mounts a tmpfs at `at` (root only); `None` where this machine does not allow it.
@@ -384,31 +390,22 @@ fn ctrl_c_saves_a_checkpoint_and_resume_finishes_the_same_run() {
 #[test]
 fn a_stopped_sweep_checkpoints_its_baselines_and_resume_finishes_the_same_rows() {
     let dir = tmp("sweep-sigint");
-    let sweep = |out: &Path, extra: &[&str]| {
-        let mut c = Command::new(env!("CARGO_BIN_EXE_dcil"));
-        c.args([
-            "sweep",
-            "--methods",
-            "backplay,pwil",
-            "--demos",
-            "1",
-            "--seeds",
-            "1",
-            "--max-steps",
-            "3000",
-            "--jobs",
-            "2",
-            "--checkpoint-every",
-            "300",
-            "--quiet",
-            "--out",
-        ])
-        .arg(out)
-        .args(extra)
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped());
-        c
-    };
+    let grid = [
+        "--methods",
+        "backplay,pwil",
+        "--demos",
+        "1",
+        "--seeds",
+        "1",
+        "--max-steps",
+        "3000",
+        "--jobs",
+        "2",
+        "--checkpoint-every",
+        "300",
+        "--quiet",
+    ];
+    let sweep = |out: &Path, extra: &[&str]| sweep(&grid, out, extra);
     let whole = dir.join("whole");
     let o = sweep(&whole, &[]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -444,16 +441,6 @@ fn a_stopped_sweep_checkpoints_its_baselines_and_resume_finishes_the_same_rows()
         std::fs::read_to_string(out.join("curves.csv")).unwrap(),
         std::fs::read_to_string(whole.join("curves.csv")).unwrap()
     );
-    let rows = |p: &Path| -> Vec<String> {
-        std::fs::read_to_string(p.join("runs.csv"))
-            .unwrap()
-            .lines()
-            .map(|l| {
-                let f: Vec<&str> = l.split(',').collect();
-                [&f[..5], &f[6..7], &f[9..]].concat().join(",")
-            })
-            .collect()
-    };
     assert_eq!(rows(&out), rows(&whole));
     assert!(!out.join("checkpoints").exists());
 }

@@ -168,10 +168,9 @@ impl<const S: usize, const A: usize> Backplay<S, A> {
                         learner.act_deterministic(s)
                     });
                 let measured = (best.saturating_sub(zone0), done, pos.first == 0);
-                let flow = rec.evaluate(t0, measured, learner.last, cfg.early_stop, &mut on_eval);
                 rec.window_starts.push(pos.first);
                 pos.new_rollout = true;
-                if flow == Flow::Pause && !rec.finished && step < cfg.max_steps {
+                if rec.evaluate(t0, measured, learner.last, cfg, &mut on_eval) {
                     return Stop::Paused;
                 }
             }

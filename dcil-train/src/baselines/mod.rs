@@ -19,7 +19,7 @@ use std::time::Instant;
 
 use crate::checkpoint::{self, CheckpointError};
 use crate::config::TrainConfig;
-use crate::dcil::{Flow, Stop};
+use crate::dcil::{DcilConfig, Flow, Stop};
 use crate::env::GoalEnv;
 use crate::norm::RunningNorm;
 use crate::rng::{below, uniform_f32};
@@ -302,16 +302,17 @@ impl Record {
     }
 
     /// Records the evaluation at the current step (`from_start`: it went from the
-    /// demonstration's start) and shows it to `on_eval`, whose answer it returns; with
-    /// `early_stop`, the first success from the start ends training (`finished`).
+    /// demonstration's start) and shows it to `on_eval`; with `cfg.early_stop`, the first
+    /// success from the start ends training (`finished`). Whether the run pauses here: what
+    /// `on_eval` asked, unless training is over anyway (finished, or the budget spent).
     fn evaluate(
         &mut self,
         t0: Instant,
         (progress, done, from_start): (u8, bool, bool),
         last_update: UpdateStats,
-        early_stop: bool,
+        cfg: &DcilConfig,
         on_eval: &mut impl FnMut(&EvalPoint) -> Flow,
-    ) -> Flow {
+    ) -> bool {
         let wall = self.wall(t0);
         let p = self
             .tally
@@ -320,9 +321,9 @@ impl Record {
         self.evals.push(p);
         if p.chain_success && self.first_success.is_none() {
             self.first_success = Some(self.step);
-            self.finished |= early_stop;
+            self.finished |= cfg.early_stop;
         }
-        flow
+        flow == Flow::Pause && !self.finished && self.step < cfg.max_steps
     }
 
     fn into_run(self, t0: Instant) -> BaselineRun {

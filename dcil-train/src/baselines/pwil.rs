@@ -231,15 +231,8 @@ impl<const S: usize, const A: usize> Pwil<S, A> {
                 let (best, done, _) = rollout(env, &states[0], horizon, &goal, eps, |s| {
                     learner.act_deterministic(s)
                 });
-                let flow = rec.evaluate(
-                    t0,
-                    (best, done, true),
-                    learner.last,
-                    cfg.early_stop,
-                    &mut on_eval,
-                );
                 pos.new_episode = true;
-                if flow == Flow::Pause && !rec.finished && step < cfg.max_steps {
+                if rec.evaluate(t0, (best, done, true), learner.last, cfg, &mut on_eval) {
                     return Stop::Paused;
                 }
             }

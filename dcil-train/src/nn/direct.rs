@@ -5,9 +5,9 @@
 //! The contract is matrixmultiply's bits: every entry of C is the same chain of fused
 //! multiply-adds over k, from zero, in blocks of matrixmultiply's `KC`, added to C as its FMA
 //! kernels add it (`C + acc` once per block, the first block overwriting C when `β = 0`). So
-//! on a machine with AVX-512 this gives exactly `blocked_gemm`'s result, and choosing it
-//! changes no trained number; elsewhere [`gemm`] returns `false` and the caller uses
-//! matrixmultiply. What it saves is the packing of both operands on every call: half of
+//! on a machine with AVX-512F, or with AVX2 and FMA, this gives exactly `blocked_gemm`'s
+//! result, and choosing it changes no trained number; elsewhere [`gemm`] returns `false` and
+//! the caller uses matrixmultiply. What it saves is the packing of both operands on every call: half of
 //! matrixmultiply's time at the [64, 64] networks' sizes
 //! (`cargo run --release -p dcil-train --example gemm_shapes`).
 #![allow(unsafe_code)]
@@ -31,11 +31,13 @@ pub(super) struct In<'a> {
     pub cs: usize,
 }
 
-/// Whether this machine runs the kernel (AVX-512F): callers ask before preparing operands.
+/// Whether this machine runs the kernel (AVX-512F, or AVX2 with FMA): callers ask before
+/// preparing operands.
 pub(super) fn available() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
         std::is_x86_feature_detected!("avx512f")
+            || (std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma"))
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
@@ -45,7 +47,8 @@ pub(super) fn available() -> bool {
 
 /// `C ← A·B` (`accumulate = false`) or `C ← A·B + C`, `A` being `c.rows × k` and `B` being
 /// `k × c.cols` with `b.cs == 1`. The views' spans must lie inside their buffers (the caller
-/// checked them). Returns `false`, touching nothing, when this machine has no AVX-512.
+/// checked them). Returns `false`, touching nothing, when this machine has neither AVX-512F
+/// nor AVX2 with FMA.
 pub(super) fn gemm(a: In<'_>, b: In<'_>, k: usize, accumulate: bool, c: Out<'_>) -> bool {
     debug_assert_eq!(b.cs, 1);
     #[cfg(target_arch = "x86_64")]
@@ -54,6 +57,11 @@ pub(super) fn gemm(a: In<'_>, b: In<'_>, k: usize, accumulate: bool, c: Out<'_>)
             // SAFETY: the CPU has AVX-512F (checked just above); every index the kernel forms
             // lies inside the views' spans, which the caller checked against the buffers.
             unsafe { avx512::gemm(a, b, k, accumulate, c) };
+            return true;
+        }
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above); indices as above.
+            unsafe { avx2::gemm(a, b, k, accumulate, c) };
             return true;
         }
     }
@@ -193,6 +201,246 @@ mod avx512 {
                         _mm512_add_ps(_mm512_maskz_loadu_ps(mask(v), at), *s)
                     };
                     _mm512_mask_storeu_ps(at, mask(v), out);
+                }
+            }
+        }
+    }
+}
+
+/// The same kernel on AVX2 with FMA (16 registers of 8 lanes): tiles of up to 4 rows × 24
+/// columns, 12 accumulators, the last vector of a row masked when the width is not a multiple
+/// of 8. Each entry's FMA chain is the AVX-512 kernel's, so its bits are too.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::{In, KC, Out};
+    use std::arch::x86_64::*;
+
+    /// Columns of one tile: two 8-lane vectors.
+    const W: usize = 16;
+    /// Rows of one tile: with W, 12 accumulators, 2 rows of B and a broadcast in the 16
+    /// registers, enough FMAs in flight to cover their latency.
+    const R: usize = 6;
+
+    /// As in the AVX-512 kernel: what the tiles of one block of C share.
+    #[derive(Clone, Copy)]
+    struct Block<'a> {
+        a: In<'a>,
+        b: In<'a>,
+        k0: usize,
+        k1: usize,
+        first: bool,
+        cp: *mut f32,
+        crs: usize,
+        j0: usize,
+        w: usize,
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn gemm(a: In<'_>, b: In<'_>, k: usize, accumulate: bool, c: Out<'_>) {
+        let (m, n) = (c.rows, c.cols);
+        let (cp, crs) = (c.data.as_mut_ptr(), c.rs);
+        let mut j0 = 0;
+        while j0 < n {
+            let w = (n - j0).min(W);
+            let mut r0 = 0;
+            while r0 < m {
+                let rows = (m - r0).min(R);
+                let mut k0 = 0;
+                while k0 < k {
+                    let k1 = (k0 + KC).min(k);
+                    let first = k0 == 0 && !accumulate;
+                    let blk = Block {
+                        a,
+                        b,
+                        k0,
+                        k1,
+                        first,
+                        cp,
+                        crs,
+                        j0,
+                        w,
+                    };
+                    // SAFETY (all calls): as for this function.
+                    unsafe {
+                        match (w.div_ceil(8), w % 8 == 0) {
+                            (2, true) => rows_tile::<2, false>(blk, r0, rows),
+                            (2, false) => rows_tile::<2, true>(blk, r0, rows),
+                            (_, true) => rows_tile::<1, false>(blk, r0, rows),
+                            (_, false) => rows_tile::<1, true>(blk, r0, rows),
+                        }
+                    }
+                    k0 = k1;
+                }
+                r0 += rows;
+            }
+            j0 += w;
+        }
+    }
+
+    /// A tile of `rows` (1 to R) rows: the last rows of C get a tile of their own height
+    /// (one row at a time would leave too few FMAs in flight).
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn rows_tile<const V: usize, const MASKED: bool>(
+        blk: Block<'_>,
+        r0: usize,
+        rows: usize,
+    ) {
+        // SAFETY (all calls): as for `gemm`.
+        unsafe {
+            match rows {
+                6 => tile::<6, V, MASKED>(blk, r0),
+                5 => tile::<5, V, MASKED>(blk, r0),
+                4 => tile::<4, V, MASKED>(blk, r0),
+                3 => tile::<3, V, MASKED>(blk, r0),
+                2 => tile::<2, V, MASKED>(blk, r0),
+                _ => tile::<1, V, MASKED>(blk, r0),
+            }
+        }
+    }
+
+    /// The lanes below `n` (at most 8) set, for `maskload`/`maskstore`.
+    #[target_feature(enable = "avx2")]
+    fn lanes(n: usize) -> __m256i {
+        let n = n as i32;
+        _mm256_cmpgt_epi32(
+            _mm256_set1_epi32(n),
+            _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7),
+        )
+    }
+
+    /// Rows `r0..r0 + ROWS` of the block (`8·(V − 1) < w ≤ 8·V`): `acc = Σ a·b` as one FMA
+    /// chain from zero per entry, then `C ← acc` (`first`) or `C ← C + acc`. `MASKED`: the
+    /// last vector may be partial (masked loads and stores, slower on some CPUs).
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    unsafe fn tile<const ROWS: usize, const V: usize, const MASKED: bool>(
+        blk: Block<'_>,
+        r0: usize,
+    ) {
+        let Block {
+            a,
+            b,
+            k0,
+            k1,
+            first,
+            cp,
+            crs,
+            j0,
+            w,
+        } = blk;
+        let tail = w - 8 * (V - 1);
+        let last = lanes(tail);
+        let all = !MASKED || tail == 8;
+        let ap = a.data.as_ptr();
+        let bp = b.data.as_ptr();
+        let mut acc = [[_mm256_setzero_ps(); V]; ROWS];
+        // SAFETY (the block): indices inside the checked spans; masked lanes are not read or
+        // written.
+        unsafe {
+            let load = |at: *const f32, v: usize| {
+                if v + 1 < V || all {
+                    _mm256_loadu_ps(at)
+                } else {
+                    _mm256_maskload_ps(at, last)
+                }
+            };
+            for p in k0..k1 {
+                let brow = bp.add(p * b.rs + j0);
+                let mut bv = [_mm256_setzero_ps(); V];
+                for (v, x) in bv.iter_mut().enumerate() {
+                    *x = load(brow.add(8 * v), v);
+                }
+                for (rr, acc_r) in acc.iter_mut().enumerate() {
+                    let av = _mm256_set1_ps(*ap.add((r0 + rr) * a.rs + p * a.cs));
+                    for (s, x) in acc_r.iter_mut().zip(&bv) {
+                        *s = _mm256_fmadd_ps(av, *x, *s);
+                    }
+                }
+            }
+            for (rr, acc_r) in acc.iter().enumerate() {
+                let crow = cp.add((r0 + rr) * crs + j0);
+                for (v, s) in acc_r.iter().enumerate() {
+                    let at = crow.add(8 * v);
+                    let out = if first {
+                        *s
+                    } else {
+                        _mm256_add_ps(load(at, v), *s)
+                    };
+                    if v + 1 < V || all {
+                        _mm256_storeu_ps(at, out);
+                    } else {
+                        _mm256_maskstore_ps(at, last, out);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    use super::{In, Out};
+    use crate::nn::gemm::{MatMut, MatRef, blocked_gemm};
+
+    /// Each kernel this machine has, called directly (so an AVX-512 machine tests the AVX2
+    /// kernel too), gives matrixmultiply's bits, over masked tails, partial row tiles and
+    /// depths past one block.
+    #[test]
+    fn every_kernel_gives_matrixmultiplys_bits() {
+        type Kernel = unsafe fn(In<'_>, In<'_>, usize, bool, Out<'_>);
+        let mut kernels: Vec<(&str, Kernel)> = Vec::new();
+        if std::is_x86_feature_detected!("avx512f") {
+            kernels.push(("avx512", super::avx512::gemm));
+        }
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            kernels.push(("avx2", super::avx2::gemm));
+        }
+        for (m, k, n) in [
+            (256, 64, 64),
+            (9, 6, 64),
+            (7, 300, 70),
+            (5, 513, 33),
+            (3, 9, 17),
+        ] {
+            let a: Vec<f32> = (0..m * k).map(|i| (i as f32 * 0.37).sin()).collect();
+            let b: Vec<f32> = (0..k * n).map(|i| (i as f32 * 0.11).cos() * 3.0).collect();
+            let start: Vec<f32> = (0..m * n).map(|i| (i as f32 * 0.7).sin()).collect();
+            for accumulate in [false, true] {
+                let mut want = start.clone();
+                let beta = if accumulate { 1.0 } else { 0.0 };
+                blocked_gemm(
+                    1.0,
+                    MatRef::row_major(&a, m, k),
+                    MatRef::row_major(&b, k, n),
+                    beta,
+                    MatMut::row_major(&mut want, m, n),
+                );
+                for (name, kernel) in &kernels {
+                    let mut got = start.clone();
+                    let ain = In {
+                        data: &a,
+                        rs: k,
+                        cs: 1,
+                    };
+                    let bin = In {
+                        data: &b,
+                        rs: n,
+                        cs: 1,
+                    };
+                    let out = Out {
+                        data: &mut got,
+                        rows: m,
+                        cols: n,
+                        rs: n,
+                    };
+                    // SAFETY: the CPU has the kernel's features (checked above); the views
+                    // cover their buffers exactly.
+                    unsafe { kernel(ain, bin, k, accumulate, out) };
+                    let same = got
+                        .iter()
+                        .zip(&want)
+                        .all(|(x, y)| x.to_bits() == y.to_bits());
+                    assert!(same, "{name} {m}x{k}x{n} accumulate={accumulate}");
                 }
             }
         }

@@ -18,7 +18,7 @@ out=results/maze-heldout/$half-$tag
 dcil=${DCIL:-target/release/dcil}
 sweep() {
   local name=$1; shift
-  RAYON_NUM_THREADS=${RAYON_NUM_THREADS:-2} "$dcil" sweep --variants full --seeds 1 --jobs 2 --resume --quiet \
+  RAYON_NUM_THREADS=${RAYON_NUM_THREADS:-1} "$dcil" sweep --variants full --seeds 1 --jobs 2 --resume --quiet \
     --out "$out/$name" "$@" | tee "$out/$name.md"
 }
 mkdir -p "$out"

@@ -18,10 +18,10 @@ t0=$(now)
 sbatch --wait --parsable "$out/slurm/slurm/sweep.sbatch" > /dev/null
 t1=$(now)
 "$dcil" sweep "${grid[@]}" --out "$out/slurm" --collect > /dev/null
-RAYON_NUM_THREADS=2 "$dcil" sweep "${grid[@]}" --out "$out/local" --jobs 2 --fresh > /dev/null
+RAYON_NUM_THREADS=1 "$dcil" sweep "${grid[@]}" --out "$out/local" --jobs 2 --fresh > /dev/null
 t2=$(now)
 cols=1-5,7,10-
 same=no
 diff -q <(cut -d, -f"$cols" "$out/local/runs.csv") <(cut -d, -f"$cols" "$out/slurm/runs.csv") > /dev/null && same=yes
-printf 'grid: %s\nSlurm array (2 tasks at a time, 1 CPU each): %.0f s\ndcil sweep --jobs 2 (RAYON_NUM_THREADS=2): %.0f s\nrows equal but for wall times: %s\n' \
+printf 'grid: %s\nSlurm array (2 tasks at a time, 1 CPU each): %.0f s\ndcil sweep --jobs 2 (RAYON_NUM_THREADS=1, 1 CPU each): %.0f s\nrows equal but for wall times: %s\n' \
     "${grid[*]}" "$(echo "$t1 - $t0" | bc)" "$(echo "$t2 - $t1" | bc)" "$same" | tee "$out/wall.txt"

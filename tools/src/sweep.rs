@@ -1,5 +1,5 @@
 //! `dcil sweep`: demonstrations × seeds × variants, one run after the other (each run uses
-//! both cores) or `--jobs N` at a time, with a summary table (mean ± std, Welch's t-test of each variant against full
+//! both cores) or `--jobs N` at a time (sharing them), with a summary table (mean ± std, Welch's t-test of each variant against full
 //! DCIL) and the paper's two sweep figures: the share of runs that chained the whole
 //! demonstration against env steps (the ablation figure, stars where Welch's test finds a
 //! difference from full DCIL at α = 0.05) and the max zone against env steps.
@@ -40,8 +40,9 @@ pub struct SweepArgs {
     /// Output directory: runs.csv (one row per run), curves.csv, summary.md and the figures.
     #[arg(long, default_value = "runs/sweep")]
     out: PathBuf,
-    /// Runs at a time. Every run is deterministic, so the env-step figures do not depend on
-    /// this; wall times do (runs share the cores).
+    /// Runs at a time, each on its share of the cores (`RAYON_NUM_THREADS` threads each, if
+    /// set). Every run is deterministic, so the env-step figures do not depend on this; wall
+    /// times do (runs share the cores).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64))]
     jobs: u64,
     /// No progress bar.
@@ -567,8 +568,12 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         }
         bar.inc(1);
     };
+    let threads = threads_per_job(args.jobs);
     let worker = || {
         use std::sync::atomic::Ordering::SeqCst;
+        // Each job's thread trains in a pool of its own; one that cannot start leaves the
+        // joins to rayon's global pool, with the same numbers.
+        let _ = dcil_train::sac::adopt_thread(threads);
         while !failed.load(SeqCst) && !crate::STOP.load(SeqCst) {
             let i = next.fetch_add(1, SeqCst);
             let Some(task) = tasks.get(i) else {
@@ -640,6 +645,16 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     // Every run recorded: the sweep's own checkpoint folder goes if it is empty.
     let _ = std::fs::remove_dir(&checkpoints);
     finish(args, &plan, runs)
+}
+
+/// The threads of each job's pool: `RAYON_NUM_THREADS` if set (0 lets rayon read it), else
+/// the cores shared out between the jobs.
+fn threads_per_job(jobs: u64) -> usize {
+    if std::env::var_os("RAYON_NUM_THREADS").is_some() {
+        return 0;
+    }
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    (cores / usize::try_from(jobs).unwrap_or(usize::MAX)).max(1)
 }
 
 /// The folder of the checkpoints of unfinished runs, in a sweep's OUT.

@@ -15,10 +15,12 @@ use crate::rng::fill_normal;
 mod batch;
 mod config;
 mod critic;
+mod pool;
 
 pub use batch::{Batch, UpdateStats};
 pub use config::{EntropyCoef, SacConfig};
 use critic::CriticSlot;
+pub use pool::adopt as adopt_thread;
 
 /// The most action dimensions (the blob format's capacity; Fetch has 9).
 pub const MAX_ACTIONS: usize = dcil_core::format::MAX_ACTION;
@@ -413,6 +415,10 @@ impl Sac {
     pub fn update(&mut self, batch: &Batch, rng: &mut impl Rng) -> UpdateStats {
         let (n, od, ad) = (batch.n, self.obs_dim, self.act_dim);
         assert!(n > 0 && n <= self.batch_cap, "batch size out of range");
+        if rayon::current_thread_index().is_none() {
+            // A pool that cannot start leaves the joins to rayon's global pool: same numbers.
+            let _ = pool::adopt(0);
+        }
         let alpha = self.alpha();
         let mut noise = std::mem::take(&mut self.w.noise);
         fill_normal(rng, &mut noise[..n * ad]);

@@ -45,40 +45,70 @@ pub(super) fn available() -> bool {
     }
 }
 
-/// `C ← A·B` (`accumulate = false`) or `C ← A·B + C`, `A` being `c.rows × k` and `B` being
-/// `k × c.cols` with `b.cs == 1`. The views' spans must lie inside their buffers (the caller
-/// checked them). Returns `false`, touching nothing, when this machine has neither AVX-512F
-/// nor AVX2 with FMA.
-pub(super) fn gemm(a: In<'_>, b: In<'_>, k: usize, accumulate: bool, c: Out<'_>) -> bool {
+/// What the products are added to, and what is done to the sums.
+#[derive(Clone, Copy)]
+pub(super) struct Ends<'a> {
+    /// What C's first block of k adds its products to.
+    pub start: Start<'a>,
+    /// ReLU (`x > 0 ? x : +0`) on every entry after the last block.
+    pub relu: bool,
+}
+
+/// What the first block of k is added to.
+#[derive(Clone, Copy)]
+pub(super) enum Start<'a> {
+    /// Nothing: `C ← A·B`.
+    Zero,
+    /// C's contents: `C ← A·B + C`.
+    C,
+    /// A row of `c.cols` values, under every row: `C ← A·B + 1·biasᵀ`, the bits of C
+    /// holding the bias rows before `C ← A·B + C`.
+    Bias(&'a [f32]),
+}
+
+impl Ends<'_> {
+    pub(super) fn plain(accumulate: bool) -> Self {
+        Ends {
+            start: if accumulate { Start::C } else { Start::Zero },
+            relu: false,
+        }
+    }
+}
+
+/// `C ← A·B` started and ended as `ends` says, `A` being `c.rows × k` and `B` being
+/// `k × c.cols` with `b.cs == 1`. The views' spans must lie inside their buffers and a bias
+/// must have `c.cols` values (the caller checked them). Returns `false`, touching nothing,
+/// when this machine has neither AVX-512F nor AVX2 with FMA.
+pub(super) fn gemm(a: In<'_>, b: In<'_>, k: usize, ends: Ends<'_>, c: Out<'_>) -> bool {
     debug_assert_eq!(b.cs, 1);
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU has AVX-512F (checked just above); every index the kernel forms
             // lies inside the views' spans, which the caller checked against the buffers.
-            unsafe { avx512::gemm(a, b, k, accumulate, c) };
+            unsafe { avx512::gemm(a, b, k, ends, c) };
             return true;
         }
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU has AVX2 and FMA (checked just above); indices as above.
-            unsafe { avx2::gemm(a, b, k, accumulate, c) };
+            unsafe { avx2::gemm(a, b, k, ends, c) };
             return true;
         }
     }
-    let _ = (a, b, k, accumulate, c);
+    let _ = (a, b, k, ends, c);
     false
 }
 
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
-    use super::{In, KC, Out};
+    use super::{Ends, In, KC, Out, Start};
     use std::arch::x86_64::*;
 
     /// Columns of one tile: four 16-lane vectors.
     const W: usize = 64;
 
-    /// What the tiles of one block of C share: the operands, the depths `k0..k1`, whether the
-    /// block overwrites C (`first`), C's pointer and row stride, and the columns
+    /// What the tiles of one block of C share: the operands, the depths `k0..k1`, what the
+    /// block adds to and whether ReLU follows, C's pointer and row stride, and the columns
     /// `j0..j0 + w`.
     #[derive(Clone, Copy)]
     struct Block<'a> {
@@ -86,7 +116,10 @@ mod avx512 {
         b: In<'a>,
         k0: usize,
         k1: usize,
-        first: bool,
+        /// What this block adds to: the start for the first block, C after it.
+        base: Start<'a>,
+        /// ReLU after this block (the last one).
+        relu: bool,
         cp: *mut f32,
         crs: usize,
         j0: usize,
@@ -96,7 +129,7 @@ mod avx512 {
     /// C in tiles of up to 4 rows × 64 columns: 16 accumulators in registers, the last
     /// vector of a row masked when the width is not a multiple of 16.
     #[target_feature(enable = "avx512f")]
-    pub(super) unsafe fn gemm(a: In<'_>, b: In<'_>, k: usize, accumulate: bool, c: Out<'_>) {
+    pub(super) unsafe fn gemm(a: In<'_>, b: In<'_>, k: usize, ends: Ends<'_>, c: Out<'_>) {
         let (m, n) = (c.rows, c.cols);
         let (cp, crs) = (c.data.as_mut_ptr(), c.rs);
         let mut j0 = 0;
@@ -108,13 +141,13 @@ mod avx512 {
                 let mut k0 = 0;
                 while k0 < k {
                     let k1 = (k0 + KC).min(k);
-                    let first = k0 == 0 && !accumulate;
                     let blk = Block {
                         a,
                         b,
                         k0,
                         k1,
-                        first,
+                        base: if k0 == 0 { ends.start } else { Start::C },
+                        relu: ends.relu && k1 == k,
                         cp,
                         crs,
                         j0,
@@ -151,7 +184,7 @@ mod avx512 {
     }
 
     /// Rows `r0..r0 + R` of the block (`16·(V − 1) < w ≤ 16·V`): `acc = Σ a·b` as one FMA
-    /// chain from zero per entry, then `C ← acc` (`first`) or `C ← C + acc`.
+    /// chain from zero per entry, then `C ← base + acc`, and ReLU if this is the last block.
     #[target_feature(enable = "avx512f")]
     #[inline]
     unsafe fn tile<const R: usize, const V: usize>(blk: Block<'_>, r0: usize) {
@@ -160,7 +193,8 @@ mod avx512 {
             b,
             k0,
             k1,
-            first,
+            base,
+            relu,
             cp,
             crs,
             j0,
@@ -195,11 +229,17 @@ mod avx512 {
                 let crow = cp.add((r0 + rr) * crs + j0);
                 for (v, s) in acc_r.iter().enumerate() {
                     let at = crow.add(16 * v);
-                    let out = if first {
-                        *s
-                    } else {
-                        _mm512_add_ps(_mm512_maskz_loadu_ps(mask(v), at), *s)
+                    let mut out = match base {
+                        Start::Zero => *s,
+                        Start::C => _mm512_add_ps(_mm512_maskz_loadu_ps(mask(v), at), *s),
+                        Start::Bias(bias) => {
+                            let from = bias.as_ptr().add(j0 + 16 * v);
+                            _mm512_add_ps(_mm512_maskz_loadu_ps(mask(v), from), *s)
+                        }
                     };
+                    if relu {
+                        out = _mm512_max_ps(out, _mm512_setzero_ps());
+                    }
                     _mm512_mask_storeu_ps(at, mask(v), out);
                 }
             }
@@ -212,7 +252,7 @@ mod avx512 {
 /// of 8. Each entry's FMA chain is the AVX-512 kernel's, so its bits are too.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{In, KC, Out};
+    use super::{Ends, In, KC, Out, Start};
     use std::arch::x86_64::*;
 
     /// Columns of one tile: two 8-lane vectors.
@@ -228,7 +268,10 @@ mod avx2 {
         b: In<'a>,
         k0: usize,
         k1: usize,
-        first: bool,
+        /// What this block adds to: the start for the first block, C after it.
+        base: Start<'a>,
+        /// ReLU after this block (the last one).
+        relu: bool,
         cp: *mut f32,
         crs: usize,
         j0: usize,
@@ -236,7 +279,7 @@ mod avx2 {
     }
 
     #[target_feature(enable = "avx2,fma")]
-    pub(super) unsafe fn gemm(a: In<'_>, b: In<'_>, k: usize, accumulate: bool, c: Out<'_>) {
+    pub(super) unsafe fn gemm(a: In<'_>, b: In<'_>, k: usize, ends: Ends<'_>, c: Out<'_>) {
         let (m, n) = (c.rows, c.cols);
         let (cp, crs) = (c.data.as_mut_ptr(), c.rs);
         let mut j0 = 0;
@@ -248,13 +291,13 @@ mod avx2 {
                 let mut k0 = 0;
                 while k0 < k {
                     let k1 = (k0 + KC).min(k);
-                    let first = k0 == 0 && !accumulate;
                     let blk = Block {
                         a,
                         b,
                         k0,
                         k1,
-                        first,
+                        base: if k0 == 0 { ends.start } else { Start::C },
+                        relu: ends.relu && k1 == k,
                         cp,
                         crs,
                         j0,
@@ -309,7 +352,7 @@ mod avx2 {
     }
 
     /// Rows `r0..r0 + ROWS` of the block (`8·(V − 1) < w ≤ 8·V`): `acc = Σ a·b` as one FMA
-    /// chain from zero per entry, then `C ← acc` (`first`) or `C ← C + acc`. `MASKED`: the
+    /// chain from zero per entry, then `C ← base + acc`, and ReLU if this is the last block. `MASKED`: the
     /// last vector may be partial (masked loads and stores, slower on some CPUs).
     #[target_feature(enable = "avx2,fma")]
     #[inline]
@@ -322,7 +365,8 @@ mod avx2 {
             b,
             k0,
             k1,
-            first,
+            base,
+            relu,
             cp,
             crs,
             j0,
@@ -361,11 +405,17 @@ mod avx2 {
                 let crow = cp.add((r0 + rr) * crs + j0);
                 for (v, s) in acc_r.iter().enumerate() {
                     let at = crow.add(8 * v);
-                    let out = if first {
-                        *s
-                    } else {
-                        _mm256_add_ps(load(at, v), *s)
+                    let mut out = match base {
+                        Start::Zero => *s,
+                        Start::C => _mm256_add_ps(load(at, v), *s),
+                        Start::Bias(bias) => {
+                            _mm256_add_ps(load(bias.as_ptr().add(j0 + 8 * v), v), *s)
+                        }
                     };
+                    if relu {
+                        // `max(x, 0)` is `x` if `x > 0`, else the second operand, +0.
+                        out = _mm256_max_ps(out, _mm256_setzero_ps());
+                    }
                     if v + 1 < V || all {
                         _mm256_storeu_ps(at, out);
                     } else {
@@ -379,7 +429,7 @@ mod avx2 {
 
 #[cfg(all(test, target_arch = "x86_64"))]
 mod tests {
-    use super::{In, Out};
+    use super::{Ends, In, Out, Start};
     use crate::nn::gemm::{MatMut, MatRef, blocked_gemm};
 
     /// Each kernel this machine has, called directly (so an AVX-512 machine tests the AVX2
@@ -387,7 +437,7 @@ mod tests {
     /// depths past one block.
     #[test]
     fn every_kernel_gives_matrixmultiplys_bits() {
-        type Kernel = unsafe fn(In<'_>, In<'_>, usize, bool, Out<'_>);
+        type Kernel = unsafe fn(In<'_>, In<'_>, usize, Ends<'_>, Out<'_>);
         let mut kernels: Vec<(&str, Kernel)> = Vec::new();
         if std::is_x86_feature_detected!("avx512f") {
             kernels.push(("avx512", super::avx512::gemm));
@@ -435,13 +485,56 @@ mod tests {
                     };
                     // SAFETY: the CPU has the kernel's features (checked above); the views
                     // cover their buffers exactly.
-                    unsafe { kernel(ain, bin, k, accumulate, out) };
+                    unsafe { kernel(ain, bin, k, Ends::plain(accumulate), out) };
                     let same = got
                         .iter()
                         .zip(&want)
                         .all(|(x, y)| x.to_bits() == y.to_bits());
                     assert!(same, "{name} {m}x{k}x{n} accumulate={accumulate}");
                 }
+            }
+            // A bias under every row and ReLU after: the bits of bias rows, `C ← A·B + C`
+            // and ReLU one after the other.
+            let bias: Vec<f32> = (0..n).map(|j| (j as f32 * 0.9).sin() * 40.0).collect();
+            let mut want: Vec<f32> = (0..m * n).map(|i| bias[i % n]).collect();
+            blocked_gemm(
+                1.0,
+                MatRef::row_major(&a, m, k),
+                MatRef::row_major(&b, k, n),
+                1.0,
+                MatMut::row_major(&mut want, m, n),
+            );
+            dcil_core::nn::activation::relu_in_place(&mut want);
+            assert!(want.contains(&0.0) && want.iter().any(|v| *v > 0.0));
+            for (name, kernel) in &kernels {
+                let mut got = vec![f32::NAN; m * n];
+                let ain = In {
+                    data: &a,
+                    rs: k,
+                    cs: 1,
+                };
+                let bin = In {
+                    data: &b,
+                    rs: n,
+                    cs: 1,
+                };
+                let out = Out {
+                    data: &mut got,
+                    rows: m,
+                    cols: n,
+                    rs: n,
+                };
+                let ends = Ends {
+                    start: Start::Bias(&bias),
+                    relu: true,
+                };
+                // SAFETY: as above; the bias has n values.
+                unsafe { kernel(ain, bin, k, ends, out) };
+                let same = got
+                    .iter()
+                    .zip(&want)
+                    .all(|(x, y)| x.to_bits() == y.to_bits());
+                assert!(same, "{name} {m}x{k}x{n} bias and ReLU");
             }
         }
     }

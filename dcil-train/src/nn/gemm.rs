@@ -123,11 +123,66 @@ pub fn gemm(alpha: f32, a: MatRef<'_>, b: MatRef<'_>, beta: f32, mut c: MatMut<'
         && c.cs == 1
         && n <= DIRECT_MAX_COLS
         && super::direct::available()
-        && direct_gemm(a, b, beta, &mut c)
+        && direct_gemm(a, b, super::direct::Ends::plain(beta == 1.0), &mut c)
     {
         return;
     }
     blocked_gemm(alpha, a, b, beta, c);
+}
+
+/// A layer's `C ← A·B + 1·biasᵀ`, then ReLU (`x > 0 ? x : +0`) if `relu`: the bits of C
+/// filled with bias rows, `gemm(1, A, B, 1, C)` and ReLU, in one pass over C where the
+/// direct kernel runs.
+pub fn affine(a: MatRef<'_>, b: MatRef<'_>, bias: &[f32], relu: bool, mut c: MatMut<'_>) {
+    assert_eq!(a.cols, b.rows, "affine: inner dimensions differ");
+    assert_eq!(
+        (c.rows, c.cols),
+        (a.rows, b.cols),
+        "affine: output shape differs"
+    );
+    assert_eq!(bias.len(), c.cols, "affine: one bias per output column");
+    let ends = super::direct::Ends {
+        start: super::direct::Start::Bias(bias),
+        relu,
+    };
+    if a.rows > 0
+        && a.cols > 0
+        && b.cols > 0
+        && !is_thin(&a, &b, &c)
+        && c.cs == 1
+        && b.cols <= DIRECT_MAX_COLS
+        && super::direct::available()
+        && direct_gemm(a, b, ends, &mut c)
+    {
+        return;
+    }
+    for r in 0..c.rows {
+        for (j, v) in bias.iter().enumerate() {
+            c.data[r * c.rs + j * c.cs] = *v;
+        }
+    }
+    let (rows, cols, rs, cs) = (c.rows, c.cols, c.rs, c.cs);
+    gemm(
+        1.0,
+        a,
+        b,
+        1.0,
+        MatMut {
+            data: &mut *c.data,
+            rows,
+            cols,
+            rs,
+            cs,
+        },
+    );
+    if relu {
+        for r in 0..rows {
+            for j in 0..cols {
+                let v = &mut c.data[r * rs + j * cs];
+                *v = dcil_core::nn::activation::relu(*v);
+            }
+        }
+    }
 }
 
 /// Up to this many output columns the direct kernel beats matrixmultiply's packing (twice as
@@ -137,13 +192,18 @@ const DIRECT_MAX_COLS: usize = 128;
 
 thread_local! {
     /// B copied to contiguous rows for the direct kernel (a weight matrix's transpose).
-    static B_ROWS: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
+    static B_ROWS: std::cell::Cell<Vec<f32>> = const { std::cell::Cell::new(Vec::new()) };
 }
 
-/// `C ← A·B + β·C` (β ∈ {0, 1}, row-major C) by the packing-free kernel, whose bits are
-/// matrixmultiply's; B is first copied to contiguous rows if its rows are strided. Returns
-/// `false` when the machine lacks the kernel's instructions.
-fn direct_gemm(a: MatRef<'_>, b: MatRef<'_>, beta: f32, c: &mut MatMut<'_>) -> bool {
+/// `C ← A·B` started and ended as `ends` says (row-major C) by the packing-free kernel, whose
+/// bits are matrixmultiply's; B is first copied to contiguous rows if its rows are strided.
+/// Returns `false` when the machine lacks the kernel's instructions.
+fn direct_gemm(
+    a: MatRef<'_>,
+    b: MatRef<'_>,
+    ends: super::direct::Ends<'_>,
+    c: &mut MatMut<'_>,
+) -> bool {
     let k = a.cols;
     let ain = super::direct::In {
         data: a.data,
@@ -156,30 +216,75 @@ fn direct_gemm(a: MatRef<'_>, b: MatRef<'_>, beta: f32, c: &mut MatMut<'_>) -> b
         cols: c.cols,
         rs: c.rs,
     };
-    let accumulate = beta == 1.0;
     if b.cs == 1 {
         let bin = super::direct::In {
             data: b.data,
             rs: b.rs,
             cs: 1,
         };
-        return super::direct::gemm(ain, bin, k, accumulate, out);
+        return split_rows(ain, bin, k, ends, out);
     }
-    B_ROWS.with_borrow_mut(|rows| {
-        rows.resize(b.rows * b.cols, 0.0);
-        for (p, row) in rows.chunks_exact_mut(b.cols).enumerate() {
-            let from = &b.data[p * b.rs..];
-            for (j, o) in row.iter_mut().enumerate() {
-                *o = from[j * b.cs];
-            }
+    // Taken out of the thread's slot while in use: a thread that waits in a join may run
+    // another product meanwhile (which then fills a buffer of its own).
+    let mut rows = B_ROWS.take();
+    rows.resize(b.rows * b.cols, 0.0);
+    for (p, row) in rows.chunks_exact_mut(b.cols).enumerate() {
+        let from = &b.data[p * b.rs..];
+        for (j, o) in row.iter_mut().enumerate() {
+            *o = from[j * b.cs];
         }
-        let bin = super::direct::In {
-            data: rows,
-            rs: b.cols,
-            cs: 1,
-        };
-        super::direct::gemm(ain, bin, k, accumulate, out)
-    })
+    }
+    let bin = super::direct::In {
+        data: &rows,
+        rs: b.cols,
+        cs: 1,
+    };
+    let done = split_rows(ain, bin, k, ends, out);
+    B_ROWS.set(rows);
+    done
+}
+
+/// Products of at least this many multiply-adds are split in two by rows of C when the
+/// thread is in a pool with another thread (a row's entries are computed alike either way,
+/// so the bits are the same): the actor's products, which run while no critic does, then
+/// take both cores.
+const SPLIT_MACS: usize = 1 << 17;
+
+/// The direct kernel on C's rows, in two halves side by side when that pays (above).
+fn split_rows(
+    a: super::direct::In<'_>,
+    b: super::direct::In<'_>,
+    k: usize,
+    ends: super::direct::Ends<'_>,
+    c: super::direct::Out<'_>,
+) -> bool {
+    let big = c.rows >= 16 && c.rows * c.cols * k >= SPLIT_MACS;
+    if !big || rayon::current_thread_index().is_none() || rayon::current_num_threads() < 2 {
+        return super::direct::gemm(a, b, k, ends, c);
+    }
+    let half = c.rows / 2;
+    let (top, bottom) = c.data.split_at_mut(half * c.rs);
+    let upper = super::direct::Out {
+        data: top,
+        rows: half,
+        cols: c.cols,
+        rs: c.rs,
+    };
+    let lower = super::direct::Out {
+        data: bottom,
+        rows: c.rows - half,
+        cols: c.cols,
+        rs: c.rs,
+    };
+    let a_lower = super::direct::In {
+        data: &a.data[half * a.rs..],
+        ..a
+    };
+    let (x, y) = rayon::join(
+        || super::direct::gemm(a, b, k, ends, upper),
+        || super::direct::gemm(a_lower, b, k, ends, lower),
+    );
+    x && y
 }
 
 #[doc(hidden)]
@@ -390,6 +495,21 @@ mod tests {
     /// not thin: those take `small_gemm`).
     #[test]
     fn the_direct_kernel_gives_matrixmultiplys_bits() {
+        direct_bits();
+    }
+
+    /// The same inside a pool of two threads, where the large products are split by rows.
+    #[test]
+    fn split_products_give_the_same_bits() {
+        std::thread::spawn(|| {
+            assert_eq!(crate::sac::adopt_thread(2).unwrap(), 2);
+            direct_bits();
+        })
+        .join()
+        .unwrap();
+    }
+
+    fn direct_bits() {
         let shapes = [
             (256, 6, 64),
             (256, 64, 64),

@@ -1,7 +1,7 @@
 use dcil_core::nn::{activation, kernel};
 use rand_core::Rng;
 
-use super::gemm::{MatMut, MatRef, gemm};
+use super::gemm::{MatMut, MatRef, affine, gemm};
 use crate::rng::uniform_f32;
 
 /// A trainable MLP: ReLU on hidden layers, linear output. Sizes `[in, h1, …, out]`.
@@ -115,21 +115,14 @@ impl Mlp {
             let (w, b) = self.layer(l);
             let (prev, rest) = work.acts.split_at_mut(l);
             let input: &[f32] = if l == 0 { x } else { &prev[l - 1] };
-            let out = &mut rest[0][..n * o];
-            for row in out.chunks_exact_mut(o) {
-                row.copy_from_slice(b);
-            }
-            // out (n × o) += input (n × i) · Wᵀ (i × o)
-            gemm(
-                1.0,
+            // out (n × o) = input (n × i) · Wᵀ (i × o) + b, ReLU on hidden layers
+            affine(
                 MatRef::row_major(input, n, i),
                 MatRef::row_major(w, o, i).t(),
-                1.0,
-                MatMut::row_major(out, n, o),
+                b,
+                l + 1 < self.layers(),
+                MatMut::row_major(&mut rest[0][..n * o], n, o),
             );
-            if l + 1 < self.layers() {
-                activation::relu_in_place(out);
-            }
         }
     }
 

@@ -425,10 +425,12 @@ impl Sac {
         self.critic_targets(batch, &noise, alpha);
         fill_normal(rng, &mut noise[..n * ad]);
 
-        // The critics' steps, each followed by its target's Polyak step (the actor step reads
-        // neither target), run beside each other and beside the actor's sampling for its own
-        // step (which reads only the actor): three tasks on the two cores, the same numbers as
+        // The actor's sampling for its own step reads only the actor (its large products are
+        // split between the threads); then the critics' steps, each followed by its target's
+        // Polyak step (the actor step reads neither target), run beside each other: two equal
+        // tasks, so neither thread waits long enough to be put to sleep. The same numbers as
         // one after the other.
+        Self::sample(&self.actor, &mut self.w, &self.cfg, &batch.obs, n, &noise);
         fill_q_in(&mut self.w.q_in, &batch.obs, &batch.act, n, od, ad);
         let (q_in, y) = (
             std::mem::take(&mut self.w.q_in),
@@ -441,16 +443,7 @@ impl Sac {
             polyak(&mut c.target, &c.net, tau);
             loss
         };
-        let (actor, w, cfg) = (&self.actor, &mut self.w, &self.cfg);
-        let (l0, (l1, ())) = rayon::join(
-            || step(c0),
-            || {
-                rayon::join(
-                    || step(c1),
-                    || Self::sample(actor, w, cfg, &batch.obs, n, &noise),
-                )
-            },
-        );
+        let (l0, l1) = rayon::join(|| step(c0), || step(c1));
         (self.w.q_in, self.w.y) = (q_in, y);
         let mean_q = self.critics[0].work.output()[..n].iter().sum::<f32>() / n as f32;
 

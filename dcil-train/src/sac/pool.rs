@@ -5,8 +5,7 @@
 //! each a futex wake, four times per update. From a pool's own thread a join is a push onto
 //! its local queue that the pool's other thread steals while it is still awake. So the
 //! thread that trains becomes thread 0 of a pool of its own ([`adopt`]): the same joins, the
-//! same numbers, 1.18× the updates per second at the maze's sizes (`cargo run --release -p
-//! dcil-train --example sac_profile`, docs/performance.md).
+//! same numbers, fewer hand-offs (docs/performance.md has the measurements).
 
 use std::cell::RefCell;
 

@@ -99,79 +99,97 @@ pub(super) fn gemm(a: In<'_>, b: In<'_>, k: usize, ends: Ends<'_>, c: Out<'_>) -
     false
 }
 
+/// What the tiles of one block of C share: the operands, the depths `k0..k1`, what the block
+/// adds to and whether ReLU follows, C's pointer and row stride, and the columns `j0..j0 + w`.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Block<'a> {
+    a: In<'a>,
+    b: In<'a>,
+    k0: usize,
+    k1: usize,
+    /// What this block adds to: the start for the first block, C after it.
+    base: Start<'a>,
+    /// ReLU after this block (the last one).
+    relu: bool,
+    cp: *mut f32,
+    crs: usize,
+    j0: usize,
+    w: usize,
+}
+
+/// Walks C in blocks of at most `cols` columns, `rows` rows and [`KC`] depths, and hands each
+/// to `tile` with its first row and its number of rows.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn blocks(
+    a: In<'_>,
+    b: In<'_>,
+    k: usize,
+    ends: Ends<'_>,
+    c: Out<'_>,
+    (cols, rows): (usize, usize),
+    mut tile: impl FnMut(Block<'_>, usize, usize),
+) {
+    let (m, n) = (c.rows, c.cols);
+    let (cp, crs) = (c.data.as_mut_ptr(), c.rs);
+    let mut j0 = 0;
+    while j0 < n {
+        let w = (n - j0).min(cols);
+        let mut r0 = 0;
+        while r0 < m {
+            let h = (m - r0).min(rows);
+            let mut k0 = 0;
+            while k0 < k {
+                let k1 = (k0 + KC).min(k);
+                let blk = Block {
+                    a,
+                    b,
+                    k0,
+                    k1,
+                    base: if k0 == 0 { ends.start } else { Start::C },
+                    relu: ends.relu && k1 == k,
+                    cp,
+                    crs,
+                    j0,
+                    w,
+                };
+                tile(blk, r0, h);
+                k0 = k1;
+            }
+            r0 += h;
+        }
+        j0 += w;
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 mod avx512 {
-    use super::{Ends, In, KC, Out, Start};
+    use super::{Block, Ends, In, Out, Start, blocks};
     use std::arch::x86_64::*;
 
     /// Columns of one tile: four 16-lane vectors.
     const W: usize = 64;
 
-    /// What the tiles of one block of C share: the operands, the depths `k0..k1`, what the
-    /// block adds to and whether ReLU follows, C's pointer and row stride, and the columns
-    /// `j0..j0 + w`.
-    #[derive(Clone, Copy)]
-    struct Block<'a> {
-        a: In<'a>,
-        b: In<'a>,
-        k0: usize,
-        k1: usize,
-        /// What this block adds to: the start for the first block, C after it.
-        base: Start<'a>,
-        /// ReLU after this block (the last one).
-        relu: bool,
-        cp: *mut f32,
-        crs: usize,
-        j0: usize,
-        w: usize,
-    }
-
     /// C in tiles of up to 4 rows × 64 columns: 16 accumulators in registers, the last
     /// vector of a row masked when the width is not a multiple of 16.
     #[target_feature(enable = "avx512f")]
     pub(super) unsafe fn gemm(a: In<'_>, b: In<'_>, k: usize, ends: Ends<'_>, c: Out<'_>) {
-        let (m, n) = (c.rows, c.cols);
-        let (cp, crs) = (c.data.as_mut_ptr(), c.rs);
-        let mut j0 = 0;
-        while j0 < n {
-            let w = (n - j0).min(W);
-            let mut r0 = 0;
-            while r0 < m {
-                let rows = (m - r0).min(4);
-                let mut k0 = 0;
-                while k0 < k {
-                    let k1 = (k0 + KC).min(k);
-                    let blk = Block {
-                        a,
-                        b,
-                        k0,
-                        k1,
-                        base: if k0 == 0 { ends.start } else { Start::C },
-                        relu: ends.relu && k1 == k,
-                        cp,
-                        crs,
-                        j0,
-                        w,
-                    };
-                    // SAFETY (all calls): as for this function.
-                    unsafe {
-                        match (w.div_ceil(16), rows) {
-                            (4, 4) => tile::<4, 4>(blk, r0),
-                            (4, _) => single_rows::<4>(blk, r0, rows),
-                            (3, 4) => tile::<4, 3>(blk, r0),
-                            (3, _) => single_rows::<3>(blk, r0, rows),
-                            (2, 4) => tile::<4, 2>(blk, r0),
-                            (2, _) => single_rows::<2>(blk, r0, rows),
-                            (_, 4) => tile::<4, 1>(blk, r0),
-                            (_, _) => single_rows::<1>(blk, r0, rows),
-                        }
-                    }
-                    k0 = k1;
+        blocks(a, b, k, ends, c, (W, 4), |blk, r0, rows| {
+            // SAFETY (all calls): as for this function.
+            unsafe {
+                match (blk.w.div_ceil(16), rows) {
+                    (4, 4) => tile::<4, 4>(blk, r0),
+                    (4, _) => single_rows::<4>(blk, r0, rows),
+                    (3, 4) => tile::<4, 3>(blk, r0),
+                    (3, _) => single_rows::<3>(blk, r0, rows),
+                    (2, 4) => tile::<4, 2>(blk, r0),
+                    (2, _) => single_rows::<2>(blk, r0, rows),
+                    (_, 4) => tile::<4, 1>(blk, r0),
+                    (_, _) => single_rows::<1>(blk, r0, rows),
                 }
-                r0 += rows;
             }
-            j0 += w;
-        }
+        });
     }
 
     /// Fewer than four rows: one row at a time.
@@ -252,7 +270,7 @@ mod avx512 {
 /// of 8. Each entry's FMA chain is the AVX-512 kernel's, so its bits are too.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{Ends, In, KC, Out, Start};
+    use super::{Block, Ends, In, Out, Start, blocks};
     use std::arch::x86_64::*;
 
     /// Columns of one tile: two 8-lane vectors.
@@ -261,63 +279,19 @@ mod avx2 {
     /// registers, enough FMAs in flight to cover their latency.
     const R: usize = 6;
 
-    /// As in the AVX-512 kernel: what the tiles of one block of C share.
-    #[derive(Clone, Copy)]
-    struct Block<'a> {
-        a: In<'a>,
-        b: In<'a>,
-        k0: usize,
-        k1: usize,
-        /// What this block adds to: the start for the first block, C after it.
-        base: Start<'a>,
-        /// ReLU after this block (the last one).
-        relu: bool,
-        cp: *mut f32,
-        crs: usize,
-        j0: usize,
-        w: usize,
-    }
-
     #[target_feature(enable = "avx2,fma")]
     pub(super) unsafe fn gemm(a: In<'_>, b: In<'_>, k: usize, ends: Ends<'_>, c: Out<'_>) {
-        let (m, n) = (c.rows, c.cols);
-        let (cp, crs) = (c.data.as_mut_ptr(), c.rs);
-        let mut j0 = 0;
-        while j0 < n {
-            let w = (n - j0).min(W);
-            let mut r0 = 0;
-            while r0 < m {
-                let rows = (m - r0).min(R);
-                let mut k0 = 0;
-                while k0 < k {
-                    let k1 = (k0 + KC).min(k);
-                    let blk = Block {
-                        a,
-                        b,
-                        k0,
-                        k1,
-                        base: if k0 == 0 { ends.start } else { Start::C },
-                        relu: ends.relu && k1 == k,
-                        cp,
-                        crs,
-                        j0,
-                        w,
-                    };
-                    // SAFETY (all calls): as for this function.
-                    unsafe {
-                        match (w.div_ceil(8), w % 8 == 0) {
-                            (2, true) => rows_tile::<2, false>(blk, r0, rows),
-                            (2, false) => rows_tile::<2, true>(blk, r0, rows),
-                            (_, true) => rows_tile::<1, false>(blk, r0, rows),
-                            (_, false) => rows_tile::<1, true>(blk, r0, rows),
-                        }
-                    }
-                    k0 = k1;
+        blocks(a, b, k, ends, c, (W, R), |blk, r0, rows| {
+            // SAFETY (all calls): as for this function.
+            unsafe {
+                match (blk.w.div_ceil(8), blk.w % 8 == 0) {
+                    (2, true) => rows_tile::<2, false>(blk, r0, rows),
+                    (2, false) => rows_tile::<2, true>(blk, r0, rows),
+                    (_, true) => rows_tile::<1, false>(blk, r0, rows),
+                    (_, false) => rows_tile::<1, true>(blk, r0, rows),
                 }
-                r0 += rows;
             }
-            j0 += w;
-        }
+        });
     }
 
     /// A tile of `rows` (1 to R) rows: the last rows of C get a tile of their own height

@@ -415,10 +415,7 @@ impl Sac {
     pub fn update(&mut self, batch: &Batch, rng: &mut impl Rng) -> UpdateStats {
         let (n, od, ad) = (batch.n, self.obs_dim, self.act_dim);
         assert!(n > 0 && n <= self.batch_cap, "batch size out of range");
-        if rayon::current_thread_index().is_none() {
-            // A pool that cannot start leaves the joins to rayon's global pool: same numbers.
-            let _ = pool::adopt(0);
-        }
+        pool::adopt_once();
         let alpha = self.alpha();
         let mut noise = std::mem::take(&mut self.w.noise);
         fill_normal(rng, &mut noise[..n * ad]);

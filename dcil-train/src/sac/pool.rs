@@ -7,9 +7,12 @@
 //! thread that trains becomes thread 0 of a pool of its own ([`adopt`]): the same joins, the
 //! same numbers, fewer hand-offs (docs/performance.md has the measurements).
 
-use std::cell::RefCell;
+use std::cell::{Cell, RefCell};
 
 thread_local! {
+    /// Whether [`adopt_once`] has run on this thread (so a pool that cannot start is not
+    /// tried again on every update).
+    static TRIED: Cell<bool> = const { Cell::new(false) };
     /// The pool this thread is thread 0 of, kept as long as the thread lives (its other
     /// threads end with it).
     static POOL: RefCell<Option<rayon::ThreadPool>> = const { RefCell::new(None) };
@@ -38,6 +41,14 @@ pub fn adopt(threads: usize) -> Result<usize, rayon::ThreadPoolBuildError> {
     Ok(n)
 }
 
+/// [`adopt`] with the default size, the first time a thread outside every pool asks.
+pub(super) fn adopt_once() {
+    if rayon::current_thread_index().is_none() && !TRIED.replace(true) {
+        // A pool that cannot start leaves the joins to rayon's global pool: same numbers.
+        let _ = adopt(0);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -53,6 +64,18 @@ mod tests {
             let (a, b) = rayon::join(|| 1 + 1, rayon::current_thread_index);
             assert_eq!(a, 2);
             assert!(b.is_some());
+        })
+        .join()
+        .unwrap();
+    }
+
+    #[test]
+    fn the_first_update_of_a_thread_adopts_it_once() {
+        std::thread::spawn(|| {
+            adopt_once();
+            assert_eq!(rayon::current_thread_index(), Some(0));
+            adopt_once();
+            assert_eq!(rayon::current_thread_index(), Some(0));
         })
         .join()
         .unwrap();

@@ -77,6 +77,17 @@ impl<'a> MatRef<'a> {
 }
 
 impl<'a> MatMut<'a> {
+    /// The same view, borrowed for a shorter while.
+    pub fn reborrow(&mut self) -> MatMut<'_> {
+        MatMut {
+            data: &mut *self.data,
+            rows: self.rows,
+            cols: self.cols,
+            rs: self.rs,
+            cs: self.cs,
+        }
+    }
+
     /// A `rows × cols` row-major view of the start of `data`.
     pub fn row_major(data: &'a mut [f32], rows: usize, cols: usize) -> Self {
         assert!(
@@ -120,14 +131,25 @@ pub fn gemm(alpha: f32, a: MatRef<'_>, b: MatRef<'_>, beta: f32, mut c: MatMut<'
     }
     if alpha == 1.0
         && (beta == 0.0 || beta == 1.0)
-        && c.cs == 1
-        && n <= DIRECT_MAX_COLS
-        && super::direct::available()
-        && direct_gemm(a, b, super::direct::Ends::plain(beta == 1.0), &mut c)
+        && direct(a, b, super::direct::Ends::plain(beta == 1.0), &mut c)
     {
         return;
     }
     blocked_gemm(alpha, a, b, beta, c);
+}
+
+/// The direct kernel where it runs and pays (a non-empty product that is not thin, a row-major
+/// C of at most [`DIRECT_MAX_COLS`] columns, a CPU with its instructions); `false`, touching
+/// nothing, elsewhere.
+fn direct(a: MatRef<'_>, b: MatRef<'_>, ends: super::direct::Ends<'_>, c: &mut MatMut<'_>) -> bool {
+    a.rows > 0
+        && a.cols > 0
+        && b.cols > 0
+        && !is_thin(&a, &b, c)
+        && c.cs == 1
+        && b.cols <= DIRECT_MAX_COLS
+        && super::direct::available()
+        && direct_gemm(a, b, ends, c)
 }
 
 /// A layer's `C ← A·B + 1·biasᵀ`, then ReLU (`x > 0 ? x : +0`) if `relu`: the bits of C
@@ -145,15 +167,7 @@ pub fn affine(a: MatRef<'_>, b: MatRef<'_>, bias: &[f32], relu: bool, mut c: Mat
         start: super::direct::Start::Bias(bias),
         relu,
     };
-    if a.rows > 0
-        && a.cols > 0
-        && b.cols > 0
-        && !is_thin(&a, &b, &c)
-        && c.cs == 1
-        && b.cols <= DIRECT_MAX_COLS
-        && super::direct::available()
-        && direct_gemm(a, b, ends, &mut c)
-    {
+    if direct(a, b, ends, &mut c) {
         return;
     }
     for r in 0..c.rows {
@@ -161,24 +175,11 @@ pub fn affine(a: MatRef<'_>, b: MatRef<'_>, bias: &[f32], relu: bool, mut c: Mat
             c.data[r * c.rs + j * c.cs] = *v;
         }
     }
-    let (rows, cols, rs, cs) = (c.rows, c.cols, c.rs, c.cs);
-    gemm(
-        1.0,
-        a,
-        b,
-        1.0,
-        MatMut {
-            data: &mut *c.data,
-            rows,
-            cols,
-            rs,
-            cs,
-        },
-    );
+    gemm(1.0, a, b, 1.0, c.reborrow());
     if relu {
-        for r in 0..rows {
-            for j in 0..cols {
-                let v = &mut c.data[r * rs + j * cs];
+        for r in 0..c.rows {
+            for j in 0..c.cols {
+                let v = &mut c.data[r * c.rs + j * c.cs];
                 *v = dcil_core::nn::activation::relu(*v);
             }
         }

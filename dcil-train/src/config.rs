@@ -434,6 +434,12 @@ impl TrainConfig {
         )?;
         check("dcil.norm_clip", d.norm_clip, positive, "must be positive")?;
         check(
+            "dcil.bonus_deficit",
+            d.bonus_deficit,
+            |c| c.is_finite() && *c >= 0.0,
+            "must be a number at least 0",
+        )?;
+        check(
             "dcil.actor_ema",
             d.actor_ema,
             |e| (0.0..=1.0).contains(e),

@@ -130,8 +130,10 @@ overrides! {
     beta: f32 => skills.beta;
     /// Success radius of every skill [key: skills.eps_success].
     eps_success: f32 => skills.eps_success;
-    /// Chaining bonus form: paper or bounded [key: dcil.bonus].
+    /// Chaining bonus form: paper, bounded or deficit [key: dcil.bonus].
     bonus: dcil_train::dcil::BonusForm => dcil.bonus;
+    /// The deficit bonus's weight c of an arrival's shortfall [key: dcil.bonus_deficit].
+    bonus_deficit: f32 => dcil.bonus_deficit;
     /// Training skill selection: inverse, inverse-links or uniform [key: dcil.selection].
     selection: dcil_train::dcil::Selection => dcil.selection;
     /// Window of the skills' success ratios [key: dcil.selection_window].

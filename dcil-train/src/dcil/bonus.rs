@@ -35,6 +35,7 @@ impl BonusWork {
     pub(super) fn apply<const S: usize, const G: usize, const A: usize>(
         &mut self,
         bonus: BonusForm,
+        deficit: f32,
         her: &HerConfig,
         raw: &RawBatch<S, G, A>,
         skills: &[Skill<S, G>],
@@ -52,7 +53,7 @@ impl BonusWork {
                 let next = &skills[k + 1];
                 codec.write(&raw.next_state[i], &next.goal, &mut self.x);
                 norm.normalize(&self.x, &mut self.obs[m * od..(m + 1) * od]);
-                if bonus == BonusForm::Bounded {
+                if bonus != BonusForm::Paper {
                     codec.write(&next.start, &next.goal, &mut self.x);
                     norm.normalize(&self.x, &mut self.demo_obs[m * od..(m + 1) * od]);
                 }
@@ -64,16 +65,43 @@ impl BonusWork {
             return;
         }
         sac.target_value(&self.obs, m, &mut self.v);
-        if bonus == BonusForm::Bounded {
+        if bonus != BonusForm::Paper {
             sac.target_value(&self.demo_obs, m, &mut self.v_demo);
         }
         for (j, &i) in self.rows.iter().enumerate() {
-            batch.rew[i] = match bonus {
-                BonusForm::Paper => 1.0 + self.v[j],
-                BonusForm::Bounded => {
-                    her.success_reward + 1.0 + libm::tanhf(self.v[j] - self.v_demo[j])
-                }
-            };
+            batch.rew[i] = reward(bonus, deficit, her.success_reward, self.v[j], self.v_demo[j]);
         }
+    }
+}
+
+/// The reward of a real success of a non-final skill, from the next skill's value at the
+/// arrival (`v`) and at its demonstrated start (`v_demo`, unused by the paper's form).
+fn reward(bonus: BonusForm, deficit: f32, success_reward: f32, v: f32, v_demo: f32) -> f32 {
+    match bonus {
+        BonusForm::Paper => 1.0 + v,
+        BonusForm::Bounded => success_reward + 1.0 + libm::tanhf(v - v_demo),
+        BonusForm::Deficit => (1.0 + v_demo - deficit * (v_demo - v).max(0.0)).max(0.0),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_deficit_form_pays_the_demonstrations_value_less_c_times_the_shortfall() {
+        // An arrival at least as good as the demonstrated start: the bonus at that start.
+        assert_eq!(reward(BonusForm::Deficit, 2.0, 1.0, 1.5, 1.0), 2.0);
+        assert_eq!(reward(BonusForm::Deficit, 2.0, 1.0, 1.0, 1.0), 2.0);
+        // Short by 0.25: 1 + 1 − 2·0.25.
+        assert_eq!(reward(BonusForm::Deficit, 2.0, 1.0, 0.75, 1.0), 1.5);
+        // Never below 0, the least of every other reward.
+        assert_eq!(reward(BonusForm::Deficit, 2.0, 1.0, 0.0, 1.5), 0.0);
+        // c = 0 ignores the arrival; c = 1 is 1 + min(V'(arrival), V'(start)).
+        assert_eq!(reward(BonusForm::Deficit, 0.0, 1.0, 0.25, 1.0), 2.0);
+        assert_eq!(reward(BonusForm::Deficit, 1.0, 1.0, 0.25, 1.0), 1.25);
+        // The other forms as documented.
+        assert_eq!(reward(BonusForm::Paper, 2.0, 1.0, 0.75, 1.0), 1.75);
+        assert_eq!(reward(BonusForm::Bounded, 2.0, 1.0, 1.0, 1.0), 2.0);
     }
 }

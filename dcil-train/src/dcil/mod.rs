@@ -44,6 +44,14 @@ pub enum BonusForm {
     /// The reference code at HEAD: `r + 1 + tanh(V'(s', g_{i+1}) − V'(s_{i+1}, g_{i+1}))`, with
     /// s_{i+1} the next skill's demonstrated start.
     Bounded,
+    /// The next skill's value at its demonstrated start, less [`DcilConfig::bonus_deficit`]
+    /// times what the arrival's value falls short of it, at least 0:
+    /// `max(0, 1 + V'(s_{i+1}, g_{i+1}) − c·max(0, V'(s_{i+1}, g_{i+1}) − V'(s', g_{i+1})))`.
+    /// An arrival worth as much to the next skill as the demonstration's start is paid the
+    /// paper's bonus at that start; one worth less loses c times the shortfall. A deviation
+    /// from the paper, for a skill whose successes keep arriving where the next one cannot
+    /// go on.
+    Deficit,
 }
 
 /// How the next training skill is chosen.
@@ -80,6 +88,10 @@ pub struct DcilConfig {
     pub strict_stop: bool,
     /// The chaining bonus's form.
     pub bonus: BonusForm,
+    /// The weight c of an arrival's shortfall in [`BonusForm::Deficit`] (ignored by the other
+    /// forms).
+    #[serde(skip_serializing_if = "is_default_deficit")]
+    pub bonus_deficit: f32,
     /// Skill selection.
     pub selection: Selection,
     /// Window of the per-skill success ratios (selection and exploration; 1 with uniform
@@ -120,6 +132,9 @@ pub struct DcilConfig {
     pub arrival_pool: usize,
 }
 
+/// The weight of an arrival's shortfall in [`BonusForm::Deficit`] by default.
+pub const DEFAULT_BONUS_DEFICIT: f32 = 2.0;
+
 /// Snapshots of real entries kept per skill by default.
 pub const DEFAULT_ARRIVAL_POOL: usize = 64;
 
@@ -150,6 +165,14 @@ fn is_default_pool(n: &usize) -> bool {
     *n == DEFAULT_ARRIVAL_POOL
 }
 
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_default_deficit(c: &f32) -> bool {
+    *c == DEFAULT_BONUS_DEFICIT
+}
+
 impl Default for DcilConfig {
     /// What `docs/maze.md` lists, with the paper's or the reference code's value where they
     /// have one and the measured choice (`docs/results.md`) where dcil deviates.
@@ -160,6 +183,7 @@ impl Default for DcilConfig {
             early_stop: true,
             strict_stop: false,
             bonus: BonusForm::Paper,
+            bonus_deficit: DEFAULT_BONUS_DEFICIT,
             selection: Selection::Inverse,
             selection_window: 20,
             norm_clip: 10.0,
@@ -496,6 +520,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                     if let Some(form) = chaining_bonus {
                         self.bonus.apply(
                             form,
+                            cfg.bonus_deficit,
                             &config.her,
                             &self.raw,
                             skills,

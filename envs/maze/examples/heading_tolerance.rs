@@ -16,7 +16,7 @@
 //! reachable; its half-width is the nearer of its two ends.
 //! `LINKS=D` also prints demonstration D's links one by one; `DEMOS=A..B` (default 1..10) and
 //! `CLEARANCE=C` (default 0.2) choose the RRT demonstrations (the held-out ones: 11..30 at 0.1
-//! or 0.15).
+//! or 0.15); `BETA=B` (default 1.25) gives every cut the budget slack β = B.
 //! `cargo run --release -p dcil-maze --features train --example heading_tolerance`
 #![allow(clippy::unwrap_used, missing_docs)]
 use dcil_train::skills::{self, ArcEnd, SkillCut};
@@ -160,10 +160,12 @@ fn main() {
         clearance: std::env::var("CLEARANCE").map_or(0.2, |v| v.parse().unwrap()),
         ..Default::default()
     };
+    let beta = std::env::var("BETA").map_or(SkillCut::default().beta, |v| v.parse().unwrap());
     for (name, eps_dist, arc_end) in cuts {
         let cut = SkillCut {
             eps_dist,
             arc_end,
+            beta,
             ..SkillCut::default()
         };
         let (mut maze, mut open, mut budgets, mut skills) = (Vec::new(), Vec::new(), Vec::new(), 0);

@@ -182,7 +182,7 @@ impl Default for DcilConfig {
             eval_every: 100,
             early_stop: true,
             strict_stop: false,
-            bonus: BonusForm::Paper,
+            bonus: BonusForm::Deficit,
             bonus_deficit: DEFAULT_BONUS_DEFICIT,
             selection: Selection::Inverse,
             selection_window: 20,

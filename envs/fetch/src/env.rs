@@ -288,6 +288,8 @@ pub fn train_config() -> dcil_train::config::TrainConfig {
     // The paper's exploration: the policy's own noise on every skill (the maze's wider noise on
     // unsolved skills is a maze measurement; docs/results.md).
     c.dcil.explore_unsolved = 1.0;
+    // The paper's chaining bonus (the deficit form is a maze measurement).
+    c.dcil.bonus = dcil_train::dcil::BonusForm::Paper;
     // A chain succeeds only by reaching every goal in order: with the maze's rule (go on after
     // a timeout) an arm can reach the last goal, the gripper's final place, without the box.
     c.dcil.eval_timeout = dcil_core::TimeoutRule::Stop;

@@ -272,6 +272,10 @@ fn bad_config_files_name_the_key_and_leave_nothing_behind() {
             "`sac.gamma` = 1.5: must be in (0, 1)",
         ),
         ("[dcil]\nbonus = \"fast\"\n", "c.toml:2:"),
+        (
+            "[dcil]\nbonus_deficit = -1.0\n",
+            "`dcil.bonus_deficit` = -1.0: must be a number at least 0",
+        ),
         ("variant = \"full\"\n", "c.toml:1: unknown field `variant`"),
         ("[dcil]\nmax_steps = [\n", "c.toml:"),
     ] {

@@ -1,4 +1,4 @@
-"""Medians of the paired speed grid (runs.txt from run.sh): per build and run by run."""
+"""Medians of a paired grid (runs.txt from run.sh here or in maze-speed-1218-deficit): per build or setting, and run by run."""
 import statistics as st
 import sys
 
@@ -12,7 +12,7 @@ for name in (a, b):
     w = [by[name][k][1] for k in keys]
     steps = sum(by[name][k][0] for k in keys)
     print(f"{name}: {len(w)} runs, {sum(by[name][k][2] for k in keys)} strict chains, "
-          f"median {st.median(w):.1f} s, slowest {max(w):.1f} s, fastest {min(w):.1f} s, "
+          f"median {st.median(w):.1f} s, median env steps {st.median([by[name][k][0] for k in keys]):.0f}, slowest {max(w):.1f} s, fastest {min(w):.1f} s, "
           f"{steps / sum(w):.0f} env steps/s over all runs")
 same = all(by[a][k][0] == by[b][k][0] for k in keys)
 r = [by[b][k][1] / by[a][k][1] for k in keys]

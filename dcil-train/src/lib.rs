@@ -22,7 +22,7 @@
 //! - [`sac`]: Soft Actor-Critic with a squashed Gaussian actor, twin critics and target critics.
 //! - [`replay`]: an episode-aware replay buffer with HER 'future' relabelling.
 //! - [`codec`]: how `(state, goal)` becomes the networks' normalised input.
-//! - [`env`]: what an environment gives the trainer (environments are crates of their own).
+//! - [`env`](mod@env): what an environment gives the trainer (environments are crates of their own).
 //! - [`norm`]: running observation normalisation, frozen into dcil-core's normaliser on export.
 //! - [`rng`]: the seeded random draws everything uses.
 

@@ -7,8 +7,9 @@
 //! chaining bonus, built from the next skill's value `V'(s, g_{i+1}) = min_j Q'_j(s,
 //! π_det(s, g_{i+1}), g_{i+1})` ([`BonusForm`]: the paper's `1 + V'(s', g_{i+1})`, or by default
 //! the deficit form, which also weighs the arrival against the next skill's demonstrated
-//! start); part of each batch is relabelled with HER. Evaluation chains the skills with the deterministic policy through
-//! dcil-core's [`SkillChain`], as the exported blob will on the device.
+//! start); part of each batch is relabelled with HER. Evaluation chains the skills with the
+//! deterministic policy through dcil-core's [`SkillChain`](dcil_core::SkillChain), as the
+//! exported blob will on the device.
 
 use std::time::Instant;
 

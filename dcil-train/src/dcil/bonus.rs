@@ -69,7 +69,13 @@ impl BonusWork {
             sac.target_value(&self.demo_obs, m, &mut self.v_demo);
         }
         for (j, &i) in self.rows.iter().enumerate() {
-            batch.rew[i] = reward(bonus, deficit, her.success_reward, self.v[j], self.v_demo[j]);
+            batch.rew[i] = reward(
+                bonus,
+                deficit,
+                her.success_reward,
+                self.v[j],
+                self.v_demo[j],
+            );
         }
     }
 }

@@ -10,7 +10,11 @@ use dcil_core::Skill;
 /// Buffers of the chaining bonus.
 #[derive(Debug)]
 pub(super) struct BonusWork {
+    /// The batch rows paid the bonus, and for each the index into `next` of its next skill.
     rows: Vec<usize>,
+    slot: Vec<usize>,
+    /// The next skills of those rows, each once, in order of first appearance.
+    next: Vec<usize>,
     obs: Vec<f32>,
     demo_obs: Vec<f32>,
     v: Vec<f32>,
@@ -22,6 +26,8 @@ impl BonusWork {
     pub(super) fn new(n: usize, od: usize) -> Self {
         Self {
             rows: Vec::with_capacity(n),
+            slot: Vec::with_capacity(n),
+            next: Vec::with_capacity(n),
             obs: vec![0.0; n * od],
             demo_obs: vec![0.0; n * od],
             v: vec![0.0; n],
@@ -46,17 +52,22 @@ impl BonusWork {
     ) {
         let od = S + G;
         self.rows.clear();
+        self.slot.clear();
+        self.next.clear();
         for i in 0..raw.len() {
             let k = usize::from(raw.tag[i]);
             if raw.success[i] && !raw.relabelled[i] && k + 1 < skills.len() {
                 let m = self.rows.len();
-                let next = &skills[k + 1];
-                codec.write(&raw.next_state[i], &next.goal, &mut self.x);
+                codec.write(&raw.next_state[i], &skills[k + 1].goal, &mut self.x);
                 norm.normalize(&self.x, &mut self.obs[m * od..(m + 1) * od]);
-                if bonus != BonusForm::Paper {
-                    codec.write(&next.start, &next.goal, &mut self.x);
-                    norm.normalize(&self.x, &mut self.demo_obs[m * od..(m + 1) * od]);
-                }
+                let slot = match self.next.iter().position(|&n| n == k + 1) {
+                    Some(s) => s,
+                    None => {
+                        self.next.push(k + 1);
+                        self.next.len() - 1
+                    }
+                };
+                self.slot.push(slot);
                 self.rows.push(i);
             }
         }
@@ -66,7 +77,17 @@ impl BonusWork {
         }
         sac.target_value(&self.obs, m, &mut self.v);
         if bonus != BonusForm::Paper {
-            sac.target_value(&self.demo_obs, m, &mut self.v_demo);
+            // Every row entering one skill has the same demonstrated start: its value once per
+            // skill, in a call as tall as the arrivals' (padded with copies of the last start)
+            // so that each value has the bits it would have in a call of m rows.
+            let u = self.next.len();
+            let h = crate::nn::gemm::height_like(u, m);
+            for j in 0..h {
+                let next = &skills[self.next[j.min(u - 1)]];
+                codec.write(&next.start, &next.goal, &mut self.x);
+                norm.normalize(&self.x, &mut self.demo_obs[j * od..(j + 1) * od]);
+            }
+            sac.target_value(&self.demo_obs, h, &mut self.v_demo);
         }
         for (j, &i) in self.rows.iter().enumerate() {
             batch.rew[i] = reward(
@@ -74,7 +95,7 @@ impl BonusWork {
                 deficit,
                 her.success_reward,
                 self.v[j],
-                self.v_demo[j],
+                self.v_demo[self.slot[j]],
             );
         }
     }

@@ -324,6 +324,18 @@ pub fn blocked_gemm(alpha: f32, a: MatRef<'_>, b: MatRef<'_>, beta: f32, c: MatM
 /// `cargo run --release -p dcil-train --example gemm_shapes`).
 const THIN: usize = 2;
 
+/// For `rows ≤ like`: the least height of at least `rows` whose products take the same
+/// kernels as products of `like` rows, and so give each row the same bits: a row's entries do not depend on the other
+/// rows within one kernel, but the thin kernel (at most [`THIN`] rows) rounds differently
+/// from the blocked ones. A caller pads its call to this height with copies of a row.
+pub fn height_like(rows: usize, like: usize) -> usize {
+    if like > THIN && rows <= THIN {
+        THIN + 1
+    } else {
+        rows
+    }
+}
+
 /// Eight independent partial sums, combined pairwise: a fixed order (so deterministic) that
 /// the compiler turns into one vector register.
 fn dot(a: &[f32], b: &[f32]) -> f32 {
@@ -497,6 +509,49 @@ mod tests {
     #[test]
     fn the_direct_kernel_gives_matrixmultiplys_bits() {
         direct_bits();
+    }
+
+    /// A row of a layer's product has the same bits in a call of `like` rows as in a call of
+    /// its first rows padded to `height_like(rows, like)` with copies of the last: the
+    /// contract the chaining bonus's once-per-skill values rest on.
+    #[test]
+    fn padded_heights_give_a_rows_bits() {
+        let (k, n) = (64, 64);
+        let b: Vec<f32> = (0..k * n).map(|i| (i as f32 * 0.11).cos()).collect();
+        let bias: Vec<f32> = (0..n).map(|i| (i as f32 * 0.3).sin()).collect();
+        for like in 1..=7 {
+            let a: Vec<f32> = (0..like * k).map(|i| (i as f32 * 0.37).sin()).collect();
+            let mut want = vec![0.0; like * n];
+            affine(
+                MatRef::row_major(&a, like, k),
+                MatRef::row_major(&b, k, n),
+                &bias,
+                true,
+                MatMut::row_major(&mut want, like, n),
+            );
+            for rows in 1..=like {
+                let h = height_like(rows, like);
+                assert!((rows..=like.max(rows)).contains(&h), "{rows} {like} {h}");
+                let mut pa = a[..rows * k].to_vec();
+                for _ in rows..h {
+                    pa.extend_from_within((rows - 1) * k..rows * k);
+                }
+                let mut got = vec![0.0; h * n];
+                affine(
+                    MatRef::row_major(&pa, h, k),
+                    MatRef::row_major(&b, k, n),
+                    &bias,
+                    true,
+                    MatMut::row_major(&mut got, h, n),
+                );
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(
+                    bits(&got[..rows * n]),
+                    bits(&want[..rows * n]),
+                    "{rows} of {like}"
+                );
+            }
+        }
     }
 
     /// The same inside a pool of two threads, where the large products are split by rows.

@@ -18,7 +18,7 @@ use crate::config::TrainConfig;
 
 const MAGIC: &[u8; 8] = b"DCILCKPT";
 /// The format this build writes and reads.
-pub const VERSION: u16 = 3;
+pub const VERSION: u16 = 4;
 const HEAD: usize = 18;
 
 /// Why a checkpoint cannot be resumed.

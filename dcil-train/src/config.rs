@@ -458,6 +458,12 @@ impl TrainConfig {
             "must be in [0, 1]",
         )?;
         check(
+            "dcil.practice_resets",
+            d.practice_resets,
+            |p| (0.0..=1.0).contains(p),
+            "must be in [0, 1]",
+        )?;
+        check(
             "dcil.arrival_pool",
             d.arrival_pool,
             |&n| (1..=100_000).contains(&n),

@@ -47,6 +47,24 @@ pub struct Cut<const S: usize, const G: usize> {
 }
 
 impl<const S: usize, const G: usize> Cut<S, G> {
+    /// Per skill, the demonstration's states strictly inside its piece (after its start,
+    /// before the state its goal projects): where [`DcilConfig::practice_resets`] starts a
+    /// rollout. `states` is the demonstration the cut was made from; ranges beyond it give
+    /// fewer states, never a panic.
+    ///
+    /// [`DcilConfig::practice_resets`]: crate::dcil::DcilConfig::practice_resets
+    pub fn inner_states(&self, states: &[[f32; S]]) -> Vec<Vec<[f32; S]>> {
+        self.ranges
+            .iter()
+            .map(|&(first, last)| {
+                states
+                    .get(first + 1..last.min(states.len()))
+                    .unwrap_or_default()
+                    .to_vec()
+            })
+            .collect()
+    }
+
     /// The skills as the table a chain runs and a blob stores.
     pub fn table<const N: usize>(
         &self,

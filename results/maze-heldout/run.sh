@@ -4,14 +4,17 @@
 # `dev` only; `test` is what is reported. Each half: five RRT seeds at clearance 0.15, five at
 # 0.1 (paths closer to the walls, tighter turns at the corridor ends), five jittered (std 0.02
 # on every position), five smoothed (3 neighbours each side), full DCIL, seed 1, 1e5 env steps.
-# Usage (from the repository root): bash results/maze-heldout/run.sh dev|test [FLAGS...]
+# A third half, `fresh` (RRT seeds 31-40), was made on 2026-12-18 after test's failures had been
+# diagnosed, to report on demonstrations no trial had seen.
+# Usage (from the repository root): bash results/maze-heldout/run.sh dev|test|fresh [FLAGS...]
 # (FLAGS: settings under trial, e.g. --eps-dist 1.5; the output names them).
 set -euo pipefail
-half=${1:?dev or test}; shift
+half=${1:?dev, test or fresh}; shift
 case $half in
   dev) a=11 b=15 c=16 d=20 ;;
   test) a=21 b=25 c=26 d=30 ;;
-  *) echo "dev or test" >&2; exit 2 ;;
+  fresh) a=31 b=35 c=36 d=40 ;;
+  *) echo "dev, test or fresh" >&2; exit 2 ;;
 esac
 tag=$(echo "${*:-defaults}" | tr ' ' '_' | tr -d '-')
 out=results/maze-heldout/$half-$tag

@@ -186,6 +186,9 @@ overrides! {
     arrival_resets: f32 => dcil.arrival_resets;
     /// Real entries kept per skill for `--arrival-resets` [key: dcil.arrival_pool].
     arrival_pool: usize => dcil.arrival_pool;
+    /// Probability that a training rollout of a skill whose successes do not lead on starts at
+    /// a demonstration state inside its piece; 0: never [key: dcil.practice_resets].
+    practice_resets: f32 => dcil.practice_resets;
 }
 
 impl TrainArgs {

@@ -33,6 +33,8 @@ mod built {
         pub demo: FetchDemo,
         /// Its skills.
         pub table: SkillTable<STATE, GOAL, SKILLS>,
+        /// The demonstration's states inside each skill's piece (`dcil.practice_resets`).
+        pub practice: Vec<Vec<[f32; STATE]>>,
     }
 
     /// A finished Fetch run's data for its files and figures.
@@ -63,19 +65,29 @@ mod built {
     /// Loads and cuts a Fetch job's demonstration.
     pub fn prepare(c: &TrainConfig) -> Result<job::Prepared, String> {
         let demo = load_demo(c)?;
-        let cut = skills::extract(&demo.demo(), &layout::goal_space(), &c.skills)
+        let states = demo.demo();
+        let cut = skills::extract(&states, &layout::goal_space(), &c.skills)
             .map_err(|e| format!("{}: {e}", job::demo_name(c)))?;
+        let practice = cut.inner_states(&states.states);
         let table = cut
             .table()
             .map_err(|e| format!("{}: skill table: {e}", job::demo_name(c)))?;
-        Ok(job::Prepared::Fetch(Box::new(Prepared { demo, table })))
+        Ok(job::Prepared::Fetch(Box::new(Prepared {
+            demo,
+            table,
+            practice,
+        })))
     }
 
     /// Trains a prepared Fetch job.
     pub fn run_with(c: &TrainConfig, p: Prepared, ctl: Control<'_>) -> Result<Ended, String> {
-        let Prepared { demo, table } = p;
+        let Prepared {
+            demo,
+            table,
+            practice,
+        } = p;
         let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
-        let mut t = match job::train_in(c, &mut env, &table, demo.states.len(), ctl)? {
+        let mut t = match job::train_in(c, &mut env, &table, demo.states.len(), &practice, ctl)? {
             TrainEnd::Trained(t) => t,
             TrainEnd::Stopped(at) => return Ok(Ended::Stopped(at)),
         };

@@ -218,6 +218,8 @@ pub enum Prepared {
         demo: Demo<STATE>,
         /// Its skills.
         table: SkillTable<STATE, { policy::GOAL }, { policy::SKILLS }>,
+        /// The demonstration's states inside each skill's piece (`dcil.practice_resets`).
+        practice: Vec<Vec<[f32; STATE]>>,
     },
     /// Fetch.
     #[cfg(feature = "fetch")]
@@ -228,7 +230,7 @@ impl Prepared {
     /// Demonstration states and skills.
     pub fn sizes(&self) -> (usize, usize) {
         match self {
-            Self::Maze { demo, table } => (demo.states.len(), table.len()),
+            Self::Maze { demo, table, .. } => (demo.states.len(), table.len()),
             #[cfg(feature = "fetch")]
             Self::Fetch(p) => (p.demo.states.len(), p.table.len()),
         }
@@ -257,7 +259,12 @@ pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
     let table = cut
         .table()
         .map_err(|e| format!("{}: skill table: {e}", demo_name(c)))?;
-    Ok(Prepared::Maze { demo, table })
+    let practice = cut.inner_states(&demo.states);
+    Ok(Prepared::Maze {
+        demo,
+        table,
+        practice,
+    })
 }
 
 /// Runs a prepared job with checkpoints, resume and a stop request.
@@ -276,9 +283,13 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
                 demo: DemoData::Maze(demo),
             })))
         }
-        Prepared::Maze { demo, table } => {
+        Prepared::Maze {
+            demo,
+            table,
+            practice,
+        } => {
             let mut env = DubinsMaze::new();
-            let t = match train_in(c, &mut env, &table, demo.states.len(), ctl)? {
+            let t = match train_in(c, &mut env, &table, demo.states.len(), &practice, ctl)? {
                 TrainEnd::Trained(t) => t,
                 TrainEnd::Stopped(at) => return Ok(Ended::Stopped(at)),
             };
@@ -521,6 +532,7 @@ pub fn train_in<E, const S: usize, const G: usize, const A: usize, const N: usiz
     env: &mut E,
     table: &SkillTable<S, G, N>,
     demo_states: usize,
+    practice: &[Vec<[f32; S]>],
     mut ctl: Control<'_>,
 ) -> Result<TrainEnd<S>, String>
 where
@@ -540,7 +552,11 @@ where
     );
     let trainer = match &ctl.resume {
         Some(bytes) => Trainer::resume(bytes, c, n).map_err(|e| format!("--resume: {e}"))?,
-        None => Trainer::new(env, table, c),
+        None => {
+            let mut t = Trainer::new(env, table, c);
+            t.set_practice_starts(practice);
+            t
+        }
     };
     let mut job = DcilJob {
         trainer,

@@ -133,6 +133,15 @@ pub struct DcilConfig {
     /// Snapshots of real entries kept per skill, the latest (ignored when `arrival_resets` is 0).
     #[serde(skip_serializing_if = "is_default_pool")]
     pub arrival_pool: usize,
+    /// A training rollout of a skill whose link is broken (as for `explore_links`) starts, with
+    /// this probability, at a demonstration state inside the skill's piece, uniformly chosen,
+    /// with the policy's own noise: practice at arriving as the demonstration does, which the
+    /// chaining bonus pays for when the next skill can go on from there (0: never). Such
+    /// rollouts, and the entries into the next skill they lead to, are left out of the
+    /// statistics, which measure the chain from the skills' starts. A deviation from the
+    /// paper; it needs the pieces' states ([`Trainer::set_practice_starts`]).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub practice_resets: f32,
 }
 
 /// The weight of an arrival's shortfall in [`BonusForm::Deficit`] by default.
@@ -198,6 +207,7 @@ impl Default for DcilConfig {
             explore_links: true,
             arrival_resets: 0.0,
             arrival_pool: DEFAULT_ARRIVAL_POOL,
+            practice_resets: 0.0,
         }
     }
 }
@@ -323,6 +333,13 @@ struct State<const S: usize, const G: usize, const A: usize> {
     /// Per skill: snapshots of where training rollouts really entered it, for
     /// [`DcilConfig::arrival_resets`].
     arrivals: Vec<Arrivals>,
+    /// Per skill: the demonstration's states inside its piece, flattened, for
+    /// [`DcilConfig::practice_resets`].
+    practice: Vec<Vec<f32>>,
+    /// The current rollout started at one of those states; it was entered by overshoot from
+    /// such a rollout.
+    practicing: bool,
+    after_practice: bool,
     /// Skill attempts and successes since the last evaluation.
     attempts: u32,
     successes: u32,
@@ -387,6 +404,9 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             env_state: *env.state(),
             env_snapshot: Vec::new(),
             arrivals: vec![Arrivals::default(); table.len()],
+            practice: Vec::new(),
+            practicing: false,
+            after_practice: false,
             attempts: 0,
             successes: 0,
             evals: Vec::new(),
@@ -420,6 +440,14 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             obs: vec![0.0; od],
             t0: Instant::now(),
         }
+    }
+
+    /// Gives [`DcilConfig::practice_resets`] the demonstration's states inside each skill's
+    /// piece ([`Cut::inner_states`](crate::skills::Cut::inner_states)), one list per skill.
+    /// They are part of the run's checkpoint. Without them (or for a skill without any), a
+    /// rollout starts at its skill's start as ever.
+    pub fn set_practice_starts(&mut self, inner: &[Vec<[f32; S]>]) {
+        self.st.practice = inner.iter().map(|v| v.concat()).collect();
     }
 
     /// Env steps taken so far.
@@ -492,8 +520,10 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             });
             if success || timeout {
                 st.buffer.end_episode();
-                st.stats.record(st.skill, success);
-                if st.overshot {
+                if !st.practicing {
+                    st.stats.record(st.skill, success);
+                }
+                if st.overshot && !st.after_practice {
                     st.stats.record_link(st.skill - 1, success);
                 }
                 st.attempts += 1;
@@ -501,6 +531,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 st.t = 0;
                 if success && overshoot && st.skill + 1 < n_skills {
                     st.overshot = true;
+                    st.after_practice = st.practicing;
+                    st.practicing = false;
                     st.skill += 1;
                     if cfg.arrival_resets > 0.0 {
                         st.arrivals[st.skill].push(env.snapshot(), cfg.arrival_pool);
@@ -731,12 +763,25 @@ impl<const S: usize, const G: usize, const A: usize> State<S, G, A> {
             let i = crate::rng::below(&mut self.rng, pool.snapshots.len());
             self.overshot = env.restore(&pool.snapshots[i]);
         }
+        self.scale = self.stats.explore_scale(self.skill, cfg);
+        (self.practicing, self.after_practice) = (false, false);
         if !self.overshot
+            && cfg.practice_resets > 0.0
+            && self.stats.link_broken(self.skill)
+            && let Some(inner) = self.practice.get(self.skill)
+            && inner.len() >= S
+            && uniform_f32(&mut self.rng) < cfg.practice_resets
+        {
+            let i = crate::rng::below(&mut self.rng, inner.len() / S);
+            let mut state = [0.0f32; S];
+            state.copy_from_slice(&inner[i * S..(i + 1) * S]);
+            env.reset_to(&state);
+            (self.practicing, self.scale) = (true, 1.0);
+        } else if !self.overshot
             && let Some(sk) = skills.get(self.skill)
         {
             env.reset_to(&sk.start);
         }
-        self.scale = self.stats.explore_scale(self.skill, cfg);
     }
 
     /// Back to the last evaluated parameters `good`, counted; the random stream goes on, so the
@@ -794,4 +839,106 @@ where
         Flow::Continue
     });
     trainer.finish(env, table, config)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::PointMass;
+    use dcil_core::Skill;
+
+    /// Two skills on the point mass: (−0.8, 0) → (0, 0) → (0.8, 0).
+    fn two_skills() -> SkillTable<2, 2, 4> {
+        let skill = |x: f32| Skill {
+            start: [x - 0.8, 0.0],
+            goal: [x, 0.0],
+            eps: 0.05,
+            budget: 20,
+        };
+        SkillTable::new(&[skill(0.0), skill(0.8)]).unwrap()
+    }
+
+    #[test]
+    fn practice_resets_start_a_broken_links_skill_inside_its_piece_and_count_nothing() {
+        let table = two_skills();
+        let inner = vec![vec![[-0.6, 0.0], [-0.4, 0.1]], vec![[0.2, 0.0]]];
+        let mut config = TrainConfig::default();
+        config.dcil.practice_resets = 1.0;
+        let mut env = PointMass::new();
+        let mut t = Trainer::new(&mut env, &table, &config);
+        t.set_practice_starts(&inner);
+        let st = &mut t.st;
+        // While skill 0's link works, every rollout starts at its skill's start.
+        for _ in 0..200 {
+            st.start_rollout(&mut env, table.skills(), &config);
+            assert!(!st.practicing);
+            assert_eq!(*env.state(), table.skills()[st.skill].start);
+        }
+        // Skill 1 solved on its own, never from skill 0's arrivals: the link is broken.
+        for _ in 0..20 {
+            st.stats.record(0, true);
+            st.stats.record(1, true);
+            st.stats.record_link(0, false);
+        }
+        assert!(st.stats.link_broken(0));
+        let mut seen = [0; 2];
+        for _ in 0..400 {
+            st.start_rollout(&mut env, table.skills(), &config);
+            if st.skill == 0 {
+                assert!(st.practicing);
+                assert_eq!(st.scale, 1.0, "the policy's own noise");
+                let i = inner[0].iter().position(|s| s == env.state()).unwrap();
+                seen[i] += 1;
+            } else {
+                assert!(!st.practicing);
+                assert_eq!(*env.state(), table.skills()[1].start);
+            }
+        }
+        assert!(seen.iter().all(|&n| n > 20), "{seen:?}");
+        // Off: the demonstrated start, and no draw from the random stream.
+        let off = TrainConfig::default();
+        let rng = st.rng.clone();
+        let mut again = st.rng.clone();
+        st.start_rollout(&mut env, table.skills(), &off);
+        let _ = select(&st.stats, &mut again, &off, table.len());
+        assert_eq!(st.rng, again);
+        assert!(!st.practicing);
+        assert_ne!(st.rng, rng);
+    }
+
+    #[test]
+    fn practice_rollouts_and_the_entries_they_lead_to_stay_out_of_the_statistics() {
+        // Skill 0's goal 0.3 wide: one step of at most 0.14 from its centre reaches it. Skill
+        // 1's budget is one step, which cannot reach its goal 0.8 away.
+        let skill = |x: f32, budget| Skill {
+            start: [x - 0.8, 0.0],
+            goal: [x, 0.0],
+            eps: 0.3,
+            budget,
+        };
+        let table: SkillTable<2, 2, 4> = SkillTable::new(&[skill(0.0, 20), skill(0.8, 1)]).unwrap();
+        let mut config = TrainConfig::default();
+        config.dcil.practice_resets = 1.0;
+        config.dcil.max_steps = 2;
+        config.sac.learning_starts = 10;
+        // Two steps: skill 0 from its goal's centre succeeds and overshoots, skill 1 times out.
+        let stats_after = |practicing: bool| {
+            let mut env = PointMass::new();
+            let mut t = Trainer::new(&mut env, &table, &config);
+            (t.st.skill, t.st.practicing, t.st.overshot) = (0, practicing, false);
+            env.reset_to(&[0.0, 0.0]);
+            t.st.env_state = *env.state();
+            t.st.env_snapshot = env.snapshot();
+            let _ = t.run(&mut env, &table, &config, |_| Flow::Continue);
+            assert_eq!((t.st.attempts, t.st.successes), (2, 1));
+            format!("{:?}", t.st.stats)
+        };
+        let mut want = SkillStats::new(2, stats_window(&config));
+        // Skill 1's own attempt counts either way (it started where the chain entered it).
+        want.record(1, false);
+        assert_eq!(stats_after(true), format!("{want:?}"));
+        want.record(0, true);
+        want.record_link(0, false);
+        assert_eq!(stats_after(false), format!("{want:?}"));
+    }
 }

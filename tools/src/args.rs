@@ -189,6 +189,10 @@ overrides! {
     /// Probability that a training rollout of a skill whose successes do not lead on starts at
     /// a demonstration state inside its piece; 0: never [key: dcil.practice_resets].
     practice_resets: f32 => dcil.practice_resets;
+    /// `--practice-resets` also for a skill unsolved after `--explore-double-after` attempts
+    /// in a row [key: dcil.practice_unsolved].
+    #[arg(value_name = "BOOL")]
+    practice_unsolved: bool => dcil.practice_unsolved;
 }
 
 impl TrainArgs {

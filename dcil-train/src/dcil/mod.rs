@@ -142,6 +142,11 @@ pub struct DcilConfig {
     /// paper; it needs the pieces' states ([`Trainer::set_practice_starts`]).
     #[serde(skip_serializing_if = "is_zero")]
     pub practice_resets: f32,
+    /// `practice_resets` also for a skill still unsolved after `explore_double_after` attempts
+    /// in a row (one that exploration from its start has not solved), not only for a broken
+    /// link's.
+    #[serde(skip_serializing_if = "is_false")]
+    pub practice_unsolved: bool,
 }
 
 /// The weight of an arrival's shortfall in [`BonusForm::Deficit`] by default.
@@ -208,6 +213,7 @@ impl Default for DcilConfig {
             arrival_resets: 0.0,
             arrival_pool: DEFAULT_ARRIVAL_POOL,
             practice_resets: 0.0,
+            practice_unsolved: false,
         }
     }
 }
@@ -767,7 +773,8 @@ impl<const S: usize, const G: usize, const A: usize> State<S, G, A> {
         (self.practicing, self.after_practice) = (false, false);
         if !self.overshot
             && cfg.practice_resets > 0.0
-            && self.stats.link_broken(self.skill)
+            && (self.stats.link_broken(self.skill)
+                || cfg.practice_unsolved && self.stats.stuck(self.skill, cfg.explore_double_after))
             && let Some(inner) = self.practice.get(self.skill)
             && inner.len() >= S
             && uniform_f32(&mut self.rng) < cfg.practice_resets
@@ -904,6 +911,35 @@ mod tests {
         assert_eq!(st.rng, again);
         assert!(!st.practicing);
         assert_ne!(st.rng, rng);
+    }
+
+    #[test]
+    fn practice_unsolved_also_starts_a_stuck_skill_inside_its_piece() {
+        let table = two_skills();
+        let inner = vec![vec![[-0.6, 0.0]], vec![[0.2, 0.0]]];
+        let mut config = TrainConfig::default();
+        config.dcil.practice_resets = 1.0;
+        config.dcil.explore_double_after = 5;
+        let mut env = PointMass::new();
+        let mut t = Trainer::new(&mut env, &table, &config);
+        t.set_practice_starts(&inner);
+        let st = &mut t.st;
+        // Skill 0 failed 5 times in a row, skill 1 never tried (unsolved, not stuck).
+        for _ in 0..5 {
+            st.stats.record(0, false);
+        }
+        let mut practised = |config: &TrainConfig, st: &mut State<2, 2, 2>| {
+            let mut n = [0; 2];
+            for _ in 0..200 {
+                st.start_rollout(&mut env, table.skills(), config);
+                n[st.skill] += usize::from(st.practicing);
+            }
+            n
+        };
+        assert_eq!(practised(&config, st), [0, 0]);
+        config.dcil.practice_unsolved = true;
+        let n = practised(&config, st);
+        assert!(n[0] > 20 && n[1] == 0, "{n:?}");
     }
 
     #[test]

@@ -91,6 +91,13 @@ impl SkillStats {
         self.ratio(skill).is_none_or(|r| r <= UNSOLVED_RATIO)
     }
 
+    /// Whether `skill` is unsolved after at least `attempts` attempts in a row (never for 0).
+    pub(super) fn stuck(&self, skill: usize, attempts: u32) -> bool {
+        attempts > 0
+            && self.unsolved(skill)
+            && self.unsolved_run.get(skill).is_some_and(|&r| r >= attempts)
+    }
+
     /// The std multiplier of a training rollout of `skill` (`DcilConfig::explore_unsolved`,
     /// doubled after `explore_double_after` unsolved attempts in a row).
     pub(super) fn explore_scale(&self, skill: usize, cfg: &DcilConfig) -> f32 {
@@ -196,6 +203,7 @@ mod tests {
             st.record(0, false);
         }
         assert_eq!(st.unsolved_run[0], 25);
+        assert!(st.stuck(0, 25) && !st.stuck(0, 26) && !st.stuck(0, 0));
         // One success in a window of 10 is still ≤ 10 %: unsolved, the run goes on.
         st.record(0, true);
         assert!(st.unsolved(0));
@@ -204,6 +212,7 @@ mod tests {
         st.record(0, true);
         assert!(!st.unsolved(0));
         assert_eq!(st.unsolved_run[0], 0);
+        assert!(!st.stuck(0, 1));
         // The other skill is untouched.
         assert_eq!(st.unsolved_run[1], 0);
         assert!(st.unsolved(1));

@@ -5,7 +5,8 @@
 //! and at ±0.25, ±0.5, ±0.75, ±1 rad from it: what the chaining bonus tells the previous skill
 //! about the heading to arrive with. `HER=0.2` sets the relabelled fraction, `SNAP=0` turns off
 //! [`HerConfig::snap_to_real_goal`](dcil_train::replay::HerConfig), `CLEARANCE=0.1` the RRT's
-//! clearance from the walls (the held-out demonstrations').
+//! clearance from the walls (the held-out demonstrations'), `PRACTICE=P` sets
+//! [`DcilConfig::practice_resets`](dcil_train::dcil::DcilConfig::practice_resets).
 //! `cargo run --release -p dcil-maze --features train --example chain_diag -- DEMO SEED STEPS [EPS_DIST]`
 #![allow(clippy::unwrap_used, missing_docs)]
 use dcil_core::ChainEvent;
@@ -45,9 +46,13 @@ fn main() {
     )
     .unwrap();
     let table = cut.table::<{ dcil_maze::policy::SKILLS }>().unwrap();
+    cfg.dcil.practice_resets = std::env::var("PRACTICE").map_or(0.0, |v| v.parse().unwrap());
+    let practice = cut.inner_states(&demo.states);
     let sk = cut.skills;
     let mut last = 0;
-    let mut run = dcil::train(&mut env, &table, &cfg, |p| {
+    let mut trainer = dcil::Trainer::new(&mut env, &table, &cfg);
+    trainer.set_practice_starts(&practice);
+    trainer.run(&mut env, &table, &cfg, |p| {
         if p.env_steps >= last + 5000 {
             last = p.env_steps;
             println!(
@@ -55,7 +60,9 @@ fn main() {
                 p.env_steps, p.skills_reached, p.max_zone, p.train_success_rate
             );
         }
+        dcil::Flow::Continue
     });
+    let mut run = trainer.finish(&mut env, &table, &cfg);
     println!("policy from step {}", run.policy_from_step);
     for (i, s) in sk.iter().enumerate() {
         println!(

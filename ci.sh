@@ -359,10 +359,11 @@ docs() {
 policy() {
     stage policy
     local run=target/committed-policy
-    # The committed policy was made with the paper's chaining bonus, the default until
-    # 2026-12-18; the QEMU traces in tests/expected/ are its (a policy of today's defaults
-    # needs them made again).
-    cargo run --locked --release -p dcil-tools -- train --bonus paper --out "$run" --force --quiet
+    # The committed policy was made with the paper's chaining bonus and without practice
+    # resets, the defaults until 2026-12-18; the QEMU traces in tests/expected/ are its (a
+    # policy of today's defaults needs them made again).
+    cargo run --locked --release -p dcil-tools -- train --bonus paper --practice-resets 0 \
+        --practice-unsolved false --out "$run" --force --quiet
     cp "$run/policy.dcil" envs/maze/data/policy.dcil
     cp "$run/policy-int8.dcil" envs/maze/data/policy-int8.dcil
     cp "$run/config.toml" envs/maze/data/policy.toml

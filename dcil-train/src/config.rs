@@ -515,7 +515,9 @@ impl TrainConfig {
         Ok(())
     }
 
-    /// Parses TOML over the defaults and validates it. An error is one line; a syntax or type
+    /// Parses TOML over the defaults and validates it (a `[dcil]` section silent on the
+    /// practice settings reads them as off, as every text written without them meant:
+    /// [`DcilConfig`](crate::dcil::DcilConfig)'s practice fields). An error is one line; a syntax or type
     /// error starts with `:LINE: ` (the caller prefixes the file name).
     pub fn from_toml(text: &str) -> Result<Self, String> {
         let c: Self = toml::from_str(text).map_err(|e| {
@@ -659,6 +661,21 @@ mod tests {
         let d = TrainConfig::default();
         assert_eq!(TrainConfig::from_toml(&d.to_toml()).unwrap(), d);
         assert_eq!(TrainConfig::from_toml("").unwrap(), d);
+    }
+
+    #[test]
+    fn settings_written_without_the_practice_keys_read_as_off_and_every_text_round_trips() {
+        let d = TrainConfig::default();
+        assert!(d.dcil.practice_resets > 0.0 && d.dcil.practice_unsolved);
+        let mut off = d.clone();
+        (off.dcil.practice_resets, off.dcil.practice_unsolved) = (0.0, false);
+        let text = off.to_toml();
+        assert!(!text.contains("practice"));
+        assert_eq!(TrainConfig::from_toml(&text).unwrap(), off);
+        // A file over the defaults that does not name them keeps the defaults' practice.
+        let over = TrainConfig::from_toml_over("[dcil]\nmax_steps = 5000\n", &d).unwrap();
+        assert_eq!(over.dcil.practice_resets, d.dcil.practice_resets);
+        assert!(over.dcil.practice_unsolved);
     }
 
     #[test]

@@ -3,7 +3,9 @@
 //! One goal-conditioned SAC policy is trained on all skills: each episode resets to a skill's
 //! start state (selected by fitness-proportionate sampling on the inverse success ratio, or
 //! uniformly), runs at most T_i steps, and on success overshoots into the next skill from
-//! where the car is. At every gradient step, real successes of non-final skills get the
+//! where the car is; a skill whose successes do not lead on, or that stays unsolved, also starts
+//! some rollouts inside its piece of the demonstration ([`DcilConfig::practice_resets`], a
+//! deviation from the paper). At every gradient step, real successes of non-final skills get the
 //! chaining bonus, built from the next skill's value `V'(s, g_{i+1}) = min_j Q'_j(s,
 //! π_det(s, g_{i+1}), g_{i+1})` ([`BonusForm`]: the paper's `1 + V'(s', g_{i+1})`, or by default
 //! the deficit form, which also weighs the arrival against the next skill's demonstrated
@@ -140,12 +142,12 @@ pub struct DcilConfig {
     /// rollouts, and the entries into the next skill they lead to, are left out of the
     /// statistics, which measure the chain from the skills' starts. A deviation from the
     /// paper; it needs the pieces' states ([`Trainer::set_practice_starts`]).
-    #[serde(skip_serializing_if = "is_zero")]
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub practice_resets: f32,
     /// `practice_resets` also for a skill still unsolved after `explore_double_after` attempts
     /// in a row (one that exploration from its start has not solved), not only for a broken
     /// link's.
-    #[serde(skip_serializing_if = "is_false")]
+    #[serde(default, skip_serializing_if = "is_false")]
     pub practice_unsolved: bool,
 }
 
@@ -157,7 +159,12 @@ pub const DEFAULT_ARRIVAL_POOL: usize = 64;
 
 // The arrival settings are left out of the TOML (and the settings hash) at their defaults, so
 // that settings written before they existed read the same (a sweep reuses a recorded run by its
-// settings text, a checkpoint by its hash).
+// settings text, a checkpoint by its hash). The practice settings are left out when off, and a
+// `[dcil]` section without them reads as off (not as the maze's default, on): every settings
+// text written with them off, and every one written before they existed, omits them, so that
+// is what it means. A file given to `--config` is read over the defaults' own text, which names
+// them, so a file silent on them keeps the default. `--practice-resets 0 --practice-unsolved
+// false` gives the settings text, and so the records, of runs from before they existed.
 #[allow(
     clippy::trivially_copy_pass_by_ref,
     reason = "serde's skip_serializing_if signature"
@@ -212,8 +219,8 @@ impl Default for DcilConfig {
             explore_links: true,
             arrival_resets: 0.0,
             arrival_pool: DEFAULT_ARRIVAL_POOL,
-            practice_resets: 0.0,
-            practice_unsolved: false,
+            practice_resets: 0.5,
+            practice_unsolved: true,
         }
     }
 }
@@ -903,7 +910,8 @@ mod tests {
         }
         assert!(seen.iter().all(|&n| n > 20), "{seen:?}");
         // Off: the demonstrated start, and no draw from the random stream.
-        let off = TrainConfig::default();
+        let mut off = TrainConfig::default();
+        (off.dcil.practice_resets, off.dcil.practice_unsolved) = (0.0, false);
         let rng = st.rng.clone();
         let mut again = st.rng.clone();
         st.start_rollout(&mut env, table.skills(), &off);
@@ -919,6 +927,7 @@ mod tests {
         let inner = vec![vec![[-0.6, 0.0]], vec![[0.2, 0.0]]];
         let mut config = TrainConfig::default();
         config.dcil.practice_resets = 1.0;
+        config.dcil.practice_unsolved = false;
         config.dcil.explore_double_after = 5;
         let mut env = PointMass::new();
         let mut t = Trainer::new(&mut env, &table, &config);

@@ -290,6 +290,9 @@ pub fn train_config() -> dcil_train::config::TrainConfig {
     c.dcil.explore_unsolved = 1.0;
     // The paper's chaining bonus (the deficit form is a maze measurement).
     c.dcil.bonus = dcil_train::dcil::BonusForm::Paper;
+    // Rollouts from the skills' demonstrated starts only (practice inside a piece is a maze
+    // measurement too).
+    (c.dcil.practice_resets, c.dcil.practice_unsolved) = (0.0, false);
     // A chain succeeds only by reaching every goal in order: with the maze's rule (go on after
     // a timeout) an arm can reach the last goal, the gripper's final place, without the box.
     c.dcil.eval_timeout = dcil_core::TimeoutRule::Stop;

@@ -6,7 +6,7 @@
 //! about the heading to arrive with. `HER=0.2` sets the relabelled fraction, `SNAP=0` turns off
 //! [`HerConfig::snap_to_real_goal`](dcil_train::replay::HerConfig), `CLEARANCE=0.1` the RRT's
 //! clearance from the walls (the held-out demonstrations'), `PRACTICE=P` sets
-//! [`DcilConfig::practice_resets`](dcil_train::dcil::DcilConfig::practice_resets).
+//! [`DcilConfig::practice_resets`](dcil_train::dcil::DcilConfig::practice_resets) (0: off).
 //! `cargo run --release -p dcil-maze --features train --example chain_diag -- DEMO SEED STEPS [EPS_DIST]`
 #![allow(clippy::unwrap_used, missing_docs)]
 use dcil_core::ChainEvent;
@@ -46,7 +46,9 @@ fn main() {
     )
     .unwrap();
     let table = cut.table::<{ dcil_maze::policy::SKILLS }>().unwrap();
-    cfg.dcil.practice_resets = std::env::var("PRACTICE").map_or(0.0, |v| v.parse().unwrap());
+    if let Ok(v) = std::env::var("PRACTICE") {
+        cfg.dcil.practice_resets = v.parse().unwrap();
+    }
     let practice = cut.inner_states(&demo.states);
     let sk = cut.skills;
     let mut last = 0;

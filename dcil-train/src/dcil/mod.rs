@@ -390,6 +390,8 @@ pub struct Trainer<const S: usize, const G: usize, const A: usize> {
 
 impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
     /// A fresh run: seeded networks, the first training rollout reset to its skill's start.
+    /// Practice resets need [`Trainer::set_practice_starts`] next (without it they never
+    /// happen).
     pub fn new<E, const N: usize>(
         env: &mut E,
         table: &SkillTable<S, G, N>,
@@ -837,7 +839,10 @@ fn select(
 }
 
 /// Trains a DCIL policy on `env` for the skills of `table` (resetting to their starts), in one
-/// go. `progress` is called after every evaluation.
+/// go. `progress` is called after every evaluation. It has no demonstration states, so
+/// [`DcilConfig::practice_resets`] does nothing here whatever its value: a run with practice
+/// is [`Trainer::new`], [`Trainer::set_practice_starts`] and [`Trainer::run`], as `dcil train`
+/// makes it.
 pub fn train<E, const S: usize, const G: usize, const A: usize, const N: usize>(
     env: &mut E,
     table: &SkillTable<S, G, N>,

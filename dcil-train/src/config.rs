@@ -517,7 +517,7 @@ impl TrainConfig {
 
     /// Parses TOML over the defaults and validates it (a `[dcil]` section silent on the
     /// practice settings reads them as off, as every text written without them meant:
-    /// [`DcilConfig`](crate::dcil::DcilConfig)'s practice fields). An error is one line; a syntax or type
+    /// [`DcilConfig`]'s practice fields). An error is one line; a syntax or type
     /// error starts with `:LINE: ` (the caller prefixes the file name).
     pub fn from_toml(text: &str) -> Result<Self, String> {
         let c: Self = toml::from_str(text).map_err(|e| {

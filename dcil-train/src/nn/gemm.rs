@@ -326,7 +326,7 @@ const THIN: usize = 2;
 
 /// For `rows ≤ like`: the least height of at least `rows` whose products take the same
 /// kernels as products of `like` rows, and so give each row the same bits: a row's entries do not depend on the other
-/// rows within one kernel, but the thin kernel (at most [`THIN`] rows) rounds differently
+/// rows within one kernel, but the thin kernel (at most `THIN` = 2 rows) rounds differently
 /// from the blocked ones. A caller pads its call to this height with copies of a row.
 pub fn height_like(rows: usize, like: usize) -> usize {
     if like > THIN && rows <= THIN {

@@ -39,4 +39,4 @@ pub use chain::{ChainEvent, ChainState, Recovery, SkillChain, Step, TimeoutRule}
 pub use goal::{GoalDim, GoalEncoding, GoalKind, GoalSpace};
 pub use nn::{Actor, Dense, Mlp, MlpParams, MlpScratch, ObsNormalizer, QMlp};
 pub use policy::{ActionBounds, GoalPolicy, PolicyScratch};
-pub use skill::{Skill, SkillTable};
+pub use skill::{MAX_BUDGET, Skill, SkillTable};

@@ -43,7 +43,18 @@ pub enum SkillError {
         /// The skill index.
         skill: usize,
     },
+    /// A budget of more than [`MAX_BUDGET`] steps (a chain that would run for days).
+    BudgetTooLong {
+        /// The skill index.
+        skill: usize,
+    },
 }
+
+/// The longest budget a skill may have, in control steps: 100,000 (5.6 h at the maze's
+/// 0.2 s period). Budgets come from `β · states / samples per step`; a larger one is a setting
+/// gone wrong (`β = 1e30` saturates u32 at 4.29e9 steps), and its chain would never end in an
+/// evaluation nor on a device.
+pub const MAX_BUDGET: u32 = 100_000;
 
 impl core::fmt::Display for SkillError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
@@ -53,6 +64,10 @@ impl core::fmt::Display for SkillError {
             Self::NonFinite { skill } => write!(f, "skill {skill}: NaN or infinite start or goal"),
             Self::BadTolerance { skill } => write!(f, "skill {skill}: eps must be > 0"),
             Self::ZeroBudget { skill } => write!(f, "skill {skill}: budget must be >= 1"),
+            Self::BudgetTooLong { skill } => write!(
+                f,
+                "skill {skill}: budget over {MAX_BUDGET} control steps (check skills.beta and skills.samples_per_step)"
+            ),
         }
     }
 }
@@ -66,7 +81,8 @@ pub struct SkillTable<const S: usize, const G: usize, const N: usize> {
 }
 
 impl<const S: usize, const G: usize, const N: usize> SkillTable<S, G, N> {
-    /// A validated table: at least one skill, finite values, `eps > 0`, budgets >= 1.
+    /// A validated table: at least one skill, finite values, `eps > 0`, budgets in
+    /// `1..=MAX_BUDGET`.
     pub fn new(skills: &[Skill<S, G>]) -> Result<Self, SkillError> {
         Self::from_skills(skills.iter().copied())
     }
@@ -85,6 +101,9 @@ impl<const S: usize, const G: usize, const N: usize> SkillTable<S, G, N> {
             }
             if s.budget == 0 {
                 return Err(SkillError::ZeroBudget { skill: i });
+            }
+            if s.budget > MAX_BUDGET {
+                return Err(SkillError::BudgetTooLong { skill: i });
             }
             table
                 .push(s)
@@ -155,6 +174,11 @@ mod tests {
         assert_eq!(
             SkillTable::<3, 2, 4>::new(&[sk(1.0, 0)]).unwrap_err(),
             SkillError::ZeroBudget { skill: 0 }
+        );
+        assert_eq!(
+            SkillTable::<3, 2, 4>::new(&[sk(1.0, MAX_BUDGET), sk(1.0, MAX_BUDGET + 1)])
+                .unwrap_err(),
+            SkillError::BudgetTooLong { skill: 1 }
         );
         assert_eq!(
             SkillTable::<3, 2, 4>::new(&[sk(1.0, 1), sk(f32::NAN, 1)]).unwrap_err(),

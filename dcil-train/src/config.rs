@@ -561,6 +561,39 @@ impl TrainConfig {
         Ok(c)
     }
 
+    /// About how many bytes a run with these settings holds at its peak, for states of
+    /// `state` values, goals of `goal` and actions of `action`: the replay buffer (allocated
+    /// whole at the start), the twin critics with their gradients, Adam moments, targets and
+    /// the rollback copy, the batch's activations, and a checkpoint's serialised copy of it
+    /// all. An upper estimate, for refusing settings that cannot fit before any allocation.
+    pub fn memory_estimate(&self, state: usize, goal: usize, action: usize) -> u64 {
+        let s = &self.sac;
+        let f = 4u64;
+        // One transition: state, next state, action, goal, reward; flags and tag; the
+        // episode-end index beside it.
+        let transition = (2 * state + action + goal + 1) as u64 * f + 8 + 8;
+        let replay = (s.buffer_size as u64).saturating_mul(transition);
+        let mut widths = vec![(state + goal + action) as u64];
+        widths.extend(s.critic_hidden.iter().map(|&w| w as u64));
+        widths.push(1);
+        let params: u64 = widths
+            .windows(2)
+            .map(|w| w[0].saturating_mul(w[1]).saturating_add(w[1]))
+            .fold(0u64, u64::saturating_add);
+        // Two critics × (weights, gradients, two Adam moments, target, rollback copy).
+        let critics = params.saturating_mul(2 * 6 * f);
+        let hidden: u64 = s.critic_hidden.iter().map(|&w| w as u64).sum();
+        // Per critic: pre-activations, activations and their gradients, for the batch and
+        // for the target pass.
+        let activations = (s.batch_size as u64)
+            .saturating_mul(hidden)
+            .saturating_mul(2 * 3 * 2 * f);
+        replay
+            .saturating_add(critics)
+            .saturating_mul(2)
+            .saturating_add(activations)
+    }
+
     /// The configuration as a TOML document (every key).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).unwrap_or_else(|e| format!("# not representable in TOML: {e}\n"))
@@ -577,6 +610,20 @@ impl TrainConfig {
 #[cfg(test)]
 mod tests_over {
     use super::*;
+
+    #[test]
+    fn the_memory_estimate_sees_the_big_parts() {
+        let c = TrainConfig::default();
+        let small = c.memory_estimate(3, 2, 1);
+        assert!(small > 1 << 20 && small < 4 << 30, "{small}");
+        let mut wide = c.clone();
+        wide.sac.critic_hidden = vec![4096; 200];
+        // 200 layers of 4,096: 3.4e9 weights a critic, 13.4 GB each copy.
+        assert!(wide.memory_estimate(3, 2, 1) > 100 << 30);
+        let mut buffer = c;
+        buffer.sac.buffer_size = 100_000_000;
+        assert!(buffer.memory_estimate(3, 2, 1) > buffer.sac.buffer_size as u64 * 40);
+    }
 
     #[test]
     fn a_file_over_a_base_keeps_the_base_where_it_is_silent() {

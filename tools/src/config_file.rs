@@ -38,3 +38,67 @@ pub fn absolute_demo(mut c: TrainConfig) -> Result<TrainConfig, String> {
     }
     Ok(c)
 }
+
+/// The keys (`section.key`) whose values differ between two configurations.
+pub fn differences(a: &TrainConfig, b: &TrainConfig) -> Vec<String> {
+    fn flat(prefix: &str, v: &toml::Value, out: &mut Vec<(String, String)>) {
+        match v {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let key = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    flat(&key, v, out);
+                }
+            }
+            other => out.push((prefix.to_owned(), other.to_string())),
+        }
+    }
+    let table = |c: &TrainConfig| {
+        let mut out = Vec::new();
+        if let Ok(v) = toml::Value::try_from(c) {
+            flat("", &v, &mut out);
+        }
+        out
+    };
+    let (ta, tb) = (table(a), table(b));
+    let value = |t: &[(String, String)], k: &str| {
+        t.iter().find(|(key, _)| key == k).map(|(_, v)| v.clone())
+    };
+    let mut keys: Vec<&String> = ta.iter().chain(&tb).map(|(k, _)| k).collect();
+    keys.sort();
+    keys.dedup();
+    keys.into_iter()
+        .filter(|k| value(&ta, k) != value(&tb, k))
+        .map(|k| {
+            format!(
+                "{k}: the run's {}, given {}",
+                value(&ta, k).unwrap_or_else(|| "none".into()),
+                value(&tb, k).unwrap_or_else(|| "none".into())
+            )
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn differences_name_the_keys() {
+        let a = TrainConfig::default();
+        assert!(differences(&a, &a).is_empty());
+        let mut b = a.clone();
+        b.seed = a.seed + 1;
+        b.skills.beta = 9.5;
+        let d = differences(&a, &b);
+        assert_eq!(d.len(), 2, "{d:?}");
+        assert!(d[0].starts_with("seed: "), "{d:?}");
+        assert!(
+            d[1].starts_with("skills.beta: ") && d[1].ends_with("9.5"),
+            "{d:?}"
+        );
+    }
+}

@@ -9,6 +9,8 @@ use dcil_train::demo::Demo;
 
 use crate::plot::{self, CurvePoint, MazeScene};
 
+pub use crate::plot::SKIPPED;
+
 /// The maze scene of a blob: its skills (starts and goals), its chained run and, when known,
 /// the demonstration. The title is `name` and what the chain reached.
 pub fn scene(blob: &[u8], demo: Option<&Demo<STATE>>, name: &str) -> Result<MazeScene, String> {
@@ -20,7 +22,7 @@ pub fn scene(blob: &[u8], demo: Option<&Demo<STATE>>, name: &str) -> Result<Maze
         run.max_zone
     );
     Ok(MazeScene {
-        demo: demo.map(|d| d.states.clone()).unwrap_or_default(),
+        demo: demo.map_or_else(Vec::new, |d| plot::thin(&d.states, plot::MAX_PATH_POINTS)),
         skills,
         trajectory: run.states,
         title,
@@ -36,10 +38,17 @@ pub fn write_run_figures(
     curve: &[CurvePoint],
     skills_total: usize,
     name: &str,
+    stop: &std::sync::atomic::AtomicBool,
 ) -> Result<Vec<PathBuf>, String> {
     let sc = scene(blob, Some(demo), name)?;
     let mut written = plot::maze_figure(&dir.join("maze"), &sc)?;
-    written.push(plot::maze_animation(&dir.join("chain.gif"), &sc, 2, 60)?);
+    written.push(plot::maze_animation(
+        &dir.join("chain.gif"),
+        &sc,
+        2,
+        60,
+        stop,
+    )?);
     written.extend(plot::panels_figure(
         &dir.join("learning"),
         &plot::learning_curves(
@@ -190,16 +199,23 @@ pub fn run(args: &PlotArgs) -> Result<(), String> {
     let name = args.path.display().to_string();
     let sc =
         scene(&blob, demo.as_ref(), &name).map_err(|e| format!("{}: {e}", blob_path.display()))?;
-    let mut written = plot::maze_figure(&out.join("maze"), &sc)?;
-    written.push(plot::maze_animation(&out.join("chain.gif"), &sc, 2, 60)?);
+    // Drawn in a private folder, then moved in: no file is written through a link, and one
+    // that is there is replaced only in a dcil run directory, where it is dcil's.
+    let scratch = crate::files::Scratch::new(&out)?;
+    let at = scratch.path();
+    plot::maze_figure(&at.join("maze"), &sc)?;
+    crate::stop_on_signal();
+    plot::maze_animation(&at.join("chain.gif"), &sc, 2, 60, &crate::STOP)?;
     let metrics = args.path.join("metrics.csv");
     if is_dir && metrics.is_file() {
         let (pts, total) = read_metrics(&metrics)?;
-        written.extend(plot::panels_figure(
-            &out.join("learning"),
+        plot::panels_figure(
+            &at.join("learning"),
             &plot::learning_curves(&pts, total, Some(dcil_maze::dynamics::LAST_ZONE), name),
-        )?);
+        )?;
     }
+    let run_dir = crate::files::is_dcil_dir(&out);
+    let written = scratch.publish(&out, &|n| run_dir && crate::rundir::OURS.contains(&n))?;
     for p in written {
         println!("{}", p.display());
     }

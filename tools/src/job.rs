@@ -226,7 +226,27 @@ pub enum Prepared {
     Fetch(Box<crate::fetch::Prepared>),
 }
 
+/// A digest of demonstration states (their f32 bits, FNV-1a): what a run trains on, so that a
+/// resumed run can tell that its demonstration changed.
+pub fn states_digest<const N: usize>(states: &[[f32; N]]) -> u64 {
+    let mut bytes = Vec::with_capacity(states.len() * N * 4 + 8);
+    bytes.extend_from_slice(&(N as u64).to_le_bytes());
+    for v in states.iter().flatten() {
+        bytes.extend_from_slice(&v.to_bits().to_le_bytes());
+    }
+    dcil_train::export::fnv1a(&bytes)
+}
+
 impl Prepared {
+    /// The digest of the demonstration's states ([`states_digest`]).
+    pub fn digest(&self) -> u64 {
+        match self {
+            Self::Maze { demo, .. } => states_digest(&demo.states),
+            #[cfg(feature = "fetch")]
+            Self::Fetch(p) => states_digest(&p.demo.states),
+        }
+    }
+
     /// Demonstration states and skills.
     pub fn sizes(&self) -> (usize, usize) {
         match self {
@@ -237,8 +257,51 @@ impl Prepared {
     }
 }
 
+/// The bytes of memory this machine has for a run: `MemAvailable` of /proc/meminfo (where it
+/// can be read), or none known.
+pub fn memory_available() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let kb: u64 = text
+        .lines()
+        .find_map(|l| l.strip_prefix("MemAvailable:"))?
+        .trim()
+        .trim_end_matches("kB")
+        .trim()
+        .parse()
+        .ok()?;
+    Some(kb.saturating_mul(1024))
+}
+
+/// Refuses settings whose run would not fit in memory (`TrainConfig::memory_estimate`
+/// against what `available` says this machine has), with both figures.
+pub fn check_memory(c: &TrainConfig, available: Option<u64>) -> Result<u64, String> {
+    let (s, g, a) = match c.env.name {
+        #[cfg(feature = "fetch")]
+        EnvName::Fetch => (
+            dcil_fetch::layout::STATE,
+            dcil_fetch::layout::GOAL,
+            dcil_fetch::layout::ACTION,
+        ),
+        _ => (STATE, policy::GOAL, policy::ACTION),
+    };
+    let need = c.memory_estimate(s, g, a);
+    let gb = |b: u64| b as f64 / 1e9;
+    match available {
+        Some(have) if need > have => Err(format!(
+            "these settings need about {:.1} GB of memory (sac.buffer_size {}, sac.critic_hidden {:?}, sac.batch_size {}); this machine has {:.1} GB available",
+            gb(need),
+            c.sac.buffer_size,
+            c.sac.critic_hidden,
+            c.sac.batch_size,
+            gb(have)
+        )),
+        _ => Ok(need),
+    }
+}
+
 /// Loads and cuts a job's demonstration.
 pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
+    check_memory(c, memory_available())?;
     if c.env.name == EnvName::Fetch && c.method != Method::Dcil {
         return Err(format!(
             "--method {}: the baselines run on the maze (the paper's Figure 6); Fetch trains dcil",

@@ -10,6 +10,7 @@ mod blob;
 mod config_file;
 mod fetch;
 mod figures;
+mod files;
 mod job;
 mod plot;
 mod progress;
@@ -162,7 +163,8 @@ enum Command {
         /// generating one.
         #[arg(long)]
         check: Option<PathBuf>,
-        /// Write the demonstration here; stdout when absent.
+        /// Write the demonstration here (a new file: an existing one is never replaced); stdout
+        /// when absent.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -292,7 +294,7 @@ fn demo(
         }
     };
     match out {
-        Some(p) => std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display())),
+        Some(p) => files::write_new(&p, text.as_bytes()),
         None if check.is_none() => {
             print!("{text}");
             Ok(())
@@ -342,11 +344,19 @@ fn main() -> ExitCode {
             quiet,
             train,
         } => {
-            // `runs/latest` is the latest run by name: each run replaces it. An explicit
-            // directory is only replaced with --force.
+            // `runs/latest` (`runs/latest-fetch` for Fetch) is the latest run by name: each
+            // run replaces it. An explicit directory is only replaced with --force.
+            let config = if resume && !train.any_set() {
+                None
+            } else {
+                match train.resolve() {
+                    Ok(c) => Some(c),
+                    Err(e) => return fail(&e),
+                }
+            };
             let (out, force) = match out {
                 Some(o) => (o, force),
-                None => (PathBuf::from("runs/latest"), !resume),
+                None => (default_out(config.as_ref()), !resume),
             };
             let how = TrainRun {
                 out: &out,
@@ -356,16 +366,9 @@ fn main() -> ExitCode {
                 quiet,
             };
             if resume {
-                if train.any_set() {
-                    Err(
-                        "--resume continues a run with its own settings: give no training flags"
-                            .into(),
-                    )
-                } else {
-                    resume_job(&how)
-                }
+                resume_job(config.as_ref(), &how)
             } else {
-                train.resolve().and_then(|c| train_job(&c, &how))
+                config.map_or_else(|| Err("no settings".into()), |c| train_job(&c, &how))
             }
         }
         Command::Sweep(args) => sweep::run(&args),
@@ -437,10 +440,40 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("dcil: {e}");
-            ExitCode::FAILURE
-        }
+        Err(e) => fail(&e),
+    }
+}
+
+/// Reports `e` on stderr (one line, a very long one cut) and fails.
+fn fail(e: &str) -> ExitCode {
+    eprintln!("dcil: {}", short(e));
+    ExitCode::FAILURE
+}
+
+/// `text` cut to a readable length: an error may quote a user's file (a 10 MB CSV header).
+fn short(text: &str) -> std::borrow::Cow<'_, str> {
+    const MAX: usize = 2_000;
+    if text.len() <= MAX {
+        return text.into();
+    }
+    let mut end = MAX;
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    format!(
+        "{}… ({} more bytes not shown)",
+        &text[..end],
+        text.len() - end
+    )
+    .into()
+}
+
+/// The default run directory: `runs/latest`, or `runs/latest-fetch` for a Fetch run (so that
+/// one task's latest run does not replace the other's).
+fn default_out(config: Option<&TrainConfig>) -> PathBuf {
+    match config.map(|c| c.env.name) {
+        Some(dcil_train::config::EnvName::Fetch) => PathBuf::from("runs/latest-fetch"),
+        _ => PathBuf::from("runs/latest"),
     }
 }
 
@@ -465,21 +498,56 @@ pub(crate) fn stop_on_signal() {
 
 /// `dcil train`: one job, its run directory, its report.
 fn train_job(config: &TrainConfig, how: &TrainRun<'_>) -> Result<(), String> {
-    // Everything that can be checked before the first env step is: the demonstration, the
-    // skills, the output place (made now, so an unwritable one fails here).
+    // Everything that can be checked before the first env step is: the output place, the
+    // demonstration, the skills, the memory the run needs; the partial directory is made now,
+    // so an unwritable place fails here.
+    let target = rundir::check_out(how.out, how.force)?;
     let prepared = job::prepare(config)?;
-    let dir = rundir::RunDir::create(how.out, how.force, config)?;
+    let dir = rundir::RunDir::create(target, config, prepared.digest())?;
     drive(config, prepared, dir, None, how)
 }
 
-/// `dcil train --resume`.
-fn resume_job(how: &TrainRun<'_>) -> Result<(), String> {
-    let (dir, config, bytes) = rundir::RunDir::resume(how.out)?;
+/// `dcil train --resume`, bare or with the run's own command line (`given`: its settings,
+/// which must be the stopped run's).
+fn resume_job(given: Option<&TrainConfig>, how: &TrainRun<'_>) -> Result<(), String> {
+    let (dir, config, bytes) = match rundir::RunDir::resume(how.out)? {
+        rundir::Resumed::Finished(dir) => {
+            let out = dir.finish()?;
+            eprintln!(
+                "the stopped run had written every file: {} is in place",
+                out.display()
+            );
+            return Ok(());
+        }
+        rundir::Resumed::Train(dir, config, bytes) => (dir, config, bytes),
+    };
+    if let Some(g) = given {
+        let differ = config_file::differences(&config, g);
+        if !differ.is_empty() {
+            return Err(format!(
+                "--resume: the stopped run in {} was started with other settings ({}); give its own command line, or none (dcil train --out {} --resume)",
+                dir.partial().display(),
+                differ.join(", "),
+                how.out.display()
+            ));
+        }
+    }
     let prepared = job::prepare(&config)?;
+    dir.check_digest(prepared.digest(), &job::demo_name(&config))?;
     if !how.quiet {
         eprintln!("resuming the run in {}", dir.partial().display());
     }
-    drive(&config, prepared, dir, Some(bytes), how)
+    let partial = dir.partial().to_path_buf();
+    drive(&config, prepared, dir, Some(bytes), how).map_err(|e| {
+        if e.starts_with("--resume:") {
+            format!(
+                "{e}; the stopped run is kept in {} (--force starts over, removing it)",
+                partial.display()
+            )
+        } else {
+            e
+        }
+    })
 }
 
 /// Trains into `dir` (from a checkpoint, when given) and reports.
@@ -508,7 +576,16 @@ fn drive(
         }
         Ok(())
     };
-    let mut save = |bytes: &[u8]| rundir::save_checkpoint(&partial, bytes);
+    let mut save = |bytes: &[u8]| {
+        rundir::save_checkpoint(&partial, bytes).map_err(|e| {
+            format!(
+                "--out {}: the checkpoint was not saved ({e}); the run so far is kept in {} (dcil train --out {} --resume goes on from its last checkpoint)",
+                how.out.display(),
+                partial.display(),
+                how.out.display()
+            )
+        })
+    };
     let ended = job::run_with(
         config,
         prepared,
@@ -532,14 +609,25 @@ fn drive(
             std::process::exit(130);
         }
     };
-    let out = dir.commit(&o).map_err(|e| {
-        format!(
-            "--out {}: {e}; the run is kept in {} (dcil train --out {} --resume finishes it from its last checkpoint)",
-            how.out.display(),
-            partial.display(),
-            how.out.display()
-        )
+    let out = dir.commit(&o, &STOP).map_err(|e| {
+        if e.contains("written by another run") {
+            format!("--out {}: {e}", how.out.display())
+        } else {
+            format!(
+                "--out {}: {e}; the run is kept in {} (dcil train --out {} --resume puts it in place)",
+                how.out.display(),
+                partial.display(),
+                how.out.display()
+            )
+        }
     })?;
+    if STOP.load(Ordering::SeqCst) {
+        eprintln!(
+            "dcil: stopped after training; {} is in place without its figures",
+            out.display()
+        );
+        std::process::exit(130);
+    }
     let mut s = o.summary;
     s.out = Some(out.display().to_string());
     eprintln!(

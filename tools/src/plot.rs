@@ -135,8 +135,26 @@ where
         .map_err(err)
 }
 
-fn err<E: std::fmt::Debug>(e: E) -> String {
-    format!("drawing failed: {e:?}")
+fn err<E: std::fmt::Display>(e: E) -> String {
+    format!("drawing failed: {e}")
+}
+
+/// At most this many frames in an animation, whatever the run's length (a long run's GIF
+/// takes more states per frame).
+pub const MAX_FRAMES: usize = 300;
+/// At most this many points of a drawn path (a long demonstration is thinned for drawing).
+pub const MAX_PATH_POINTS: usize = 4_000;
+
+/// Every `k`-th point of `points` with the last kept, so at most about `max` remain.
+pub fn thin<T: Copy>(points: &[T], max: usize) -> Vec<T> {
+    let k = points.len().div_ceil(max.max(1)).max(1);
+    let mut out: Vec<T> = points.iter().step_by(k).copied().collect();
+    if let Some(&last) = points.last()
+        && (points.len() - 1) % k != 0
+    {
+        out.push(last);
+    }
+    out
 }
 
 /// One entry of a legend drawn outside a plot.
@@ -646,6 +664,9 @@ fn draw_curves_on<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &Curves)
     legend(&mut chart, SeriesLabelPosition::UpperLeft, 12)
 }
 
+/// Why a drawing stopped: a signal (Ctrl-C, SIGTERM) asked the tool to stop.
+pub const SKIPPED: &str = "stopped by a signal";
+
 /// Draws one figure into `stem.png` and `stem.svg` (the same drawing code on both backends).
 macro_rules! png_and_svg {
     ($stem:expr, $size:expr, $draw:ident, $arg:expr) => {{
@@ -673,13 +694,15 @@ pub fn maze_animation(
     scene: &MazeScene,
     every: usize,
     delay_ms: u32,
+    stop: &std::sync::atomic::AtomicBool,
 ) -> Result<PathBuf, String> {
     use rayon::prelude::*;
     const DIM: (u32, u32) = (540, 600);
     register_font();
     let at = |e: String| format!("{}: {e}", path.display());
     let n = scene.trajectory.len();
-    let mut frames: Vec<usize> = (0..n).step_by(every.max(1)).collect();
+    let every = every.max(1).max(n.div_ceil(MAX_FRAMES));
+    let mut frames: Vec<usize> = (0..n).step_by(every).collect();
     if let Some(last) = n.checked_sub(1) {
         frames.extend(std::iter::repeat_n(
             last,
@@ -689,6 +712,9 @@ pub fn maze_animation(
     // Drawing and quantising a frame (NeuQuant, the slow part) needs no other frame: they run
     // on all cores, and the encoder writes them in order, as plotters' GIF backend would.
     let draw = |k: usize| -> Result<gif::Frame<'static>, String> {
+        if stop.load(std::sync::atomic::Ordering::Relaxed) {
+            return Err(SKIPPED.to_owned());
+        }
         let mut rgb = vec![0u8; (DIM.0 * DIM.1 * 3) as usize];
         {
             let root = BitMapBackend::with_buffer(&mut rgb, DIM).into_drawing_area();
@@ -706,7 +732,11 @@ pub fn maze_animation(
         .map(draw)
         .collect::<Result<_, _>>()
         .map_err(at)?;
-    let file = std::fs::File::create(path).map_err(|e| at(e.to_string()))?;
+    let file = std::fs::File::options()
+        .write(true)
+        .create_new(true)
+        .open(path)
+        .map_err(|e| at(e.to_string()))?;
     let mut gif = gif::Encoder::new(
         std::io::BufWriter::new(file),
         DIM.0 as u16,

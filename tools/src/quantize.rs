@@ -33,7 +33,8 @@ pub fn run(dir: &Path, out: Option<PathBuf>, json: bool) -> Result<(), String> {
     let blob_path = dir.join("policy.dcil");
     let bytes = std::fs::read(&blob_path).map_err(|e| format!("{}: {e}", blob_path.display()))?;
     let out = out.unwrap_or_else(|| dir.join("policy-int8-chain.dcil"));
-    if out.exists() {
+    // Anything under that name, a dangling link too, is left alone.
+    if std::fs::symlink_metadata(&out).is_ok() {
         return Err(format!(
             "{} exists: dcil quantize does not replace a file",
             out.display()
@@ -69,7 +70,7 @@ pub fn run(dir: &Path, out: Option<PathBuf>, json: bool) -> Result<(), String> {
             },
         )?
     };
-    std::fs::write(&out, &int8).map_err(|e| format!("{}: {e}", out.display()))?;
+    crate::files::write_new(&out, &int8)?;
     let report = Report {
         out: out.display().to_string(),
         bytes: [bytes.len(), int8.len()],

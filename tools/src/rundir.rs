@@ -1,19 +1,24 @@
 //! The run directory of `dcil train`, written so that nothing is lost and nothing half-written
 //! stands where a finished run is expected.
 //!
-//! - Before training: the output path must have a final name (`.`, `..`, `x/..` and `/` are
-//!   refused), must not be a file, and an existing directory is replaced only with `--force`
-//!   and only if every entry in it is a file this tool writes (so no user file is ever
-//!   removed). The run is written into a sibling `.NAME.partial-PID` (made at once, so an
-//!   unwritable place fails before the first env step), with its `config.toml` and a
-//!   `.dcil-run` marker; `metrics.csv` grows with every evaluation and `checkpoint.dcilck` is
-//!   rewritten (atomically) every `--checkpoint-every` env steps and on Ctrl-C.
+//! - Before training: `--out` is made plain (`y/.` is `y`; a link to a directory is the
+//!   directory; `.`, `..`, `x/..`, `/` and a link to nothing are refused), must not be a file,
+//!   and an existing directory is replaced only with `--force` and only if dcil made it (its
+//!   `.dcil-run` marker) and every entry in it is a file this tool writes. The run is written
+//!   into a sibling `.NAME.partial-NONCE` (made at once, so an unwritable place fails before the
+//!   first env step) holding the marker, which the running process keeps locked (`flock`).
+//!   The lock is what tells a running run from a stopped one, across PID namespaces and hosts
+//!   sharing a file system: a run into an `--out` that another live run is writing is refused,
+//!   with or without `--force`.
 //! - At the end: every file is written and fsynced, then the partial directory takes the
-//!   final name in one atomic step (on Linux an exchange with the old run, which is then
-//!   removed), and the parent directory is fsynced. A kill at any point leaves the old run or
-//!   the new one under the final name, never neither, never a mix.
-//! - A stopped run's partial directory is found again by `--resume`, or removed by a new run
-//!   with `--force` (or into the default `runs/latest`).
+//!   final name in one atomic step, only if what stands there is still what stood there at the
+//!   start (nothing, or the run `--force` said to replace): a run that another run finished
+//!   into the same `--out` meanwhile is never replaced. On Linux the replacement is an
+//!   exchange, the old run then removed; the parent directory is fsynced. A kill at any point
+//!   leaves the old run or the new one under the final name, never neither, never a mix.
+//! - A stopped run's partial directory is found again by `--resume` (one whose files were all
+//!   written is just put in place), or removed by a new run with `--force` (or into the
+//!   default `runs/latest`).
 
 use std::fs::{self, File};
 use std::io::Write as _;
@@ -24,14 +29,16 @@ use dcil_train::config::TrainConfig;
 use dcil_train::dcil::EvalPoint;
 
 use crate::config_file;
+use crate::files::{self, MARKER, MARKER_TEXT, io, parent_of};
 use crate::job::{DemoData, Outcome};
 use crate::plot::CurvePoint;
 
 /// The files a run directory holds: the only names this tool removes.
-const OURS: [&str; 19] = [
-    ".dcil-run",
+pub const OURS: [&str; 20] = [
+    MARKER,
     "policy.dcil",
     "policy-int8.dcil",
+    "policy-int8-chain.dcil",
     "config.toml",
     "config.txt",
     "metrics.csv",
@@ -47,24 +54,58 @@ const OURS: [&str; 19] = [
     "chain.gif",
     "learning.png",
     "learning.svg",
-    "checkpoint.dcilck",
+    CHECKPOINT,
 ];
 
 /// The checkpoint's name in a run directory.
 pub const CHECKPOINT: &str = "checkpoint.dcilck";
+/// Written last before a finished run takes its name: a stopped run that holds it has every
+/// file, and `--resume` only puts it in place.
+const SUMMARY: &str = "summary.json";
+/// The marker's line naming the demonstration's digest.
+const DIGEST_KEY: &str = "demo_digest = ";
 
 const METRICS_HEADER: &str = "env_steps,wall_seconds,skills_reached,skills_total,max_zone,chain_success,train_success_rate,critic_loss,mean_q,alpha\n";
 
-/// A run directory being written.
-#[derive(Debug)]
-pub struct RunDir {
-    out: PathBuf,
-    tmp: PathBuf,
-    metrics: File,
+/// A directory's identity: device and inode.
+type Ident = (u64, u64);
+
+fn ident(m: &fs::Metadata) -> Ident {
+    use std::os::unix::fs::MetadataExt as _;
+    (m.dev(), m.ino())
 }
 
-fn io(p: &Path, e: std::io::Error) -> String {
-    format!("{}: {e}", p.display())
+/// What `--out` names, checked: the plain path, its final name, and what stood there.
+#[derive(Debug)]
+pub struct Target {
+    out: PathBuf,
+    name: String,
+    /// The directory there at the start (empty, or a run `--force` replaces), if any.
+    was: Option<Ident>,
+}
+
+impl Target {
+    /// The plain path of the run directory.
+    #[cfg(test)]
+    fn out(&self) -> &Path {
+        &self.out
+    }
+}
+
+/// `out` made plain: `.` components gone, a link to a directory replaced by the directory.
+fn plain(out: &Path) -> Result<PathBuf, String> {
+    let p: PathBuf = out.components().collect();
+    match fs::symlink_metadata(&p) {
+        Ok(m) if m.file_type().is_symlink() => match fs::metadata(&p) {
+            Ok(t) if t.is_dir() => fs::canonicalize(&p).map_err(|e| io(&p, e)),
+            _ => Err(format!(
+                "--out {}: is a symbolic link to {}, which is not a directory (give a real directory)",
+                out.display(),
+                fs::read_link(&p).map_or_else(|_| "?".into(), |t| t.display().to_string())
+            )),
+        },
+        _ => Ok(p),
+    }
 }
 
 /// `out`'s final name, or why it has none.
@@ -78,125 +119,194 @@ fn final_name(out: &Path) -> Result<String, String> {
     }
 }
 
-/// Whether every entry of `dir` is a file this tool writes.
-fn only_ours(dir: &Path) -> Result<bool, String> {
+/// Why `dir` may not be replaced by a run, if it may not: dcil's marker must be there and
+/// every entry must be a regular file of [`OURS`] (or a write of one cut short).
+fn why_not_ours(dir: &Path) -> Result<Option<String>, String> {
+    if !files::is_dcil_dir(dir) {
+        return Ok(Some(format!(
+            "{} was not made by dcil (it has no {MARKER} marker): --force replaces only a dcil run directory",
+            dir.display()
+        )));
+    }
     for e in fs::read_dir(dir).map_err(|e| io(dir, e))? {
         let e = e.map_err(|e| io(dir, e))?;
         let name = e.file_name();
-        let is_file = e.file_type().map(|t| t.is_file()).unwrap_or(false);
-        if !is_file || !name.to_str().is_some_and(is_ours) {
-            return Ok(false);
+        let is_file = e.file_type().is_ok_and(|t| t.is_file());
+        let ours = name
+            .to_str()
+            .is_some_and(|n| OURS.contains(&n) || files::is_tmp_of(n, &OURS));
+        if !is_file || !ours {
+            return Ok(Some(format!(
+                "{} holds {}, which dcil did not write: --force replaces only a dcil run directory",
+                dir.display(),
+                name.to_string_lossy()
+            )));
         }
     }
-    Ok(true)
+    Ok(None)
 }
 
-/// One of the names a run directory holds, or the temporary file one of them is written
-/// through (`write_durably`'s `NAME.tmp`, left by a kill during the write).
-fn is_ours(name: &str) -> bool {
-    let stem = |n: &str| Path::new(n).file_stem().map(std::ffi::OsStr::to_owned);
-    OURS.contains(&name) || (name.ends_with(".tmp") && OURS.iter().any(|o| stem(o) == stem(name)))
+fn is_empty_dir(dir: &Path) -> bool {
+    fs::read_dir(dir).is_ok_and(|mut d| d.next().is_none())
 }
 
-/// Whether process `pid` is running (Linux: `/proc/PID`; elsewhere every other pid counts as
-/// stopped).
-fn alive(pid: u32) -> bool {
-    pid == std::process::id() || Path::new(&format!("/proc/{pid}")).exists()
+/// A partial directory into `out` and, for a stopped run, its marker, locked by this process.
+struct Partial {
+    path: PathBuf,
+    /// `None`: a live run holds the lock.
+    lock: Option<File>,
+    modified: std::time::SystemTime,
 }
 
-/// The partial directories of stopped runs into `out`, newest first.
-fn stopped_runs(out: &Path, name: &str) -> Vec<PathBuf> {
-    let parent = parent_of(out);
+/// Tries the marker's lock: the file, locked, or `None` if another process holds it.
+fn try_lock(marker: &Path) -> Option<File> {
+    use rustix::fs::{FlockOperation, flock};
+    let f = File::open(marker).ok()?;
+    flock(&f, FlockOperation::NonBlockingLockExclusive)
+        .ok()
+        .map(|()| f)
+}
+
+/// The partial directories into `out` (named `.NAME.partial-…`, holding dcil's marker),
+/// newest first; the stopped ones come locked.
+fn partials(out: &Path, name: &str) -> Vec<Partial> {
     let prefix = format!(".{name}.partial-");
-    let mut found: Vec<(std::time::SystemTime, PathBuf)> = fs::read_dir(&parent)
+    let mut found: Vec<Partial> = fs::read_dir(parent_of(out))
         .into_iter()
         .flatten()
         .flatten()
         .filter_map(|e| {
             let n = e.file_name().into_string().ok()?;
-            let pid: u32 = n.strip_prefix(&prefix)?.parse().ok()?;
-            let p = e.path();
-            (!alive(pid) && p.is_dir() && only_ours(&p).unwrap_or(false)).then(|| {
-                let t = e
-                    .metadata()
-                    .and_then(|m| m.modified())
-                    .unwrap_or(std::time::UNIX_EPOCH);
-                (t, p)
+            n.strip_prefix(&prefix)?;
+            let path = e.path();
+            if !files::is_dcil_dir(&path) {
+                return None;
+            }
+            let modified = e
+                .metadata()
+                .and_then(|m| m.modified())
+                .unwrap_or(std::time::UNIX_EPOCH);
+            let lock = try_lock(&path.join(MARKER));
+            Some(Partial {
+                path,
+                lock,
+                modified,
             })
         })
         .collect();
-    found.sort_by_key(|f| std::cmp::Reverse(f.0));
-    found.into_iter().map(|(_, p)| p).collect()
+    found.sort_by_key(|p| std::cmp::Reverse(p.modified));
+    found
 }
 
-fn parent_of(out: &Path) -> PathBuf {
-    out.parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
-}
-
-/// Writes `bytes` to `path` durably: a temporary sibling, fsync, rename.
-fn write_durably(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let tmp = path.with_extension("tmp");
-    let mut f = File::create(&tmp).map_err(|e| io(&tmp, e))?;
-    f.write_all(bytes).map_err(|e| io(&tmp, e))?;
-    f.sync_all().map_err(|e| io(&tmp, e))?;
-    fs::rename(&tmp, path).map_err(|e| io(path, e))
-}
-
-fn sync_dir(dir: &Path) -> Result<(), String> {
-    File::open(dir)
-        .and_then(|d| d.sync_all())
-        .map_err(|e| io(dir, e))
+fn live_error(out: &Path, p: &Path) -> String {
+    format!(
+        "another dcil run is writing {} (its partial directory {} is locked by a running process, here or on another host): wait for it, or give another --out",
+        out.display(),
+        p.display()
+    )
 }
 
 /// Replaces the checkpoint in the partial directory `partial`, atomically.
 pub fn save_checkpoint(partial: &Path, bytes: &[u8]) -> Result<(), String> {
-    write_durably(&partial.join(CHECKPOINT), bytes)
+    files::replace(&partial.join(CHECKPOINT), bytes)
 }
 
 /// Checks what can be checked about `out` before a run starts.
-pub fn check_out(out: &Path, force: bool) -> Result<String, String> {
-    let name = final_name(out)?;
-    if out.is_file() {
-        return Err(format!("--out {}: is a file", out.display()));
-    }
-    if out.is_dir() && fs::read_dir(out).map_err(|e| io(out, e))?.next().is_some() {
-        if !force {
-            return Err(format!(
-                "{} exists and is not empty (use --force to replace it)",
-                out.display()
-            ));
+pub fn check_out(out: &Path, force: bool) -> Result<Target, String> {
+    let plain = plain(out)?;
+    let name = final_name(&plain)?;
+    let was = match fs::symlink_metadata(&plain) {
+        Ok(m) if !m.is_dir() => {
+            return Err(format!("--out {}: is a file", out.display()));
         }
-        if !only_ours(out)? {
-            return Err(format!(
-                "{} holds files dcil did not write: --force replaces only a dcil run directory",
-                out.display()
-            ));
+        Ok(m) => {
+            if !is_empty_dir(&plain) {
+                if !force {
+                    return Err(format!(
+                        "{} exists and is not empty (use --force to replace it)",
+                        out.display()
+                    ));
+                }
+                if let Some(why) = why_not_ours(&plain)? {
+                    return Err(why);
+                }
+            }
+            Some(ident(&m))
         }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+        Err(e) => return Err(io(&plain, e)),
+    };
+    let found = partials(&plain, &name);
+    if let Some(p) = found.iter().find(|p| p.lock.is_none()) {
+        return Err(live_error(out, &p.path));
     }
-    if let Some(p) = stopped_runs(out, &name).first()
+    if let Some(p) = found.first()
         && !force
     {
         return Err(format!(
             "{} has a stopped run ({}): --resume continues it, --force starts over",
             out.display(),
-            p.display()
+            p.path.display()
         ));
     }
-    Ok(name)
+    Ok(Target {
+        out: plain,
+        name,
+        was,
+    })
+}
+
+/// A run directory being written.
+#[derive(Debug)]
+pub struct RunDir {
+    out: PathBuf,
+    tmp: PathBuf,
+    /// `metrics.csv`, opened (and, on a resumed run, cut to its header) at the first
+    /// evaluation, so a resume that fails before it leaves the stopped run's file whole.
+    metrics: Option<File>,
+    /// The marker, locked while this process writes the run.
+    _lock: File,
+    was: Option<Ident>,
+}
+
+/// What `--resume` found.
+#[derive(Debug)]
+pub enum Resumed {
+    /// A run to train on: its directory, its settings and its checkpoint.
+    Train(RunDir, TrainConfig, Vec<u8>),
+    /// A run whose files were all written when it stopped: it only needs its name.
+    Finished(RunDir),
+}
+
+/// The marker's text for a run on a demonstration of digest `digest`.
+fn marker_text(digest: u64) -> String {
+    format!("{MARKER_TEXT}{DIGEST_KEY}{digest:#018x}\n")
+}
+
+/// The demonstration digest a partial directory's marker records, if any.
+fn recorded_digest(dir: &Path) -> Option<u64> {
+    let text = fs::read_to_string(dir.join(MARKER)).ok()?;
+    text.lines()
+        .find_map(|l| l.strip_prefix(DIGEST_KEY))
+        .and_then(|h| u64::from_str_radix(h.trim().trim_start_matches("0x"), 16).ok())
 }
 
 impl RunDir {
-    /// Makes the partial directory of a new run into `out` (after [`check_out`]), with the
-    /// marker and `config.toml`; removes the partial directories of stopped runs into `out`.
-    pub fn create(out: &Path, force: bool, config: &TrainConfig) -> Result<Self, String> {
-        let name = check_out(out, force)?;
-        for p in stopped_runs(out, &name) {
-            tracing::info!(dir = %p.display(), "removing a stopped run");
-            fs::remove_dir_all(&p).map_err(|e| io(&p, e))?;
+    /// Makes the partial directory of a new run into `t` (from [`check_out`]), with the
+    /// locked marker (recording the demonstration's `digest`) and `config.toml`; removes the
+    /// partial directories of stopped runs into it.
+    pub fn create(t: Target, config: &TrainConfig, digest: u64) -> Result<Self, String> {
+        let Target { out, name, was } = t;
+        for p in partials(&out, &name) {
+            if p.lock.is_none() {
+                return Err(live_error(&out, &p.path));
+            }
+            if why_not_ours(&p.path)?.is_none() {
+                tracing::info!(dir = %p.path.display(), "removing a stopped run");
+                fs::remove_dir_all(&p.path).map_err(|e| io(&p.path, e))?;
+            }
         }
-        let parent = parent_of(out);
+        let parent = parent_of(&out);
         fs::create_dir_all(&parent).map_err(|e| {
             format!(
                 "--out {}: cannot make {}: {e}",
@@ -204,8 +314,7 @@ impl RunDir {
                 parent.display()
             )
         })?;
-        let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&tmp);
+        let tmp = parent.join(format!(".{name}.partial-{}", files::nonce()));
         fs::create_dir(&tmp).map_err(|e| {
             format!(
                 "--out {}: cannot write beside it ({}): {e}",
@@ -213,45 +322,92 @@ impl RunDir {
                 tmp.display()
             )
         })?;
-        let dir = Self::open(out, tmp)?;
-        write_durably(&dir.tmp.join(".dcil-run"), b"dcil run directory\n")?;
-        write_durably(&dir.tmp.join("config.toml"), config.to_toml().as_bytes())?;
-        Ok(dir)
+        let lock = Self::make_marker(&tmp, digest)?;
+        files::replace(&tmp.join("config.toml"), config.to_toml().as_bytes())?;
+        let path = tmp.join("metrics.csv");
+        let mut metrics = File::create_new(&path).map_err(|e| io(&path, e))?;
+        metrics
+            .write_all(METRICS_HEADER.as_bytes())
+            .map_err(|e| io(&path, e))?;
+        Ok(Self {
+            out,
+            tmp,
+            metrics: Some(metrics),
+            _lock: lock,
+            was,
+        })
     }
 
-    /// The newest stopped run into `out`: its directory (now this process's), its settings and
-    /// its checkpoint.
-    pub fn resume(out: &Path) -> Result<(Self, TrainConfig, Vec<u8>), String> {
-        let name = final_name(out)?;
-        let Some(stopped) = stopped_runs(out, &name).into_iter().next() else {
-            return Err(format!("--resume: no stopped run into {}", out.display()));
+    /// The marker of a new partial directory, created, locked and written.
+    fn make_marker(tmp: &Path, digest: u64) -> Result<File, String> {
+        use rustix::fs::{FlockOperation, flock};
+        let p = tmp.join(MARKER);
+        let mut f = File::create_new(&p).map_err(|e| io(&p, e))?;
+        flock(&f, FlockOperation::NonBlockingLockExclusive)
+            .map_err(|e| format!("{}: cannot lock: {e}", p.display()))?;
+        f.write_all(marker_text(digest).as_bytes())
+            .and_then(|()| f.sync_all())
+            .map_err(|e| io(&p, e))?;
+        Ok(f)
+    }
+
+    /// The newest stopped run into `out`, now this process's (its lock held).
+    pub fn resume(out: &Path) -> Result<Resumed, String> {
+        let plain = plain(out)?;
+        let name = final_name(&plain)?;
+        let found = partials(&plain, &name);
+        let Some(Partial {
+            path: stopped,
+            lock: Some(lock),
+            ..
+        }) = found.into_iter().find(|p| p.lock.is_some())
+        else {
+            return Err(match partials(&plain, &name).first() {
+                Some(p) => live_error(out, &p.path),
+                None => format!("--resume: no stopped run into {}", out.display()),
+            });
         };
+        // What stands at `out` now is what this run replaces: the run it was started to
+        // replace, or nothing.
+        let was = match fs::symlink_metadata(&plain) {
+            Ok(m) if m.is_dir() && is_empty_dir(&plain) => Some(ident(&m)),
+            Ok(m) if m.is_dir() => match why_not_ours(&plain)? {
+                None => Some(ident(&m)),
+                Some(why) => return Err(format!("--resume: {why}")),
+            },
+            Ok(_) => return Err(format!("--out {}: is a file", out.display())),
+            Err(_) => None,
+        };
+        let dir = Self {
+            out: plain,
+            tmp: stopped.clone(),
+            metrics: None,
+            _lock: lock,
+            was,
+        };
+        if stopped.join(SUMMARY).is_file() {
+            return Ok(Resumed::Finished(dir));
+        }
         let checkpoint = stopped.join(CHECKPOINT);
         let bytes = fs::read(&checkpoint).map_err(|e| {
             format!(
-                "--resume: {} has no checkpoint yet ({e}); start over with --force",
+                "--resume: {} stopped before its first checkpoint ({e}): there is nothing to resume; --force starts over (and removes it)",
                 stopped.display()
             )
         })?;
         let config = config_file::read(&stopped.join("config.toml"))?;
-        let tmp = parent_of(out).join(format!(".{name}.partial-{}", std::process::id()));
-        fs::rename(&stopped, &tmp).map_err(|e| io(&stopped, e))?;
-        let dir = Self::open(out, tmp)?;
-        Ok((dir, config, bytes))
+        Ok(Resumed::Train(dir, config, bytes))
     }
 
-    fn open(out: &Path, tmp: PathBuf) -> Result<Self, String> {
-        let path = tmp.join("metrics.csv");
-        let metrics = File::create(&path).map_err(|e| io(&path, e))?;
-        let mut d = Self {
-            out: out.to_path_buf(),
-            tmp,
-            metrics,
-        };
-        d.metrics
-            .write_all(METRICS_HEADER.as_bytes())
-            .map_err(|e| io(&path, e))?;
-        Ok(d)
+    /// Refuses a resumed run whose demonstration is no longer the one it was trained on.
+    pub fn check_digest(&self, digest: u64, demo: &str) -> Result<(), String> {
+        match recorded_digest(&self.tmp) {
+            Some(d) if d != digest => Err(format!(
+                "--resume: the demonstration {demo} has changed since the run started (digest {digest:#018x}, the run's {d:#018x}); the stopped run is kept in {} — put the demonstration back, or start over with --force",
+                self.tmp.display()
+            )),
+            _ => Ok(()),
+        }
     }
 
     /// The partial directory.
@@ -262,6 +418,13 @@ impl RunDir {
     /// Appends an evaluation of a run of `skills_total` skills to `metrics.csv`, flushed at
     /// once.
     pub fn append_eval(&mut self, e: &EvalPoint, skills_total: usize) -> Result<(), String> {
+        let path = self.tmp.join("metrics.csv");
+        if self.metrics.is_none() {
+            let mut f = File::create(&path).map_err(|e| io(&path, e))?;
+            f.write_all(METRICS_HEADER.as_bytes())
+                .map_err(|e| io(&path, e))?;
+            self.metrics = Some(f);
+        }
         let u = &e.last_update;
         let row = format!(
             "{},{:.3},{},{},{},{},{:.4},{:.5},{:.4},{:.4}\n",
@@ -276,24 +439,32 @@ impl RunDir {
             u.mean_q,
             u.alpha
         );
-        self.metrics
-            .write_all(row.as_bytes())
-            .and_then(|()| self.metrics.flush())
-            .map_err(|e| io(&self.tmp.join("metrics.csv"), e))
+        let Some(m) = self.metrics.as_mut() else {
+            return Ok(());
+        };
+        m.write_all(row.as_bytes())
+            .and_then(|()| m.flush())
+            .map_err(|e| io(&path, e))
     }
 
     /// Writes the finished run's files and puts the directory in place. A figure that cannot
-    /// be drawn is a warning: the policy is kept.
-    pub fn commit(self, o: &Outcome) -> Result<PathBuf, String> {
-        self.metrics
-            .sync_all()
-            .map_err(|e| io(&self.tmp.join("metrics.csv"), e))?;
+    /// be drawn is a warning: the policy is kept. With `stop` set (Ctrl-C, SIGTERM) the
+    /// figures are left out (`dcil plot` draws them) and the run is put in place at once.
+    pub fn commit(
+        mut self,
+        o: &Outcome,
+        stop: &std::sync::atomic::AtomicBool,
+    ) -> Result<PathBuf, String> {
+        if let Some(m) = self.metrics.take() {
+            m.sync_all()
+                .map_err(|e| io(&self.tmp.join("metrics.csv"), e))?;
+        }
         // A baseline exports no blob (its policy is not a chain of skills).
         if !o.blob.is_empty() {
-            write_durably(&self.tmp.join("policy.dcil"), &o.blob)?;
+            files::replace(&self.tmp.join("policy.dcil"), &o.blob)?;
         }
         if !o.int8_blob.is_empty() {
-            write_durably(&self.tmp.join("policy-int8.dcil"), &o.int8_blob)?;
+            files::replace(&self.tmp.join("policy-int8.dcil"), &o.int8_blob)?;
         }
         let curve: Vec<CurvePoint> = o
             .evals
@@ -306,13 +477,16 @@ impl RunDir {
             .collect();
         let s = &o.summary;
         let title = format!("{} seed {}", s.demo, s.seed);
+        let stopped = || stop.load(std::sync::atomic::Ordering::SeqCst);
         let drawn = match &o.demo {
             DemoData::Maze(demo) => {
-                write_durably(
+                files::replace(
                     &self.tmp.join("demo.csv"),
                     demo.to_csv(&STATE_NAMES).as_bytes(),
                 )?;
-                if o.blob.is_empty() {
+                if stopped() {
+                    Err(crate::figures::SKIPPED.to_owned())
+                } else if o.blob.is_empty() {
                     crate::figures::write_baseline_figures(&self.tmp, &curve, s.method, &title)
                 } else {
                     crate::figures::write_run_figures(
@@ -322,56 +496,106 @@ impl RunDir {
                         &curve,
                         s.skills_total,
                         &title,
+                        stop,
                     )
                 }
             }
             #[cfg(feature = "fetch")]
             DemoData::Fetch(run) => {
-                write_durably(&self.tmp.join("demo.json"), run.demo.to_json().as_bytes())?;
-                crate::figures::write_fetch_figures(&self.tmp, run, &curve, s.skills_total, &title)
+                files::replace(&self.tmp.join("demo.json"), run.demo.to_json().as_bytes())?;
+                if stopped() {
+                    Err(crate::figures::SKIPPED.to_owned())
+                } else {
+                    crate::figures::write_fetch_figures(
+                        &self.tmp,
+                        run,
+                        &curve,
+                        s.skills_total,
+                        &title,
+                    )
+                }
             }
         };
         if let Err(e) = drawn {
-            eprintln!("dcil: warning: figures not drawn ({e}); the run is kept");
+            eprintln!(
+                "dcil: warning: figures not drawn ({e}); the run is kept (dcil plot {} draws them)",
+                self.out.display()
+            );
         }
         let mut s = o.summary.clone();
         s.out = Some(self.out.display().to_string());
         let json = serde_json::to_string_pretty(&s).map_err(|e| e.to_string())?;
-        write_durably(&self.tmp.join("summary.json"), json.as_bytes())?;
-        sync_dir(&self.tmp)?;
+        files::replace(&self.tmp.join(SUMMARY), json.as_bytes())?;
+        files::sync_all_in(&self.tmp)?;
         if std::env::var_os("DCIL_FAULT").is_some_and(|v| v == "before-rename") {
             // Fault injection (tests): die where a kill would hurt most.
             std::process::abort();
         }
+        self.finish()
+    }
+
+    /// Puts a run whose files are all written in place and drops its checkpoint.
+    pub fn finish(self) -> Result<PathBuf, String> {
         self.put_in_place()?;
         // Kept until the run is in place: a kill before that can still resume it.
         let _ = fs::remove_file(self.out.join(CHECKPOINT));
-        let _ = fs::remove_file(self.out.join(CHECKPOINT).with_extension("tmp"));
+        if let Ok(d) = fs::read_dir(&self.out) {
+            for e in d.flatten() {
+                if e.file_name()
+                    .to_str()
+                    .is_some_and(|n| files::is_tmp_of(n, &[CHECKPOINT]))
+                {
+                    let _ = fs::remove_file(e.path());
+                }
+            }
+        }
         tracing::info!(dir = %self.out.display(), "run directory written");
         Ok(self.out)
     }
 
-    /// The partial directory takes the final name; an old run there is swapped out and
-    /// removed.
+    /// The partial directory takes the final name if what stands there is still what stood
+    /// there at the start; an old run there is swapped out and removed.
     fn put_in_place(&self) -> Result<(), String> {
         let parent = parent_of(&self.out);
-        if !self.out.exists() {
-            fs::rename(&self.tmp, &self.out).map_err(|e| io(&self.out, e))?;
-            return sync_dir(&parent);
-        }
-        // Checked before the run; checked again, since time has passed.
-        if !only_ours(&self.out)? {
-            return Err(format!(
-                "{} now holds files dcil did not write; the new run is in {}",
+        let taken = || {
+            format!(
+                "{} was written by another run while this one trained, and is left as it is; this run is kept in {} (move it where you want it: mv {} NEW-NAME)",
                 self.out.display(),
+                self.tmp.display(),
                 self.tmp.display()
-            ));
+            )
+        };
+        let now = match fs::symlink_metadata(&self.out) {
+            Ok(m) => m,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                // Refuses whatever appeared in the meantime, even an empty directory.
+                files::rename_new(&self.tmp, &self.out).map_err(|_| taken())?;
+                return files::sync_dir(&parent);
+            }
+            Err(e) => return Err(io(&self.out, e)),
+        };
+        if !m_is(&now, self.was) {
+            return Err(taken());
+        }
+        let empty = is_empty_dir(&self.out);
+        // Checked before the run; checked again, since time has passed.
+        if !empty && let Some(why) = why_not_ours(&self.out)? {
+            return Err(format!("{why}; the new run is in {}", self.tmp.display()));
         }
         swap(&self.tmp, &self.out)?;
-        sync_dir(&parent)?;
-        // `tmp` now holds the old run.
-        fs::remove_dir_all(&self.tmp).map_err(|e| io(&self.tmp, e))
+        files::sync_dir(&parent)?;
+        // `tmp` now holds the old run (or the empty directory).
+        if empty {
+            fs::remove_dir(&self.tmp).map_err(|e| io(&self.tmp, e))
+        } else {
+            fs::remove_dir_all(&self.tmp).map_err(|e| io(&self.tmp, e))
+        }
     }
+}
+
+/// Whether `m` is the directory `was` names.
+fn m_is(m: &fs::Metadata, was: Option<Ident>) -> bool {
+    m.is_dir() && was == Some(ident(m))
 }
 
 /// Exchanges two directories atomically.
@@ -383,13 +607,13 @@ fn swap(a: &Path, b: &Path) -> Result<(), String> {
 }
 
 /// Exchanges two directories (elsewhere: two renames; a kill between them leaves the old
-/// run under `.NAME.old-PID`).
+/// run under `.NAME.old-NONCE`).
 #[cfg(not(target_os = "linux"))]
 fn swap(a: &Path, b: &Path) -> Result<(), String> {
     let old = b.with_file_name(format!(
         ".{}.old-{}",
         b.file_name().and_then(|n| n.to_str()).unwrap_or("run"),
-        std::process::id()
+        files::nonce()
     ));
     fs::rename(b, &old).map_err(|e| io(b, e))?;
     fs::rename(a, b).map_err(|e| io(b, e))?;
@@ -400,30 +624,60 @@ fn swap(a: &Path, b: &Path) -> Result<(), String> {
 mod tests {
     use super::*;
 
+    fn dir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("dcil-rundir-{name}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&d);
+        fs::create_dir_all(&d).unwrap();
+        d
+    }
+
     #[test]
     fn output_paths_without_a_final_name_are_refused() {
         for p in [".", "..", "x/..", "/"] {
             let e = check_out(Path::new(p), true).unwrap_err();
             assert!(e.contains("needs a final directory name"), "{p}: {e}");
         }
+        // `y/.` is `y`.
+        let d = dir("plain");
+        let t = check_out(&d.join("y/."), false).unwrap();
+        assert_eq!(t.out(), d.join("y"));
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn links_are_resolved_or_refused_up_front() {
+        let d = dir("links");
+        fs::create_dir(d.join("real")).unwrap();
+        std::os::unix::fs::symlink(d.join("real"), d.join("to-real")).unwrap();
+        std::os::unix::fs::symlink(d.join("nowhere"), d.join("dangling")).unwrap();
+        let t = check_out(&d.join("to-real"), false).unwrap();
+        assert_eq!(t.out(), fs::canonicalize(d.join("real")).unwrap());
+        let e = check_out(&d.join("dangling"), true).unwrap_err();
+        assert!(e.contains("symbolic link"), "{e}");
+        let _ = fs::remove_dir_all(&d);
     }
 
     #[test]
     fn force_replaces_only_what_dcil_wrote() {
-        let d = std::env::temp_dir().join(format!("dcil-rundir-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&d);
+        let d = dir("force");
         let run = d.join("run");
         fs::create_dir_all(&run).unwrap();
-        fs::write(run.join("policy.dcil"), b"x").unwrap();
-        fs::write(run.join("summary.json"), b"{}").unwrap();
+        fs::write(run.join("config.toml"), b"# the user's own, commented").unwrap();
+        fs::write(run.join("demo.csv"), b"x,y,theta").unwrap();
         assert!(check_out(&run, false).unwrap_err().contains("--force"));
-        assert_eq!(check_out(&run, true).unwrap(), "run");
+        // dcil's names alone do not make a directory dcil's: only its marker does.
+        let e = check_out(&run, true).unwrap_err();
+        assert!(e.contains("not made by dcil"), "{e}");
+        fs::write(run.join(MARKER), MARKER_TEXT).unwrap();
+        check_out(&run, true).unwrap();
         // A kill while a file was being written leaves its temporary file: still dcil's.
-        fs::write(run.join("checkpoint.tmp"), b"half").unwrap();
-        assert_eq!(check_out(&run, true).unwrap(), "run");
-        fs::write(run.join("notes.tmp"), b"mine").unwrap();
-        assert!(check_out(&run, true).unwrap_err().contains("did not write"));
-        fs::remove_file(run.join("notes.tmp")).unwrap();
+        fs::write(run.join(".checkpoint.dcilck.dcil-tmp-0a1b"), b"half").unwrap();
+        check_out(&run, true).unwrap();
+        // A user's `config.tmp` is not.
+        fs::write(run.join("config.tmp"), b"mine").unwrap();
+        let e = check_out(&run, true).unwrap_err();
+        assert!(e.contains("config.tmp"), "{e}");
+        fs::remove_file(run.join("config.tmp")).unwrap();
         fs::write(run.join("notes.txt"), b"mine").unwrap();
         assert!(check_out(&run, true).unwrap_err().contains("did not write"));
         fs::write(d.join("file"), b"x").unwrap();
@@ -432,6 +686,63 @@ mod tests {
                 .unwrap_err()
                 .contains("is a file")
         );
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn a_locked_partial_is_a_live_run_and_an_unlocked_one_is_stopped() {
+        let d = dir("lock");
+        let out = d.join("run");
+        let t = check_out(&out, false).unwrap();
+        let live = RunDir::create(t, &TrainConfig::default(), 7).unwrap();
+        // The lock is per open file, so this process's second look sees it held too.
+        let e = check_out(&out, true).unwrap_err();
+        assert!(e.contains("another dcil run is writing"), "{e}");
+        let e = RunDir::resume(&out).unwrap_err();
+        assert!(e.contains("another dcil run is writing"), "{e}");
+        let partial = live.partial().to_path_buf();
+        drop(live);
+        // Stopped now: refused without --force, resumable.
+        assert!(
+            check_out(&out, false)
+                .unwrap_err()
+                .contains("a stopped run")
+        );
+        let e = RunDir::resume(&out).unwrap_err();
+        assert!(e.contains("before its first checkpoint"), "{e}");
+        assert!(partial.is_dir(), "a failed resume removes nothing");
+        assert_eq!(recorded_digest(&partial), Some(7));
+        let _ = fs::remove_dir_all(&d);
+    }
+
+    #[test]
+    fn a_run_finished_by_another_into_the_same_out_is_never_replaced() {
+        let d = dir("two");
+        let out = d.join("same");
+        let first =
+            RunDir::create(check_out(&out, false).unwrap(), &TrainConfig::default(), 1).unwrap();
+        // The second starts while `same` is still absent, as the first does.
+        let t2 = Target {
+            out: out.clone(),
+            name: "same".into(),
+            was: None,
+        };
+        let first_tmp = first.partial().to_path_buf();
+        first.finish().unwrap();
+        assert!(out.join(MARKER).is_file() && !first_tmp.exists());
+        fs::write(out.join("summary.json"), b"first").unwrap();
+        let second = RunDir {
+            out: t2.out.clone(),
+            tmp: d.join(".same.partial-x"),
+            metrics: None,
+            _lock: File::open(&d).unwrap(),
+            was: t2.was,
+        };
+        fs::create_dir(&second.tmp).unwrap();
+        let e = second.finish().unwrap_err();
+        assert!(e.contains("written by another run"), "{e}");
+        assert_eq!(fs::read(out.join("summary.json")).unwrap(), b"first");
+        assert!(d.join(".same.partial-x").is_dir(), "the second run is kept");
         let _ = fs::remove_dir_all(&d);
     }
 }

@@ -17,14 +17,17 @@ pub struct SlurmArgs {
     /// With --slurm: also submit the script (`sbatch`) and print the job id.
     #[arg(long, requires = "slurm")]
     pub submit: bool,
-    /// With --slurm: the partition (`#SBATCH --partition`; default: the cluster's).
-    #[arg(long, requires = "slurm")]
+    /// With --slurm: the partition, or partitions separated by commas (`#SBATCH
+    /// --partition`; default: the cluster's).
+    #[arg(long, requires = "slurm", value_parser = partition)]
     pub partition: Option<String>,
-    /// With --slurm: the time limit of one task (`#SBATCH --time`).
-    #[arg(long = "time", default_value = "04:00:00", requires = "slurm")]
+    /// With --slurm: the time limit of one task (`#SBATCH --time`, in Slurm's forms: MM,
+    /// MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS, or UNLIMITED).
+    #[arg(long = "time", default_value = "04:00:00", requires = "slurm", value_parser = time_limit)]
     pub time_limit: String,
-    /// With --slurm: the memory of one task (`#SBATCH --mem`).
-    #[arg(long, default_value = "4G", requires = "slurm")]
+    /// With --slurm: the memory of one task (`#SBATCH --mem`: a number of megabytes, or with
+    /// a unit K, M, G or T).
+    #[arg(long, default_value = "4G", requires = "slurm", value_parser = memory)]
     pub mem: String,
     /// With --slurm: the CPUs of one task (`#SBATCH --cpus-per-task`; the task's threads).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1024), requires = "slurm")]
@@ -56,6 +59,100 @@ pub fn array_spec(indices: &[usize]) -> String {
         i += 1;
     }
     out
+}
+
+/// A Slurm partition list: names of letters, digits, `_`, `-` and `.`, separated by commas.
+pub fn partition(s: &str) -> Result<String, String> {
+    let name_ok = |n: &str| {
+        !n.is_empty()
+            && n.len() <= 64
+            && n.bytes()
+                .all(|b| b.is_ascii_alphanumeric() || b"_-.".contains(&b))
+    };
+    if s.len() <= 1024 && s.split(',').all(name_ok) {
+        Ok(s.to_owned())
+    } else {
+        Err(format!(
+            "{s:?} is not a Slurm partition list (names of letters, digits, _ - and ., separated by commas)"
+        ))
+    }
+}
+
+/// A Slurm time limit: MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS (numbers of at most 8
+/// digits), or UNLIMITED / INFINITE.
+pub fn time_limit(s: &str) -> Result<String, String> {
+    let number = |n: &str| !n.is_empty() && n.len() <= 8 && n.bytes().all(|b| b.is_ascii_digit());
+    let ok = if ["unlimited", "infinite"].contains(&s.to_ascii_lowercase().as_str()) {
+        true
+    } else {
+        let (days, rest) = match s.split_once('-') {
+            Some((d, r)) => (Some(d), r),
+            None => (None, s),
+        };
+        let fields: Vec<&str> = rest.split(':').collect();
+        days.is_none_or(number)
+            && (1..=3).contains(&fields.len())
+            && fields.iter().all(|f| number(f))
+    };
+    if ok {
+        Ok(s.to_owned())
+    } else {
+        Err(format!(
+            "{s:?} is not a Slurm time limit (MM, MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS or UNLIMITED)"
+        ))
+    }
+}
+
+/// A Slurm memory size: a number of megabytes, or a number with the unit K, M, G or T.
+pub fn memory(s: &str) -> Result<String, String> {
+    let digits = s.trim_end_matches(['K', 'M', 'G', 'T', 'k', 'm', 'g', 't']);
+    let unit = s.len() - digits.len();
+    if unit <= 1
+        && !digits.is_empty()
+        && digits.len() <= 12
+        && digits.bytes().all(|b| b.is_ascii_digit())
+    {
+        Ok(s.to_owned())
+    } else {
+        Err(format!(
+            "{s:?} is not a Slurm memory size (a number of megabytes, or with K, M, G or T: 4G)"
+        ))
+    }
+}
+
+/// Refuses a path that no script line can hold: control characters (a newline would start
+/// a new shell line) or text that is not UTF-8.
+fn script_path<'p>(what: &str, p: &'p Path) -> Result<&'p str, String> {
+    let s = p
+        .to_str()
+        .ok_or_else(|| format!("{what} {}: not UTF-8", p.display()))?;
+    if s.chars().any(char::is_control) {
+        return Err(format!(
+            "{what} {s:?}: holds a control character (a newline, a tab…), which a Slurm script cannot hold"
+        ));
+    }
+    Ok(s)
+}
+
+/// A value for an `#SBATCH` line, as sbatch reads them: in double quotes, with `"`, `\` and
+/// `#` (which would start a comment) escaped by a backslash.
+fn sbatch_word(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        if matches!(c, '"' | '\\' | '#') {
+            out.push('\\');
+        }
+        out.push(c);
+    }
+    out.push('"');
+    out
+}
+
+/// A path in an `#SBATCH --output` pattern: `%` written `%%`, so that only dcil's own `%A`
+/// and `%a` are patterns.
+fn pattern_literal(s: &str) -> String {
+    s.replace('%', "%%")
 }
 
 /// A word for a POSIX shell: quoted unless it is plain.
@@ -91,8 +188,24 @@ pub fn script(
     workdir: &Path,
     cmd: &TaskCommand<'_>,
     missing: &[usize],
-) -> String {
-    let logs = cmd.out.join("slurm").join("logs");
+) -> Result<String, String> {
+    // The values were checked by the flags' parsers; checked again, since the script is
+    // what every array task runs.
+    if let Some(p) = &args.partition {
+        partition(p).map_err(|e| format!("--partition: {e}"))?;
+    }
+    time_limit(&args.time_limit).map_err(|e| format!("--time: {e}"))?;
+    memory(&args.mem).map_err(|e| format!("--mem: {e}"))?;
+    script_path("the dcil binary", dcil)?;
+    let workdir_s = script_path("the working directory", workdir)?;
+    script_path("--config", cmd.config)?;
+    let out_s = script_path("--out", cmd.out)?;
+    for (flag, value) in &cmd.grid {
+        if value.chars().any(char::is_control) {
+            return Err(format!("{flag} {value:?}: holds a control character"));
+        }
+    }
+    let logs = format!("{}/slurm/logs", out_s.trim_end_matches('/'));
     let mut s = String::from("#!/bin/bash\n");
     let _ = writeln!(
         s,
@@ -113,8 +226,12 @@ pub fn script(
     if let Some(p) = &args.partition {
         let _ = writeln!(s, "#SBATCH --partition={p}");
     }
-    let _ = writeln!(s, "#SBATCH --chdir={}", workdir.display());
-    let _ = writeln!(s, "#SBATCH --output={}/task-%A-%a.out", logs.display());
+    let _ = writeln!(s, "#SBATCH --chdir={}", sbatch_word(workdir_s));
+    let _ = writeln!(
+        s,
+        "#SBATCH --output={}",
+        sbatch_word(&format!("{}/task-%A-%a.out", pattern_literal(&logs)))
+    );
     let _ = writeln!(s, "set -eu");
     let _ = writeln!(
         s,
@@ -136,32 +253,15 @@ pub fn script(
     );
     s.push_str(&line);
     s.push('\n');
-    s
+    Ok(s)
 }
 
 /// Writes `text` to `path` through a temporary file in the same folder and a rename, so that
 /// `path` is either absent or whole (a killed task leaves no half record).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let e = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
-    {
-        use std::io::Write as _;
-        let mut f = std::fs::File::create(&tmp).map_err(|x| e(&tmp, x))?;
-        f.write_all(bytes)
-            .and_then(|()| f.sync_all())
-            .map_err(|x| e(&tmp, x))?;
-    }
-    std::fs::rename(&tmp, path).map_err(|x| e(path, x))?;
+    crate::files::replace(path, bytes)?;
     // The rename is durable once the folder is synced.
-    if let Ok(d) = std::fs::File::open(dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
+    crate::files::sync_dir(&crate::files::parent_of(path))
 }
 
 /// Submits `script` with `sbatch --parsable`; the job id.
@@ -200,6 +300,142 @@ mod tests {
         assert_eq!(array_spec(&[4]), "4");
         assert_eq!(array_spec(&[0, 1, 2, 3, 7, 9, 10]), "0-3,7,9-10");
         assert_eq!(array_spec(&[1, 3, 5]), "1,3,5");
+    }
+
+    #[test]
+    fn slurm_values_are_checked_in_slurms_own_syntax() {
+        for ok in [
+            "04:00:00",
+            "30",
+            "30:00",
+            "2-12",
+            "2-12:30",
+            "2-12:30:00",
+            "UNLIMITED",
+        ] {
+            assert_eq!(time_limit(ok).unwrap(), ok);
+        }
+        for bad in [
+            "",
+            "4h",
+            "1:2:3:4",
+            "04:00:00\ntouch /tmp/x",
+            "1-",
+            "-1",
+            "1 2",
+        ] {
+            assert!(time_limit(bad).is_err(), "{bad:?}");
+        }
+        for ok in ["4G", "4000", "512M", "1t"] {
+            assert_eq!(memory(ok).unwrap(), ok);
+        }
+        for bad in ["", "G", "4GB\n", "4G\ntouch /tmp/x", "-4G", "4 G", "4GG"] {
+            assert!(memory(bad).is_err(), "{bad:?}");
+        }
+        for ok in ["debug", "gpu-a100,cpu_long", "p.1"] {
+            assert_eq!(partition(ok).unwrap(), ok);
+        }
+        for bad in ["", "a,,b", "debug\ntouch /tmp/x", "a b", "a;b", "$(x)"] {
+            assert!(partition(bad).is_err(), "{bad:?}");
+        }
+    }
+
+    fn args() -> SlurmArgs {
+        SlurmArgs {
+            slurm: true,
+            submit: false,
+            partition: None,
+            time_limit: "04:00:00".into(),
+            mem: "4G".into(),
+            cpus_per_task: 1,
+            array_throttle: None,
+        }
+    }
+
+    fn command<'a>(config: &'a Path, out: &'a Path) -> TaskCommand<'a> {
+        TaskCommand {
+            config,
+            grid: [
+                ("--demos", "1..2".into()),
+                ("--seeds", "1".into()),
+                ("--variants", "full".into()),
+                ("--methods", "dcil".into()),
+            ],
+            out,
+            checkpoint_every: 1000,
+        }
+    }
+
+    #[test]
+    fn the_script_quotes_every_path_and_refuses_what_it_cannot_hold() {
+        let out = Path::new("/data/my runs/it's \"#1\" 100%");
+        let config = out.join("slurm/config.toml");
+        let s = script(
+            &args(),
+            Path::new("/opt/dcil bin/dcil"),
+            Path::new("/home/a b"),
+            &command(&config, out),
+            &[0, 1],
+        )
+        .unwrap();
+        assert!(s.contains("#SBATCH --chdir=\"/home/a b\"\n"), "{s}");
+        assert!(
+            s.contains(
+                "#SBATCH --output=\"/data/my runs/it's \\\"\\#1\\\" 100%%/slurm/logs/task-%A-%a.out\"\n"
+            ),
+            "{s}"
+        );
+        assert!(
+            s.contains("exec '/opt/dcil bin/dcil' sweep --config '/data/my runs/it'\\''s"),
+            "{s}"
+        );
+        // Every line but the command is a comment or a fixed shell line.
+        let body: Vec<&str> = s.lines().filter(|l| !l.starts_with('#')).collect();
+        assert_eq!(body.len(), 3, "{s}");
+        for (what, bad) in [
+            ("out", Path::new("/data/x\ntouch /tmp/pwned")),
+            ("out", Path::new("/data/x\r")),
+        ] {
+            let e = script(
+                &args(),
+                Path::new("/d"),
+                Path::new("/w"),
+                &command(&config, bad),
+                &[0],
+            )
+            .unwrap_err();
+            assert!(e.contains("control character"), "{what}: {e}");
+        }
+        let e = script(
+            &args(),
+            Path::new("/d"),
+            Path::new("/w\nid"),
+            &command(&config, out),
+            &[0],
+        )
+        .unwrap_err();
+        assert!(e.contains("working directory"), "{e}");
+        for (field, value) in [
+            ("time", "1:00\nid"),
+            ("mem", "4G\nid"),
+            ("partition", "p\nid"),
+        ] {
+            let mut a = args();
+            match field {
+                "time" => a.time_limit = value.into(),
+                "mem" => a.mem = value.into(),
+                _ => a.partition = Some(value.into()),
+            }
+            let e = script(
+                &a,
+                Path::new("/d"),
+                Path::new("/w"),
+                &command(&config, out),
+                &[0],
+            )
+            .unwrap_err();
+            assert!(e.starts_with(&format!("--{field}")), "{e}");
+        }
     }
 
     #[test]

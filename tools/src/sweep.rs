@@ -103,10 +103,25 @@ fn parse_set(s: &str) -> Result<Vec<u64>, String> {
         }
         return Ok((a..=b).collect());
     }
-    s.split(',')
+    let values: Vec<u64> = s
+        .split(',')
         .map(|v| v.trim().parse().map_err(|_| bad()))
-        .collect()
+        .collect::<Result<_, _>>()?;
+    if values.len() as u64 > MAX_SET {
+        return Err(format!("'{s}': {} values, at most {MAX_SET}", values.len()));
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    if let Some(v) = values.iter().find(|v| !seen.insert(**v)) {
+        return Err(format!(
+            "'{s}': {v} is given twice (each run is one record)"
+        ));
+    }
+    Ok(values)
 }
+
+/// At most this many runs in one sweep: each planned run holds its settings (about 2 KB),
+/// and a grid beyond this is many machines' work (split it with --demos and --seeds).
+const MAX_TASKS: u64 = 100_000;
 
 /// The median (statrs); +inf counts as a value, so runs "beyond the cap" still count.
 fn median(v: Vec<f64>) -> f64 {
@@ -411,7 +426,25 @@ fn plan(args: &SweepArgs) -> Result<Plan, String> {
             kinds.push((m, Variant::Full));
         }
     }
-    let mut tasks = Vec::with_capacity(kinds.len() * demos.len() * seeds.len());
+    let n = (kinds.len() as u64)
+        .saturating_mul(demos.len() as u64)
+        .saturating_mul(seeds.len() as u64);
+    if n > MAX_TASKS {
+        return Err(format!(
+            "{n} runs ({} demonstrations × {} seeds × {} variants and methods), at most {MAX_TASKS} in one sweep (about {:.1} GB just to plan them): split the grid with --demos and --seeds",
+            demos.len(),
+            seeds.len(),
+            kinds.len(),
+            n as f64 * 2048.0 / 1e9
+        ));
+    }
+    // One job's memory, times the jobs that run at once, must fit.
+    crate::job::check_memory(
+        &base,
+        crate::job::memory_available().map(|m| m / args.jobs.max(1)),
+    )
+    .map_err(|e| format!("{e} (for each of --jobs {})", args.jobs))?;
+    let mut tasks = Vec::with_capacity(n as usize);
     for &(method, variant) in &kinds {
         for &demo in &demos {
             for &seed in &seeds {
@@ -541,8 +574,7 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         ));
     }
     if has_records && args.fresh {
-        let old = records.with_extension("jsonl.old");
-        std::fs::rename(&records, &old).map_err(|e| format!("{}: {e}", old.display()))?;
+        set_aside(&records)?;
     }
     crate::stop_on_signal();
     let log = std::fs::OpenOptions::new()
@@ -811,7 +843,7 @@ fn write_slurm(args: &SweepArgs, plan: &Plan) -> Result<(), String> {
     };
     let exe = std::env::current_exe().map_err(|e| format!("the dcil binary's path: {e}"))?;
     let workdir = std::env::current_dir().map_err(|e| format!("the working directory: {e}"))?;
-    let text = slurm::script(&args.slurm, &exe, &workdir, &cmd, &missing);
+    let text = slurm::script(&args.slurm, &exe, &workdir, &cmd, &missing)?;
     let path = dir.join("sweep.sbatch");
     slurm::write_atomic(&path, text.as_bytes())?;
     println!(
@@ -828,6 +860,28 @@ fn write_slurm(args: &SweepArgs, plan: &Plan) -> Result<(), String> {
     Ok(())
 }
 
+/// Moves a record aside as `runs.jsonl.old`, or `runs.jsonl.old.N` with the first free N: an
+/// earlier record kept so is never replaced. The name it now has.
+fn set_aside(records: &std::path::Path) -> Result<std::path::PathBuf, String> {
+    let base = records.with_extension("jsonl.old");
+    for n in 0..10_000u32 {
+        let to = if n == 0 {
+            base.clone()
+        } else {
+            base.with_extension(format!("old.{n}"))
+        };
+        match crate::files::rename_new(records, &to) {
+            Ok(()) => return Ok(to),
+            Err(_) if std::fs::symlink_metadata(&to).is_ok() => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Err(format!(
+        "{}: 10,000 earlier records are kept beside it; move some away",
+        records.display()
+    ))
+}
+
 /// runs.csv, summary.md, curves.csv and the figures of `runs` (in task order).
 fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<(), String> {
     let base = &plan.base;
@@ -838,10 +892,9 @@ fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<(), String> {
     for r in &runs {
         csv.push_str(&r.row());
     }
-    let write = |name: &str, text: &str| {
-        let p = args.out.join(name);
-        std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
-    };
+    // Never through a link: a link under one of these names is refused, not followed.
+    let write =
+        |name: &str, text: &str| crate::files::replace(&args.out.join(name), text.as_bytes());
     write("runs.csv", &csv)?;
     let dcil_runs: Vec<Run> = runs
         .iter()

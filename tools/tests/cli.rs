@@ -362,7 +362,7 @@ fn bad_config_files_name_the_key_and_leave_nothing_behind() {
         mine.to_str().unwrap(),
         "--force",
     ]);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("did not write"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not made by dcil"));
     assert_eq!(
         std::fs::read_to_string(mine.join("thesis.tex")).unwrap(),
         "precious"
@@ -736,6 +736,7 @@ fn quiet_runs_report_and_piped_logs_are_plain() {
     // A stopped run's partial directory blocks a new run until --force, which removes it.
     let stale = dir.join(".run2.partial-999999999");
     std::fs::create_dir_all(&stale).unwrap();
+    std::fs::write(stale.join(".dcil-run"), "dcil run directory\n").unwrap();
     std::fs::write(stale.join("metrics.csv"), "env_steps\n").unwrap();
     let run2 = dir.join("run2");
     let o = dcil(&[

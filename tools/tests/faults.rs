@@ -59,7 +59,7 @@ fn resume(out: &Path) -> Command {
     c
 }
 
-/// The stopped run with a checkpoint beside `out` (`.NAME.partial-PID`), if any.
+/// The stopped run with a checkpoint beside `out` (`.NAME.partial-NONCE`), if any.
 fn stopped(out: &Path) -> Option<PathBuf> {
     let name = format!(".{}.partial-", out.file_name()?.to_str()?);
     std::fs::read_dir(out.parent()?)
@@ -70,6 +70,19 @@ fn stopped(out: &Path) -> Option<PathBuf> {
             p.file_name()
                 .is_some_and(|n| n.to_string_lossy().starts_with(&name))
                 && p.join("checkpoint.dcilck").exists()
+        })
+}
+
+/// The partial directory of a run into `out` (`.NAME.partial-…`), if any.
+fn partial_of(out: &Path) -> Option<PathBuf> {
+    let name = format!(".{}.partial-", out.file_name()?.to_str()?);
+    std::fs::read_dir(out.parent()?)
+        .ok()?
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .find(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with(&name))
         })
 }
 
@@ -214,18 +227,245 @@ fn a_resumed_run_is_the_run_never_stopped() {
     let m = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     assert_eq!(m.lines().count(), 1 + 20, "{m}");
     assert!(!out.join("checkpoint.dcilck").exists());
-    // --resume with nothing to resume, and with training flags, are clear errors.
+    // --resume with nothing to resume is a clear error.
     let o = resume(&out).output().unwrap();
     assert!(String::from_utf8_lossy(&o.stderr).contains("no stopped run"));
-    let o = dcil(&[
-        "train",
-        "--out",
-        out.to_str().unwrap(),
-        "--resume",
-        "--gamma",
-        "0.9",
-    ]);
-    assert!(String::from_utf8_lossy(&o.stderr).contains("own settings"));
+}
+
+/// Kills `child` with SIGKILL and waits until it is dead but not reaped (a zombie still in
+/// /proc, as after a `kill -9` from another shell); the caller reaps it.
+fn kill_unreaped(child: &std::process::Child) {
+    let pid = child.id();
+    assert!(
+        Command::new("kill")
+            .args(["-KILL", &pid.to_string()])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let t = Instant::now();
+    loop {
+        let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+        // The state is the field after the parenthesised name.
+        if stat
+            .rsplit_once(") ")
+            .is_some_and(|(_, r)| r.starts_with('Z'))
+        {
+            return;
+        }
+        assert!(t.elapsed() < Duration::from_secs(10), "{pid} does not die");
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}
+
+/// `--resume` at once after a SIGKILL, the dead process still in /proc, goes on: liveness is
+/// the lock the run held, not its PID. The run's own command line resumes it too; other
+/// settings are refused by name, and nothing of the stopped run is lost by a refusal.
+#[test]
+fn resume_at_once_after_a_kill_and_with_the_runs_own_command_line() {
+    let dir = tmp("at-once");
+    let whole = dir.join("whole");
+    assert!(train(&whole, &[]).output().unwrap().status.success());
+    let out = dir.join("run");
+    let mut child = train(&out, &[]).spawn().unwrap();
+    let t = Instant::now();
+    while stopped(&out).is_none() {
+        assert!(t.elapsed() < Duration::from_secs(60), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    kill_unreaped(&child);
+    assert!(
+        Path::new(&format!("/proc/{}", child.id())).exists(),
+        "still in /proc"
+    );
+    let partial = stopped(&out).unwrap();
+    let metrics = std::fs::read(partial.join("metrics.csv")).unwrap();
+    // Other settings: refused, naming the key; the stopped run's metrics are untouched.
+    let o = train(&out, &["--resume", "--gamma", "0.9"])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("sac.gamma"), "{e}");
+    assert_eq!(std::fs::read(partial.join("metrics.csv")).unwrap(), metrics);
+    // The original command line with --resume: goes on, to the run never stopped.
+    let o = train(&out, &["--resume"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let _ = child.wait();
+    assert_eq!(
+        std::fs::read(out.join("policy.dcil")).unwrap(),
+        std::fs::read(whole.join("policy.dcil")).unwrap()
+    );
+}
+
+/// A failed resume (a damaged checkpoint) says what to do and cuts nothing: the stopped
+/// run's metrics.csv is whole.
+#[test]
+fn a_failed_resume_keeps_the_stopped_run_whole() {
+    let dir = tmp("bad-resume");
+    let out = dir.join("run");
+    let mut child = train(&out, &[]).spawn().unwrap();
+    let t = Instant::now();
+    while stopped(&out).is_none() {
+        assert!(t.elapsed() < Duration::from_secs(60), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    let _ = child.wait();
+    let partial = stopped(&out).unwrap();
+    let metrics = std::fs::read(partial.join("metrics.csv")).unwrap();
+    assert!(metrics.iter().filter(|&&b| b == b'\n').count() > 1);
+    let ck = partial.join("checkpoint.dcilck");
+    let mut bytes = std::fs::read(&ck).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 0xff;
+    std::fs::write(&ck, &bytes).unwrap();
+    let o = resume(&out).output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{e}");
+    assert!(
+        e.contains("damaged") && e.contains("--force starts over"),
+        "{e}"
+    );
+    assert_eq!(std::fs::read(partial.join("metrics.csv")).unwrap(), metrics);
+}
+
+/// Resuming after the demonstration file changed is refused, naming the file.
+#[test]
+fn resume_after_the_demonstration_changed_is_refused() {
+    let dir = tmp("demo-changed");
+    let demo = dir.join("demo.csv");
+    let o = dcil(&["demo", "--seed", "3", "--out", demo.to_str().unwrap()]);
+    assert!(o.status.success());
+    let out = dir.join("run");
+    let mut child = train(&out, &["--demo", demo.to_str().unwrap()])
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while stopped(&out).is_none() {
+        assert!(t.elapsed() < Duration::from_secs(60), "no checkpoint");
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    let _ = child.wait();
+    // Another demonstration under the same name.
+    std::fs::remove_file(&demo).unwrap();
+    let o = dcil(&["demo", "--seed", "4", "--out", demo.to_str().unwrap()]);
+    assert!(o.status.success());
+    let o = resume(&out).output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{e}");
+    assert!(e.contains("has changed") && e.contains("demo.csv"), "{e}");
+    assert!(stopped(&out).is_some(), "the stopped run is kept");
+}
+
+/// Two runs into one `--out`: the second is refused while the first runs (with or without
+/// `--force`, and from another PID namespace, where `unshare` works), and the first's run is
+/// what `--out` holds at the end.
+#[test]
+fn two_writers_into_one_out_never_replace_each_other() {
+    let dir = tmp("two-writers");
+    let out = dir.join("same");
+    // A longer run than TRAIN's, so that it is surely still running.
+    let mut first = Command::new(env!("CARGO_BIN_EXE_dcil"))
+        .args([
+            "train",
+            "--max-steps",
+            "30000",
+            "--early-stop",
+            "false",
+            "--seed",
+            "1",
+        ])
+        .args(["--quiet", "--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while !std::fs::read_dir(&dir).unwrap().any(|e| {
+        e.unwrap()
+            .file_name()
+            .to_string_lossy()
+            .starts_with(".same.partial-")
+    }) {
+        assert!(t.elapsed() < Duration::from_secs(30));
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    let refused = |o: std::process::Output| {
+        let e = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(!o.status.success(), "{e}");
+        assert!(e.contains("another dcil run is writing"), "{e}");
+    };
+    for extra in [&["--seed", "2"][..], &["--seed", "2", "--force"]] {
+        refused(train(&out, extra).output().unwrap());
+    }
+    refused(resume(&out).output().unwrap());
+    // Another PID namespace (a container): where this PID may be anyone's, the lock still
+    // holds. Needs root or user namespaces; skipped, and said so, where unshare cannot run.
+    let unshare_works = Command::new("unshare")
+        .args(["-fp", "--mount-proc", "true"])
+        .status()
+        .is_ok_and(|s| s.success());
+    if unshare_works {
+        let o = Command::new("unshare")
+            .args(["-fp", "--mount-proc", env!("CARGO_BIN_EXE_dcil")])
+            .args(TRAIN)
+            .args(["--out", out.to_str().unwrap(), "--force", "--quiet"])
+            .output()
+            .unwrap();
+        refused(o);
+    } else {
+        eprintln!("note: unshare -fp cannot run here; the PID-namespace case was not tried");
+    }
+    let o = first.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["seed"], 1);
+    assert!(complete(&out));
+}
+
+/// Slurm values that would write shell lines are refused before any file is written; paths
+/// with spaces and quotes make a script that bash parses and whose `#SBATCH` values are
+/// quoted.
+#[test]
+fn slurm_values_cannot_inject_shell_lines() {
+    let dir = tmp("slurm-values");
+    let grid = ["--demos", "1", "--seeds", "1", "--variants", "full"];
+    for (flag, value) in [
+        ("--partition", "debug\ntouch /tmp/dcil-pwned"),
+        ("--mem", "4G\ntouch /tmp/dcil-pwned"),
+        ("--time", "04:00:00\ntouch /tmp/dcil-pwned"),
+    ] {
+        let out = dir.join("bad");
+        let o = sweep(&grid, &out, &["--slurm", flag, value])
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{flag}: {e}");
+        assert!(e.contains(flag), "{flag}: {e}");
+        assert!(!out.join("slurm/sweep.sbatch").exists());
+    }
+    let o = sweep(&grid, &dir.join("new\nline"), &["--slurm"])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("control character"),
+        "{e}"
+    );
+    let odd = dir.join("my runs/it's \"odd\" #1");
+    let o = sweep(&grid, &odd, &["--slurm"]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let script = odd.join("slurm/sweep.sbatch");
+    let text = std::fs::read_to_string(&script).unwrap();
+    assert!(text.contains("#SBATCH --output=\""), "{text}");
+    let n = Command::new("bash")
+        .arg("-n")
+        .arg(&script)
+        .status()
+        .unwrap();
+    assert!(n.success(), "{text}");
 }
 
 #[test]
@@ -360,8 +600,9 @@ fn ctrl_c_saves_a_checkpoint_and_resume_finishes_the_same_run() {
         .unwrap();
     // Wait until training is under way (a few evaluations in metrics.csv), then Ctrl-C.
     let t = Instant::now();
-    let partial = dir.join(format!(".run.partial-{}", child.id()));
-    while std::fs::read_to_string(partial.join("metrics.csv")).map_or(0, |m| m.lines().count()) < 3
+    let partial = || partial_of(&out).unwrap_or_default();
+    while std::fs::read_to_string(partial().join("metrics.csv")).map_or(0, |m| m.lines().count())
+        < 3
     {
         assert!(
             t.elapsed() < Duration::from_secs(60),
@@ -377,7 +618,7 @@ fn ctrl_c_saves_a_checkpoint_and_resume_finishes_the_same_run() {
         err.contains("stopped at") && err.contains("--resume"),
         "{err}"
     );
-    assert!(partial.join("checkpoint.dcilck").exists());
+    assert!(partial().join("checkpoint.dcilck").exists());
     assert!(!out.exists());
     let o = resume(&out).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -223,6 +223,10 @@ fn finish<
             expected: capacity,
             found: meta.skill_count(),
         },
+        SkillError::BudgetTooLong { skill } => LoadError::InvalidValue {
+            what: "skill budget (over MAX_BUDGET)",
+            index: skill,
+        },
         _ => LoadError::InvalidValue {
             what: "skill table",
             index: 0,

@@ -6,6 +6,15 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 
+# Where cargo puts what it builds: a shared CARGO_TARGET_DIR when one is set (made absolute,
+# since the firmware is built from its own folder), else each workspace's own target/.
+if [ -n "${CARGO_TARGET_DIR:-}" ]; then
+    case "$CARGO_TARGET_DIR" in /*) ;; *) CARGO_TARGET_DIR="$PWD/$CARGO_TARGET_DIR" ;; esac
+    export CARGO_TARGET_DIR
+fi
+HOST_OUT="${CARGO_TARGET_DIR:-$PWD/target}"
+FW_OUT="${CARGO_TARGET_DIR:-$PWD/firmware/target}"
+
 NOSTD_TARGETS=(thumbv7em-none-eabihf thumbv6m-none-eabi riscv32imac-unknown-none-elf)
 
 # Each stage's header tells the seconds since ci.sh started, so a slow stage shows in CI's log.
@@ -151,7 +160,7 @@ slurm_down() {
 slurm() {
     stage slurm
     cargo build --release --locked -p dcil-tools
-    local dir="$PWD/target/slurm" dcil="$PWD/target/release/dcil"
+    local dir="$PWD/target/slurm" dcil="$HOST_OUT/release/dcil"
     # shellcheck disable=SC2064
     trap "slurm_down '$dir'" EXIT
     slurm_up "$dir"
@@ -219,8 +228,8 @@ qemu() {
                 features=panic-check,int8 want=tests/expected/qemu/maze-int8.trace
             fi
             (cd firmware && cargo build --locked --release --features "$features" --target "$target")
-            elf=firmware/target/$target/release/dcil-firmware
-            out=firmware/target/qemu-$target-$feature.out
+            elf=$FW_OUT/$target/release/dcil-firmware
+            out=$FW_OUT/qemu-$target-$feature.out
             # shellcheck disable=SC2086
             timeout 120 $machine -nographic -monitor none -serial none \
                 -semihosting-config enable=on,target=native -icount shift=0 -kernel "$elf" > "$out"
@@ -234,8 +243,8 @@ qemu() {
         # shellcheck disable=SC2086
         timeout 60 $machine -nographic -monitor none -serial none \
             -semihosting-config enable=on,target=native \
-            -kernel "firmware/target/$target/release/controller-only"
-        [ -x "$size" ] && "$size" "firmware/target/$target/release/controller-only"
+            -kernel "$FW_OUT/$target/release/controller-only"
+        [ -x "$size" ] && "$size" "$FW_OUT/$target/release/controller-only"
         passed=$((passed + 1))
     done
     echo "blobs embedded: f32 $(stat -c %s envs/maze/data/policy.dcil) bytes, int8 $(stat -c %s envs/maze/data/policy-int8.dcil) bytes"
@@ -290,13 +299,13 @@ fetch() {
     # The tool end to end: the expert's demonstration, a short run, its directory and figures.
     cargo build --release --locked -p dcil-tools --features fetch
     local run=target/ci-fetch-run
-    ./target/release/dcil train --env fetch --demo-seed 2 --max-steps 600 --eval-every 300 \
+    "$HOST_OUT/release/dcil" train --env fetch --demo-seed 2 --max-steps 600 --eval-every 300 \
         --learning-starts 200 --batch-size 32 --out "$run" --force --quiet --json | tail -n 1 \
         | grep -q '"box_placed":false' || { echo "the Fetch run wrote no summary"; exit 1; }
     for f in policy.dcil demo.json metrics.csv summary.json fetch.png skills.png learning.svg; do
         [ -s "$run/$f" ] || { echo "the Fetch run wrote no $f"; exit 1; }
     done
-    ./target/release/dcil demo --env fetch --check "$run/demo.json"
+    "$HOST_OUT/release/dcil" demo --env fetch --check "$run/demo.json"
     pil
 }
 
@@ -313,12 +322,12 @@ pil() {
     for feature in "" ",int8"; do
         (cd firmware && cargo build --locked --release --features "fetch,panic-check$feature" \
             --bin fetch-pil --target thumbv7em-none-eabihf)
-        timeout 600 ./target/release/examples/fetch_pil \
-            firmware/target/thumbv7em-none-eabihf/release/fetch-pil ${feature:+--int8}
+        timeout 600 "$HOST_OUT/release/examples/fetch_pil" \
+            "$FW_OUT/thumbv7em-none-eabihf/release/fetch-pil" ${feature:+--int8}
     done
     # The check can fail: the int8 image against the host's f32 controller must differ.
-    if timeout 600 ./target/release/examples/fetch_pil \
-        firmware/target/thumbv7em-none-eabihf/release/fetch-pil > /dev/null 2>&1; then
+    if timeout 600 "$HOST_OUT/release/examples/fetch_pil" \
+        "$FW_OUT/thumbv7em-none-eabihf/release/fetch-pil" > /dev/null 2>&1; then
         echo "the PIL check did not see an int8 MCU against an f32 host"; exit 1
     fi
     echo "PIL: a mismatched MCU is caught"

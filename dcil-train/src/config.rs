@@ -50,11 +50,11 @@ pub struct TrainConfig {
     reason = "serde's skip_serializing_if signature"
 )]
 fn is_dcil(m: &Method) -> bool {
-    *m == Method::Dcil
+    crate::config::quiet() && *m == Method::Dcil
 }
 
 fn is_default_baselines(b: &BaselineConfig) -> bool {
-    *b == BaselineConfig::default()
+    crate::config::quiet() && *b == BaselineConfig::default()
 }
 
 impl Default for TrainConfig {
@@ -118,7 +118,7 @@ pub const DEFAULT_CLEARANCE: f32 = 0.2;
     reason = "serde's skip_serializing_if signature"
 )]
 fn is_default_clearance(c: &f32) -> bool {
-    *c == DEFAULT_CLEARANCE
+    crate::config::quiet() && *c == DEFAULT_CLEARANCE
 }
 
 #[allow(
@@ -126,7 +126,7 @@ fn is_default_clearance(c: &f32) -> bool {
     reason = "serde's skip_serializing_if signature"
 )]
 fn is_zero_f32(v: &f32) -> bool {
-    *v == 0.0
+    crate::config::quiet() && *v == 0.0
 }
 
 #[allow(
@@ -134,7 +134,7 @@ fn is_zero_f32(v: &f32) -> bool {
     reason = "serde's skip_serializing_if signature"
 )]
 fn is_zero_u32(v: &u32) -> bool {
-    *v == 0
+    crate::config::quiet() && *v == 0
 }
 
 impl Default for EnvConfig {
@@ -258,6 +258,17 @@ impl std::fmt::Display for ConfigError {
 }
 
 impl std::error::Error for ConfigError {}
+
+thread_local! {
+    /// Set while [`TrainConfig::to_toml_full`] writes: no key is left out.
+    static SHOW_ALL: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Whether a key at its default is left out of the TOML (always, but inside
+/// [`TrainConfig::to_toml_full`]).
+pub(crate) fn quiet() -> bool {
+    !SHOW_ALL.with(std::cell::Cell::get)
+}
 
 /// A check of one value.
 fn check<T: std::fmt::Debug>(
@@ -594,9 +605,20 @@ impl TrainConfig {
             .saturating_add(activations)
     }
 
-    /// The configuration as a TOML document (every key).
+    /// The configuration as a TOML document: every key, but those a newer version added
+    /// are left out at their defaults, so that settings written before them read the same
+    /// (a sweep finds its records by this text; [`Self::hash`] is of the same encoding).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).unwrap_or_else(|e| format!("# not representable in TOML: {e}\n"))
+    }
+
+    /// The configuration as a TOML document with every key, those at their defaults too
+    /// (`dcil config`: a file to read and edit). It reads back as the same configuration.
+    pub fn to_toml_full(&self) -> String {
+        SHOW_ALL.with(|s| s.set(true));
+        let text = self.to_toml();
+        SHOW_ALL.with(|s| s.set(false));
+        text
     }
 
     /// A 64-bit FNV-1a hash of the canonical (postcard) encoding: equal settings, equal hash.
@@ -610,6 +632,29 @@ impl TrainConfig {
 #[cfg(test)]
 mod tests_over {
     use super::*;
+
+    #[test]
+    fn the_full_toml_has_every_key_and_reads_back_the_same() {
+        let c = TrainConfig::default();
+        let full = c.to_toml_full();
+        for key in [
+            "eps_turn",
+            "arc_end",
+            "strict_stop",
+            "bonus_deficit",
+            "arrival_resets",
+            "arrival_pool",
+            "flag_hold",
+            "method",
+            "[baselines",
+        ] {
+            assert!(full.contains(key), "{key} missing:\n{full}");
+        }
+        assert_eq!(TrainConfig::from_toml(&full).unwrap(), c);
+        // The plain text, and so the hash, are what they were.
+        assert!(!c.to_toml().contains("arrival_pool"));
+        assert_eq!(c.to_toml(), toml::to_string(&c).unwrap());
+    }
 
     #[test]
     fn the_memory_estimate_sees_the_big_parts() {

@@ -122,7 +122,7 @@ pub enum ArcEnd {
     reason = "serde's skip_serializing_if signature"
 )]
 fn is_at_length(e: &ArcEnd) -> bool {
-    *e == ArcEnd::AtLength
+    crate::config::quiet() && *e == ArcEnd::AtLength
 }
 
 #[allow(
@@ -130,7 +130,7 @@ fn is_at_length(e: &ArcEnd) -> bool {
     reason = "serde's skip_serializing_if signature"
 )]
 fn is_no_turn_cut(t: &f32) -> bool {
-    *t == f32::INFINITY
+    crate::config::quiet() && *t == f32::INFINITY
 }
 
 /// Every flag change is an event (the cut every Fetch measurement so far was made with).
@@ -143,7 +143,7 @@ pub const DEFAULT_FLAG_HOLD: u32 = 1;
     reason = "serde's skip_serializing_if signature"
 )]
 fn is_default_hold(h: &u32) -> bool {
-    *h == DEFAULT_FLAG_HOLD
+    crate::config::quiet() && *h == DEFAULT_FLAG_HOLD
 }
 
 impl SkillCut {

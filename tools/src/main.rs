@@ -108,33 +108,38 @@ enum Command {
         /// Push the car this many times per run (random displacements and heading changes at
         /// random ticks) and compare the forward-only chain with chain recovery on the same
         /// pushes, over --runs runs.
-        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100))]
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100), allow_negative_numbers = true)]
         pushes: Option<u32>,
         /// Add uniform noise in [-A, A] to every action (clamped to the bounds) and report how
         /// many of --runs runs still chain: how much action error (an int8 policy's, an
         /// actuator's) the chain tolerates.
-        #[arg(long, value_name = "A", conflicts_with = "pushes")]
+        #[arg(
+            long,
+            value_name = "A",
+            conflicts_with = "pushes",
+            allow_negative_numbers = true
+        )]
         action_noise: Option<f32>,
         /// With --pushes or --action-noise: runs.
-        #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+        #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=1_000_000), allow_negative_numbers = true)]
         runs: u64,
         /// With --pushes or --action-noise: seed of the first run (run r uses seed + r).
-        #[arg(long, default_value_t = 1)]
+        #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         push_seed: u64,
         /// With --pushes: largest displacement of a push.
-        #[arg(long, default_value_t = 0.4)]
+        #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
         push_radius: f32,
         /// With --pushes: largest heading change of a push (radians).
-        #[arg(long, default_value_t = 1.0)]
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
         push_turn: f32,
         /// Recovery: how far from the running skill's path the car may be (goal-space units).
-        #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.track_radius)]
+        #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.track_radius, allow_negative_numbers = true)]
         track_radius: f32,
         /// Recovery: ticks in a row off the path before a re-entry.
-        #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.hold)]
+        #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.hold, allow_negative_numbers = true)]
         hold: u32,
         /// Recovery: re-entries at most per run.
-        #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.max_reentries)]
+        #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.max_reentries, allow_negative_numbers = true)]
         max_reentries: u16,
     },
     /// Quantise a run's f32 policy to int8, calibrated on the states of its own chained run
@@ -195,6 +200,9 @@ fn push_eval(
     if !(plan.radius.is_finite() && plan.radius >= 0.0 && plan.turn.is_finite() && plan.turn >= 0.0)
     {
         return Err("--push-radius and --push-turn must be finite and at least 0".into());
+    }
+    if !(recovery.track_radius.is_finite() && recovery.track_radius > 0.0) {
+        return Err("--track-radius must be finite and above 0".into());
     }
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let (plain, with) =
@@ -382,7 +390,7 @@ fn main() -> ExitCode {
                 print!(
                     "# dcil train settings (dcil {}); pass a copy with `dcil train --config FILE`\n{}",
                     env!("CARGO_PKG_VERSION"),
-                    c.to_toml()
+                    c.to_toml_full()
                 );
             })
         }

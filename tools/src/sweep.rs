@@ -517,6 +517,11 @@ fn find<'a>(earlier: &'a [Run], task: &Task) -> Option<&'a Run> {
 pub fn run(args: &SweepArgs) -> Result<(), String> {
     let plan = plan(args)?;
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
+    // The tables are written at the end: a link under their names is refused now, not after
+    // the runs.
+    for name in ["runs.csv", "summary.md", "curves.csv", "runs.jsonl"] {
+        crate::files::refuse_link(&args.out.join(name))?;
+    }
     if let Some(i) = args.task {
         return run_task(args, &plan, i);
     }

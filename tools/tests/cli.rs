@@ -647,6 +647,15 @@ fn sweep_writes_the_table_the_rows_and_the_figures() {
         "--json",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A second --fresh kept the first one's record aside too, under the next free name.
+    assert_eq!(
+        std::fs::read_to_string(out.join("runs.jsonl.old"))
+            .unwrap()
+            .lines()
+            .count(),
+        4
+    );
+    assert!(out.join("runs.jsonl.old.1").is_file());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v[0]["variant"], "no-overshoot");
     assert_eq!(v[0]["runs"], 1);
@@ -1032,4 +1041,179 @@ fn eval_with_action_noise_counts_the_chains_that_survive_it() {
     assert_eq!(run("0.01", "6"), run("0.01", "6"));
     let bad = dcil(&["eval", "--action-noise", "-1", policy().to_str().unwrap()]);
     assert!(!bad.status.success());
+}
+
+/// No file dcil did not write is replaced, and none is written through a link: `dcil plot`
+/// beside a blob, `quantize --out` a dangling link, a sweep's `runs.csv` a link, `--out` a
+/// link to an empty directory; dcil's own `quantize` output does not block the next train.
+#[test]
+fn files_dcil_did_not_write_are_never_replaced_nor_written_through_links() {
+    let dir = tmp("links");
+    std::fs::create_dir_all(&dir).unwrap();
+    let outside = dir.join("outside.txt");
+    std::fs::write(&outside, "the user's").unwrap();
+    // plot BLOB: the blob's folder is not a run directory.
+    let mine = dir.join("mine");
+    std::fs::create_dir_all(&mine).unwrap();
+    std::fs::copy(policy(), mine.join("policy.dcil")).unwrap();
+    std::fs::write(mine.join("maze.png"), "my figure").unwrap();
+    let blob = mine.join("policy.dcil");
+    let o = dcil(&["plot", blob.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("did not write"), "{e}");
+    assert_eq!(
+        std::fs::read_to_string(mine.join("maze.png")).unwrap(),
+        "my figure"
+    );
+    std::fs::remove_file(mine.join("maze.png")).unwrap();
+    std::os::unix::fs::symlink(&outside, mine.join("chain.gif")).unwrap();
+    let o = dcil(&["plot", blob.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert_eq!(std::fs::read_to_string(&outside).unwrap(), "the user's");
+    // Nothing of the refused drawing is left behind.
+    let names: Vec<String> = std::fs::read_dir(&mine)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+    std::fs::remove_file(mine.join("chain.gif")).unwrap();
+    let o = dcil(&["plot", blob.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(mine.join("chain.gif").is_file());
+    // quantize --out a dangling link: refused, nothing made where it points.
+    let nowhere = dir.join("nowhere.dcil");
+    std::os::unix::fs::symlink(&nowhere, dir.join("q.dcil")).unwrap();
+    let o = dcil(&[
+        "quantize",
+        mine.to_str().unwrap(),
+        "--out",
+        dir.join("q.dcil").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success() && !nowhere.exists());
+    // --out a link to an empty directory: the run goes into that directory, the link stays.
+    let real = dir.join("real");
+    std::fs::create_dir_all(&real).unwrap();
+    let link = dir.join("latest");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let o = dcil(&[
+        "train",
+        "--max-steps",
+        "100",
+        "--out",
+        link.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(real.join("policy.dcil").is_file());
+    // dcil quantize into the run, then a new run into it with --force: all of it is dcil's.
+    let o = dcil(&["quantize", real.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = dcil(&[
+        "train",
+        "--max-steps",
+        "100",
+        "--out",
+        real.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A sweep's runs.csv a link: refused, not followed.
+    let sw = dir.join("sweep");
+    std::fs::create_dir_all(&sw).unwrap();
+    std::os::unix::fs::symlink(&outside, sw.join("runs.csv")).unwrap();
+    let o = dcil(&[
+        "sweep",
+        "--demos",
+        "1",
+        "--seeds",
+        "1",
+        "--variants",
+        "full",
+        "--max-steps",
+        "100",
+        "--out",
+        sw.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("symbolic link"), "{e}");
+    assert_eq!(std::fs::read_to_string(&outside).unwrap(), "the user's");
+}
+
+/// Settings that cannot run are refused up front with the figure: memory that would not fit,
+/// budgets that would never end, a grid with a run twice.
+#[test]
+fn settings_that_cannot_run_are_refused_up_front() {
+    let dir = tmp("limits");
+    std::fs::create_dir_all(&dir).unwrap();
+    let wide = dir.join("wide.toml");
+    let widths = vec!["4096"; 200].join(", ");
+    std::fs::write(&wide, format!("[sac]\ncritic_hidden = [{widths}]\n")).unwrap();
+    let t = std::time::Instant::now();
+    let o = dcil(&[
+        "train",
+        "--config",
+        wide.to_str().unwrap(),
+        "--out",
+        dir.join("w").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("GB of memory"), "{e}");
+    assert!(t.elapsed().as_secs() < 5);
+    let o = dcil(&[
+        "train",
+        "--beta",
+        "1e30",
+        "--out",
+        dir.join("b").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("budget over 100000"),
+        "{e}"
+    );
+    let o = dcil(&[
+        "sweep",
+        "--demos",
+        "1,1",
+        "--out",
+        dir.join("s").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("given twice"), "{e}");
+    let o = dcil(&[
+        "sweep",
+        "--demos",
+        "1..9999",
+        "--seeds",
+        "1..9999",
+        "--out",
+        dir.join("s").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("at most 100000"), "{e}");
+    // Every key is printed by `dcil config`, the quiet defaults too.
+    let o = dcil(&["config"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    for key in [
+        "eps_turn",
+        "arc_end",
+        "strict_stop",
+        "bonus_deficit",
+        "arrival_resets",
+        "arrival_pool",
+    ] {
+        assert!(text.contains(key), "{key}");
+    }
+    // A negative value of an eval flag gets the flag's own range error.
+    let o = dcil(&["eval", policy().to_str().unwrap(), "--action-noise", "-1"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("--action-noise must be"), "{e}");
 }

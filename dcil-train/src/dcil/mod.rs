@@ -170,7 +170,7 @@ pub const DEFAULT_ARRIVAL_POOL: usize = 64;
     reason = "serde's skip_serializing_if signature"
 )]
 fn is_false(b: &bool) -> bool {
-    !*b
+    crate::config::quiet() && !*b
 }
 
 #[allow(
@@ -178,7 +178,7 @@ fn is_false(b: &bool) -> bool {
     reason = "serde's skip_serializing_if signature"
 )]
 fn is_zero(p: &f32) -> bool {
-    *p == 0.0
+    crate::config::quiet() && *p == 0.0
 }
 
 #[allow(
@@ -186,7 +186,7 @@ fn is_zero(p: &f32) -> bool {
     reason = "serde's skip_serializing_if signature"
 )]
 fn is_default_pool(n: &usize) -> bool {
-    *n == DEFAULT_ARRIVAL_POOL
+    crate::config::quiet() && *n == DEFAULT_ARRIVAL_POOL
 }
 
 #[allow(
@@ -194,7 +194,7 @@ fn is_default_pool(n: &usize) -> bool {
     reason = "serde's skip_serializing_if signature"
 )]
 fn is_default_deficit(c: &f32) -> bool {
-    *c == DEFAULT_BONUS_DEFICIT
+    crate::config::quiet() && *c == DEFAULT_BONUS_DEFICIT
 }
 
 impl Default for DcilConfig {

@@ -167,7 +167,8 @@ slurm() {
     # The grid: 2 demos × 1 seed × 2 variants, 2,000 env steps each.
     local grid=(--demos 1..2 --seeds 1 --variants full,no-bonus --max-steps 2000 --eval-every 500 --quiet)
     "$dcil" sweep "${grid[@]}" --out "$dir/local" > /dev/null
-    local arr="$dir/array" job victim
+    # A path with a space, quotes and `#` (a comment in an #SBATCH line): the script quotes it.
+    local arr="$dir/an array's \"runs\" #1" job victim
     # One task at a time (%1), so the first is still running when it is killed.
     "$dcil" sweep "${grid[@]}" --out "$arr" --slurm --array-throttle 1 --mem 1G --time 00:10:00
     job=$(sbatch --parsable "$arr/slurm/sweep.sbatch")
@@ -335,15 +336,17 @@ pil() {
 
 # A bounded run of every fuzz target (cargo-fuzz, libFuzzer without sanitizer: stable Rust),
 # seeded with the committed blob, demo and settings: any crash or hang fails CI.
-FUZZ_TARGETS=(blob_loaders demo_files config_toml)
+FUZZ_TARGETS=(blob_loaders demo_files config_toml slurm_script)
 fuzz() {
     stage fuzz
     command -v cargo-fuzz >/dev/null || cargo install --locked cargo-fuzz --version 0.13.2
     local seeds="$PWD/fuzz/target/seeds"
-    mkdir -p "$seeds"/{blob_loaders,demo_files,config_toml}
+    mkdir -p "$seeds"/{blob_loaders,demo_files,config_toml,slurm_script}
     cp envs/maze/data/policy.dcil envs/maze/data/policy-int8.dcil "$seeds/blob_loaders/"
     cp tests/data/demos/rrt1.npy "$seeds/demo_files/"
     cp envs/maze/data/policy.toml "$seeds/config_toml/"
+    printf 'debug\0374:00:00\0374G\037/opt/dcil\037/home/a b\037/data/my "runs" #1\0371..3' \
+        > "$seeds/slurm_script/odd-paths"
     (cd fuzz && cargo fuzz build -s none)
     for t in "${FUZZ_TARGETS[@]}"; do
         (cd fuzz && cargo fuzz run -s none "$t" "$seeds/$t" -- -max_total_time="${FUZZ_SECONDS:-10}" -timeout=5 2>&1) \

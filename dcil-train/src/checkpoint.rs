@@ -6,7 +6,8 @@
 //! 0       8     magic "DCILCKPT"
 //! 8       2     checkpoint format version, u16 LE
 //! 10      8     the run's config hash (TrainConfig::hash, which names the method), u64 LE
-//! 18      n     the state, postcard: networks, optimisers, normaliser, replay buffer,
+//! 18      8     the digest of the run's demonstration (TrainConfig::input_digest), u64 LE
+//! 26      n     the state, postcard: networks, optimisers, normaliser, replay buffer,
 //!               random generator, the loop's position, the evaluations
 //! end-4   4     CRC-32 of every byte before it, u32 LE
 //! ```
@@ -18,8 +19,8 @@ use crate::config::TrainConfig;
 
 const MAGIC: &[u8; 8] = b"DCILCKPT";
 /// The format this build writes and reads.
-pub const VERSION: u16 = 4;
-const HEAD: usize = 18;
+pub const VERSION: u16 = 5;
+const HEAD: usize = 26;
 
 /// Why a checkpoint cannot be resumed.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,6 +36,13 @@ pub enum CheckpointError {
         /// The hash of the settings given.
         expected: u64,
         /// The hash in the checkpoint.
+        found: u64,
+    },
+    /// The checkpoint was made on another demonstration.
+    OtherInput {
+        /// The digest of the demonstration given.
+        expected: u64,
+        /// The digest in the checkpoint.
         found: u64,
     },
     /// The state does not decode, or does not fit the run given.
@@ -54,6 +62,11 @@ impl std::fmt::Display for CheckpointError {
                 "the checkpoint was made with other settings (config hash {found:#018x}, these \
                  are {expected:#018x})"
             ),
+            Self::OtherInput { expected, found } => write!(
+                f,
+                "the checkpoint was made on another demonstration (digest {found:#018x}, this \
+                 one is {expected:#018x})"
+            ),
             Self::Decode(e) => write!(f, "checkpoint does not decode: {e}"),
         }
     }
@@ -67,6 +80,7 @@ pub(crate) fn seal<T: Serialize>(state: &T, config: &TrainConfig) -> Vec<u8> {
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&VERSION.to_le_bytes());
     out.extend_from_slice(&config.hash().to_le_bytes());
+    out.extend_from_slice(&config.input_digest.to_le_bytes());
     // Every state serialises (plain numbers and vectors).
     if let Ok(body) = postcard::to_allocvec(state) {
         out.extend_from_slice(&body);
@@ -97,10 +111,17 @@ pub(crate) fn open<T: DeserializeOwned>(
     if u64::from_le_bytes(word(crc)) as u32 != dcil_core::format::crc32(content) {
         return Err(CheckpointError::Corrupt);
     }
-    let found = u64::from_le_bytes(word(&content[10..HEAD]));
+    let found = u64::from_le_bytes(word(&content[10..18]));
     let expected = config.hash();
     if found != expected {
         return Err(CheckpointError::OtherSettings { expected, found });
+    }
+    let found = u64::from_le_bytes(word(&content[18..HEAD]));
+    if found != config.input_digest {
+        return Err(CheckpointError::OtherInput {
+            expected: config.input_digest,
+            found,
+        });
     }
     postcard::from_bytes(&content[HEAD..]).map_err(|e| CheckpointError::Decode(e.to_string()))
 }

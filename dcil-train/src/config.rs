@@ -40,6 +40,12 @@ pub struct TrainConfig {
     /// The baselines' settings.
     #[serde(skip_serializing_if = "is_default_baselines")]
     pub baselines: BaselineConfig,
+    /// Not a setting: the digest of the demonstration the run trains on, set by whoever loads
+    /// it (the tool: FNV-1a of its states' bits; 0 when unknown). A checkpoint is sealed to it,
+    /// so a run cannot resume on another demonstration. Never in the TOML nor in
+    /// [`Self::hash`], so blobs and settings texts do not depend on it.
+    #[serde(skip)]
+    pub input_digest: u64,
 }
 
 // The method and the baselines' settings are left out of the TOML (and the settings hash) for
@@ -69,6 +75,7 @@ impl Default for TrainConfig {
             ablation: Ablation::default(),
             method: Method::Dcil,
             baselines: BaselineConfig::default(),
+            input_digest: 0,
         }
     }
 }

@@ -221,6 +221,20 @@ fn a_run_paused_checkpointed_and_resumed_gives_the_same_blob() {
         Trainer::<3, 2, 1>::resume(&bytes, &other, table.len()).unwrap_err(),
         dcil_train::dcil::CheckpointError::OtherSettings { .. }
     ));
+    // The same settings on another demonstration (its digest) are refused too; the digest is
+    // no setting, so the settings hash does not see it.
+    let elsewhere = TrainConfig {
+        input_digest: cfg.input_digest ^ 1,
+        ..cfg.clone()
+    };
+    assert_eq!(elsewhere.hash(), cfg.hash());
+    assert_eq!(
+        Trainer::<3, 2, 1>::resume(&bytes, &elsewhere, table.len()).unwrap_err(),
+        dcil_train::dcil::CheckpointError::OtherInput {
+            expected: cfg.input_digest ^ 1,
+            found: cfg.input_digest
+        }
+    );
     let mut bad = bytes.clone();
     bad[bytes.len() / 2] ^= 1;
     assert_eq!(

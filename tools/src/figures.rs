@@ -124,9 +124,14 @@ pub struct PlotArgs {
     /// The demonstration to draw (CSV, JSON or .npy) [default: the run directory's demo.csv].
     #[arg(long)]
     demo: Option<PathBuf>,
-    /// Where the figures go [default: the run directory, or the blob's directory].
+    /// Where the figures go [default: the run directory, or the blob's directory]. A figure
+    /// there is replaced only in a dcil run directory, or with --force.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Replace figures of these names (maze, chain.gif, learning) where the folder is not a
+    /// dcil run directory (never a link, never anything else).
+    #[arg(long)]
+    force: bool,
 }
 
 /// One row of a run directory's metrics.csv, as far as the curves need it.
@@ -214,8 +219,8 @@ pub fn run(args: &PlotArgs) -> Result<(), String> {
             &plot::learning_curves(&pts, total, Some(dcil_maze::dynamics::LAST_ZONE), name),
         )?;
     }
-    let run_dir = crate::files::is_dcil_dir(&out);
-    let written = scratch.publish(&out, &|n| run_dir && crate::rundir::OURS.contains(&n))?;
+    let ours = args.force || crate::files::is_dcil_dir(&out);
+    let written = scratch.publish(&out, &|n| ours && crate::rundir::OURS.contains(&n))?;
     for p in written {
         println!("{}", p.display());
     }

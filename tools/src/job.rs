@@ -330,8 +330,13 @@ pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
     })
 }
 
-/// Runs a prepared job with checkpoints, resume and a stop request.
+/// Runs a prepared job with checkpoints, resume and a stop request; its checkpoints are sealed
+/// to its demonstration's digest.
 pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ended, String> {
+    let c = &TrainConfig {
+        input_digest: job.digest(),
+        ..c.clone()
+    };
     match job {
         Prepared::Maze { demo, .. } if c.method != Method::Dcil => {
             let run = match baseline_in(c, &demo, ctl)? {

@@ -443,7 +443,13 @@ fn plan(args: &SweepArgs) -> Result<Plan, String> {
         &base,
         crate::job::memory_available().map(|m| m / args.jobs.max(1)),
     )
-    .map_err(|e| format!("{e} (for each of --jobs {})", args.jobs))?;
+    .map_err(|e| {
+        if args.jobs > 1 {
+            format!("{e} for each of the --jobs {} runs at once", args.jobs)
+        } else {
+            e
+        }
+    })?;
     let mut tasks = Vec::with_capacity(n as usize);
     for &(method, variant) in &kinds {
         for &demo in &demos {

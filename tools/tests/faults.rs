@@ -73,6 +73,18 @@ fn stopped(out: &Path) -> Option<PathBuf> {
         })
 }
 
+/// Waits (at most a minute) until the run into `out` has written its first checkpoint.
+fn await_checkpoint(out: &Path) {
+    let t = Instant::now();
+    while stopped(out).is_none() {
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "no checkpoint written"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
 /// The partial directory of a run into `out` (`.NAME.partial-…`), if any.
 fn partial_of(out: &Path) -> Option<PathBuf> {
     let name = format!(".{}.partial-", out.file_name()?.to_str()?);
@@ -206,14 +218,7 @@ fn a_resumed_run_is_the_run_never_stopped() {
     let out = dir.join("run");
     let mut child = train(&out, &[]).spawn().unwrap();
     // Wait for the first checkpoint, then kill.
-    let t = Instant::now();
-    while stopped(&out).is_none() {
-        assert!(
-            t.elapsed() < Duration::from_secs(60),
-            "no checkpoint written"
-        );
-        std::thread::sleep(Duration::from_millis(5));
-    }
+    await_checkpoint(&out);
     child.kill().unwrap();
     let _ = child.wait();
     assert!(!out.exists());
@@ -268,11 +273,7 @@ fn resume_at_once_after_a_kill_and_with_the_runs_own_command_line() {
     assert!(train(&whole, &[]).output().unwrap().status.success());
     let out = dir.join("run");
     let mut child = train(&out, &[]).spawn().unwrap();
-    let t = Instant::now();
-    while stopped(&out).is_none() {
-        assert!(t.elapsed() < Duration::from_secs(60), "no checkpoint");
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    await_checkpoint(&out);
     kill_unreaped(&child);
     assert!(
         Path::new(&format!("/proc/{}", child.id())).exists(),
@@ -304,11 +305,7 @@ fn a_failed_resume_keeps_the_stopped_run_whole() {
     let dir = tmp("bad-resume");
     let out = dir.join("run");
     let mut child = train(&out, &[]).spawn().unwrap();
-    let t = Instant::now();
-    while stopped(&out).is_none() {
-        assert!(t.elapsed() < Duration::from_secs(60), "no checkpoint");
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    await_checkpoint(&out);
     child.kill().unwrap();
     let _ = child.wait();
     let partial = stopped(&out).unwrap();
@@ -340,11 +337,7 @@ fn resume_after_the_demonstration_changed_is_refused() {
     let mut child = train(&out, &["--demo", demo.to_str().unwrap()])
         .spawn()
         .unwrap();
-    let t = Instant::now();
-    while stopped(&out).is_none() {
-        assert!(t.elapsed() < Duration::from_secs(60), "no checkpoint");
-        std::thread::sleep(Duration::from_millis(2));
-    }
+    await_checkpoint(&out);
     child.kill().unwrap();
     let _ = child.wait();
     // Another demonstration under the same name.
@@ -366,7 +359,7 @@ fn two_writers_into_one_out_never_replace_each_other() {
     let dir = tmp("two-writers");
     let out = dir.join("same");
     // A longer run than TRAIN's, so that it is surely still running.
-    let mut first = Command::new(env!("CARGO_BIN_EXE_dcil"))
+    let first = Command::new(env!("CARGO_BIN_EXE_dcil"))
         .args([
             "train",
             "--max-steps",
@@ -494,6 +487,30 @@ fn a_kill_at_the_rename_keeps_the_old_run_and_the_new_one_resumes() {
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["seed"], 7);
+}
+
+/// A run that finished before its first checkpoint and was killed at the rename is put in
+/// place by `--resume` (its files were all written); nothing is trained again.
+#[test]
+fn a_run_killed_at_the_rename_before_any_checkpoint_resumes_by_its_rename() {
+    let dir = tmp("rename-no-checkpoint");
+    let out = dir.join("run");
+    let o = Command::new(env!("CARGO_BIN_EXE_dcil"))
+        .args(&TRAIN[..7])
+        .args(["--checkpoint-every", "0", "--quiet", "--out"])
+        .arg(&out)
+        .env("DCIL_FAULT", "before-rename")
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(!out.exists());
+    let partial = partial_of(&out).unwrap();
+    assert!(!partial.join("checkpoint.dcilck").exists());
+    let o = resume(&out).output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{e}");
+    assert!(e.contains("had written every file"), "{e}");
+    assert!(complete(&out) && !partial.exists());
 }
 
 #[test]

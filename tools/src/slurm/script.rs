@@ -1,39 +1,22 @@
-//! `dcil sweep --slurm`: a sweep as a Slurm job array. The script runs one sweep task per
-//! array task (`dcil sweep … --task I`, its threads from `$SLURM_CPUS_PER_TASK`), each writing
-//! its own record into `OUT/records/` atomically; `dcil sweep … --collect` builds the tables and
-//! figures from whatever has finished, and the same `--slurm` again writes an array of only the
-//! tasks still without a record.
+//! The text of `dcil sweep --slurm`'s job-array script, and the checks of every value that goes
+//! into it. Plain string work with no dependency, so that the fuzzer (fuzz/) compiles this file
+//! as it is (the tool is a binary crate).
 
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// The `#SBATCH` options of `--slurm`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct SlurmArgs {
-    /// Write a Slurm job-array script (OUT/slurm/sweep.sbatch, one array task per sweep task
-    /// without a record) instead of running the sweep here.
-    #[arg(long)]
-    pub slurm: bool,
-    /// With --slurm: also submit the script (`sbatch`) and print the job id.
-    #[arg(long, requires = "slurm")]
-    pub submit: bool,
-    /// With --slurm: the partition, or partitions separated by commas (`#SBATCH
-    /// --partition`; default: the cluster's).
-    #[arg(long, requires = "slurm", value_parser = partition)]
-    pub partition: Option<String>,
-    /// With --slurm: the time limit of one task (`#SBATCH --time`, in Slurm's forms: MM,
-    /// MM:SS, HH:MM:SS, D-HH, D-HH:MM, D-HH:MM:SS, or UNLIMITED).
-    #[arg(long = "time", default_value = "04:00:00", requires = "slurm", value_parser = time_limit)]
-    pub time_limit: String,
-    /// With --slurm: the memory of one task (`#SBATCH --mem`: a number of megabytes, or with
-    /// a unit K, M, G or T).
-    #[arg(long, default_value = "4G", requires = "slurm", value_parser = memory)]
-    pub mem: String,
-    /// With --slurm: the CPUs of one task (`#SBATCH --cpus-per-task`; the task's threads).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1024), requires = "slurm")]
+/// The `#SBATCH` values of a script.
+#[derive(Debug, Clone, Copy)]
+pub struct Sbatch<'a> {
+    /// `--partition`, if any.
+    pub partition: Option<&'a str>,
+    /// `--time`.
+    pub time_limit: &'a str,
+    /// `--mem`.
+    pub mem: &'a str,
+    /// `--cpus-per-task`.
     pub cpus_per_task: u32,
-    /// With --slurm: at most this many array tasks at once (`%N`; default: no limit).
-    #[arg(long, value_parser = clap::value_parser!(u32).range(1..), requires = "slurm")]
+    /// The `%N` of `--array`, if any.
     pub array_throttle: Option<u32>,
 }
 
@@ -181,9 +164,11 @@ pub struct TaskCommand<'a> {
     pub checkpoint_every: u64,
 }
 
-/// The job-array script for the tasks `missing` (indices into the sweep's task list).
-pub fn script(
-    args: &SlurmArgs,
+/// The job-array script for the tasks `missing` (indices into the sweep's task list), or why
+/// a value cannot go into one. Every line but the three of the task's command is a comment;
+/// every path is quoted for the line it is on.
+pub fn write(
+    args: &Sbatch<'_>,
     dcil: &Path,
     workdir: &Path,
     cmd: &TaskCommand<'_>,
@@ -191,11 +176,11 @@ pub fn script(
 ) -> Result<String, String> {
     // The values were checked by the flags' parsers; checked again, since the script is
     // what every array task runs.
-    if let Some(p) = &args.partition {
+    if let Some(p) = args.partition {
         partition(p).map_err(|e| format!("--partition: {e}"))?;
     }
-    time_limit(&args.time_limit).map_err(|e| format!("--time: {e}"))?;
-    memory(&args.mem).map_err(|e| format!("--mem: {e}"))?;
+    time_limit(args.time_limit).map_err(|e| format!("--time: {e}"))?;
+    memory(args.mem).map_err(|e| format!("--mem: {e}"))?;
     script_path("the dcil binary", dcil)?;
     let workdir_s = script_path("the working directory", workdir)?;
     script_path("--config", cmd.config)?;
@@ -223,7 +208,7 @@ pub fn script(
     let _ = writeln!(s, "#SBATCH --cpus-per-task={}", args.cpus_per_task);
     let _ = writeln!(s, "#SBATCH --mem={}", args.mem);
     let _ = writeln!(s, "#SBATCH --time={}", args.time_limit);
-    if let Some(p) = &args.partition {
+    if let Some(p) = args.partition {
         let _ = writeln!(s, "#SBATCH --partition={p}");
     }
     let _ = writeln!(s, "#SBATCH --chdir={}", sbatch_word(workdir_s));
@@ -254,40 +239,6 @@ pub fn script(
     s.push_str(&line);
     s.push('\n');
     Ok(s)
-}
-
-/// Writes `text` to `path` through a temporary file in the same folder and a rename, so that
-/// `path` is either absent or whole (a killed task leaves no half record).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    crate::files::replace(path, bytes)?;
-    // The rename is durable once the folder is synced.
-    crate::files::sync_dir(&crate::files::parent_of(path))
-}
-
-/// Submits `script` with `sbatch --parsable`; the job id.
-pub fn submit(script: &Path) -> Result<String, String> {
-    let out = std::process::Command::new("sbatch")
-        .arg("--parsable")
-        .arg(script)
-        .output()
-        .map_err(|e| {
-            format!(
-                "sbatch: {e} (is Slurm installed here? without --submit the script is only written)"
-            )
-        })?;
-    if !out.status.success() {
-        return Err(format!(
-            "sbatch {}: {}",
-            script.display(),
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
-    }
-    Ok(String::from_utf8_lossy(&out.stdout).trim().to_string())
-}
-
-/// An absolute path (for a script that runs in another working directory).
-pub fn absolute(p: &Path) -> Result<PathBuf, String> {
-    std::path::absolute(p).map_err(|e| format!("{}: {e}", p.display()))
 }
 
 #[cfg(test)]
@@ -340,13 +291,11 @@ mod tests {
         }
     }
 
-    fn args() -> SlurmArgs {
-        SlurmArgs {
-            slurm: true,
-            submit: false,
+    fn args() -> Sbatch<'static> {
+        Sbatch {
             partition: None,
-            time_limit: "04:00:00".into(),
-            mem: "4G".into(),
+            time_limit: "04:00:00",
+            mem: "4G",
             cpus_per_task: 1,
             array_throttle: None,
         }
@@ -370,7 +319,7 @@ mod tests {
     fn the_script_quotes_every_path_and_refuses_what_it_cannot_hold() {
         let out = Path::new("/data/my runs/it's \"#1\" 100%");
         let config = out.join("slurm/config.toml");
-        let s = script(
+        let s = write(
             &args(),
             Path::new("/opt/dcil bin/dcil"),
             Path::new("/home/a b"),
@@ -396,7 +345,7 @@ mod tests {
             ("out", Path::new("/data/x\ntouch /tmp/pwned")),
             ("out", Path::new("/data/x\r")),
         ] {
-            let e = script(
+            let e = write(
                 &args(),
                 Path::new("/d"),
                 Path::new("/w"),
@@ -406,7 +355,7 @@ mod tests {
             .unwrap_err();
             assert!(e.contains("control character"), "{what}: {e}");
         }
-        let e = script(
+        let e = write(
             &args(),
             Path::new("/d"),
             Path::new("/w\nid"),
@@ -422,11 +371,11 @@ mod tests {
         ] {
             let mut a = args();
             match field {
-                "time" => a.time_limit = value.into(),
-                "mem" => a.mem = value.into(),
-                _ => a.partition = Some(value.into()),
+                "time" => a.time_limit = value,
+                "mem" => a.mem = value,
+                _ => a.partition = Some(value),
             }
-            let e = script(
+            let e = write(
                 &a,
                 Path::new("/d"),
                 Path::new("/w"),

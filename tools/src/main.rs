@@ -527,7 +527,7 @@ fn resume_job(given: Option<&TrainConfig>, how: &TrainRun<'_>) -> Result<(), Str
             );
             return Ok(());
         }
-        rundir::Resumed::Train(dir, config, bytes) => (dir, config, bytes),
+        rundir::Resumed::Train(dir, config, bytes) => (dir, *config, bytes),
     };
     if let Some(g) = given {
         let differ = config_file::differences(&config, g);

@@ -150,7 +150,7 @@ pub fn thin<T: Copy>(points: &[T], max: usize) -> Vec<T> {
     let k = points.len().div_ceil(max.max(1)).max(1);
     let mut out: Vec<T> = points.iter().step_by(k).copied().collect();
     if let Some(&last) = points.last()
-        && (points.len() - 1) % k != 0
+        && !(points.len() - 1).is_multiple_of(k)
     {
         out.push(last);
     }

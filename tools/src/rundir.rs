@@ -273,7 +273,7 @@ pub struct RunDir {
 #[derive(Debug)]
 pub enum Resumed {
     /// A run to train on: its directory, its settings and its checkpoint.
-    Train(RunDir, TrainConfig, Vec<u8>),
+    Train(RunDir, Box<TrainConfig>, Vec<u8>),
     /// A run whose files were all written when it stopped: it only needs its name.
     Finished(RunDir),
 }
@@ -396,7 +396,7 @@ impl RunDir {
             )
         })?;
         let config = config_file::read(&stopped.join("config.toml"))?;
-        Ok(Resumed::Train(dir, config, bytes))
+        Ok(Resumed::Train(dir, Box::new(config), bytes))
     }
 
     /// Refuses a resumed run whose demonstration is no longer the one it was trained on.

@@ -21,12 +21,18 @@ fuzz_target!(|data: &[u8]| {
     let f: Vec<&str> = text.split('\u{1f}').collect();
     let at = |i: usize, d: &'static str| f.get(i).copied().unwrap_or(d);
     for (check, value) in [
-        (script::partition as fn(&str) -> Result<String, String>, at(0, "debug")),
+        (
+            script::partition as fn(&str) -> Result<String, String>,
+            at(0, "debug"),
+        ),
         (script::time_limit, at(1, "04:00:00")),
         (script::memory, at(2, "4G")),
     ] {
         if check(value).is_ok() {
-            assert!(!value.chars().any(|c| c.is_whitespace() || c.is_control()), "{value:?}");
+            assert!(
+                !value.chars().any(|c| c.is_whitespace() || c.is_control()),
+                "{value:?}"
+            );
         }
     }
     let partition = f.first().copied().filter(|p| !p.is_empty());
@@ -50,12 +56,21 @@ fuzz_target!(|data: &[u8]| {
         out,
         checkpoint_every: 1000,
     };
-    let Ok(s) = script::write(&args, Path::new(at(3, "/dcil")), Path::new(at(4, "/w")), &cmd, &[0, 2, 3])
-    else {
+    let Ok(s) = script::write(
+        &args,
+        Path::new(at(3, "/dcil")),
+        Path::new(at(4, "/w")),
+        &cmd,
+        &[0, 2, 3],
+    ) else {
         return;
     };
     let lines: Vec<&str> = s.lines().collect();
-    let body: Vec<&str> = lines.iter().copied().filter(|l| !l.starts_with('#')).collect();
+    let body: Vec<&str> = lines
+        .iter()
+        .copied()
+        .filter(|l| !l.starts_with('#'))
+        .collect();
     assert_eq!(body.len(), 3, "{s}");
     assert_eq!(body[0], "set -eu");
     assert!(body[1].starts_with("export RAYON_NUM_THREADS="), "{s}");

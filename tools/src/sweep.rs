@@ -525,7 +525,14 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     // The tables are written at the end: a link under their names is refused now, not after
     // the runs.
-    for name in ["runs.csv", "summary.md", "curves.csv", "runs.jsonl"] {
+    let figures = ["fig_ablation", "fig_zones", "fig6_baselines", "fig7_fetch"]
+        .into_iter()
+        .flat_map(|f| [format!("{f}.png"), format!("{f}.svg")]);
+    for name in ["runs.csv", "summary.md", "curves.csv", "runs.jsonl"]
+        .map(String::from)
+        .into_iter()
+        .chain(figures)
+    {
         crate::files::refuse_link(&args.out.join(name))?;
     }
     if let Some(i) = args.task {
@@ -923,15 +930,18 @@ fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<(), String> {
     }
     let fetch = base.env.name == dcil_train::config::EnvName::Fetch;
     let mut curves = String::new();
+    // Drawn in a private folder, then moved in: never through a link under a figure's name.
+    let scratch = crate::files::Scratch::new(&args.out)?;
+    let at = scratch.path();
     if with_dcil {
         // Fetch has no zones: its figures are the ablation's share and Figure 7.
-        curves = figures(args, &dcil_runs, base.dcil.max_steps, !fetch)?;
+        curves = figures(args, at, &dcil_runs, base.dcil.max_steps, !fetch)?;
         if fetch {
-            figure_7(args, &dcil_runs, base.dcil.max_steps)?;
+            figure_7(at, &dcil_runs, base.dcil.max_steps)?;
         }
     }
     if baselines {
-        let (t6, j6, c6) = figure_6(args, &runs, base.dcil.max_steps)?;
+        let (t6, j6, c6) = figure_6(args, at, &runs, base.dcil.max_steps)?;
         if !table.is_empty() {
             table.push('\n');
         }
@@ -941,6 +951,8 @@ fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<(), String> {
     }
     write("summary.md", &table)?;
     write("curves.csv", &curves)?;
+    // The sweep's folder is its own: its figures are replaced, a link under their names is not.
+    scratch.publish(&args.out, &|_| true)?;
     if args.json {
         println!("{}", serde_json::Value::Array(json));
     } else {
@@ -984,6 +996,7 @@ const FIG6_AT: [u64; 3] = [100_000, 500_000, 1_000_000];
 /// the runs that went from the demonstration's start to its end) and the curves as CSV.
 fn figure_6(
     args: &SweepArgs,
+    dir: &std::path::Path,
     runs: &[Run],
     max_steps: u64,
 ) -> Result<(String, Vec<serde_json::Value>, String), String> {
@@ -1080,7 +1093,7 @@ fn figure_6(
         });
     }
     plot::curve_figure(
-        &args.out.join("fig6_baselines"),
+        &dir.join("fig6_baselines"),
         &Curves {
             title: "Progress through the maze (mean ± std over runs)".into(),
             x_label: "env steps (log)".into(),
@@ -1267,6 +1280,7 @@ fn int8_table(variants: &[Variant], runs: &[Run]) -> String {
 /// The sweep figures (the zone figure with `zones`) and their data as CSV.
 fn figures(
     args: &SweepArgs,
+    dir: &std::path::Path,
     runs: &[Run],
     max_steps: u64,
     zones_figure: bool,
@@ -1317,7 +1331,7 @@ fn figures(
     }
     let n = runs.len();
     plot::curve_figure(
-        &args.out.join("fig_ablation"),
+        &dir.join("fig_ablation"),
         &Curves {
             title: format!(
                 "Share of runs that chained the whole demonstration ({n} runs; * Welch p < 0.05 vs full)"
@@ -1336,7 +1350,7 @@ fn figures(
         return Ok(csv);
     }
     plot::curve_figure(
-        &args.out.join("fig_zones"),
+        &dir.join("fig_zones"),
         &Curves {
             title: "Max zone reached by the chained policy (mean ± standard error over runs)"
                 .into(),
@@ -1359,7 +1373,7 @@ pub const BACKPLAY_FETCH_STEPS: f64 = 7.5e8;
 
 /// The paper's Figure 7: the share of Fetch runs that chained the whole task against env steps
 /// on a log axis, with Backplay's budget beside it.
-fn figure_7(args: &SweepArgs, runs: &[Run], max_steps: u64) -> Result<(), String> {
+fn figure_7(dir: &std::path::Path, runs: &[Run], max_steps: u64) -> Result<(), String> {
     const POINTS: u32 = 120;
     let (lo, hi) = (1e3f64, 1e9f64);
     let grid: Vec<f64> = (0..=POINTS)
@@ -1375,7 +1389,7 @@ fn figure_7(args: &SweepArgs, runs: &[Run], max_steps: u64) -> Result<(), String
         })
         .collect();
     plot::curve_figure(
-        &args.out.join("fig7_fetch"),
+        &dir.join("fig7_fetch"),
         &Curves {
             title: format!(
                 "Fetch: share of runs that chained every skill ({} runs)",

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # dcil's checks, cheapest first. `bash ci.sh all` is what CI runs (through .ci/run);
-# `bash ci.sh STAGE` runs one stage: setup fmt clippy nostd test slurm qemu fetch pil fuzz docs
-# (pil needs fetch's MuJoCo; fetch runs it).
+# `bash ci.sh STAGE` runs one stage: setup fmt clippy nostd test slurm qemu fetch pil fuzz docs;
+# each installs what it needs (fetch and pil: MuJoCo; fetch runs pil). `bash ci.sh mujoco`
+# installs MuJoCo and the Fetch assets alone.
 # `bash ci.sh policy` (not part of `all`) re-makes the committed maze policy.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -20,16 +21,23 @@ NOSTD_TARGETS=(thumbv7em-none-eabihf thumbv6m-none-eabi riscv32imac-unknown-none
 # Each stage's header tells the seconds since ci.sh started, so a slow stage shows in CI's log.
 stage() { printf '\n=== %s (at %d s) ===\n' "$1" "$SECONDS"; }
 
-setup() {
-    stage setup
-    local have
+# What a stage needs, installed if missing: every stage works alone on a fresh machine
+# (`bash ci.sh qemu`), and each check is quick when it is there.
+need_targets() {
+    local have t
     have=$(rustup target list --installed)
     for t in "${NOSTD_TARGETS[@]}"; do
         grep -qx "$t" <<<"$have" || rustup target add "$t"
     done
-    rustup component list --installed | grep -q '^clippy' || rustup component add clippy
-    rustup component list --installed | grep -q '^rustfmt' || rustup component add rustfmt
-    rustup component list --installed | grep -q '^llvm-tools' || rustup component add llvm-tools
+}
+need_components() {
+    local have c
+    have=$(rustup component list --installed)
+    for c in "$@"; do
+        grep -q "^$c" <<<"$have" || rustup component add "$c"
+    done
+}
+need_qemu() {
     if ! command -v qemu-system-arm >/dev/null || ! command -v qemu-system-riscv32 >/dev/null; then
         apt-get update -qq
         DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
@@ -37,8 +45,16 @@ setup() {
     fi
 }
 
+setup() {
+    stage setup
+    need_targets
+    need_components clippy rustfmt llvm-tools
+    need_qemu
+}
+
 fmt() {
     stage fmt
+    need_components rustfmt
     cargo fmt --all --check
     (cd firmware && cargo fmt --check)
     (cd fuzz && cargo fmt --check)
@@ -46,6 +62,8 @@ fmt() {
 
 clippy() {
     stage clippy
+    need_targets
+    need_components clippy
     cargo clippy --workspace --all-targets --locked -- -D warnings
     local t
     for t in "${NOSTD_TARGETS[@]}"; do
@@ -57,6 +75,7 @@ clippy() {
 
 nostd() {
     stage nostd
+    need_targets
     # -p, never --workspace: host crates must not unify std features into the core's deps.
     for t in "${NOSTD_TARGETS[@]}"; do
         cargo build --locked -p dcil-core --target "$t"
@@ -217,6 +236,9 @@ QEMU_BOARDS=(
 )
 qemu() {
     stage qemu
+    need_targets
+    need_components llvm-tools
+    need_qemu
     local size board target machine elf out passed=0 feature features want
     size="$(rustc --print sysroot)/lib/rustlib/$(rustc -vV | sed -n 's/host: //p')/bin/llvm-size"
     for board in "${QEMU_BOARDS[@]}"; do
@@ -315,7 +337,10 @@ fetch() {
 # each way over the UART per control period. Every MCU action, mode and event must equal the
 # host controller's (the host side exits non-zero otherwise). Needs MuJoCo: run after `fetch`.
 pil() {
+    mujoco_setup
     stage pil
+    need_targets
+    need_qemu
     # shellcheck source=/dev/null
     source target/mujoco/env.sh
     cargo build --release --locked -p dcil-fetch --features train --example fetch_pil
@@ -391,6 +416,8 @@ case "${1:-all}" in
     qemu) qemu ;;
     fetch) fetch ;;
     pil) pil ;;
+    # MuJoCo and the Fetch assets alone (the Fetch quick start), without fetch's checks.
+    mujoco) mujoco_setup ;;
     fuzz) fuzz ;;
     slurm) slurm ;;
     # A cluster for experiments: `bash ci.sh slurm-up DIR`, then SLURM_CONF=DIR/slurm.conf.
@@ -399,5 +426,5 @@ case "${1:-all}" in
     docs) docs ;;
     policy) policy ;;
     all) setup; fmt; clippy; nostd; tests; slurm; qemu; fetch; fuzz; docs; stage "done" ;;
-    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|slurm|qemu|fetch|pil|fuzz|docs|policy] | slurm-up DIR | slurm-down DIR"; exit 2 ;;
+    *) echo "usage: ci.sh [all|setup|fmt|clippy|nostd|test|slurm|qemu|fetch|pil|fuzz|docs|policy|mujoco] | slurm-up DIR | slurm-down DIR"; exit 2 ;;
 esac

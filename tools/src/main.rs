@@ -567,15 +567,16 @@ fn drive(
     how: &TrainRun<'_>,
 ) -> Result<(), String> {
     stop_on_signal();
-    let bar = progress::bar(config.dcil.max_steps, "env steps", how.quiet || how.json);
+    let bar = progress::Progress::new(config.dcil.max_steps, "env steps", how.quiet || how.json);
     let partial = dir.partial().to_path_buf();
     let mut metrics_error = None;
     let mut on_eval = |p: &dcil_train::dcil::EvalPoint, n: usize| {
-        bar.set_position(p.env_steps);
-        bar.set_message(format!(
-            "chain {}/{n} zone {} train success {:.2}",
-            p.skills_reached, p.max_zone, p.train_success_rate
-        ));
+        bar.update(p.env_steps, || {
+            format!(
+                "chain {}/{n} zone {} train success {:.2}",
+                p.skills_reached, p.max_zone, p.train_success_rate
+            )
+        });
         if metrics_error.is_none()
             && let Err(e) = dir.append_eval(p, n)
         {
@@ -605,10 +606,14 @@ fn drive(
             save: &mut save,
         },
     );
-    bar.finish_and_clear();
-    let o = match ended? {
-        job::Ended::Done(o) => o,
-        job::Ended::Stopped(at) => {
+    let o = match ended {
+        Err(e) => {
+            bar.finish();
+            return Err(e);
+        }
+        Ok(job::Ended::Done(o)) => o,
+        Ok(job::Ended::Stopped(at)) => {
+            bar.finish();
             eprintln!(
                 "dcil: stopped at {at} env steps; the run is saved in {} (dcil train --out {} --resume goes on)",
                 partial.display(),
@@ -617,7 +622,10 @@ fn drive(
             std::process::exit(130);
         }
     };
-    let out = dir.commit(&o, &STOP).map_err(|e| {
+    bar.phase("writing the run: the blobs, the figures and the animation");
+    let committed = dir.commit(&o, &STOP);
+    bar.finish();
+    let out = committed.map_err(|e| {
         if e.contains("written by another run") {
             format!("--out {}: {e}", how.out.display())
         } else {
@@ -657,6 +665,12 @@ fn drive(
             (0, _) => String::new(),
             (d, false) => format!(", {d} diverged updates rolled back"),
             (d, true) => format!(", stopped after {d} diverged updates"),
+        } + &match &s.int8 {
+            Some(q) if q.skills_reached < s.skills_reached => format!(
+                ", its int8 form only {} of {} skills",
+                q.skills_reached, s.skills_total
+            ),
+            _ => String::new(),
         },
         if s.method == dcil_train::baselines::Method::Dcil {
             out.join("policy.dcil")

@@ -595,6 +595,15 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
         set_aside(&records)?;
     }
     crate::stop_on_signal();
+    if !args.quiet {
+        let again = tasks.iter().filter(|t| find(&earlier, t).is_some()).count();
+        eprintln!(
+            "dcil sweep: {total} runs into {} ({} to train, {again} recorded earlier), {} at a time",
+            args.out.display(),
+            total - again,
+            args.jobs
+        );
+    }
     let log = std::fs::OpenOptions::new()
         .create(true)
         .append(true)

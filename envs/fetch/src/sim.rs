@@ -59,10 +59,12 @@ impl std::fmt::Display for FetchError {
 
 impl std::error::Error for FetchError {}
 
-/// The assets directory: `DCIL_FETCH_ASSETS` (set by `target/mujoco/env.sh`).
+/// The assets directory: `DCIL_FETCH_ASSETS` (set by `target/mujoco/env.sh`), or where it
+/// pointed when this crate was built.
 pub fn assets_dir() -> Result<PathBuf, FetchError> {
     std::env::var_os("DCIL_FETCH_ASSETS")
         .map(PathBuf::from)
+        .or_else(|| option_env!("DCIL_FETCH_ASSETS_AT_BUILD").map(PathBuf::from))
         .ok_or(FetchError::NoAssets)
 }
 

@@ -249,13 +249,7 @@ impl TrainArgs {
 
 /// An environment's own settings (the maze's are [`TrainConfig::default`]).
 pub fn defaults_for(env: EnvName) -> Result<TrainConfig, String> {
-    match env {
-        EnvName::Maze => Ok(TrainConfig::default()),
-        #[cfg(feature = "fetch")]
-        EnvName::Fetch => Ok(dcil_fetch::env::train_config()),
-        #[cfg(not(feature = "fetch"))]
-        EnvName::Fetch => Err(crate::fetch::NOT_BUILT.to_owned()),
-    }
+    crate::envs::of(env).map(|e| e.defaults())
 }
 
 /// A validation error as the flag or the file that set the value.

@@ -96,26 +96,6 @@ pub fn write_baseline_figures(
     plot::panels_figure(&dir.join("learning"), &[p])
 }
 
-/// The Fetch figure and the learning curves of a run, into `dir`.
-#[cfg(feature = "fetch")]
-pub fn write_fetch_figures(
-    dir: &Path,
-    run: &crate::fetch::FetchRun,
-    curve: &[CurvePoint],
-    skills_total: usize,
-    name: &str,
-) -> Result<Vec<PathBuf>, String> {
-    let mut written = plot::fetch_figure(&dir.join("fetch"), &crate::fetch::scene(run, name))?;
-    written.extend(plot::skills_figure(
-        &dir.join("skills"),
-        &crate::fetch::skills_scene(run, &format!("{name}: each skill alone, final policy")),
-    )?);
-    // No zones on Fetch.
-    let curves = plot::learning_curves(curve, skills_total, None, name.to_owned());
-    written.extend(plot::panels_figure(&dir.join("learning"), &curves)?);
-    Ok(written)
-}
-
 /// Arguments of `dcil plot`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlotArgs {

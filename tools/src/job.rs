@@ -1,20 +1,18 @@
 //! One training job: configuration → demonstration → skills → DCIL training → evaluation →
-//! blob, as plain data ([`Outcome`]). Writing it anywhere is the caller's business.
+//! blob, as plain data ([`Outcome`]). Writing it anywhere is the caller's business. What differs
+//! between environments is behind [`crate::envs`]; this is the engine they share.
 
 use std::fmt::Write as _;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use dcil_core::{ChainEvent, SkillTable};
-use dcil_maze::env::DubinsMaze;
-use dcil_maze::policy::{self, STATE};
-use dcil_train::baselines::{self, BaselineRun, DemoPairs, Method};
+use dcil_train::baselines::Method;
 use dcil_train::chain_eval::{self, ChainRun};
 use dcil_train::codec::InputCodec;
-use dcil_train::config::{EnvName, TrainConfig, Variant};
+use dcil_train::config::{TrainConfig, Variant};
 use dcil_train::dcil::{DcilRun, EvalPoint, Flow, Stop, Trainer};
-use dcil_train::demo::Demo;
 use dcil_train::env::GoalEnv;
-use dcil_train::{export, skills};
+use dcil_train::export;
 use serde::{Deserialize, Serialize};
 
 /// A field present in a record (a `null` included) is known.
@@ -103,67 +101,21 @@ pub struct Outcome {
     pub blob: Vec<u8>,
     /// The int8 policy blob (empty for a baseline).
     pub int8_blob: Vec<u8>,
-    /// The demonstration and the final chained run, for the run directory's files and figures.
-    pub demo: DemoData,
+    /// The environment's own data of the run (the demonstration, the final chained run), for
+    /// the run directory's files and figures.
+    pub data: Box<dyn crate::envs::RunData>,
 }
 
-/// A job's demonstration, by environment.
-#[derive(Debug)]
-pub enum DemoData {
-    /// The maze: (x, y, θ) states.
-    Maze(Demo<STATE>),
-    /// Fetch: the expert's recording, the skills' goals and the final chained run.
-    #[cfg(feature = "fetch")]
-    Fetch(Box<crate::fetch::FetchRun>),
-}
-
-/// The demonstration a configuration names, with errors that name the file.
-pub fn load_demo(c: &TrainConfig) -> Result<Demo<STATE>, String> {
-    let e = &c.env;
-    let mut d = match (e.name, &e.demo) {
-        (EnvName::Maze, Some(p)) => {
-            let d = dcil_train::demo::load(p, &policy::STATE_NAMES).map_err(|e| e.to_string())?;
-            dcil_maze::env::check_demo(&d).map_err(|e| format!("{}: {e}", p.display()))?;
-            d
-        }
-        (EnvName::Maze, None) => {
-            let rrt = dcil_maze::rrt::RrtConfig {
-                clearance: e.demo_clearance,
-                ..Default::default()
-            };
-            dcil_maze::rrt::demo(e.demo_seed, &rrt).map_err(|e| e.to_string())?
-        }
-        (EnvName::Fetch, _) => return Err(crate::fetch::NOT_BUILT.to_owned()),
-    };
-    if e.demo_jitter > 0.0 || e.demo_smooth > 0 {
-        d.states = dcil_maze::env::vary_demo(
-            &d.states,
-            e.demo_jitter,
-            e.demo_smooth as usize,
-            e.demo_seed,
-        );
-        dcil_maze::env::check_demo(&d).map_err(|err| {
-            format!(
-                "{} varied (env.demo_jitter {}, env.demo_smooth {}): {err}",
-                demo_name(c),
-                e.demo_jitter,
-                e.demo_smooth
-            )
-        })?;
-    }
-    Ok(d)
-}
-
-/// How a summary names the demonstration.
+/// How a summary names the demonstration: its file, or the environment's name for the one it
+/// generates ("rrt:1", "expert:2"), with the variations applied to it.
 pub fn demo_name(c: &TrainConfig) -> String {
     let e = &c.env;
-    let mut name = match (&e.demo, e.name) {
-        (Some(p), _) => p.display().to_string(),
-        (None, EnvName::Maze) if e.demo_clearance != dcil_train::config::DEFAULT_CLEARANCE => {
-            format!("rrt:{}@{}", e.demo_seed, e.demo_clearance)
-        }
-        (None, EnvName::Maze) => format!("rrt:{}", e.demo_seed),
-        (None, EnvName::Fetch) => format!("expert:{}", e.demo_seed),
+    let mut name = match &e.demo {
+        Some(p) => p.display().to_string(),
+        None => crate::envs::of(e.name).map_or_else(
+            |_| format!("seed {}", e.demo_seed),
+            |env| env.generated_name(c),
+        ),
     };
     if e.demo_jitter > 0.0 {
         let _ = write!(name, "+jitter{}", e.demo_jitter);
@@ -206,26 +158,6 @@ pub enum Ended {
     Stopped(u64),
 }
 
-/// A job's demonstration and skills: everything about its input that can fail, checked before
-/// the first env step.
-#[derive(Debug)]
-// Made once per job: the maze's inline table costs nothing worth a box.
-#[allow(clippy::large_enum_variant)]
-pub enum Prepared {
-    /// The maze.
-    Maze {
-        /// The demonstration.
-        demo: Demo<STATE>,
-        /// Its skills.
-        table: SkillTable<STATE, { policy::GOAL }, { policy::SKILLS }>,
-        /// The demonstration's states inside each skill's piece (`dcil.practice_resets`).
-        practice: Vec<Vec<[f32; STATE]>>,
-    },
-    /// Fetch.
-    #[cfg(feature = "fetch")]
-    Fetch(Box<crate::fetch::Prepared>),
-}
-
 /// A digest of demonstration states (their f32 bits, FNV-1a): what a run trains on, so that a
 /// resumed run can tell that its demonstration changed.
 pub fn states_digest<const N: usize>(states: &[[f32; N]]) -> u64 {
@@ -237,25 +169,8 @@ pub fn states_digest<const N: usize>(states: &[[f32; N]]) -> u64 {
     dcil_train::export::fnv1a(&bytes)
 }
 
-impl Prepared {
-    /// The digest of the demonstration's states ([`states_digest`]).
-    pub fn digest(&self) -> u64 {
-        match self {
-            Self::Maze { demo, .. } => states_digest(&demo.states),
-            #[cfg(feature = "fetch")]
-            Self::Fetch(p) => states_digest(&p.demo.states),
-        }
-    }
-
-    /// Demonstration states and skills.
-    pub fn sizes(&self) -> (usize, usize) {
-        match self {
-            Self::Maze { demo, table, .. } => (demo.states.len(), table.len()),
-            #[cfg(feature = "fetch")]
-            Self::Fetch(p) => (p.demo.states.len(), p.table.len()),
-        }
-    }
-}
+/// A job's demonstration and skills, checked before the first env step.
+pub type Prepared = Box<dyn crate::envs::Prepared>;
 
 /// The bytes of memory this machine has for a run: `MemAvailable` of /proc/meminfo (where it
 /// can be read), or none known.
@@ -275,15 +190,7 @@ pub fn memory_available() -> Option<u64> {
 /// Refuses settings whose run would not fit in memory (`TrainConfig::memory_estimate`
 /// against what `available` says this machine has), with both figures.
 pub fn check_memory(c: &TrainConfig, available: Option<u64>) -> Result<u64, String> {
-    let (s, g, a) = match c.env.name {
-        #[cfg(feature = "fetch")]
-        EnvName::Fetch => (
-            dcil_fetch::layout::STATE,
-            dcil_fetch::layout::GOAL,
-            dcil_fetch::layout::ACTION,
-        ),
-        _ => (STATE, policy::GOAL, policy::ACTION),
-    };
+    let (s, g, a) = crate::envs::of(c.env.name)?.dims();
     let need = c.memory_estimate(s, g, a);
     let gb = |b: u64| b as f64 / 1e9;
     match available {
@@ -299,85 +206,24 @@ pub fn check_memory(c: &TrainConfig, available: Option<u64>) -> Result<u64, Stri
     }
 }
 
-/// Loads and cuts a job's demonstration.
+/// Loads and cuts a job's demonstration, after checking that its run fits in memory.
 pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
     check_memory(c, memory_available())?;
-    if c.env.name == EnvName::Fetch && c.method != Method::Dcil {
-        return Err(format!(
-            "--method {}: the baselines run on the maze (the paper's Figure 6); Fetch trains dcil",
-            c.method.name()
-        ));
-    }
-    if c.env.name == EnvName::Fetch {
-        return crate::fetch::prepare(c);
-    }
-    let demo = load_demo(c)?;
-    let cut = skills::extract_turning(
-        &demo,
-        &policy::goal_space(),
-        &c.skills,
-        Some(policy::HEADING),
-    )
-    .map_err(|e| format!("{}: {e}", demo_name(c)))?;
-    let table = cut
-        .table()
-        .map_err(|e| format!("{}: skill table: {e}", demo_name(c)))?;
-    let practice = cut.inner_states(&demo.states);
-    Ok(Prepared::Maze {
-        demo,
-        table,
-        practice,
-    })
+    crate::envs::of(c.env.name)?.prepare(c)
 }
 
 /// Runs a prepared job with checkpoints, resume and a stop request; its checkpoints are sealed
 /// to its demonstration's digest.
 pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ended, String> {
-    let c = &TrainConfig {
+    let c = TrainConfig {
         input_digest: job.digest(),
         ..c.clone()
     };
-    match job {
-        Prepared::Maze { demo, .. } if c.method != Method::Dcil => {
-            let run = match baseline_in(c, &demo, ctl)? {
-                Paused::Done(run) => run,
-                Paused::Stopped(at) => return Ok(Ended::Stopped(at)),
-            };
-            Ok(Ended::Done(Box::new(Outcome {
-                summary: summarize_baseline(c, &run),
-                evals: run.evals,
-                blob: Vec::new(),
-                int8_blob: Vec::new(),
-                demo: DemoData::Maze(demo),
-            })))
-        }
-        Prepared::Maze {
-            demo,
-            table,
-            practice,
-        } => {
-            let mut env = DubinsMaze::new();
-            let t = match train_in(c, &mut env, &table, demo.states.len(), &practice, ctl)? {
-                TrainEnd::Trained(t) => t,
-                TrainEnd::Stopped(at) => return Ok(Ended::Stopped(at)),
-            };
-            let mut summary = summarize(c, &t.run, table.len(), None);
-            summary.int8 = Some(Int8Summary::of(&t));
-            Ok(Ended::Done(Box::new(Outcome {
-                summary,
-                evals: t.run.evals,
-                blob: t.blob,
-                int8_blob: t.int8_blob,
-                demo: DemoData::Maze(demo),
-            })))
-        }
-        #[cfg(feature = "fetch")]
-        Prepared::Fetch(p) => crate::fetch::run_with(c, *p, ctl),
-    }
+    job.run(&c, ctl)
 }
 
 /// How a job with pauses ended.
-enum Paused<T> {
+pub(crate) enum Paused<T> {
     /// Trained.
     Done(T),
     /// Stopped on request, after a checkpoint at this many env steps.
@@ -385,7 +231,7 @@ enum Paused<T> {
 }
 
 /// A run that pauses at evaluations: DCIL's trainer or a baseline's, with what it trains on.
-trait Pausable {
+pub(crate) trait Pausable {
     /// Trains on until it is over or `on_eval` pauses it.
     fn go(&mut self, on_eval: &mut dyn FnMut(&EvalPoint) -> Flow) -> Stop;
     fn checkpoint(&mut self) -> Vec<u8>;
@@ -395,7 +241,11 @@ trait Pausable {
 
 /// Runs `job` to its end under `ctl`: its earlier evaluations first, a checkpoint every
 /// `ctl.checkpoint_every` env steps, and one on a stop request; `n` is the skill count shown.
-fn drive(job: &mut dyn Pausable, ctl: &mut Control<'_>, n: usize) -> Result<Paused<()>, String> {
+pub(crate) fn drive(
+    job: &mut dyn Pausable,
+    ctl: &mut Control<'_>,
+    n: usize,
+) -> Result<Paused<()>, String> {
     for p in job.evals() {
         (ctl.on_eval)(p, n)?;
     }
@@ -434,116 +284,6 @@ fn drive(job: &mut dyn Pausable, ctl: &mut Control<'_>, n: usize) -> Result<Paus
             return Ok(Paused::Stopped(job.env_steps()));
         }
         next = job.env_steps().saturating_add(every);
-    }
-}
-
-/// A baseline on the maze with its demonstration.
-struct BaselineJob<'a> {
-    trainer: baselines::Resumable<STATE, 1>,
-    env: DubinsMaze,
-    pairs: DemoPairs<'a, STATE, 1>,
-    c: &'a TrainConfig,
-}
-
-impl Pausable for BaselineJob<'_> {
-    fn go(&mut self, on_eval: &mut dyn FnMut(&EvalPoint) -> Flow) -> Stop {
-        self.trainer
-            .run(&mut self.env, &self.pairs, self.c, on_eval)
-    }
-    fn checkpoint(&mut self) -> Vec<u8> {
-        self.trainer.checkpoint(self.c)
-    }
-    fn env_steps(&self) -> u64 {
-        self.trainer.env_steps()
-    }
-    fn evals(&self) -> &[EvalPoint] {
-        self.trainer.evals()
-    }
-}
-
-/// A baseline of Figure 6 on the maze, with checkpoints, resume and a stop request (BC takes
-/// no env step and seconds: it keeps no checkpoint).
-fn baseline_in(
-    c: &TrainConfig,
-    demo: &Demo<STATE>,
-    mut ctl: Control<'_>,
-) -> Result<Paused<BaselineRun>, String> {
-    tracing::info!(
-        demo = demo_name(c),
-        states = demo.states.len(),
-        seed = c.seed,
-        method = c.method.name(),
-        max_steps = c.dcil.max_steps,
-        resumed = ctl.resume.is_some(),
-        "training a baseline"
-    );
-    let mut env = DubinsMaze::new();
-    let actions = dcil_maze::env::demo_actions(&demo.states);
-    let pairs = DemoPairs {
-        states: &demo.states,
-        actions: &actions,
-    };
-    if c.method == Method::Bc {
-        if ctl.resume.is_some() {
-            return Err("a bc run keeps no checkpoint to resume: start it again".into());
-        }
-        let mut failed = None;
-        let run = baselines::bc::train(&mut env, &pairs, c, |p| {
-            if let Err(e) = (ctl.on_eval)(p, 1) {
-                failed = Some(e);
-            }
-            true
-        });
-        return failed.map_or(Ok(Paused::Done(run)), Err);
-    }
-    let trainer = match &ctl.resume {
-        Some(bytes) => baselines::Resumable::resume(bytes, c, demo.states.len())
-            .map_err(|e| format!("--resume: {e}"))?,
-        None => baselines::Resumable::new(&env, &pairs, c)
-            .ok_or_else(|| format!("{} is not a baseline", c.method.name()))?,
-    };
-    let mut job = BaselineJob {
-        trainer,
-        env,
-        pairs,
-        c,
-    };
-    Ok(match drive(&mut job, &mut ctl, 1)? {
-        Paused::Done(()) => Paused::Done(job.trainer.finish()),
-        Paused::Stopped(at) => Paused::Stopped(at),
-    })
-}
-
-/// The summary of a finished baseline run: its one goal is the demonstration's end.
-fn summarize_baseline(c: &TrainConfig, run: &BaselineRun) -> Summary {
-    let last = run.evals.last();
-    let done = last.is_some_and(|e| e.chain_success);
-    let first_wall = run
-        .first_success
-        .and_then(|s| run.evals.iter().find(|e| e.env_steps == s))
-        .map(|e| e.wall_seconds);
-    Summary {
-        chain_success: done,
-        chain_strict: done,
-        env_steps: run.env_steps,
-        env_steps_to_first_chain: run.first_success,
-        wall_seconds_to_first_chain: first_wall,
-        env_steps_to_first_strict_chain: Some(run.first_success),
-        wall_seconds: run.wall_seconds,
-        env_steps_per_second: run.env_steps as f64 / run.wall_seconds.max(1e-9),
-        skills_reached: last.map_or(0, |e| e.skills_reached),
-        skills_total: 1,
-        max_zone: run.final_zone(),
-        box_placed: None,
-        policy_from_step: run.env_steps,
-        seed: c.seed,
-        demo: demo_name(c),
-        variant: c.ablation.variant(),
-        method: c.method,
-        divergences: u32::from(run.diverged),
-        diverged: run.diverged,
-        int8: None,
-        out: None,
     }
 }
 

@@ -8,7 +8,7 @@
 mod args;
 mod blob;
 mod config_file;
-mod fetch;
+mod envs;
 mod figures;
 mod files;
 mod job;
@@ -25,7 +25,6 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
-use dcil_maze::policy::{self, STATE_NAMES};
 use dcil_train::config::TrainConfig;
 
 use args::TrainArgs;
@@ -273,34 +272,11 @@ fn demo(
     let mut c = args::defaults_for(env)?;
     (c.env.demo_seed, c.env.demo) = (seed, check.clone());
     let prepared = job::prepare(&c)?;
-    let (states, skills) = prepared.sizes();
     let name = check
         .as_ref()
         .map_or(format!("seed {seed}"), |p| p.display().to_string());
-    let text = match prepared {
-        job::Prepared::Maze { demo: d, .. } => {
-            eprintln!(
-                "{name}: {states} states, arc length {:.2}, {skills} skills at eps_dist {}",
-                d.arc_length(&policy::goal_space()),
-                c.skills.eps_dist
-            );
-            d.to_csv(&STATE_NAMES)
-        }
-        #[cfg(feature = "fetch")]
-        job::Prepared::Fetch(p) => {
-            let placed = p
-                .demo
-                .states
-                .last()
-                .is_some_and(dcil_fetch::env::box_placed);
-            eprintln!(
-                "{name}: {states} states, the box {} the target compartment at the end, {skills} skills at eps_dist {}",
-                if placed { "in" } else { "not in" },
-                c.skills.eps_dist
-            );
-            p.demo.to_json()
-        }
-    };
+    let (text, line) = prepared.demo_file(&c, &name);
+    eprintln!("{line}");
     match out {
         Some(p) => files::write_new(&p, text.as_bytes()),
         None if check.is_none() => {
@@ -479,10 +455,8 @@ fn short(text: &str) -> std::borrow::Cow<'_, str> {
 /// The default run directory: `runs/latest`, or `runs/latest-fetch` for a Fetch run (so that
 /// one task's latest run does not replace the other's).
 fn default_out(config: Option<&TrainConfig>) -> PathBuf {
-    match config.map(|c| c.env.name) {
-        Some(dcil_train::config::EnvName::Fetch) => PathBuf::from("runs/latest-fetch"),
-        _ => PathBuf::from("runs/latest"),
-    }
+    let env = config.map_or(dcil_train::config::EnvName::Maze, |c| c.env.name);
+    PathBuf::from(envs::of(env).map_or("runs/latest", |e| e.default_out()))
 }
 
 /// Where and how `dcil train` runs.

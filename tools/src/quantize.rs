@@ -138,7 +138,7 @@ fn fetch_quantize(
     _: &[f32],
     _: &MetaView<'_>,
 ) -> Result<(Vec<u8>, Report), String> {
-    Err(crate::fetch::NOT_BUILT.to_owned())
+    Err(crate::envs::FETCH_NOT_BUILT.to_owned())
 }
 
 /// The int8 blob of `l` (f32 weights `flat`, metadata `meta`) calibrated on its chained run in `env`,

@@ -24,13 +24,12 @@ use std::fs::{self, File};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use dcil_maze::policy::STATE_NAMES;
 use dcil_train::config::TrainConfig;
 use dcil_train::dcil::EvalPoint;
 
 use crate::config_file;
 use crate::files::{self, MARKER, MARKER_TEXT, io, parent_of};
-use crate::job::{DemoData, Outcome};
+use crate::job::Outcome;
 use crate::plot::CurvePoint;
 
 /// The files a run directory holds: the only names this tool removes.
@@ -478,43 +477,12 @@ impl RunDir {
         let s = &o.summary;
         let title = format!("{} seed {}", s.demo, s.seed);
         let stopped = || stop.load(std::sync::atomic::Ordering::SeqCst);
-        let drawn = match &o.demo {
-            DemoData::Maze(demo) => {
-                files::replace(
-                    &self.tmp.join("demo.csv"),
-                    demo.to_csv(&STATE_NAMES).as_bytes(),
-                )?;
-                if stopped() {
-                    Err(crate::figures::SKIPPED.to_owned())
-                } else if o.blob.is_empty() {
-                    crate::figures::write_baseline_figures(&self.tmp, &curve, s.method, &title)
-                } else {
-                    crate::figures::write_run_figures(
-                        &self.tmp,
-                        &o.blob,
-                        demo,
-                        &curve,
-                        s.skills_total,
-                        &title,
-                        stop,
-                    )
-                }
-            }
-            #[cfg(feature = "fetch")]
-            DemoData::Fetch(run) => {
-                files::replace(&self.tmp.join("demo.json"), run.demo.to_json().as_bytes())?;
-                if stopped() {
-                    Err(crate::figures::SKIPPED.to_owned())
-                } else {
-                    crate::figures::write_fetch_figures(
-                        &self.tmp,
-                        run,
-                        &curve,
-                        s.skills_total,
-                        &title,
-                    )
-                }
-            }
+        let (demo_name, demo_text) = o.data.demo_file();
+        files::replace(&self.tmp.join(demo_name), demo_text.as_bytes())?;
+        let drawn = if stopped() {
+            Err(crate::figures::SKIPPED.to_owned())
+        } else {
+            o.data.figures(&self.tmp, &o.blob, &curve, s, &title, stop)
         };
         if let Err(e) = drawn {
             eprintln!(

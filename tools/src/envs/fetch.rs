@@ -1,0 +1,235 @@
+//! The Fetch task in the tool (cargo feature `fetch`): its demonstrations (the scripted
+//! expert's, or a `dcil-fetch-demo` JSON file), DCIL on MuJoCo, `demo.json` and its figures.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use dcil_core::SkillTable;
+use dcil_fetch::env::{FetchDemo, FetchEnv, box_placed, expert_demo};
+use dcil_fetch::layout::{self, GOAL, STATE};
+use dcil_fetch::policy::SKILLS;
+use dcil_fetch::sim::{FetchSim, assets_dir};
+use dcil_train::baselines::Method;
+use dcil_train::config::TrainConfig;
+use dcil_train::skills;
+
+use super::{Environment, Prepared as PreparedJob, RunData};
+use crate::job::{self, Control, Ended, Outcome, Summary, TrainEnd};
+use crate::plot::{self, CurvePoint};
+
+/// The Fetch task.
+#[derive(Debug, Clone, Copy)]
+pub struct Fetch;
+
+impl Environment for Fetch {
+    fn defaults(&self) -> TrainConfig {
+        dcil_fetch::env::train_config()
+    }
+
+    fn default_out(&self) -> &'static str {
+        "runs/latest-fetch"
+    }
+
+    fn dims(&self) -> (usize, usize, usize) {
+        (layout::STATE, layout::GOAL, layout::ACTION)
+    }
+
+    fn generated_name(&self, c: &TrainConfig) -> String {
+        format!("expert:{}", c.env.demo_seed)
+    }
+
+    fn prepare(&self, c: &TrainConfig) -> Result<Box<dyn PreparedJob>, String> {
+        if c.method != Method::Dcil {
+            return Err(format!(
+                "--method {}: the baselines run on the maze (the paper's Figure 6); Fetch trains dcil",
+                c.method.name()
+            ));
+        }
+        let demo = load_demo(c)?;
+        let states = demo.demo();
+        let cut = skills::extract(&states, &layout::goal_space(), &c.skills)
+            .map_err(|e| format!("{}: {e}", job::demo_name(c)))?;
+        let practice = cut.inner_states(&states.states);
+        let table = cut
+            .table()
+            .map_err(|e| format!("{}: skill table: {e}", job::demo_name(c)))?;
+        Ok(Box::new(Prepared {
+            demo,
+            table,
+            practice,
+        }))
+    }
+}
+
+/// A Fetch job's demonstration and skills.
+#[derive(Debug)]
+struct Prepared {
+    /// The demonstration (observations and simulator states).
+    pub demo: FetchDemo,
+    /// Its skills.
+    pub table: SkillTable<STATE, GOAL, SKILLS>,
+    /// The demonstration's states inside each skill's piece (`dcil.practice_resets`).
+    pub practice: Vec<Vec<[f32; STATE]>>,
+}
+
+/// A finished Fetch run's data for its files and figures.
+#[derive(Debug)]
+pub struct FetchRun {
+    /// The demonstration.
+    pub demo: FetchDemo,
+    /// The skills' goals.
+    pub goals: Vec<[f32; GOAL]>,
+    /// The final chained run's states.
+    pub chain: Vec<[f32; STATE]>,
+    /// Each skill alone from its start with the final policy.
+    pub alone: Vec<dcil_train::chain_eval::SkillAlone>,
+}
+
+fn sim() -> Result<FetchSim, String> {
+    FetchSim::load(&assets_dir().map_err(|e| e.to_string())?).map_err(|e| e.to_string())
+}
+
+/// The demonstration a configuration names: a file, or the expert's with `env.demo_seed`.
+pub fn load_demo(c: &TrainConfig) -> Result<FetchDemo, String> {
+    match &c.env.demo {
+        Some(p) => FetchDemo::load(p, &mut sim()?).map_err(|e| e.to_string()),
+        None => expert_demo(c.env.demo_seed).map_err(|e| e.to_string()),
+    }
+}
+
+impl PreparedJob for Prepared {
+    fn digest(&self) -> u64 {
+        job::states_digest(&self.demo.states)
+    }
+
+    fn demo_file(&self, c: &TrainConfig, name: &str) -> (String, String) {
+        let placed = self.demo.states.last().is_some_and(box_placed);
+        let line = format!(
+            "{name}: {} states, the box {} the target compartment at the end, {} skills at eps_dist {}",
+            self.demo.states.len(),
+            if placed { "in" } else { "not in" },
+            self.table.len(),
+            c.skills.eps_dist
+        );
+        (self.demo.to_json(), line)
+    }
+
+    fn run(self: Box<Self>, c: &TrainConfig, ctl: Control<'_>) -> Result<Ended, String> {
+        run_with(c, *self, ctl)
+    }
+}
+
+/// Trains a prepared Fetch job.
+fn run_with(c: &TrainConfig, p: Prepared, ctl: Control<'_>) -> Result<Ended, String> {
+    let Prepared {
+        demo,
+        table,
+        practice,
+    } = p;
+    let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
+    let mut t = match job::train_in(c, &mut env, &table, demo.states.len(), &practice, ctl)? {
+        TrainEnd::Trained(t) => t,
+        TrainEnd::Stopped(at) => return Ok(Ended::Stopped(at)),
+    };
+    let codec = dcil_train::codec::InputCodec {
+        space: layout::goal_space(),
+        encoding: c.dcil.goal_encoding,
+    };
+    let alone = dcil_train::chain_eval::each_skill_alone(
+        &mut env,
+        &table,
+        &codec,
+        &mut t.run.sac,
+        &t.run.norm,
+    );
+    if env.misses() > 0 {
+        return Err(format!(
+            "internal: {} resets to states the demonstration does not have",
+            env.misses()
+        ));
+    }
+    let placed = t.run.final_run.states.last().is_some_and(box_placed);
+    let mut summary = job::summarize(c, &t.run, table.len(), Some(placed));
+    summary.int8 = Some(job::Int8Summary::of(&t));
+    let goals = table.skills().iter().map(|s| s.goal).collect();
+    Ok(Ended::Done(Box::new(Outcome {
+        summary,
+        blob: t.blob,
+        int8_blob: t.int8_blob,
+        data: Box::new(FetchRun {
+            demo,
+            goals,
+            chain: t.run.final_run.states,
+            alone,
+        }),
+        evals: t.run.evals,
+    })))
+}
+
+/// Each skill alone, for its figure.
+pub fn skills_scene(r: &FetchRun, title: &str) -> crate::plot::SkillsScene {
+    crate::plot::SkillsScene {
+        distance: r.alone.iter().map(|a| a.distance).collect(),
+        reached: r.alone.iter().map(|a| a.reached).collect(),
+        flags_match: r.alone.iter().map(|a| a.flags_match).collect(),
+        radius: layout::SUCCESS_RADIUS,
+        title: title.to_owned(),
+    }
+}
+
+/// The paths of a run for its figure: the gripper's and the box's, demonstrated and chained.
+pub fn scene(r: &FetchRun, title: &str) -> crate::plot::FetchScene {
+    let xyz = |s: &[f32; STATE], at: usize| [s[at], s[at + 1], s[at + 2]];
+    crate::plot::FetchScene {
+        demo_gripper: r
+            .demo
+            .states
+            .iter()
+            .map(|s| xyz(s, layout::GRIPPER_POS))
+            .collect(),
+        demo_box: r
+            .demo
+            .states
+            .iter()
+            .map(|s| xyz(s, layout::OBJECT_POS))
+            .collect(),
+        run_gripper: r
+            .chain
+            .iter()
+            .map(|s| xyz(s, layout::GRIPPER_POS))
+            .collect(),
+        run_box: r.chain.iter().map(|s| xyz(s, layout::OBJECT_POS)).collect(),
+        goals: r.goals.clone(),
+        compartment: (
+            dcil_fetch::expert::TARGET_CENTRE.map(|v| v as f32),
+            dcil_fetch::expert::TARGET_HALF.map(|v| 0.9 * v as f32),
+        ),
+        title: title.to_owned(),
+    }
+}
+
+impl RunData for FetchRun {
+    fn demo_file(&self) -> (&'static str, String) {
+        ("demo.json", self.demo.to_json())
+    }
+
+    fn figures(
+        &self,
+        dir: &Path,
+        _blob: &[u8],
+        curve: &[CurvePoint],
+        summary: &Summary,
+        title: &str,
+        _stop: &AtomicBool,
+    ) -> Result<Vec<PathBuf>, String> {
+        let mut written = plot::fetch_figure(&dir.join("fetch"), &scene(self, title))?;
+        written.extend(plot::skills_figure(
+            &dir.join("skills"),
+            &skills_scene(self, &format!("{title}: each skill alone, final policy")),
+        )?);
+        // No zones on Fetch.
+        let curves = plot::learning_curves(curve, summary.skills_total, None, title.to_owned());
+        written.extend(plot::panels_figure(&dir.join("learning"), &curves)?);
+        Ok(written)
+    }
+}

@@ -1,0 +1,75 @@
+//! What the tool does for one environment, behind one trait: its settings, its
+//! demonstrations, preparing and training a job, and the run's files and figures. [`of`] is
+//! the one place that picks an environment, and the one place the `fetch` feature switches.
+//! A new robot is one module here, one line in [`of`], and its crate.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use dcil_train::config::{EnvName, TrainConfig};
+
+use crate::job::{Control, Ended, Summary};
+use crate::plot::CurvePoint;
+
+#[cfg(feature = "fetch")]
+pub mod fetch;
+pub mod maze;
+
+/// Why `--env fetch` fails in a build without the feature.
+#[cfg(not(feature = "fetch"))]
+pub const FETCH_NOT_BUILT: &str = "this dcil was built without the Fetch task: `bash ci.sh mujoco` once, \
+     `source target/mujoco/env.sh`, then `cargo build --release -p dcil-tools --features fetch`";
+
+/// An environment the tool trains on.
+pub trait Environment: Sync {
+    /// The settings `--env NAME` starts from.
+    fn defaults(&self) -> TrainConfig;
+    /// The run directory `dcil train` writes when given no `--out`.
+    fn default_out(&self) -> &'static str;
+    /// State, goal and action sizes (the memory estimate).
+    fn dims(&self) -> (usize, usize, usize);
+    /// How a summary names the demonstration the environment generates for `c` (no file).
+    fn generated_name(&self, c: &TrainConfig) -> String;
+    /// Loads and cuts the demonstration `c` names, and checks what can be checked before the
+    /// first env step.
+    fn prepare(&self, c: &TrainConfig) -> Result<Box<dyn Prepared>, String>;
+}
+
+/// A job's demonstration and skills, checked and ready to train.
+pub trait Prepared: std::fmt::Debug {
+    /// The digest of the demonstration's states (what a checkpoint is sealed to).
+    fn digest(&self) -> u64;
+    /// The demonstration as its file's text, and a line that describes it (`dcil demo`;
+    /// `name` names it).
+    fn demo_file(&self, c: &TrainConfig, name: &str) -> (String, String);
+    /// Trains the job (from a checkpoint, when `ctl` has one).
+    fn run(self: Box<Self>, c: &TrainConfig, ctl: Control<'_>) -> Result<Ended, String>;
+}
+
+/// A finished run's own data, for its run directory: the demonstration's file and the
+/// figures.
+pub trait RunData: std::fmt::Debug {
+    /// The demonstration file's name and text.
+    fn demo_file(&self) -> (&'static str, String);
+    /// Draws the run's figures into `dir` (`blob` is empty for a baseline).
+    fn figures(
+        &self,
+        dir: &Path,
+        blob: &[u8],
+        curve: &[CurvePoint],
+        summary: &Summary,
+        title: &str,
+        stop: &AtomicBool,
+    ) -> Result<Vec<PathBuf>, String>;
+}
+
+/// The environment `name` names.
+pub fn of(name: EnvName) -> Result<&'static dyn Environment, String> {
+    match name {
+        EnvName::Maze => Ok(&maze::Maze),
+        #[cfg(feature = "fetch")]
+        EnvName::Fetch => Ok(&fetch::Fetch),
+        #[cfg(not(feature = "fetch"))]
+        EnvName::Fetch => Err(FETCH_NOT_BUILT.to_owned()),
+    }
+}

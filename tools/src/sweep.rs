@@ -414,7 +414,7 @@ fn plan(args: &SweepArgs) -> Result<Plan, String> {
         return Err("no methods".into());
     }
     let baselines = args.methods.iter().any(|m| *m != Method::Dcil);
-    if baselines && base.env.name == dcil_train::config::EnvName::Fetch {
+    if baselines && !crate::envs::of(base.env.name)?.runs_baselines() {
         return Err("--methods: the baselines run on the maze (the paper's Figure 6)".into());
     }
     // DCIL runs each variant; a baseline is one run per demonstration and seed.
@@ -937,15 +937,17 @@ fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<(), String> {
     if with_dcil {
         table.push_str(&int8_table(&args.variants, &dcil_runs));
     }
-    let fetch = base.env.name == dcil_train::config::EnvName::Fetch;
+    let zones = crate::envs::of(base.env.name)?.zones();
+    // Runs that place an object (Fetch's box) get the paper's Figure 7.
+    let placing = dcil_runs.iter().any(|r| r.summary.box_placed.is_some());
     let mut curves = String::new();
     // Drawn in a private folder, then moved in: never through a link under a figure's name.
     let scratch = crate::files::Scratch::new(&args.out)?;
     let at = scratch.path();
     if with_dcil {
         // Fetch has no zones: its figures are the ablation's share and Figure 7.
-        curves = figures(args, at, &dcil_runs, base.dcil.max_steps, !fetch)?;
-        if fetch {
+        curves = figures(args, at, &dcil_runs, base.dcil.max_steps, zones)?;
+        if placing {
             figure_7(at, &dcil_runs, base.dcil.max_steps)?;
         }
     }
@@ -972,7 +974,7 @@ fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<(), String> {
             args.out
                 .join(if baselines {
                     "fig6_baselines.png"
-                } else if fetch {
+                } else if placing {
                     "fig7_fetch.png"
                 } else {
                     "fig_ablation.png"

@@ -34,6 +34,14 @@ impl Environment for Fetch {
         (layout::STATE, layout::GOAL, layout::ACTION)
     }
 
+    fn zones(&self) -> bool {
+        false
+    }
+
+    fn runs_baselines(&self) -> bool {
+        false
+    }
+
     fn generated_name(&self, c: &TrainConfig) -> String {
         format!("expert:{}", c.env.demo_seed)
     }

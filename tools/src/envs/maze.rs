@@ -36,6 +36,14 @@ impl Environment for Maze {
         (STATE, policy::GOAL, policy::ACTION)
     }
 
+    fn zones(&self) -> bool {
+        true
+    }
+
+    fn runs_baselines(&self) -> bool {
+        true
+    }
+
     fn generated_name(&self, c: &TrainConfig) -> String {
         let e = &c.env;
         if e.demo_clearance == dcil_train::config::DEFAULT_CLEARANCE {

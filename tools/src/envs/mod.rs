@@ -28,6 +28,11 @@ pub trait Environment: Sync {
     fn default_out(&self) -> &'static str;
     /// State, goal and action sizes (the memory estimate).
     fn dims(&self) -> (usize, usize, usize);
+    /// Whether its runs are measured in zones (the maze's 23): a sweep then draws the zones
+    /// figure.
+    fn zones(&self) -> bool;
+    /// Whether the paper's baselines (BC, Backplay, PWIL) run on it.
+    fn runs_baselines(&self) -> bool;
     /// How a summary names the demonstration the environment generates for `c` (no file).
     fn generated_name(&self, c: &TrainConfig) -> String;
     /// Loads and cuts the demonstration `c` names, and checks what can be checked before the

@@ -124,11 +124,33 @@ fn kind_name(k: format::WeightKind) -> &'static str {
     }
 }
 
+/// Refuses a valid blob of another shape than the maze's (another environment's policy) by
+/// saying so; other faults are left to the loader's own error.
+pub fn maze_only(bytes: &[u8]) -> Result<(), String> {
+    if let Ok(view) = BlobView::parse(bytes) {
+        let a = view.meta().arch;
+        let shape = (
+            usize::from(a.state),
+            usize::from(a.goal),
+            [usize::from(a.hidden[0]), usize::from(a.hidden[1])],
+            usize::from(a.action),
+        );
+        if shape != (STATE, GOAL, HIDDEN, ACTION) {
+            return Err(format!(
+                "a policy of another environment (state {} + goal {} -> {:?} -> {} actions; the maze's is {STATE} + {GOAL} -> {HIDDEN:?} -> {ACTION}): `dcil eval`, `dcil plot` and pushed runs chain maze policies (a Fetch run's chain is its final evaluation in summary.json, and `dcil inspect` checks any blob)",
+                a.state, a.goal, a.hidden, a.action
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Loads a blob as the maze's device policy and runs `f` on it.
 fn with_maze_policy<T>(
     bytes: &[u8],
     f: impl FnOnce(&policy::Loaded<'_>) -> T,
 ) -> Result<T, String> {
+    maze_only(bytes)?;
     let mut p = Params::ZERO;
     let l = policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
     Ok(f(&l))

@@ -204,6 +204,7 @@ fn push_eval(
         return Err("--track-radius must be finite and above 0".into());
     }
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    blob::maze_only(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
     let (plain, with) =
         pushes::compare(&bytes, plan, recovery).map_err(|e| format!("{}: {e}", path.display()))?;
     let row = |t: &pushes::Tally| {

@@ -1212,6 +1212,18 @@ fn settings_that_cannot_run_are_refused_up_front() {
     ] {
         assert!(text.contains(key), "{key}");
     }
+    // A Fetch blob is refused by the maze-only commands, saying so.
+    let fetch = Path::new(env!("CARGO_MANIFEST_DIR")).join("../envs/fetch/data/policy.dcil");
+    for extra in [&[][..], &["--pushes", "1"], &["--action-noise", "0.01"]] {
+        let mut a = vec!["eval", fetch.to_str().unwrap()];
+        a.extend_from_slice(extra);
+        let o = dcil(&a);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && e.contains("another environment"),
+            "{extra:?}: {e}"
+        );
+    }
     // A negative value of an eval flag gets the flag's own range error.
     let o = dcil(&["eval", policy().to_str().unwrap(), "--action-noise", "-1"]);
     let e = String::from_utf8_lossy(&o.stderr);

@@ -283,7 +283,9 @@ fn sil_run<const HH1: usize, const HH2: usize, const NN: usize>(
     for t in 0.. {
         states.push(plant.state);
         let mut sensor = plant;
-        let r = c.tick(t * 200_000, &mut sensor, &mut plant).unwrap();
+        let r = c
+            .tick(t * dcil_maze::policy::PERIOD_US, &mut sensor, &mut plant)
+            .unwrap();
         reports.push(r);
         if matches!(r.mode, Mode::Done | Mode::Failed) {
             break;
@@ -309,16 +311,7 @@ fn host_trace(blob: &[u8]) -> String {
     for r in &reports {
         hash.add(&r.action);
         if let Some(e) = r.event {
-            use dcil_core::ChainEvent::*;
-            let (name, a) = match e {
-                Started { skill } => ("started", skill),
-                SkillReached { skill, .. } => ("reached", skill),
-                SkillTimedOut { skill } => ("timed-out", skill),
-                ChainDone { reached } => ("chain-done", reached),
-                ChainFailed { skill } => ("chain-failed", skill),
-                ReEntered { to, .. } => ("re-entered", to),
-            };
-            writeln!(out, "event tick {} {name} {a}", r.tick).unwrap();
+            writeln!(out, "event tick {} {} {}", r.tick, e.name(), e.index()).unwrap();
         }
     }
     writeln!(out, "ticks {}", reports.len()).unwrap();
@@ -353,19 +346,17 @@ fn demo_push_run(
     let mut c = dcil_maze::policy::Controller::<'_, '_, 8>::new(l, cfg).unwrap();
     let mut plant = MazePlant::new(*l.skills.initial_state());
     let mut reports = Vec::new();
-    for n in 0..2_000u32 {
-        if n == dcil_maze::DEMO_PUSH.tick {
-            plant.push(dcil_maze::DEMO_PUSH.delta);
-        }
-        let mut sensor = plant;
-        let r = c
-            .tick(u64::from(n) * 200_000, &mut sensor, &mut plant)
-            .unwrap();
-        reports.push(r);
-        if matches!(r.mode, Mode::Done | Mode::Failed) {
-            break;
-        }
-    }
+    dcil_maze::plant::closed_loop(
+        &mut c,
+        &mut plant,
+        2_000,
+        |n, plant| {
+            if n == dcil_maze::DEMO_PUSH.tick {
+                plant.push(dcil_maze::DEMO_PUSH.delta);
+            }
+        },
+        |r, _| reports.push(*r.expect("the committed policy's ticks never fail")),
+    );
     reports
 }
 

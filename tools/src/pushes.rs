@@ -70,30 +70,31 @@ fn run(
     };
     let mut ctl = policy::Controller::<'_, '_, 8>::new(loaded, cfg).map_err(|e| e.to_string())?;
     let mut plant = MazePlant::new(*loaded.skills.initial_state());
-    let mut mode = Mode::Ready;
-    let mut n = 0;
     let (mut still, mut last) = (0u32, plant.state);
-    while !matches!(mode, Mode::Done | Mode::Failed | Mode::Fault(_)) && n < MAX_TICKS {
-        for _ in at.iter().filter(|t| **t == n) {
-            tally.pushes += u64::from(push(&mut plant.state, plan, &mut rng));
-        }
-        let mut sensor = plant;
-        mode = match ctl.tick(u64::from(n) * 200_000, &mut sensor, &mut plant) {
-            Ok(r) => {
-                let again = matches!(r.event, Some(dcil_core::ChainEvent::ReEntered { .. }));
-                tally.reentries += u64::from(again);
-                r.mode
+    let (mut pushes, mut reentries) = (0u64, 0u64);
+    let (_, mode) = dcil_maze::plant::closed_loop(
+        &mut ctl,
+        &mut plant,
+        MAX_TICKS,
+        |n, plant| {
+            for _ in at.iter().filter(|t| **t == n) {
+                pushes += u64::from(push(&mut plant.state, plan, &mut rng));
             }
-            Err(_) => ctl.mode(),
-        };
-        still = if plant.state[..2] == last[..2] {
-            still + 1
-        } else {
-            0
-        };
-        last = plant.state;
-        n += 1;
-    }
+        },
+        |r, plant| {
+            let again =
+                r.is_some_and(|r| matches!(r.event, Some(dcil_core::ChainEvent::ReEntered { .. })));
+            reentries += u64::from(again);
+            still = if plant.state[..2] == last[..2] {
+                still + 1
+            } else {
+                0
+            };
+            last = plant.state;
+        },
+    );
+    tally.pushes += pushes;
+    tally.reentries += reentries;
     tally.stuck += u64::from(still >= 10);
     tally.done += u64::from(mode == Mode::Done);
     tally.at_end += u64::from(dynamics::zone(plant.state[0], plant.state[1]) == 23);

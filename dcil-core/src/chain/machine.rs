@@ -75,6 +75,34 @@ pub enum ChainEvent {
     },
 }
 
+impl ChainEvent {
+    /// The event's name in traces (`event tick T NAME INDEX`): `started`, `reached`,
+    /// `timed-out`, `chain-done`, `chain-failed`, `re-entered`.
+    pub const fn name(&self) -> &'static str {
+        match self {
+            Self::Started { .. } => "started",
+            Self::SkillReached { .. } => "reached",
+            Self::SkillTimedOut { .. } => "timed-out",
+            Self::ChainDone { .. } => "chain-done",
+            Self::ChainFailed { .. } => "chain-failed",
+            Self::ReEntered { .. } => "re-entered",
+        }
+    }
+
+    /// The number a trace prints beside the name: the skill (for `re-entered` the skill now
+    /// running; for `chain-done` the skills reached).
+    pub const fn index(&self) -> usize {
+        match *self {
+            Self::Started { skill }
+            | Self::SkillReached { skill, .. }
+            | Self::SkillTimedOut { skill }
+            | Self::ChainFailed { skill } => skill,
+            Self::ChainDone { reached } => reached,
+            Self::ReEntered { to, .. } => to,
+        }
+    }
+}
+
 /// Chain recovery, a rule beyond the paper (whose chain only moves forward): when the achieved
 /// goal has stayed farther than `track_radius` from the running skill's path — the segment from
 /// the projection of its start to its goal, in goal space — for `hold` ticks in a row, the

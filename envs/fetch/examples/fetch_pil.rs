@@ -97,7 +97,11 @@ fn main() -> Result<(), String> {
             .map_err(|e| e.to_string())?;
         let mut kept = Held([0.0; ACTION]);
         let r = host
-            .tick(t * 40_000, &mut Observed(obs), &mut kept)
+            .tick(
+                t * dcil_fetch::layout::PERIOD_US,
+                &mut Observed(obs),
+                &mut kept,
+            )
             .map_err(|e| format!("host tick {t}: {e:?}"))?;
         let mut bytes = [0u8; pil::REPLY_LEN];
         from_mcu

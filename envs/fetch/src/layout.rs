@@ -48,6 +48,9 @@ pub const SUCCESS_RADIUS: f32 = 0.05;
 pub const SUBSTEPS: usize = 20;
 /// The MuJoCo time step (s); an action lasts `SUBSTEPS × TIMESTEP` = 0.04 s.
 pub const TIMESTEP: f64 = 0.002;
+/// The controller's tick period in microseconds: one action, `SUBSTEPS × TIMESTEP`.
+pub const PERIOD_US: u64 = 40_000;
+const _: () = assert!(PERIOD_US as f64 == SUBSTEPS as f64 * TIMESTEP * 1e6);
 
 /// The arm's joints, in actuator order.
 pub const ARM_JOINTS: [&str; 7] = [

@@ -342,7 +342,13 @@ fn the_controller_drives_mujoco_from_a_blob_as_the_trainer_evaluates() {
     for t in 0u64.. {
         let obs = s.observe();
         states.push(obs);
-        let r = ctl.tick(t * 40_000, &mut Observed(obs), &mut s).unwrap();
+        let r = ctl
+            .tick(
+                t * dcil_fetch::layout::PERIOD_US,
+                &mut Observed(obs),
+                &mut s,
+            )
+            .unwrap();
         events.extend(r.event);
         if matches!(r.mode, Mode::Done | Mode::Failed) {
             break;

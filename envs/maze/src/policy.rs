@@ -19,6 +19,8 @@ pub const HEADING: usize = 2;
 pub const INPUT: usize = STATE + GOAL;
 /// The actor's hidden widths on the device (and so in training).
 pub const HIDDEN: [usize; 2] = [64, 64];
+/// The controller's tick period in microseconds (0.2 s): the time stamps of a closed-loop run.
+pub const PERIOD_US: u64 = 200_000;
 /// One steering action.
 pub const ACTION: usize = 1;
 /// Skill capacity of the device's table.

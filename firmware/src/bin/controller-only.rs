@@ -69,7 +69,7 @@ fn main() -> ! {
     let mut regs = Regs;
     for t in 0..1000u64 {
         let mut sensor = Regs;
-        let _ = ctl.tick(t * 200_000, &mut sensor, &mut regs);
+        let _ = ctl.tick(t * policy::PERIOD_US, &mut sensor, &mut regs);
     }
     exit(0)
 }

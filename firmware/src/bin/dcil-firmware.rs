@@ -64,21 +64,12 @@ impl Out {
 }
 
 fn event_line(out: &mut Out, tick: u32, e: &dcil_core::ChainEvent) {
-    use dcil_core::ChainEvent::*;
-    let (name, a) = match *e {
-        Started { skill } => ("started", skill),
-        SkillReached { skill, .. } => ("reached", skill),
-        SkillTimedOut { skill } => ("timed-out", skill),
-        ChainDone { reached } => ("chain-done", reached),
-        ChainFailed { skill } => ("chain-failed", skill),
-        ReEntered { to, .. } => ("re-entered", to),
-    };
     out.s("event tick ")
         .u(tick)
         .s(" ")
-        .s(name)
+        .s(e.name())
         .s(" ")
-        .u(a as u32)
+        .u(e.index() as u32)
         .s("\n");
 }
 
@@ -100,38 +91,36 @@ fn episode(
     };
     let mut plant = MazePlant::new(*loaded.skills.initial_state());
     let mut hash = ActionHash::new();
-    let mut n = 0u32;
-    let mut mode = Mode::Ready;
-    while !matches!(mode, Mode::Done | Mode::Failed | Mode::Fault(_)) && n < 10_000 {
-        if let Some(p) = push
-            && p.tick == n
-        {
-            plant.push(p.delta);
-        }
-        let mut sensor = plant;
-        match ctl.tick(u64::from(n) * 200_000, &mut sensor, &mut plant) {
-            Ok(r) => {
-                hash.add(&r.action);
-                match &r.event {
-                    Some(dcil_core::ChainEvent::ReEntered { from, to }) if push.is_some() => {
-                        out.s(prefix)
-                            .s("event tick ")
-                            .u(r.tick)
-                            .s(" re-entered ")
-                            .u(*from as u32)
-                            .s(" ")
-                            .u(*to as u32)
-                            .s("\n");
-                    }
-                    Some(e) if push.is_none() => event_line(out, r.tick, e),
-                    _ => {}
-                }
-                mode = r.mode;
+    let (n, mode) = dcil_maze::plant::closed_loop(
+        &mut ctl,
+        &mut plant,
+        10_000,
+        |n, plant| {
+            if let Some(p) = push
+                && p.tick == n
+            {
+                plant.push(p.delta);
             }
-            Err(_) => mode = ctl.mode(),
-        }
-        n += 1;
-    }
+        },
+        |r, _| {
+            let Some(r) = r else { return };
+            hash.add(&r.action);
+            match &r.event {
+                Some(dcil_core::ChainEvent::ReEntered { from, to }) if push.is_some() => {
+                    out.s(prefix)
+                        .s("event tick ")
+                        .u(r.tick)
+                        .s(" re-entered ")
+                        .u(*from as u32)
+                        .s(" ")
+                        .u(*to as u32)
+                        .s("\n");
+                }
+                Some(e) if push.is_none() => event_line(out, r.tick, e),
+                _ => {}
+            }
+        },
+    );
     (n, mode, ctl.skills_reached() as u32, hash.value())
 }
 

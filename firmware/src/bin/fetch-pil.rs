@@ -43,7 +43,7 @@ fn main() -> ! {
         uart::receive(&mut frame);
         sensor.0 = pil::decode_state(&frame);
         let t0 = dcil_firmware::counter();
-        let r = ctl.tick(n * 40_000, &mut sensor, &mut command);
+        let r = ctl.tick(n * dcil_fetch::layout::PERIOD_US, &mut sensor, &mut command);
         let dt = u64::from(dcil_firmware::counter().wrapping_sub(t0));
         let insns = u32::try_from(dt * num / den).unwrap_or(u32::MAX);
         let (mode, event) = match r {

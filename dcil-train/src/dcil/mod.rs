@@ -15,7 +15,7 @@
 
 use std::time::Instant;
 
-use dcil_core::{GoalEncoding, SkillTable, TimeoutRule};
+use dcil_core::{GoalEncoding, Skill, SkillTable, TimeoutRule};
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
@@ -476,7 +476,10 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
     }
 
     /// Trains until the step budget, the first full chain (with `early_stop`), divergence, or
-    /// a [`Flow::Pause`] from `on_eval`, which sees every evaluation.
+    /// a [`Flow::Pause`] from `on_eval`, which sees every evaluation. Each env step is
+    /// [collected](Self::collect), then learnt from ([`Self::update`]: SAC's gradient steps,
+    /// with the chaining bonus, the rollback of a diverged update and the actor's average
+    /// around them), and every `eval_every` steps [evaluated](Self::evaluate).
     pub fn run<E, const N: usize>(
         &mut self,
         env: &mut E,
@@ -487,182 +490,228 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
     where
         E: GoalEnv<S, G, A>,
     {
-        let (sc, cfg) = (&config.sac, &config.dcil);
-        let skills = table.skills();
-        let n_skills = skills.len();
-        let overshoot = config.ablation.overshoot;
-        let chaining_bonus = config.ablation.chaining_bonus.then_some(cfg.bonus);
-        let space = *env.goal_space();
+        let cfg = &config.dcil;
         let codec = InputCodec {
-            space,
+            space: *env.goal_space(),
             encoding: cfg.goal_encoding,
         };
-        let st = &mut self.st;
-        if !env.restore(&st.env_snapshot) {
-            env.reset_to(&st.env_state);
+        if !env.restore(&self.st.env_snapshot) {
+            env.reset_to(&self.st.env_state);
         }
-        while !st.finished && st.step < cfg.max_steps {
-            st.step += 1;
-            let step = st.step;
-            let Some(sk) = skills.get(st.skill) else {
-                st.finished = true;
+        while !self.st.finished && self.st.step < cfg.max_steps {
+            self.st.step += 1;
+            let step = self.st.step;
+            if !self.collect(env, table.skills(), config, &codec) {
+                self.st.finished = true;
                 break;
-            };
-            let state = *env.state();
-            codec.write(&state, &sk.goal, &mut self.x);
-            st.norm.update(&self.x);
-            st.norm.normalize(&self.x, &mut self.obs);
-            let mut a = [0.0f32; A];
-            if step <= sc.learning_starts {
-                a.iter_mut()
-                    .for_each(|v| *v = 2.0 * uniform_f32(&mut st.rng) - 1.0);
-            } else {
-                st.sac
-                    .act_stochastic_scaled(&self.obs, &mut st.rng, st.scale, &mut a);
             }
-            env.step(&env.action_bounds().scale(&a));
-            st.t += 1;
-            let success = space.reached(&env.achieved(), &sk.goal, sk.eps);
-            let timeout = !success && st.t >= sk.budget;
-            st.buffer.push(Transition {
-                state,
-                action: a,
-                next_state: *env.state(),
-                goal: sk.goal,
-                eps: sk.eps,
-                timeout,
-                tag: st.skill as u16,
-            });
-            if success || timeout {
-                st.buffer.end_episode();
-                if !st.practicing {
-                    st.stats.record(st.skill, success);
-                }
-                if st.overshot && !st.after_practice {
-                    st.stats.record_link(st.skill - 1, success);
-                }
-                st.attempts += 1;
-                st.successes += u32::from(success);
-                st.t = 0;
-                if success && overshoot && st.skill + 1 < n_skills {
-                    st.overshot = true;
-                    st.after_practice = st.practicing;
-                    st.practicing = false;
-                    st.skill += 1;
-                    if cfg.arrival_resets > 0.0 {
-                        st.arrivals[st.skill].push(env.snapshot(), cfg.arrival_pool);
-                    }
-                    st.scale = st.stats.explore_scale(st.skill, cfg);
-                } else {
-                    st.start_rollout(env, skills, config);
-                }
-            }
-            if step > sc.learning_starts {
-                for _ in 0..sc.gradient_steps {
-                    st.buffer.sample(
-                        sc.batch_size,
-                        &config.her,
-                        &space,
-                        &mut st.rng,
-                        &mut self.raw,
-                    );
-                    fill_batch(&self.raw, &codec, &st.norm, &mut self.batch);
-                    if let Some(form) = chaining_bonus {
-                        self.bonus.apply(
-                            form,
-                            cfg.bonus_deficit,
-                            &config.her,
-                            &self.raw,
-                            skills,
-                            &codec,
-                            &st.norm,
-                            &mut st.sac,
-                            &mut self.batch,
-                        );
-                    }
-                    st.last_update = st.sac.update(&self.batch, &mut st.rng);
-                    if !healthy(&st.last_update) {
-                        st.roll_back(&self.good);
-                        break;
-                    }
-                    if let Some((tau, e)) = st.ema.as_mut() {
-                        for (e, p) in e.iter_mut().zip(st.sac.actor().params()) {
-                            *e += *tau * (p - *e);
-                        }
-                    }
-                }
+            if step > config.sac.learning_starts {
+                self.update(table.skills(), config, &codec);
             }
             // A non-finite parameter shows in the next update's losses; the last update before
             // an evaluation is checked here, so no such parameter becomes the snapshot.
             let evaluating = step.is_multiple_of(cfg.eval_every.max(1));
-            if evaluating && !st.sac.is_finite() {
-                st.roll_back(&self.good);
+            if evaluating && !self.st.sac.is_finite() {
+                self.st.roll_back(&self.good);
             }
-            if st.finished {
+            if self.st.finished {
                 break;
             }
             if evaluating {
-                // With an averaged actor, the average is what is evaluated and kept.
-                if let Some((_, e)) = st.ema.as_mut() {
-                    st.sac.actor_mut().params_mut().swap_with_slice(e);
-                }
-                let run = evaluate(env, table, &codec, cfg.eval_timeout, &mut st.sac, &st.norm);
-                let p = EvalPoint {
-                    env_steps: step,
-                    wall_seconds: st.wall_before + self.t0.elapsed().as_secs_f64(),
-                    skills_reached: run.skills_reached,
-                    max_zone: run.max_zone,
-                    chain_success: run.task_done,
-                    chain_strict: run.strict(),
-                    train_success_rate: if st.attempts == 0 {
-                        0.0
-                    } else {
-                        st.successes as f32 / st.attempts as f32
-                    },
-                    last_update: st.last_update,
-                };
-                (st.attempts, st.successes) = (0, 0);
-                if st
-                    .best
-                    .as_ref()
-                    .is_none_or(|b| run.skills_reached >= b.skills_reached)
-                {
-                    st.best = Some(Best {
-                        skills_reached: run.skills_reached,
-                        env_steps: step,
-                        actor: st.sac.actor().params().to_vec(),
-                        norm: st.norm.clone(),
-                    });
-                }
-                if let Some((_, e)) = st.ema.as_mut() {
-                    st.sac.actor_mut().params_mut().swap_with_slice(e);
-                }
-                self.good.clone_from(&st.sac);
-                st.rollbacks = 0;
-                st.evals.push(p);
-                // Evaluation moved the env: restart a training rollout.
-                st.buffer.end_episode();
-                st.start_rollout(env, skills, config);
-                st.t = 0;
-                if run.task_done && st.first_chain.is_none() {
-                    st.first_chain = Some(step);
-                    st.finished |= cfg.early_stop && !cfg.strict_stop;
-                }
-                if run.strict() && st.first_strict_chain.is_none() {
-                    st.first_strict_chain = Some(step);
-                    st.finished |= cfg.early_stop;
-                }
-                if on_eval(&p) == Flow::Pause && !st.finished {
-                    st.env_state = *env.state();
-                    st.env_snapshot = env.snapshot();
+                let p = self.evaluate(env, table, config, &codec);
+                if on_eval(&p) == Flow::Pause && !self.st.finished {
+                    self.st.env_state = *env.state();
+                    self.st.env_snapshot = env.snapshot();
                     return Stop::Paused;
                 }
             }
         }
-        st.finished = true;
-        st.env_state = *env.state();
-        st.env_snapshot = env.snapshot();
+        self.st.finished = true;
+        self.st.env_state = *env.state();
+        self.st.env_snapshot = env.snapshot();
         Stop::Finished
+    }
+
+    /// One env step of the running skill's rollout, into the replay buffer; a rollout that ends
+    /// (its goal reached, its budget spent) is counted and the next one begun (the next skill,
+    /// with overshoot). False when there is no skill to run.
+    fn collect<E>(
+        &mut self,
+        env: &mut E,
+        skills: &[Skill<S, G>],
+        config: &TrainConfig,
+        codec: &InputCodec<S, G>,
+    ) -> bool
+    where
+        E: GoalEnv<S, G, A>,
+    {
+        let (sc, cfg) = (&config.sac, &config.dcil);
+        let st = &mut self.st;
+        let Some(sk) = skills.get(st.skill) else {
+            return false;
+        };
+        let space = codec.space;
+        let state = *env.state();
+        codec.write(&state, &sk.goal, &mut self.x);
+        st.norm.update(&self.x);
+        st.norm.normalize(&self.x, &mut self.obs);
+        let mut a = [0.0f32; A];
+        if st.step <= sc.learning_starts {
+            a.iter_mut()
+                .for_each(|v| *v = 2.0 * uniform_f32(&mut st.rng) - 1.0);
+        } else {
+            st.sac
+                .act_stochastic_scaled(&self.obs, &mut st.rng, st.scale, &mut a);
+        }
+        env.step(&env.action_bounds().scale(&a));
+        st.t += 1;
+        let success = space.reached(&env.achieved(), &sk.goal, sk.eps);
+        let timeout = !success && st.t >= sk.budget;
+        st.buffer.push(Transition {
+            state,
+            action: a,
+            next_state: *env.state(),
+            goal: sk.goal,
+            eps: sk.eps,
+            timeout,
+            tag: st.skill as u16,
+        });
+        if success || timeout {
+            st.buffer.end_episode();
+            if !st.practicing {
+                st.stats.record(st.skill, success);
+            }
+            if st.overshot && !st.after_practice {
+                st.stats.record_link(st.skill - 1, success);
+            }
+            st.attempts += 1;
+            st.successes += u32::from(success);
+            st.t = 0;
+            if success && config.ablation.overshoot && st.skill + 1 < skills.len() {
+                st.overshot = true;
+                st.after_practice = st.practicing;
+                st.practicing = false;
+                st.skill += 1;
+                if cfg.arrival_resets > 0.0 {
+                    st.arrivals[st.skill].push(env.snapshot(), cfg.arrival_pool);
+                }
+                st.scale = st.stats.explore_scale(st.skill, cfg);
+            } else {
+                st.start_rollout(env, skills, config);
+            }
+        }
+        true
+    }
+
+    /// SAC's gradient steps on relabelled batches, each with the chaining bonus; an update that
+    /// leaves a loss or a parameter non-finite is rolled back to the last evaluated parameters
+    /// and ends the step's updates; each healthy one moves the actor's average, if any.
+    fn update(&mut self, skills: &[Skill<S, G>], config: &TrainConfig, codec: &InputCodec<S, G>) {
+        let (sc, cfg) = (&config.sac, &config.dcil);
+        let chaining_bonus = config.ablation.chaining_bonus.then_some(cfg.bonus);
+        let st = &mut self.st;
+        for _ in 0..sc.gradient_steps {
+            st.buffer.sample(
+                sc.batch_size,
+                &config.her,
+                &codec.space,
+                &mut st.rng,
+                &mut self.raw,
+            );
+            fill_batch(&self.raw, codec, &st.norm, &mut self.batch);
+            if let Some(form) = chaining_bonus {
+                self.bonus.apply(
+                    form,
+                    cfg.bonus_deficit,
+                    &config.her,
+                    &self.raw,
+                    skills,
+                    codec,
+                    &st.norm,
+                    &mut st.sac,
+                    &mut self.batch,
+                );
+            }
+            st.last_update = st.sac.update(&self.batch, &mut st.rng);
+            if !healthy(&st.last_update) {
+                st.roll_back(&self.good);
+                return;
+            }
+            if let Some((tau, e)) = st.ema.as_mut() {
+                for (e, p) in e.iter_mut().zip(st.sac.actor().params()) {
+                    *e += *tau * (p - *e);
+                }
+            }
+        }
+    }
+
+    /// The chained evaluation of the current policy (the actor's average, when there is one):
+    /// its point, the best policy kept, the rollback snapshot taken, the first (strict) chain
+    /// noted (which ends the run with `early_stop`), and a new training rollout begun.
+    fn evaluate<E, const N: usize>(
+        &mut self,
+        env: &mut E,
+        table: &SkillTable<S, G, N>,
+        config: &TrainConfig,
+        codec: &InputCodec<S, G>,
+    ) -> EvalPoint
+    where
+        E: GoalEnv<S, G, A>,
+    {
+        let cfg = &config.dcil;
+        let st = &mut self.st;
+        let step = st.step;
+        // With an averaged actor, the average is what is evaluated and kept.
+        if let Some((_, e)) = st.ema.as_mut() {
+            st.sac.actor_mut().params_mut().swap_with_slice(e);
+        }
+        let run = evaluate(env, table, codec, cfg.eval_timeout, &mut st.sac, &st.norm);
+        let p = EvalPoint {
+            env_steps: step,
+            wall_seconds: st.wall_before + self.t0.elapsed().as_secs_f64(),
+            skills_reached: run.skills_reached,
+            max_zone: run.max_zone,
+            chain_success: run.task_done,
+            chain_strict: run.strict(),
+            train_success_rate: if st.attempts == 0 {
+                0.0
+            } else {
+                st.successes as f32 / st.attempts as f32
+            },
+            last_update: st.last_update,
+        };
+        (st.attempts, st.successes) = (0, 0);
+        if st
+            .best
+            .as_ref()
+            .is_none_or(|b| run.skills_reached >= b.skills_reached)
+        {
+            st.best = Some(Best {
+                skills_reached: run.skills_reached,
+                env_steps: step,
+                actor: st.sac.actor().params().to_vec(),
+                norm: st.norm.clone(),
+            });
+        }
+        if let Some((_, e)) = st.ema.as_mut() {
+            st.sac.actor_mut().params_mut().swap_with_slice(e);
+        }
+        self.good.clone_from(&st.sac);
+        st.rollbacks = 0;
+        st.evals.push(p);
+        // Evaluation moved the env: restart a training rollout.
+        st.buffer.end_episode();
+        st.start_rollout(env, table.skills(), config);
+        st.t = 0;
+        if run.task_done && st.first_chain.is_none() {
+            st.first_chain = Some(step);
+            st.finished |= cfg.early_stop && !cfg.strict_stop;
+        }
+        if run.strict() && st.first_strict_chain.is_none() {
+            st.first_strict_chain = Some(step);
+            st.finished |= cfg.early_stop;
+        }
+        p
     }
 
     /// The trained policy and what the run measured. The returned policy is the averaged

@@ -9,6 +9,7 @@
 //! - [`config`]: the one training configuration (every setting, in sections).
 //! - [`demo`]: state-only demonstrations and their files (CSV, JSON, `.npy`).
 //! - [`skills`]: the "divide" step, equal-arc-length skills with budgets.
+//! - [`run`]: the protocol every trainer follows (evaluations, pauses, checkpoints).
 //! - [`dcil`]: the "conquer" step, DCIL's training loop.
 //! - [`chain_eval`]: the chained evaluation, of the trainer's policy or of a loaded blob.
 //! - [`export`]: the trained actor, normaliser and skills as a dcil-core policy blob.
@@ -41,5 +42,6 @@ pub mod norm;
 pub mod quant;
 pub mod replay;
 pub mod rng;
+pub mod run;
 pub mod sac;
 pub mod skills;

@@ -3,16 +3,17 @@
 //! between environments is behind [`crate::envs`]; this is the engine they share.
 
 use std::fmt::Write as _;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use dcil_core::{ChainEvent, SkillTable};
 use dcil_train::baselines::Method;
 use dcil_train::chain_eval::{self, ChainRun};
 use dcil_train::codec::InputCodec;
 use dcil_train::config::{TrainConfig, Variant};
-use dcil_train::dcil::{DcilRun, EvalPoint, Flow, Stop, Trainer};
+use dcil_train::dcil::{DcilRun, Trainer};
 use dcil_train::env::GoalEnv;
 use dcil_train::export;
+use dcil_train::run::EvalPoint;
+pub use dcil_train::run::{Control, Pausable, Paused, drive};
 use serde::{Deserialize, Serialize};
 
 /// A field present in a record (a `null` included) is known.
@@ -126,29 +127,6 @@ pub fn demo_name(c: &TrainConfig) -> String {
     name
 }
 
-/// What a long job is told and tells.
-pub struct Control<'a> {
-    /// Save a checkpoint every this many env steps (0: never), at the first evaluation past.
-    pub checkpoint_every: u64,
-    /// Go on from this checkpoint.
-    pub resume: Option<Vec<u8>>,
-    /// Set (by Ctrl-C) to stop at the next evaluation, after a checkpoint.
-    pub stop: &'a AtomicBool,
-    /// Sees every evaluation (on a resumed run, the earlier ones first) and the skill count.
-    pub on_eval: &'a mut dyn FnMut(&EvalPoint, usize) -> Result<(), String>,
-    /// Stores a checkpoint.
-    pub save: &'a mut dyn FnMut(&[u8]) -> Result<(), String>,
-}
-
-impl std::fmt::Debug for Control<'_> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Control")
-            .field("checkpoint_every", &self.checkpoint_every)
-            .field("resume", &self.resume.as_ref().map(Vec::len))
-            .finish_non_exhaustive()
-    }
-}
-
 /// How a job ended.
 #[derive(Debug)]
 pub enum Ended {
@@ -219,72 +197,35 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
         input_digest: job.digest(),
         ..c.clone()
     };
-    job.run(&c, ctl)
-}
-
-/// How a job with pauses ended.
-pub(crate) enum Paused<T> {
-    /// Trained.
-    Done(T),
-    /// Stopped on request, after a checkpoint at this many env steps.
-    Stopped(u64),
-}
-
-/// A run that pauses at evaluations: DCIL's trainer or a baseline's, with what it trains on.
-pub(crate) trait Pausable {
-    /// Trains on until it is over or `on_eval` pauses it.
-    fn go(&mut self, on_eval: &mut dyn FnMut(&EvalPoint) -> Flow) -> Stop;
-    fn checkpoint(&mut self) -> Vec<u8>;
-    fn env_steps(&self) -> u64;
-    fn evals(&self) -> &[EvalPoint];
-}
-
-/// Runs `job` to its end under `ctl`: its earlier evaluations first, a checkpoint every
-/// `ctl.checkpoint_every` env steps, and one on a stop request; `n` is the skill count shown.
-pub(crate) fn drive(
-    job: &mut dyn Pausable,
-    ctl: &mut Control<'_>,
-    n: usize,
-) -> Result<Paused<()>, String> {
-    for p in job.evals() {
-        (ctl.on_eval)(p, n)?;
-    }
-    let every = ctl.checkpoint_every;
-    let mut next = job.env_steps().saturating_add(every);
-    loop {
-        let mut failed = None;
-        let stop = job.go(&mut |p| {
-            tracing::debug!(
-                env_steps = p.env_steps,
-                skills = p.skills_reached,
-                zone = p.max_zone,
-                train_success = p.train_success_rate,
-                critic_loss = p.last_update.critic_loss,
-                "evaluation"
-            );
-            if let Err(e) = (ctl.on_eval)(p, n) {
-                failed = Some(e);
-                return Flow::Pause;
-            }
-            let due = every > 0 && p.env_steps >= next;
-            if due || ctl.stop.load(Ordering::SeqCst) {
-                Flow::Pause
-            } else {
-                Flow::Continue
-            }
-        });
-        if let Some(e) = failed {
-            return Err(e);
-        }
-        if stop == Stop::Finished {
-            return Ok(Paused::Done(()));
-        }
-        (ctl.save)(&job.checkpoint())?;
-        if ctl.stop.load(Ordering::SeqCst) {
-            return Ok(Paused::Stopped(job.env_steps()));
-        }
-        next = job.env_steps().saturating_add(every);
-    }
+    let Control {
+        checkpoint_every,
+        resume,
+        stop,
+        on_eval,
+        save,
+    } = ctl;
+    // Every evaluation in the log too (`-vv`).
+    let mut logged = |p: &EvalPoint, n: usize| {
+        tracing::debug!(
+            env_steps = p.env_steps,
+            skills = p.skills_reached,
+            zone = p.max_zone,
+            train_success = p.train_success_rate,
+            critic_loss = p.last_update.critic_loss,
+            "evaluation"
+        );
+        on_eval(p, n)
+    };
+    job.run(
+        &c,
+        Control {
+            checkpoint_every,
+            resume,
+            stop,
+            on_eval: &mut logged,
+            save,
+        },
+    )
 }
 
 /// A trained and exported policy.
@@ -305,33 +246,6 @@ pub enum TrainEnd<const S: usize> {
     Trained(Box<Trained<S>>),
     /// Stopped on request, after a checkpoint at this many env steps.
     Stopped(u64),
-}
-
-/// DCIL in an environment on a skill table.
-struct DcilJob<'a, E, const S: usize, const G: usize, const A: usize, const N: usize> {
-    trainer: Trainer<S, G, A>,
-    env: &'a mut E,
-    table: &'a SkillTable<S, G, N>,
-    c: &'a TrainConfig,
-}
-
-impl<E, const S: usize, const G: usize, const A: usize, const N: usize> Pausable
-    for DcilJob<'_, E, S, G, A, N>
-where
-    E: GoalEnv<S, G, A>,
-{
-    fn go(&mut self, on_eval: &mut dyn FnMut(&EvalPoint) -> Flow) -> Stop {
-        self.trainer.run(self.env, self.table, self.c, on_eval)
-    }
-    fn checkpoint(&mut self) -> Vec<u8> {
-        self.trainer.checkpoint(self.c)
-    }
-    fn env_steps(&self) -> u64 {
-        self.trainer.env_steps()
-    }
-    fn evals(&self) -> &[EvalPoint] {
-        self.trainer.evals()
-    }
 }
 
 /// DCIL in `env` on `table`, with checkpoints, resume and a stop request.
@@ -366,16 +280,16 @@ where
             t
         }
     };
-    let mut job = DcilJob {
+    let mut job = dcil_train::dcil::Job {
         trainer,
         env,
         table,
-        c,
+        config: c,
     };
     if let Paused::Stopped(at) = drive(&mut job, &mut ctl, n)? {
         return Ok(TrainEnd::Stopped(at));
     }
-    let DcilJob { trainer, env, .. } = job;
+    let dcil_train::dcil::Job { trainer, env, .. } = job;
     let run = trainer.finish(env, table, c);
     if run.divergences > 0 {
         tracing::warn!(

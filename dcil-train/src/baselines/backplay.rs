@@ -10,9 +10,9 @@ use serde::{Deserialize, Serialize};
 use super::{Baseline, BaselineRun, EvalPoint, Parts, Step, rollout};
 use crate::checkpoint::CheckpointError;
 use crate::config::TrainConfig;
-use crate::dcil::{Flow, Stop};
 use crate::env::GoalEnv;
 use crate::rng::below;
+use crate::run::{Flow, Stop};
 
 /// Backplay's schedule.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

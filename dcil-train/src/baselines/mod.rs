@@ -19,14 +19,15 @@ use std::time::Instant;
 
 use crate::checkpoint::{self, CheckpointError};
 use crate::config::TrainConfig;
-use crate::dcil::{DcilConfig, Flow, Stop};
+use crate::dcil::DcilConfig;
 use crate::env::GoalEnv;
 use crate::norm::RunningNorm;
 use crate::rng::{below, uniform_f32};
+use crate::run::{Flow, Stop};
 use crate::sac::{Batch, Sac, SacConfig, UpdateStats};
 use serde::de::DeserializeOwned;
 
-pub use crate::dcil::EvalPoint;
+pub use crate::run::EvalPoint;
 
 /// What `dcil train --method` trains.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -564,4 +565,38 @@ fn to_unit<const A: usize>(bounds: &dcil_core::ActionBounds<A>, a: &[f32; A]) ->
         };
     }
     u
+}
+/// A baseline in an environment with its demonstration pairs and settings: a
+/// [`Pausable`](crate::run::Pausable) run.
+#[derive(Debug)]
+pub struct Job<'a, E, const S: usize, const G: usize, const A: usize> {
+    /// The baseline's trainer.
+    pub trainer: Resumable<S, A>,
+    /// The environment it trains in (goals of `G` values).
+    pub env: E,
+    /// The demonstration's states and actions.
+    pub pairs: DemoPairs<'a, S, A>,
+    /// The run's settings.
+    pub config: &'a TrainConfig,
+    /// The goal's size, which the environment's type fixes.
+    pub goal: std::marker::PhantomData<[f32; G]>,
+}
+
+impl<E, const S: usize, const G: usize, const A: usize> crate::run::Pausable for Job<'_, E, S, G, A>
+where
+    E: GoalEnv<S, G, A>,
+{
+    fn go(&mut self, on_eval: &mut dyn FnMut(&EvalPoint) -> Flow) -> Stop {
+        self.trainer
+            .run::<E, G>(&mut self.env, &self.pairs, self.config, on_eval)
+    }
+    fn checkpoint(&mut self) -> Vec<u8> {
+        self.trainer.checkpoint(self.config)
+    }
+    fn env_steps(&self) -> u64 {
+        self.trainer.env_steps()
+    }
+    fn evals(&self) -> &[EvalPoint] {
+        self.trainer.evals()
+    }
 }

@@ -10,8 +10,8 @@ use serde::{Deserialize, Serialize};
 use super::{Baseline, BaselineRun, DemoPairs, EvalPoint, Parts, Step, rollout};
 use crate::checkpoint::CheckpointError;
 use crate::config::TrainConfig;
-use crate::dcil::{Flow, Stop};
 use crate::env::GoalEnv;
+use crate::run::{Flow, Stop};
 
 /// PWIL's reward.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

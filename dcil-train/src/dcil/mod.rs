@@ -16,6 +16,9 @@
 use std::time::Instant;
 
 use dcil_core::{GoalEncoding, Skill, SkillTable, TimeoutRule};
+
+use crate::run::Pausable;
+pub use crate::run::{EvalPoint, Flow, Stop};
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
@@ -225,30 +228,6 @@ impl Default for DcilConfig {
     }
 }
 
-/// One evaluation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct EvalPoint {
-    /// Env steps of training so far.
-    pub env_steps: u64,
-    /// Seconds of training so far (over every resumed part of the run).
-    pub wall_seconds: f64,
-    /// Skills reached in the chained run.
-    pub skills_reached: usize,
-    /// Highest zone reached.
-    pub max_zone: u8,
-    /// A full chain: the chain reached its last goal and the environment's task is done at the
-    /// end ([`GoalEnv::task_achieved`]; on the maze, the last goal is the task).
-    pub chain_success: bool,
-    /// A strict full chain: also every goal reached in order, none after a timeout
-    /// ([`ChainRun::strict`]).
-    #[serde(default)]
-    pub chain_strict: bool,
-    /// Fraction of training rollouts (skill attempts) since the last evaluation that succeeded.
-    pub train_success_rate: f32,
-    /// The last update's statistics.
-    pub last_update: UpdateStats,
-}
-
 /// The outcome of [`train`].
 #[derive(Debug, Clone)]
 pub struct DcilRun<const S: usize> {
@@ -293,23 +272,36 @@ pub const MAX_ROLLBACKS: u32 = 3;
 /// A critic loss beyond this is a blow-up (returns here are at most a few tens).
 const LOSS_LIMIT: f32 = 1e6;
 
-/// What the caller of [`Trainer::run`] wants after an evaluation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Flow {
-    /// Go on.
-    Continue,
-    /// Return now ([`Trainer::checkpoint`] can save the run, [`Trainer::run`] goes on).
-    Pause,
+/// DCIL in an environment on a skill table, with its settings: a [`Pausable`] run.
+#[derive(Debug)]
+pub struct Job<'a, E, const S: usize, const G: usize, const A: usize, const N: usize> {
+    /// The trainer.
+    pub trainer: Trainer<S, G, A>,
+    /// The environment it trains in.
+    pub env: &'a mut E,
+    /// The skills.
+    pub table: &'a SkillTable<S, G, N>,
+    /// The run's settings.
+    pub config: &'a TrainConfig,
 }
 
-/// Why [`Trainer::run`] returned.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Stop {
-    /// Training is over: the step budget, the first full chain (with `early_stop`), or
-    /// divergence.
-    Finished,
-    /// The caller asked to pause.
-    Paused,
+impl<E, const S: usize, const G: usize, const A: usize, const N: usize> Pausable
+    for Job<'_, E, S, G, A, N>
+where
+    E: GoalEnv<S, G, A>,
+{
+    fn go(&mut self, on_eval: &mut dyn FnMut(&EvalPoint) -> Flow) -> Stop {
+        self.trainer.run(self.env, self.table, self.config, on_eval)
+    }
+    fn checkpoint(&mut self) -> Vec<u8> {
+        self.trainer.checkpoint(self.config)
+    }
+    fn env_steps(&self) -> u64 {
+        self.trainer.env_steps()
+    }
+    fn evals(&self) -> &[EvalPoint] {
+        self.trainer.evals()
+    }
 }
 
 /// The best evaluated policy so far.

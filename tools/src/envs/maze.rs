@@ -9,13 +9,12 @@ use dcil_maze::env::DubinsMaze;
 use dcil_maze::policy::{self, STATE, STATE_NAMES};
 use dcil_train::baselines::{self, BaselineRun, DemoPairs, Method};
 use dcil_train::config::TrainConfig;
-use dcil_train::dcil::{EvalPoint, Flow, Stop};
 use dcil_train::demo::Demo;
 use dcil_train::skills;
 
 use super::{Environment, Prepared, RunData};
 use crate::job::{
-    self, Control, Ended, Int8Summary, Outcome, Pausable, Paused, Summary, TrainEnd, demo_name,
+    self, Control, Ended, Int8Summary, Outcome, Paused, Summary, TrainEnd, demo_name,
 };
 use crate::plot::CurvePoint;
 
@@ -205,30 +204,6 @@ impl RunData for MazeRun {
     }
 }
 
-/// A baseline on the maze with its demonstration.
-struct BaselineJob<'a> {
-    trainer: baselines::Resumable<STATE, 1>,
-    env: DubinsMaze,
-    pairs: DemoPairs<'a, STATE, 1>,
-    c: &'a TrainConfig,
-}
-
-impl Pausable for BaselineJob<'_> {
-    fn go(&mut self, on_eval: &mut dyn FnMut(&EvalPoint) -> Flow) -> Stop {
-        self.trainer
-            .run(&mut self.env, &self.pairs, self.c, on_eval)
-    }
-    fn checkpoint(&mut self) -> Vec<u8> {
-        self.trainer.checkpoint(self.c)
-    }
-    fn env_steps(&self) -> u64 {
-        self.trainer.env_steps()
-    }
-    fn evals(&self) -> &[EvalPoint] {
-        self.trainer.evals()
-    }
-}
-
 /// A baseline of Figure 6 on the maze, with checkpoints, resume and a stop request (BC takes
 /// no env step and seconds: it keeps no checkpoint).
 fn baseline_in(
@@ -270,11 +245,12 @@ fn baseline_in(
         None => baselines::Resumable::new(&env, &pairs, c)
             .ok_or_else(|| format!("{} is not a baseline", c.method.name()))?,
     };
-    let mut job = BaselineJob {
+    let mut job = baselines::Job {
         trainer,
         env,
         pairs,
-        c,
+        config: c,
+        goal: std::marker::PhantomData::<[f32; policy::GOAL]>,
     };
     Ok(match job::drive(&mut job, &mut ctl, 1)? {
         Paused::Done(()) => Paused::Done(job.trainer.finish()),

@@ -95,9 +95,11 @@ nostd() {
     echo "dcil-core: no std, no alloc in its dependency tree"
 }
 
+# In the release profile, as every later stage builds: the workspace is compiled once (the
+# trainer's tests run SAC, which is slow unoptimised).
 tests() {
     stage test
-    cargo test --workspace --locked
+    cargo test --workspace --locked --release
 }
 
 # A one-node Slurm cluster on this machine (Debian's slurmctld, slurmd and munge; as root, as

@@ -189,7 +189,7 @@ fn a_run_paused_checkpointed_and_resumed_gives_the_same_blob() {
     let mut env = DubinsMaze::new();
     let mut t = Trainer::new(&mut env, &table, &cfg);
     let mut evals = 0;
-    let stop = t.run(&mut env, &table, &cfg, |_| {
+    let stop = t.run(&mut env, &table, |_| {
         evals += 1;
         if evals == 3 {
             Flow::Pause
@@ -198,16 +198,13 @@ fn a_run_paused_checkpointed_and_resumed_gives_the_same_blob() {
         }
     });
     assert_eq!((stop, t.env_steps()), (Stop::Paused, 750));
-    let bytes = t.checkpoint(&cfg);
+    let bytes = t.checkpoint();
     drop(t);
     // A new process: a fresh environment, the checkpoint, the same settings.
     let mut env = DubinsMaze::new();
     let mut t = Trainer::<3, 2, 1>::resume(&bytes, &cfg, table.len()).unwrap();
-    assert_eq!(
-        t.run(&mut env, &table, &cfg, |_| Flow::Continue),
-        Stop::Finished
-    );
-    let resumed = t.finish(&mut env, &table, &cfg);
+    assert_eq!(t.run(&mut env, &table, |_| Flow::Continue), Stop::Finished);
+    let resumed = t.finish(&mut env, &table);
     assert_eq!(resumed.env_steps, 2000);
     assert_eq!(resumed.evals.len(), 8);
     assert_eq!(
@@ -344,7 +341,7 @@ fn arrival_resets_start_rollouts_where_the_chain_entered_and_resume_the_same() {
     let mut e = env.clone();
     let mut t = Trainer::new(&mut e, &table, &on);
     let mut evals = 0;
-    let stop = t.run(&mut e, &table, &on, |_| {
+    let stop = t.run(&mut e, &table, |_| {
         evals += 1;
         if evals == 3 {
             Flow::Pause
@@ -353,15 +350,12 @@ fn arrival_resets_start_rollouts_where_the_chain_entered_and_resume_the_same() {
         }
     });
     assert_eq!(stop, Stop::Paused);
-    let bytes = t.checkpoint(&on);
+    let bytes = t.checkpoint();
     let mut e = env.clone();
     let mut t = Trainer::<3, 2, 1>::resume(&bytes, &on, table.len()).unwrap();
+    assert_eq!(t.run(&mut e, &table, |_| Flow::Continue), Stop::Finished);
     assert_eq!(
-        t.run(&mut e, &table, &on, |_| Flow::Continue),
-        Stop::Finished
-    );
-    assert_eq!(
-        blob_of(&t.finish(&mut e, &table, &on), &table, &on).unwrap(),
+        blob_of(&t.finish(&mut e, &table), &table, &on).unwrap(),
         b_on
     );
 }

@@ -284,13 +284,12 @@ where
         trainer,
         env,
         table,
-        config: c,
     };
     if let Paused::Stopped(at) = drive(&mut job, &mut ctl, n)? {
         return Ok(TrainEnd::Stopped(at));
     }
     let dcil_train::dcil::Job { trainer, env, .. } = job;
-    let run = trainer.finish(env, table, c);
+    let run = trainer.finish(env, table);
     if run.divergences > 0 {
         tracing::warn!(
             divergences = run.divergences,

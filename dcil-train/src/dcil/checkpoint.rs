@@ -7,10 +7,10 @@ use crate::config::TrainConfig;
 impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
     /// The run's state as checkpoint bytes. Call it when [`Trainer::run`] has returned (the
     /// environment's state is then part of the run's state).
-    pub fn checkpoint(&mut self, config: &TrainConfig) -> Vec<u8> {
+    pub fn checkpoint(&mut self) -> Vec<u8> {
         self.st.wall_before += self.t0.elapsed().as_secs_f64();
         self.t0 = std::time::Instant::now();
-        checkpoint::seal(&self.st, config)
+        checkpoint::seal(&self.st, &self.config)
     }
 
     /// A run resumed from checkpoint `bytes`, made with the same `config` for a table of

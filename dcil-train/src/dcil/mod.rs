@@ -272,7 +272,8 @@ pub const MAX_ROLLBACKS: u32 = 3;
 /// A critic loss beyond this is a blow-up (returns here are at most a few tens).
 const LOSS_LIMIT: f32 = 1e6;
 
-/// DCIL in an environment on a skill table, with its settings: a [`Pausable`] run.
+/// DCIL in an environment on a skill table: a [`Pausable`] run (the trainer holds its
+/// settings).
 #[derive(Debug)]
 pub struct Job<'a, E, const S: usize, const G: usize, const A: usize, const N: usize> {
     /// The trainer.
@@ -281,8 +282,6 @@ pub struct Job<'a, E, const S: usize, const G: usize, const A: usize, const N: u
     pub env: &'a mut E,
     /// The skills.
     pub table: &'a SkillTable<S, G, N>,
-    /// The run's settings.
-    pub config: &'a TrainConfig,
 }
 
 impl<E, const S: usize, const G: usize, const A: usize, const N: usize> Pausable
@@ -291,10 +290,10 @@ where
     E: GoalEnv<S, G, A>,
 {
     fn go(&mut self, on_eval: &mut dyn FnMut(&EvalPoint) -> Flow) -> Stop {
-        self.trainer.run(self.env, self.table, self.config, on_eval)
+        self.trainer.run(self.env, self.table, on_eval)
     }
     fn checkpoint(&mut self) -> Vec<u8> {
-        self.trainer.checkpoint(self.config)
+        self.trainer.checkpoint()
     }
     fn env_steps(&self) -> u64 {
         self.trainer.env_steps()
@@ -378,6 +377,8 @@ pub struct Trainer<const S: usize, const G: usize, const A: usize> {
     x: Vec<f32>,
     obs: Vec<f32>,
     t0: Instant,
+    /// The run's settings, given once (to [`Trainer::new`] or [`Trainer::resume`]).
+    config: TrainConfig,
 }
 
 impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
@@ -446,6 +447,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             x: vec![0.0; od],
             obs: vec![0.0; od],
             t0: Instant::now(),
+            config: config.clone(),
         }
     }
 
@@ -476,12 +478,13 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         &mut self,
         env: &mut E,
         table: &SkillTable<S, G, N>,
-        config: &TrainConfig,
         mut on_eval: impl FnMut(&EvalPoint) -> Flow,
     ) -> Stop
     where
         E: GoalEnv<S, G, A>,
     {
+        // The run's own settings (a copy, so that the steps below can borrow the trainer).
+        let config = &self.config.clone();
         let cfg = &config.dcil;
         let codec = InputCodec {
             space: *env.goal_space(),
@@ -709,15 +712,11 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
     /// The trained policy and what the run measured. The returned policy is the averaged
     /// actor when there is one; if the run did not chain, the best evaluated policy when it
     /// chained more skills.
-    pub fn finish<E, const N: usize>(
-        self,
-        env: &mut E,
-        table: &SkillTable<S, G, N>,
-        config: &TrainConfig,
-    ) -> DcilRun<S>
+    pub fn finish<E, const N: usize>(self, env: &mut E, table: &SkillTable<S, G, N>) -> DcilRun<S>
     where
         E: GoalEnv<S, G, A>,
     {
+        let config = &self.config.clone();
         let cfg = &config.dcil;
         let wall_seconds = self.st.wall_before + self.t0.elapsed().as_secs_f64();
         let State {
@@ -894,11 +893,11 @@ where
     E: GoalEnv<S, G, A>,
 {
     let mut trainer = Trainer::new(env, table, config);
-    trainer.run(env, table, config, |p| {
+    trainer.run(env, table, |p| {
         progress(p);
         Flow::Continue
     });
-    trainer.finish(env, table, config)
+    trainer.finish(env, table)
 }
 
 #[cfg(test)]
@@ -1020,7 +1019,7 @@ mod tests {
             env.reset_to(&[0.0, 0.0]);
             t.st.env_state = *env.state();
             t.st.env_snapshot = env.snapshot();
-            let _ = t.run(&mut env, &table, &config, |_| Flow::Continue);
+            let _ = t.run(&mut env, &table, |_| Flow::Continue);
             assert_eq!((t.st.attempts, t.st.successes), (2, 1));
             format!("{:?}", t.st.stats)
         };

@@ -51,7 +51,7 @@ fn main() {
     )
     .unwrap();
     eprintln!("checkpoint at {} env steps", t.env_steps());
-    let mut run = t.finish(&mut env, &table, &c);
+    let mut run = t.finish(&mut env, &table);
     let codec = InputCodec {
         space: *env.goal_space(),
         encoding: c.dcil.goal_encoding,

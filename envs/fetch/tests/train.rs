@@ -277,16 +277,13 @@ fn dcil_trains_on_fetch_and_a_resumed_run_is_the_same_run() {
     // Paused at the first evaluation, checkpointed, resumed in a new simulator.
     let mut env = FetchEnv::new(sim(), &d).unwrap();
     let mut t = Trainer::new(&mut env, &table, &c);
-    assert_eq!(t.run(&mut env, &table, &c, |_| Flow::Pause), Stop::Paused);
-    let bytes = t.checkpoint(&c);
+    assert_eq!(t.run(&mut env, &table, |_| Flow::Pause), Stop::Paused);
+    let bytes = t.checkpoint();
     drop(t);
     let mut env = FetchEnv::new(sim(), &d).unwrap();
     let mut t = Trainer::resume(&bytes, &c, table.len()).unwrap();
-    assert_eq!(
-        t.run(&mut env, &table, &c, |_| Flow::Continue),
-        Stop::Finished
-    );
-    let resumed = t.finish(&mut env, &table, &c);
+    assert_eq!(t.run(&mut env, &table, |_| Flow::Continue), Stop::Finished);
+    let resumed = t.finish(&mut env, &table);
     assert_eq!(
         blob(&resumed, &env),
         whole_blob,

@@ -54,7 +54,7 @@ fn main() {
     let mut last = 0;
     let mut trainer = dcil::Trainer::new(&mut env, &table, &cfg);
     trainer.set_practice_starts(&practice);
-    trainer.run(&mut env, &table, &cfg, |p| {
+    trainer.run(&mut env, &table, |p| {
         if p.env_steps >= last + 5000 {
             last = p.env_steps;
             println!(
@@ -64,7 +64,7 @@ fn main() {
         }
         dcil::Flow::Continue
     });
-    let mut run = trainer.finish(&mut env, &table, &cfg);
+    let mut run = trainer.finish(&mut env, &table);
     println!("policy from step {}", run.policy_from_step);
     for (i, s) in sk.iter().enumerate() {
         println!(

@@ -178,7 +178,7 @@ fn a_baseline_paused_checkpointed_and_resumed_is_the_run_never_stopped() {
         let mut env = DubinsMaze::new();
         let mut whole = baselines::Resumable::new(&env, &pairs, &c).unwrap();
         assert_eq!(
-            whole.run(&mut env, &pairs, &c, |_| Flow::Continue),
+            whole.run(&mut env, &pairs, |_| Flow::Continue),
             Stop::Finished
         );
         let whole = whole.finish();
@@ -188,7 +188,7 @@ fn a_baseline_paused_checkpointed_and_resumed_is_the_run_never_stopped() {
         let mut run = baselines::Resumable::new(&env, &pairs, &c).unwrap();
         let mut pauses = 0;
         loop {
-            let stop = run.run(&mut env, &pairs, &c, |p| {
+            let stop = run.run(&mut env, &pairs, |p| {
                 if p.env_steps % 400 == 0 {
                     Flow::Pause
                 } else {
@@ -199,7 +199,7 @@ fn a_baseline_paused_checkpointed_and_resumed_is_the_run_never_stopped() {
                 break;
             }
             pauses += 1;
-            let bytes = run.checkpoint(&c);
+            let bytes = run.checkpoint();
             run = baselines::Resumable::<3, 1>::resume(&bytes, &c, s.len()).unwrap();
             env = DubinsMaze::new();
         }
@@ -210,8 +210,8 @@ fn a_baseline_paused_checkpointed_and_resumed_is_the_run_never_stopped() {
         assert_eq!(resumed.env_steps, 1_200);
         // Another method's or other settings' checkpoint is refused.
         let mut paused = baselines::Resumable::new(&env, &pairs, &c).unwrap();
-        let _ = paused.run(&mut env, &pairs, &c, |_| Flow::Pause);
-        let bytes = paused.checkpoint(&c);
+        let _ = paused.run(&mut env, &pairs, |_| Flow::Pause);
+        let bytes = paused.checkpoint();
         let mut other = c.clone();
         other.seed += 1;
         assert!(matches!(

@@ -98,12 +98,13 @@ impl<const S: usize, const A: usize> Backplay<S, A> {
         &mut self,
         env: &mut E,
         states: &[[f32; S]],
-        config: &TrainConfig,
         mut on_eval: impl FnMut(&EvalPoint) -> Flow,
     ) -> Stop
     where
         E: GoalEnv<S, G, A>,
     {
+        // The run's own settings (a copy, so that the loop can borrow the run).
+        let config = &self.config.clone();
         let (bp, cfg) = (&config.baselines.backplay, &config.dcil);
         let last = states.len().saturating_sub(1);
         let goal = env.goal_space().project(&states[last]);
@@ -192,6 +193,6 @@ where
     E: GoalEnv<S, G, A>,
 {
     let mut b = Backplay::new(env, states, config);
-    let _ = b.run(env, states, config, |p| super::go_on(progress(p)));
+    let _ = b.run(env, states, |p| super::go_on(progress(p)));
     b.finish()
 }

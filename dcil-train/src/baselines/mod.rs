@@ -350,6 +350,8 @@ fn go_on(yes: bool) -> Flow {
 pub struct Baseline<const S: usize, const A: usize, P> {
     st: Parts<S, A, P>,
     t0: Instant,
+    /// The run's settings, given once (to `new` or `resume`).
+    config: TrainConfig,
 }
 
 /// What a baseline's checkpoint holds.
@@ -379,6 +381,7 @@ impl<const S: usize, const A: usize, P: Serialize + DeserializeOwned> Baseline<S
                 pos,
             },
             t0: Instant::now(),
+            config: config.clone(),
         }
     }
 
@@ -387,14 +390,15 @@ impl<const S: usize, const A: usize, P: Serialize + DeserializeOwned> Baseline<S
         Ok(Self {
             st: checkpoint::open(bytes, config)?,
             t0: Instant::now(),
+            config: config.clone(),
         })
     }
 
     /// The run's state as checkpoint bytes (call it when the run has returned).
-    pub fn checkpoint(&mut self, config: &TrainConfig) -> Vec<u8> {
+    pub fn checkpoint(&mut self) -> Vec<u8> {
         self.st.rec.wall_before = self.st.rec.wall(self.t0);
         self.t0 = Instant::now();
-        checkpoint::seal(&self.st, config)
+        checkpoint::seal(&self.st, &self.config)
     }
 
     /// The finished run.
@@ -461,23 +465,22 @@ impl<const S: usize, const A: usize> Resumable<S, A> {
         &mut self,
         env: &mut E,
         demo: &DemoPairs<'_, S, A>,
-        config: &TrainConfig,
         on_eval: impl FnMut(&EvalPoint) -> Flow,
     ) -> Stop
     where
         E: GoalEnv<S, G, A>,
     {
         match self {
-            Self::Backplay(b) => b.run(env, demo.states, config, on_eval),
-            Self::Pwil(p) => p.run(env, demo, config, on_eval),
+            Self::Backplay(b) => b.run(env, demo.states, on_eval),
+            Self::Pwil(p) => p.run(env, demo, on_eval),
         }
     }
 
     /// The run's state as checkpoint bytes (call it when [`Resumable::run`] has returned).
-    pub fn checkpoint(&mut self, config: &TrainConfig) -> Vec<u8> {
+    pub fn checkpoint(&mut self) -> Vec<u8> {
         match self {
-            Self::Backplay(b) => b.checkpoint(config),
-            Self::Pwil(p) => p.checkpoint(config),
+            Self::Backplay(b) => b.checkpoint(),
+            Self::Pwil(p) => p.checkpoint(),
         }
     }
 
@@ -566,7 +569,7 @@ fn to_unit<const A: usize>(bounds: &dcil_core::ActionBounds<A>, a: &[f32; A]) ->
     }
     u
 }
-/// A baseline in an environment with its demonstration pairs and settings: a
+/// A baseline in an environment with its demonstration pairs (the trainer holds its settings): a
 /// [`Pausable`](crate::run::Pausable) run.
 #[derive(Debug)]
 pub struct Job<'a, E, const S: usize, const G: usize, const A: usize> {
@@ -576,8 +579,6 @@ pub struct Job<'a, E, const S: usize, const G: usize, const A: usize> {
     pub env: E,
     /// The demonstration's states and actions.
     pub pairs: DemoPairs<'a, S, A>,
-    /// The run's settings.
-    pub config: &'a TrainConfig,
     /// The goal's size, which the environment's type fixes.
     pub goal: std::marker::PhantomData<[f32; G]>,
 }
@@ -588,10 +589,10 @@ where
 {
     fn go(&mut self, on_eval: &mut dyn FnMut(&EvalPoint) -> Flow) -> Stop {
         self.trainer
-            .run::<E, G>(&mut self.env, &self.pairs, self.config, on_eval)
+            .run::<E, G>(&mut self.env, &self.pairs, on_eval)
     }
     fn checkpoint(&mut self) -> Vec<u8> {
-        self.trainer.checkpoint(self.config)
+        self.trainer.checkpoint()
     }
     fn env_steps(&self) -> u64 {
         self.trainer.env_steps()

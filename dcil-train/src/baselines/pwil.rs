@@ -170,12 +170,13 @@ impl<const S: usize, const A: usize> Pwil<S, A> {
         &mut self,
         env: &mut E,
         demo: &DemoPairs<'_, S, A>,
-        config: &TrainConfig,
         mut on_eval: impl FnMut(&EvalPoint) -> Flow,
     ) -> Stop
     where
         E: GoalEnv<S, G, A>,
     {
+        // The run's own settings (a copy, so that the loop can borrow the run).
+        let config = &self.config.clone();
         let cfg = &config.dcil;
         let states = demo.states;
         let last = states.len().saturating_sub(1);
@@ -254,7 +255,7 @@ where
     E: GoalEnv<S, G, A>,
 {
     let mut p = Pwil::new(env, config);
-    let _ = p.run(env, demo, config, |e| super::go_on(progress(e)));
+    let _ = p.run(env, demo, |e| super::go_on(progress(e)));
     p.finish()
 }
 

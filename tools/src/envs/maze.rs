@@ -249,7 +249,6 @@ fn baseline_in(
         trainer,
         env,
         pairs,
-        config: c,
         goal: std::marker::PhantomData::<[f32; policy::GOAL]>,
     };
     Ok(match job::drive(&mut job, &mut ctl, 1)? {

@@ -157,29 +157,9 @@ fn with_maze_policy<T>(
 }
 
 fn golden_check(bytes: &[u8], arch: format::Arch) -> Result<(), String> {
-    let shape = (
-        usize::from(arch.state),
-        usize::from(arch.goal),
-        [usize::from(arch.hidden[0]), usize::from(arch.hidden[1])],
-        usize::from(arch.action),
-    );
-    #[cfg(feature = "fetch")]
-    {
-        use dcil_fetch::policy as fetch;
-        if shape == (fetch::STATE, fetch::GOAL, fetch::HIDDEN, fetch::ACTION) {
-            let mut p = Box::new(fetch::Params::ZERO);
-            return fetch::load_into(bytes, &mut p)
-                .map(|_| ())
-                .map_err(|e| e.to_string());
-        }
-    }
-    if shape != (STATE, GOAL, HIDDEN, ACTION) {
-        return Err(format!(
-            "not re-computed: this tool runs maze policies ({STATE} + {GOAL} inputs, hidden {HIDDEN:?}, {ACTION} action), the blob is {} + {} -> {:?} -> {}",
-            arch.state, arch.goal, arch.hidden, arch.action
-        ));
-    }
-    with_maze_policy(bytes, |_| ())
+    crate::envs::for_blob(arch)
+        .map_err(|e| format!("not re-computed: {e}"))?
+        .load_check(bytes)
 }
 
 /// The blob's chained run in the maze and its skills.

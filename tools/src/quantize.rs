@@ -49,27 +49,9 @@ pub fn run(dir: &Path, out: Option<PathBuf>, json: bool) -> Result<(), String> {
         .weights()
         .map(|w| w.iter().collect())
         .unwrap_or_default();
-    let fetch = dir.join("demo.json").is_file();
-    let (int8, r) = if fetch {
-        fetch_quantize(dir, &bytes, &flat, view.meta())?
-    } else {
-        let mut p = Box::new(dcil_maze::policy::Params::ZERO);
-        let l = dcil_maze::policy::load_into(&bytes, &mut p).map_err(|e| e.to_string())?;
-        quantize_loaded(
-            &mut dcil_maze::env::DubinsMaze::new(),
-            &l,
-            &flat,
-            view.meta(),
-            |b| {
-                let mut q = Box::new(dcil_maze::policy::Params::ZERO);
-                let l = dcil_maze::policy::load_into(b, &mut q).map_err(|e| e.to_string())?;
-                Ok(chain_eval::run_loaded(
-                    &mut dcil_maze::env::DubinsMaze::new(),
-                    &l,
-                ))
-            },
-        )?
-    };
+    let env = crate::envs::for_blob(view.meta().arch)
+        .map_err(|e| format!("{}: {e}", blob_path.display()))?;
+    let (int8, r) = env.quantize(dir, &bytes, &flat, view.meta())?;
     crate::files::write_new(&out, &int8)?;
     let report = Report {
         out: out.display().to_string(),
@@ -107,43 +89,9 @@ pub fn run(dir: &Path, out: Option<PathBuf>, json: bool) -> Result<(), String> {
     Ok(())
 }
 
-#[cfg(feature = "fetch")]
-fn fetch_quantize(
-    dir: &Path,
-    bytes: &[u8],
-    flat: &[f32],
-    meta: &MetaView<'_>,
-) -> Result<(Vec<u8>, Report), String> {
-    use dcil_fetch::env::{FetchDemo, FetchEnv};
-    use dcil_fetch::policy as fetch;
-    use dcil_fetch::sim::{FetchSim, assets_dir};
-    let sim =
-        || FetchSim::load(&assets_dir().map_err(|e| e.to_string())?).map_err(|e| e.to_string());
-    let demo = FetchDemo::load(&dir.join("demo.json"), &mut sim()?).map_err(|e| e.to_string())?;
-    let mut p = Box::new(fetch::Params::ZERO);
-    let l = fetch::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
-    let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
-    quantize_loaded(&mut env, &l, flat, meta, |b| {
-        let mut q = Box::new(fetch::Params::ZERO);
-        let l = fetch::load_into(b, &mut q).map_err(|e| e.to_string())?;
-        let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
-        Ok(chain_eval::run_loaded(&mut env, &l))
-    })
-}
-
-#[cfg(not(feature = "fetch"))]
-fn fetch_quantize(
-    _: &Path,
-    _: &[u8],
-    _: &[f32],
-    _: &MetaView<'_>,
-) -> Result<(Vec<u8>, Report), String> {
-    Err(crate::envs::FETCH_NOT_BUILT.to_owned())
-}
-
 /// The int8 blob of `l` (f32 weights `flat`, metadata `meta`) calibrated on its chained run in `env`,
 /// and the two chains (`int8_chain` runs the int8 blob).
-fn quantize_loaded<
+pub fn quantize_loaded<
     E,
     const S: usize,
     const G: usize,

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 use dcil_core::SkillTable;
+use dcil_core::format::MetaView;
 use dcil_fetch::env::{FetchDemo, FetchEnv, box_placed, expert_demo};
 use dcil_fetch::layout::{self, GOAL, STATE};
 use dcil_fetch::policy::SKILLS;
@@ -44,6 +45,39 @@ impl Environment for Fetch {
 
     fn generated_name(&self, c: &TrainConfig) -> String {
         format!("expert:{}", c.env.demo_seed)
+    }
+
+    fn policy_shape(&self) -> (usize, usize, [usize; 2], usize) {
+        use dcil_fetch::policy as p;
+        (p::STATE, p::GOAL, p::HIDDEN, p::ACTION)
+    }
+
+    fn load_check(&self, bytes: &[u8]) -> Result<(), String> {
+        let mut p = Box::new(dcil_fetch::policy::Params::ZERO);
+        dcil_fetch::policy::load_into(bytes, &mut p)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+
+    fn quantize(
+        &self,
+        dir: &Path,
+        bytes: &[u8],
+        flat: &[f32],
+        meta: &MetaView<'_>,
+    ) -> Result<(Vec<u8>, crate::quantize::Report), String> {
+        use dcil_fetch::policy as fetch;
+        let demo =
+            FetchDemo::load(&dir.join("demo.json"), &mut sim()?).map_err(|e| e.to_string())?;
+        let mut p = Box::new(fetch::Params::ZERO);
+        let l = fetch::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
+        let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
+        crate::quantize::quantize_loaded(&mut env, &l, flat, meta, |b| {
+            let mut q = Box::new(fetch::Params::ZERO);
+            let l = fetch::load_into(b, &mut q).map_err(|e| e.to_string())?;
+            let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
+            Ok(dcil_train::chain_eval::run_loaded(&mut env, &l))
+        })
     }
 
     fn prepare(&self, c: &TrainConfig) -> Result<Box<dyn PreparedJob>, String> {

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
 use dcil_core::SkillTable;
+use dcil_core::format::MetaView;
 use dcil_maze::env::DubinsMaze;
 use dcil_maze::policy::{self, STATE, STATE_NAMES};
 use dcil_train::baselines::{self, BaselineRun, DemoPairs, Method};
@@ -50,6 +51,36 @@ impl Environment for Maze {
         } else {
             format!("rrt:{}@{}", e.demo_seed, e.demo_clearance)
         }
+    }
+
+    fn policy_shape(&self) -> (usize, usize, [usize; 2], usize) {
+        (STATE, policy::GOAL, policy::HIDDEN, policy::ACTION)
+    }
+
+    fn load_check(&self, bytes: &[u8]) -> Result<(), String> {
+        let mut p = Box::new(policy::Params::ZERO);
+        policy::load_into(bytes, &mut p)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+
+    fn quantize(
+        &self,
+        _dir: &Path,
+        bytes: &[u8],
+        flat: &[f32],
+        meta: &MetaView<'_>,
+    ) -> Result<(Vec<u8>, crate::quantize::Report), String> {
+        let mut p = Box::new(policy::Params::ZERO);
+        let l = policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
+        crate::quantize::quantize_loaded(&mut DubinsMaze::new(), &l, flat, meta, |b| {
+            let mut q = Box::new(policy::Params::ZERO);
+            let l = policy::load_into(b, &mut q).map_err(|e| e.to_string())?;
+            Ok(dcil_train::chain_eval::run_loaded(
+                &mut DubinsMaze::new(),
+                &l,
+            ))
+        })
     }
 
     fn prepare(&self, c: &TrainConfig) -> Result<Box<dyn Prepared>, String> {

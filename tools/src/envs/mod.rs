@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+use dcil_core::format::{Arch, MetaView};
 use dcil_train::config::{EnvName, TrainConfig};
 
 use crate::job::{Control, Ended, Summary};
@@ -38,6 +39,19 @@ pub trait Environment: Sync {
     /// Loads and cuts the demonstration `c` names, and checks what can be checked before the
     /// first env step.
     fn prepare(&self, c: &TrainConfig) -> Result<Box<dyn Prepared>, String>;
+    /// Its device policy's shape: state and goal sizes, hidden widths, actions.
+    fn policy_shape(&self) -> (usize, usize, [usize; 2], usize);
+    /// Loads `bytes` as its device policy, the golden check included (`dcil inspect`).
+    fn load_check(&self, bytes: &[u8]) -> Result<(), String>;
+    /// The int8 form of the f32 policy `bytes` of the run in `dir` (weights `flat`, metadata
+    /// `meta`), calibrated on its own chained run, and both chains (`dcil quantize`).
+    fn quantize(
+        &self,
+        dir: &Path,
+        bytes: &[u8],
+        flat: &[f32],
+        meta: &MetaView<'_>,
+    ) -> Result<(Vec<u8>, crate::quantize::Report), String>;
 }
 
 /// A job's demonstration and skills, checked and ready to train.
@@ -77,4 +91,38 @@ pub fn of(name: EnvName) -> Result<&'static dyn Environment, String> {
         #[cfg(not(feature = "fetch"))]
         EnvName::Fetch => Err(FETCH_NOT_BUILT.to_owned()),
     }
+}
+
+/// The environment of this build whose device policy has the blob's shape `arch`.
+pub fn for_blob(arch: Arch) -> Result<&'static dyn Environment, String> {
+    let shape = (
+        usize::from(arch.state),
+        usize::from(arch.goal),
+        [usize::from(arch.hidden[0]), usize::from(arch.hidden[1])],
+        usize::from(arch.action),
+    );
+    let known: &[&'static dyn Environment] = &[
+        &maze::Maze,
+        #[cfg(feature = "fetch")]
+        &fetch::Fetch,
+    ];
+    known
+        .iter()
+        .copied()
+        .find(|e| e.policy_shape() == shape)
+        .ok_or_else(|| {
+            format!(
+                "no environment of this build has a policy of this shape ({} + {} inputs, hidden {:?}, {} actions; the maze's is {:?}{})",
+                arch.state,
+                arch.goal,
+                arch.hidden,
+                arch.action,
+                maze::Maze.policy_shape(),
+                if cfg!(feature = "fetch") {
+                    ""
+                } else {
+                    "; a Fetch policy needs a build with the `fetch` feature"
+                }
+            )
+        })
 }

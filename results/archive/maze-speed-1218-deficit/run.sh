@@ -3,7 +3,7 @@
 # with FLAGS_A and then with FLAGS_B, one after the other, so both see the same machine;
 # prints one row per run (label, demo, seed, env steps and seconds to the first chain, strict).
 # Usage: run.sh DCIL "FLAGS_A" "FLAGS_B" > runs.txt, then
-# python3 results/maze-speed-1218-paired/summary.py runs.txt
+# python3 results/archive/maze-speed-1218-paired/summary.py runs.txt
 set -euo pipefail
 dcil=$1; a=$2; b=$3
 for d in $(seq 1 10); do for s in 1 2 3; do for flags in "$a" "$b"; do

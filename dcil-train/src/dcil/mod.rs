@@ -15,7 +15,7 @@
 
 use std::time::Instant;
 
-use dcil_core::{GoalEncoding, Skill, SkillTable, TimeoutRule};
+use dcil_core::{Skill, SkillTable};
 
 use crate::run::Pausable;
 pub use crate::run::{EvalPoint, Flow, Stop};
@@ -37,196 +37,12 @@ mod checkpoint;
 mod stats;
 
 pub use crate::checkpoint::CheckpointError;
+pub use crate::config::dcil::{
+    BonusForm, DEFAULT_ARRIVAL_POOL, DEFAULT_BONUS_DEFICIT, DcilConfig, Selection,
+};
 
 use bonus::BonusWork;
 use stats::SkillStats;
-
-/// The form of the chaining reward of a real success of a non-final skill (when the ablation
-/// keeps the bonus on).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum BonusForm {
-    /// The paper: `1 + V'(s', g_{i+1})`, with V' the min of the target critics at the
-    /// deterministic action.
-    Paper,
-    /// The reference code at HEAD: `r + 1 + tanh(V'(s', g_{i+1}) − V'(s_{i+1}, g_{i+1}))`, with
-    /// s_{i+1} the next skill's demonstrated start.
-    Bounded,
-    /// The next skill's value at its demonstrated start, less [`DcilConfig::bonus_deficit`]
-    /// times what the arrival's value falls short of it, at least 0:
-    /// `max(0, 1 + V'(s_{i+1}, g_{i+1}) − c·max(0, V'(s_{i+1}, g_{i+1}) − V'(s', g_{i+1})))`.
-    /// An arrival worth as much to the next skill as the demonstration's start is paid the
-    /// paper's bonus at that start; one worth less loses c times the shortfall. A deviation
-    /// from the paper, for a skill whose successes keep arriving where the next one cannot
-    /// go on.
-    Deficit,
-}
-
-/// How the next training skill is chosen.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Selection {
-    /// The paper: fitness-proportionate on the inverse success ratio over the last
-    /// [`DcilConfig::selection_window`] tries (weight 10 when the ratio is ≤ 0.1), uniform until
-    /// every skill has been tried.
-    Inverse,
-    /// Uniform over the skills (the reference code in the maze).
-    Uniform,
-    /// The inverse success ratio, where a skill weighs as much as the worse of its own ratio
-    /// and its link's (how often the next skill succeeds when entered by overshoot from this
-    /// one's success): a skill whose successes do not lead on is trained more, and so is the
-    /// next skill from where this one really ends. A deviation from the paper; the same as
-    /// `inverse` while every link works.
-    InverseLinks,
-}
-
-/// DCIL's loop: how long, how skills are chosen and explored, the bonus's form, evaluation.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct DcilConfig {
-    /// Env steps at most.
-    pub max_steps: u64,
-    /// Evaluate the chain every this many env steps.
-    pub eval_every: u64,
-    /// Stop at the first evaluation that chains every skill.
-    pub early_stop: bool,
-    /// With `early_stop`, go on past a full chain that reached a goal after a timeout
-    /// ([`TimeoutRule::Continue`]) to the first strict one, recording both.
-    #[serde(skip_serializing_if = "is_false")]
-    pub strict_stop: bool,
-    /// The chaining bonus's form.
-    pub bonus: BonusForm,
-    /// The weight c of an arrival's shortfall in [`BonusForm::Deficit`] (ignored by the other
-    /// forms).
-    #[serde(skip_serializing_if = "is_default_deficit")]
-    pub bonus_deficit: f32,
-    /// Skill selection.
-    pub selection: Selection,
-    /// Window of the per-skill success ratios (selection and exploration; 1 with uniform
-    /// selection).
-    pub selection_window: usize,
-    /// Clip of the normalised observations.
-    pub norm_clip: f32,
-    /// What evaluation does when a skill times out.
-    pub eval_timeout: TimeoutRule,
-    /// How the goal enters the policy input. Relative goals (`goal − p_G(state)`) are a
-    /// deviation from the paper's absolute goals: one manoeuvre then serves every skill.
-    pub goal_encoding: GoalEncoding,
-    /// Polyak rate of an exponential moving average of the actor's parameters, updated after
-    /// every gradient step; when above 0, evaluations, checkpoints and the returned policy use
-    /// the average instead of the latest parameters.
-    pub actor_ema: f32,
-    /// Training rollouts of a skill whose windowed success ratio is at most 0.1 (the skills the
-    /// inverse-success selection weighs most) draw actions with the policy's std multiplied by
-    /// this (1: the policy's own noise).
-    pub explore_unsolved: f32,
-    /// A skill still unsolved after this many attempts in a row explores with twice
-    /// `explore_unsolved` (0: never).
-    pub explore_double_after: u32,
-    /// Also explore (as an unsolved skill) a solved skill whose successes do not lead on: the
-    /// next skill, entered by overshoot from where this one ends, succeeded in at most 10 % of
-    /// the last window of such entries while it is itself solved. This is the chain's own
-    /// failure mode: a goal reached with a heading from which the next goal is out of reach.
-    pub explore_links: bool,
-    /// A training rollout of a skill starts, with this probability, where the chain really
-    /// entered it: a simulator snapshot taken when a training rollout of the previous skill
-    /// succeeded and overshot into it (0: always the demonstrated start, the paper). A
-    /// deviation from the paper for a goal space that leaves part of the next skill's start
-    /// free (Fetch's goals hold neither the gripper's orientation nor its fingers).
-    #[serde(skip_serializing_if = "is_zero")]
-    pub arrival_resets: f32,
-    /// Snapshots of real entries kept per skill, the latest (ignored when `arrival_resets` is 0).
-    #[serde(skip_serializing_if = "is_default_pool")]
-    pub arrival_pool: usize,
-    /// A training rollout of a skill whose link is broken (as for `explore_links`) starts, with
-    /// this probability, at a demonstration state inside the skill's piece, uniformly chosen,
-    /// with the policy's own noise: practice at arriving as the demonstration does, which the
-    /// chaining bonus pays for when the next skill can go on from there (0: never). Such
-    /// rollouts, and the entries into the next skill they lead to, are left out of the
-    /// statistics, which measure the chain from the skills' starts. A deviation from the
-    /// paper; it needs the pieces' states ([`Trainer::set_practice_starts`]).
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub practice_resets: f32,
-    /// `practice_resets` also for a skill still unsolved after `explore_double_after` attempts
-    /// in a row (one that exploration from its start has not solved), not only for a broken
-    /// link's.
-    #[serde(default, skip_serializing_if = "is_false")]
-    pub practice_unsolved: bool,
-}
-
-/// The weight of an arrival's shortfall in [`BonusForm::Deficit`] by default.
-pub const DEFAULT_BONUS_DEFICIT: f32 = 2.0;
-
-/// Snapshots of real entries kept per skill by default.
-pub const DEFAULT_ARRIVAL_POOL: usize = 64;
-
-// The arrival settings are left out of the TOML (and the settings hash) at their defaults, so
-// that settings written before they existed read the same (a sweep reuses a recorded run by its
-// settings text, a checkpoint by its hash). The practice settings are left out when off, and a
-// `[dcil]` section without them reads as off (not as the maze's default, on): every settings
-// text written with them off, and every one written before they existed, omits them, so that
-// is what it means. A file given to `--config` is read over the defaults' own text, which names
-// them, so a file silent on them keeps the default. `--practice-resets 0 --practice-unsolved
-// false` gives the settings text, and so the records, of runs from before they existed.
-#[allow(
-    clippy::trivially_copy_pass_by_ref,
-    reason = "serde's skip_serializing_if signature"
-)]
-fn is_false(b: &bool) -> bool {
-    crate::config::quiet() && !*b
-}
-
-#[allow(
-    clippy::trivially_copy_pass_by_ref,
-    reason = "serde's skip_serializing_if signature"
-)]
-fn is_zero(p: &f32) -> bool {
-    crate::config::quiet() && *p == 0.0
-}
-
-#[allow(
-    clippy::trivially_copy_pass_by_ref,
-    reason = "serde's skip_serializing_if signature"
-)]
-fn is_default_pool(n: &usize) -> bool {
-    crate::config::quiet() && *n == DEFAULT_ARRIVAL_POOL
-}
-
-#[allow(
-    clippy::trivially_copy_pass_by_ref,
-    reason = "serde's skip_serializing_if signature"
-)]
-fn is_default_deficit(c: &f32) -> bool {
-    crate::config::quiet() && *c == DEFAULT_BONUS_DEFICIT
-}
-
-impl Default for DcilConfig {
-    /// What `docs/maze.md` lists, with the paper's or the reference code's value where they
-    /// have one and the measured choice (`docs/results.md`) where dcil deviates.
-    fn default() -> Self {
-        Self {
-            max_steps: 100_000,
-            eval_every: 100,
-            early_stop: true,
-            strict_stop: false,
-            bonus: BonusForm::Deficit,
-            bonus_deficit: DEFAULT_BONUS_DEFICIT,
-            selection: Selection::Inverse,
-            selection_window: 20,
-            norm_clip: 10.0,
-            eval_timeout: TimeoutRule::Continue,
-            goal_encoding: GoalEncoding::Relative,
-            actor_ema: 0.0,
-            explore_unsolved: 3.0,
-            explore_double_after: 200,
-            explore_links: true,
-            arrival_resets: 0.0,
-            arrival_pool: DEFAULT_ARRIVAL_POOL,
-            practice_resets: 0.5,
-            practice_unsolved: true,
-        }
-    }
-}
 
 /// The outcome of [`train`].
 #[derive(Debug, Clone)]
@@ -471,9 +287,9 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
 
     /// Trains until the step budget, the first full chain (with `early_stop`), divergence, or
     /// a [`Flow::Pause`] from `on_eval`, which sees every evaluation. Each env step is
-    /// [collected](Self::collect), then learnt from ([`Self::update`]: SAC's gradient steps,
-    /// with the chaining bonus, the rollback of a diverged update and the actor's average
-    /// around them), and every `eval_every` steps [evaluated](Self::evaluate).
+    /// collected, then learnt from (SAC's gradient steps, with the chaining bonus, the rollback
+    /// of a diverged update and the actor's average around them), and every `eval_every` steps
+    /// evaluated.
     pub fn run<E, const N: usize>(
         &mut self,
         env: &mut E,

@@ -13,12 +13,11 @@ use crate::nn::{Adam, Mlp, MlpWork, polyak};
 use crate::rng::fill_normal;
 
 mod batch;
-mod config;
 mod critic;
 mod pool;
 
+pub use crate::config::sac::{EntropyCoef, SacConfig};
 pub use batch::{Batch, UpdateStats};
-pub use config::{EntropyCoef, SacConfig};
 use critic::CriticSlot;
 pub use pool::adopt as adopt_thread;
 

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::{ConfigError, check, positive, unit_open};
+
 /// How the entropy coefficient α is set.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
@@ -50,7 +52,7 @@ pub struct SacConfig {
     /// Bounds of the actor's log-std (SB3: −20, 2).
     pub log_std_bounds: (f32, f32),
     /// A known lower bound of the returns (0 when no reward is negative): critic targets and
-    /// [`Sac::target_value`](super::Sac::target_value) are clipped to it, as HER's targets are
+    /// [`Sac::target_value`](crate::sac::Sac::target_value) are clipped to it, as HER's targets are
     /// clipped to the feasible range, so an extrapolation error below it is not bootstrapped
     /// (`-inf`: no clip).
     pub value_floor: f32,
@@ -101,5 +103,76 @@ impl SacConfig {
             log_std_bounds: (-20.0, 2.0),
             value_floor: f32::NEG_INFINITY,
         }
+    }
+}
+
+impl SacConfig {
+    /// Refuses a SAC section no run can use, naming the key.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let s = self;
+        check(
+            "sac.batch_size",
+            s.batch_size,
+            |&b| (1..=65_536).contains(&b),
+            "must be in 1..=65536",
+        )?;
+        check(
+            "sac.buffer_size",
+            s.buffer_size,
+            |&b| b >= s.batch_size && b <= 100_000_000,
+            "must be at least sac.batch_size and at most 1e8",
+        )?;
+        check(
+            "sac.gradient_steps",
+            s.gradient_steps,
+            |&g| (1..=64).contains(&g),
+            "must be in 1..=64",
+        )?;
+        check(
+            "sac.critic_hidden",
+            &s.critic_hidden,
+            |h| !h.is_empty() && h.iter().all(|w| (1..=4096).contains(w)),
+            "must be one or more widths in 1..=4096",
+        )?;
+        check("sac.gamma", s.gamma, unit_open, "must be in (0, 1)")?;
+        check(
+            "sac.tau",
+            s.tau,
+            |t| *t > 0.0 && *t <= 1.0,
+            "must be in (0, 1]",
+        )?;
+        check("sac.actor_lr", s.actor_lr, unit_open, "must be in (0, 1)")?;
+        check("sac.critic_lr", s.critic_lr, unit_open, "must be in (0, 1)")?;
+        check("sac.alpha_lr", s.alpha_lr, unit_open, "must be in (0, 1)")?;
+        match s.entropy {
+            EntropyCoef::Fixed(a) => check(
+                "sac.entropy.fixed",
+                a,
+                |a| a.is_finite() && *a >= 0.0,
+                "must be ≥ 0",
+            )?,
+            EntropyCoef::Auto { init, target } => {
+                check("sac.entropy.auto.init", init, positive, "must be positive")?;
+                check(
+                    "sac.entropy.auto.target",
+                    target,
+                    |t| t.is_none_or(f32::is_finite),
+                    "must be finite",
+                )?;
+            }
+        }
+        check(
+            "sac.log_std_bounds",
+            s.log_std_bounds,
+            |(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi,
+            "must be two finite numbers, low < high",
+        )?;
+        check(
+            "sac.value_floor",
+            s.value_floor,
+            |v| !v.is_nan() && *v != f32::INFINITY,
+            "must be a number or -inf (no floor)",
+        )?;
+        Ok(())
     }
 }

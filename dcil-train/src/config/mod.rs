@@ -10,11 +10,14 @@ use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+pub mod dcil;
+pub mod sac;
+
 use crate::baselines::{BaselineConfig, Method};
-use crate::dcil::DcilConfig;
 use crate::replay::HerConfig;
-use crate::sac::{EntropyCoef, SacConfig};
 use crate::skills::SkillCut;
+pub use dcil::DcilConfig;
+pub use sac::{EntropyCoef, SacConfig};
 
 /// Every setting of a training run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -278,7 +281,7 @@ pub(crate) fn quiet() -> bool {
 }
 
 /// A check of one value.
-fn check<T: std::fmt::Debug>(
+pub(crate) fn check<T: std::fmt::Debug>(
     key: &'static str,
     value: T,
     ok: impl FnOnce(&T) -> bool,
@@ -295,241 +298,23 @@ fn check<T: std::fmt::Debug>(
     }
 }
 
-fn positive(v: &f32) -> bool {
+pub(crate) fn positive(v: &f32) -> bool {
     v.is_finite() && *v > 0.0
 }
 
-fn unit_open(v: &f32) -> bool {
+pub(crate) fn unit_open(v: &f32) -> bool {
     *v > 0.0 && *v < 1.0
 }
 
 impl TrainConfig {
     /// Refuses values no run can use, naming the key.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if let Some(d) = &self.env.demo {
-            check("env.demo", d, |d| d.to_str().is_some(), "must be UTF-8")?;
-        }
-        let e = &self.env;
-        check(
-            "env.demo_clearance",
-            e.demo_clearance,
-            |c| (0.0..0.5).contains(c),
-            "must be in [0, 0.5)",
-        )?;
-        check(
-            "env.demo_jitter",
-            e.demo_jitter,
-            |j| (0.0..=0.1).contains(j),
-            "must be in [0, 0.1]",
-        )?;
-        check(
-            "env.demo_smooth",
-            e.demo_smooth,
-            |&k| k <= 50,
-            "must be at most 50",
-        )?;
-        let k = &self.skills;
-        check(
-            "skills.eps_dist",
-            k.eps_dist,
-            positive,
-            "must be a positive length",
-        )?;
-        check(
-            "skills.eps_turn",
-            k.eps_turn,
-            |t| *t > 0.0,
-            "must be a positive angle in radians, or inf (no turn cut)",
-        )?;
-        check("skills.beta", k.beta, positive, "must be positive")?;
-        check(
-            "skills.samples_per_step",
-            k.samples_per_step,
-            positive,
-            "must be positive",
-        )?;
-        check(
-            "skills.eps_success",
-            k.eps_success,
-            positive,
-            "must be positive",
-        )?;
-        let s = &self.sac;
-        check(
-            "sac.batch_size",
-            s.batch_size,
-            |&b| (1..=65_536).contains(&b),
-            "must be in 1..=65536",
-        )?;
-        check(
-            "sac.buffer_size",
-            s.buffer_size,
-            |&b| b >= s.batch_size && b <= 100_000_000,
-            "must be at least sac.batch_size and at most 1e8",
-        )?;
-        check(
-            "sac.gradient_steps",
-            s.gradient_steps,
-            |&g| (1..=64).contains(&g),
-            "must be in 1..=64",
-        )?;
-        check(
-            "sac.critic_hidden",
-            &s.critic_hidden,
-            |h| !h.is_empty() && h.iter().all(|w| (1..=4096).contains(w)),
-            "must be one or more widths in 1..=4096",
-        )?;
-        check("sac.gamma", s.gamma, unit_open, "must be in (0, 1)")?;
-        check(
-            "sac.tau",
-            s.tau,
-            |t| *t > 0.0 && *t <= 1.0,
-            "must be in (0, 1]",
-        )?;
-        check("sac.actor_lr", s.actor_lr, unit_open, "must be in (0, 1)")?;
-        check("sac.critic_lr", s.critic_lr, unit_open, "must be in (0, 1)")?;
-        check("sac.alpha_lr", s.alpha_lr, unit_open, "must be in (0, 1)")?;
-        match s.entropy {
-            EntropyCoef::Fixed(a) => check(
-                "sac.entropy.fixed",
-                a,
-                |a| a.is_finite() && *a >= 0.0,
-                "must be ≥ 0",
-            )?,
-            EntropyCoef::Auto { init, target } => {
-                check("sac.entropy.auto.init", init, positive, "must be positive")?;
-                check(
-                    "sac.entropy.auto.target",
-                    target,
-                    |t| t.is_none_or(f32::is_finite),
-                    "must be finite",
-                )?;
-            }
-        }
-        check(
-            "sac.log_std_bounds",
-            s.log_std_bounds,
-            |(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi,
-            "must be two finite numbers, low < high",
-        )?;
-        check(
-            "sac.value_floor",
-            s.value_floor,
-            |v| !v.is_nan() && *v != f32::INFINITY,
-            "must be a number or -inf (no floor)",
-        )?;
-        let h = &self.her;
-        check(
-            "her.relabel_fraction",
-            h.relabel_fraction,
-            |f| (0.0..=1.0).contains(f),
-            "must be in [0, 1]",
-        )?;
-        check(
-            "her.success_reward",
-            h.success_reward,
-            |r| r.is_finite(),
-            "must be finite",
-        )?;
-        let d = &self.dcil;
-        check(
-            "dcil.max_steps",
-            d.max_steps,
-            |&m| m >= 1,
-            "must be at least 1",
-        )?;
-        check(
-            "dcil.eval_every",
-            d.eval_every,
-            |&e| e >= 1,
-            "must be at least 1",
-        )?;
-        check(
-            "dcil.selection_window",
-            d.selection_window,
-            |&w| (1..=100_000).contains(&w),
-            "must be in 1..=100000",
-        )?;
-        check("dcil.norm_clip", d.norm_clip, positive, "must be positive")?;
-        check(
-            "dcil.bonus_deficit",
-            d.bonus_deficit,
-            |c| c.is_finite() && *c >= 0.0,
-            "must be a number at least 0",
-        )?;
-        check(
-            "dcil.actor_ema",
-            d.actor_ema,
-            |e| (0.0..=1.0).contains(e),
-            "must be in [0, 1]",
-        )?;
-        check(
-            "dcil.explore_unsolved",
-            d.explore_unsolved,
-            positive,
-            "must be a positive number",
-        )?;
-        check(
-            "dcil.arrival_resets",
-            d.arrival_resets,
-            |p| (0.0..=1.0).contains(p),
-            "must be in [0, 1]",
-        )?;
-        check(
-            "dcil.practice_resets",
-            d.practice_resets,
-            |p| (0.0..=1.0).contains(p),
-            "must be in [0, 1]",
-        )?;
-        check(
-            "dcil.arrival_pool",
-            d.arrival_pool,
-            |&n| (1..=100_000).contains(&n),
-            "must be in 1..=100000",
-        )?;
-        let b = &self.baselines;
-        check(
-            "baselines.bc.epochs",
-            b.bc.epochs,
-            |&e| e >= 1,
-            "must be at least 1",
-        )?;
-        check(
-            "baselines.bc.lr",
-            b.bc.lr,
-            |l| *l > 0.0 && *l < 1.0,
-            "must be in (0, 1)",
-        )?;
-        check(
-            "baselines.backplay.step_states",
-            b.backplay.step_states,
-            |&n| n >= 1,
-            "must be at least 1",
-        )?;
-        check(
-            "baselines.backplay.advance_at",
-            b.backplay.advance_at,
-            |r| *r > 0.0 && *r <= 1.0,
-            "must be in (0, 1]",
-        )?;
-        check(
-            "baselines.backplay.window",
-            b.backplay.window,
-            |&n| (1..=100_000).contains(&n),
-            "must be in 1..=100000",
-        )?;
-        check(
-            "baselines.pwil.alpha",
-            b.pwil.alpha,
-            positive,
-            "must be positive",
-        )?;
-        check(
-            "baselines.pwil.beta",
-            b.pwil.beta,
-            positive,
-            "must be positive",
-        )?;
+        self.env.validate()?;
+        validate_skills(&self.skills)?;
+        self.sac.validate()?;
+        validate_her(&self.her)?;
+        self.dcil.validate()?;
+        validate_baselines(&self.baselines)?;
         Ok(())
     }
 
@@ -634,6 +419,129 @@ impl TrainConfig {
         let bytes = postcard::to_allocvec(self).unwrap_or_default();
         crate::export::fnv1a(&bytes)
     }
+}
+
+impl EnvConfig {
+    /// Refuses an environment section no run can use, naming the key.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if let Some(d) = &self.demo {
+            check("env.demo", d, |d| d.to_str().is_some(), "must be UTF-8")?;
+        }
+        let e = self;
+        check(
+            "env.demo_clearance",
+            e.demo_clearance,
+            |c| (0.0..0.5).contains(c),
+            "must be in [0, 0.5)",
+        )?;
+        check(
+            "env.demo_jitter",
+            e.demo_jitter,
+            |j| (0.0..=0.1).contains(j),
+            "must be in [0, 0.1]",
+        )?;
+        check(
+            "env.demo_smooth",
+            e.demo_smooth,
+            |&k| k <= 50,
+            "must be at most 50",
+        )?;
+        Ok(())
+    }
+}
+
+/// Refuses a skills section no run can use, naming the key.
+fn validate_skills(k: &SkillCut) -> Result<(), ConfigError> {
+    check(
+        "skills.eps_dist",
+        k.eps_dist,
+        positive,
+        "must be a positive length",
+    )?;
+    check(
+        "skills.eps_turn",
+        k.eps_turn,
+        |t| *t > 0.0,
+        "must be a positive angle in radians, or inf (no turn cut)",
+    )?;
+    check("skills.beta", k.beta, positive, "must be positive")?;
+    check(
+        "skills.samples_per_step",
+        k.samples_per_step,
+        positive,
+        "must be positive",
+    )?;
+    check(
+        "skills.eps_success",
+        k.eps_success,
+        positive,
+        "must be positive",
+    )?;
+    Ok(())
+}
+
+/// Refuses a HER section no run can use, naming the key.
+fn validate_her(h: &HerConfig) -> Result<(), ConfigError> {
+    check(
+        "her.relabel_fraction",
+        h.relabel_fraction,
+        |f| (0.0..=1.0).contains(f),
+        "must be in [0, 1]",
+    )?;
+    check(
+        "her.success_reward",
+        h.success_reward,
+        |r| r.is_finite(),
+        "must be finite",
+    )?;
+    Ok(())
+}
+
+/// Refuses a baselines section no run can use, naming the key.
+fn validate_baselines(b: &BaselineConfig) -> Result<(), ConfigError> {
+    check(
+        "baselines.bc.epochs",
+        b.bc.epochs,
+        |&e| e >= 1,
+        "must be at least 1",
+    )?;
+    check(
+        "baselines.bc.lr",
+        b.bc.lr,
+        |l| *l > 0.0 && *l < 1.0,
+        "must be in (0, 1)",
+    )?;
+    check(
+        "baselines.backplay.step_states",
+        b.backplay.step_states,
+        |&n| n >= 1,
+        "must be at least 1",
+    )?;
+    check(
+        "baselines.backplay.advance_at",
+        b.backplay.advance_at,
+        |r| *r > 0.0 && *r <= 1.0,
+        "must be in (0, 1]",
+    )?;
+    check(
+        "baselines.backplay.window",
+        b.backplay.window,
+        |&n| (1..=100_000).contains(&n),
+        "must be in 1..=100000",
+    )?;
+    check(
+        "baselines.pwil.alpha",
+        b.pwil.alpha,
+        positive,
+        "must be positive",
+    )?;
+    check(
+        "baselines.pwil.beta",
+        b.pwil.beta,
+        positive,
+        "must be positive",
+    )?;
+    Ok(())
 }
 
 #[cfg(test)]

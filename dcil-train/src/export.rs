@@ -150,12 +150,7 @@ impl std::fmt::Display for ExportError {
 
 impl std::error::Error for ExportError {}
 
-/// A 64-bit FNV-1a hash (the provenance's config hash).
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
-        (h ^ u64::from(*b)).wrapping_mul(0x100_0000_01b3)
-    })
-}
+pub use crate::config::fnv1a;
 
 /// The code revision compiled in (git commit, or "unknown").
 pub const CODE_REV: &str = env!("DCIL_CODE_REV");

@@ -32,33 +32,7 @@ pub struct Transition<const S: usize, const G: usize, const A: usize> {
     pub tag: u16,
 }
 
-/// How batches are drawn.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct HerConfig {
-    /// Fraction of each batch relabelled with a future achieved goal (the paper: 0.5).
-    pub relabel_fraction: f32,
-    /// Reward of a success transition (others get 0).
-    pub success_reward: f32,
-    /// Treat time-limit truncations as terminal (the reference's HEAD) instead of bootstrapping.
-    pub terminal_timeouts: bool,
-    /// A 'future' goal within the transition's own success radius of its real goal is replaced
-    /// by the real goal. Such a goal says nothing new (the episode reached the real goal there),
-    /// and relabelled it would teach the critic a plain success reward right next to a goal
-    /// whose real success earns DCIL's chaining bonus.
-    pub snap_to_real_goal: bool,
-}
-
-impl Default for HerConfig {
-    fn default() -> Self {
-        Self {
-            relabel_fraction: 0.5,
-            success_reward: 1.0,
-            terminal_timeouts: false,
-            snap_to_real_goal: true,
-        }
-    }
-}
+pub use crate::config::her::HerConfig;
 
 /// A sampled batch, before normalisation and reward transforms.
 #[derive(Debug, Clone, Default)]

@@ -5,6 +5,8 @@
 
 use std::collections::VecDeque;
 
+pub use crate::config::baselines::BackplayConfig;
+
 use serde::{Deserialize, Serialize};
 
 use super::{Baseline, BaselineRun, EvalPoint, Parts, Step, rollout};
@@ -13,30 +15,6 @@ use crate::config::TrainConfig;
 use crate::env::GoalEnv;
 use crate::rng::below;
 use crate::run::{Flow, Stop};
-
-/// Backplay's schedule.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct BackplayConfig {
-    /// Demonstration states the window moves back by, and its width: starts are drawn
-    /// uniformly from the `step_states` states from the window's first on (20: 2.0 of arc on
-    /// the maze, one DCIL skill).
-    pub step_states: usize,
-    /// The window moves back when the success ratio of its last `window` rollouts reaches this.
-    pub advance_at: f32,
-    /// Rollouts the success ratio is measured over.
-    pub window: usize,
-}
-
-impl Default for BackplayConfig {
-    fn default() -> Self {
-        Self {
-            step_states: 20,
-            advance_at: 0.5,
-            window: 20,
-        }
-    }
-}
 
 /// A Backplay run in progress (see [`super::Resumable`]).
 pub type Backplay<const S: usize, const A: usize> = Baseline<S, A, Place>;

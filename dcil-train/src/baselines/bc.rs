@@ -4,34 +4,16 @@
 
 use std::time::Instant;
 
+pub use crate::config::baselines::BcConfig;
+
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
-use serde::{Deserialize, Serialize};
 
 use super::{BaselineRun, DemoPairs, EvalPoint, rollout, to_unit};
 use crate::config::TrainConfig;
 use crate::env::GoalEnv;
 use crate::nn::{Adam, Mlp};
 use crate::sac::UpdateStats;
-
-/// The regression.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct BcConfig {
-    /// Full-batch Adam steps.
-    pub epochs: u32,
-    /// Adam's learning rate.
-    pub lr: f32,
-}
-
-impl Default for BcConfig {
-    fn default() -> Self {
-        Self {
-            epochs: 2_000,
-            lr: 1e-3,
-        }
-    }
-}
 
 /// A cloned policy: an MLP of the environment's deployed shape from standardised states to
 /// tanh-squashed actions.

@@ -27,66 +27,8 @@ use crate::run::{Flow, Stop};
 use crate::sac::{Batch, Sac, SacConfig, UpdateStats};
 use serde::de::DeserializeOwned;
 
+pub use crate::config::baselines::{BaselineConfig, Method};
 pub use crate::run::EvalPoint;
-
-/// What `dcil train --method` trains.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Method {
-    /// Divide & Conquer Imitation Learning.
-    #[default]
-    Dcil,
-    /// Behavioural cloning: actions regressed on the demonstration's states.
-    Bc,
-    /// Backplay: resets moving back from the demonstration's end, reward at its end.
-    Backplay,
-    /// Primal Wasserstein imitation learning: a reward from a greedy coupling of the agent's
-    /// and the demonstration's state-action pairs.
-    Pwil,
-}
-
-impl Method {
-    /// Every method, in the paper's order.
-    pub const ALL: [Self; 4] = [Self::Dcil, Self::Bc, Self::Backplay, Self::Pwil];
-
-    /// The name on the command line and in tables.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Dcil => "dcil",
-            Self::Bc => "bc",
-            Self::Backplay => "backplay",
-            Self::Pwil => "pwil",
-        }
-    }
-
-    /// Whether it needs the demonstration's actions (BC and PWIL imitate state-action pairs).
-    pub fn needs_actions(self) -> bool {
-        matches!(self, Self::Bc | Self::Pwil)
-    }
-}
-
-impl std::str::FromStr for Method {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Self::ALL
-            .into_iter()
-            .find(|m| m.name() == s)
-            .ok_or_else(|| format!("unknown method {s:?} (dcil, bc, backplay, pwil)"))
-    }
-}
-
-/// The baselines' settings (the SAC settings, step budget and evaluation period are DCIL's:
-/// `[sac]`, `dcil.max_steps`, `dcil.eval_every`).
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct BaselineConfig {
-    /// Behavioural cloning.
-    pub bc: bc::BcConfig,
-    /// Backplay.
-    pub backplay: backplay::BackplayConfig,
-    /// PWIL.
-    pub pwil: pwil::PwilConfig,
-}
 
 /// A finished baseline run.
 #[derive(Debug, Clone)]

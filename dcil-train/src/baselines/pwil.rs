@@ -7,30 +7,13 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::config::baselines::PwilConfig;
+
 use super::{Baseline, BaselineRun, DemoPairs, EvalPoint, Parts, Step, rollout};
 use crate::checkpoint::CheckpointError;
 use crate::config::TrainConfig;
 use crate::env::GoalEnv;
 use crate::run::{Flow, Stop};
-
-/// PWIL's reward.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct PwilConfig {
-    /// The reward's scale α (the authors': 5).
-    pub alpha: f32,
-    /// The reward's sharpness β (the authors': 5).
-    pub beta: f32,
-}
-
-impl Default for PwilConfig {
-    fn default() -> Self {
-        Self {
-            alpha: 5.0,
-            beta: 5.0,
-        }
-    }
-}
 
 /// The demonstration as weighted atoms in the standardised state-action space.
 #[derive(Debug, Clone)]

@@ -4,20 +4,25 @@
 //! a run directory's `config.toml` repeats, and what the blob's config hash is computed from
 //! (its canonical postcard encoding).
 //!
-//! Each section's `Default` is the one place its defaults are written.
+//! Each section's `Default` is the one place its defaults are written, and each section's
+//! `validate` sits beside it (`dcil`, `sac`, `her`, `skills`, `baselines`). This module is a
+//! leaf: it uses nothing of the trainer, and the trainer's parts take their sections from it.
 
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
+pub mod baselines;
 pub mod dcil;
+pub mod her;
 pub mod sac;
+pub mod skills;
 
-use crate::baselines::{BaselineConfig, Method};
-use crate::replay::HerConfig;
-use crate::skills::SkillCut;
+pub use baselines::{BaselineConfig, Method};
 pub use dcil::DcilConfig;
+pub use her::HerConfig;
 pub use sac::{EntropyCoef, SacConfig};
+pub use skills::SkillCut;
 
 /// Every setting of a training run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -245,10 +250,17 @@ macro_rules! from_serde_name {
 from_serde_name!(
     Variant,
     EnvName,
-    crate::dcil::BonusForm,
-    crate::dcil::Selection,
-    crate::skills::ArcEnd
+    dcil::BonusForm,
+    dcil::Selection,
+    skills::ArcEnd
 );
+
+/// A 64-bit FNV-1a hash (the settings' hash, and the blob's provenance of it).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(*b)).wrapping_mul(0x100_0000_01b3)
+    })
+}
 
 /// A setting no run can use: the key (`section.name`), the value and why.
 #[derive(Debug, Clone, PartialEq)]
@@ -310,11 +322,11 @@ impl TrainConfig {
     /// Refuses values no run can use, naming the key.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.env.validate()?;
-        validate_skills(&self.skills)?;
+        self.skills.validate()?;
         self.sac.validate()?;
-        validate_her(&self.her)?;
+        self.her.validate()?;
         self.dcil.validate()?;
-        validate_baselines(&self.baselines)?;
+        self.baselines.validate()?;
         Ok(())
     }
 
@@ -417,7 +429,7 @@ impl TrainConfig {
     pub fn hash(&self) -> u64 {
         // Every field serialises (a demo path is checked to be UTF-8 by `validate`).
         let bytes = postcard::to_allocvec(self).unwrap_or_default();
-        crate::export::fnv1a(&bytes)
+        fnv1a(&bytes)
     }
 }
 
@@ -448,100 +460,6 @@ impl EnvConfig {
         )?;
         Ok(())
     }
-}
-
-/// Refuses a skills section no run can use, naming the key.
-fn validate_skills(k: &SkillCut) -> Result<(), ConfigError> {
-    check(
-        "skills.eps_dist",
-        k.eps_dist,
-        positive,
-        "must be a positive length",
-    )?;
-    check(
-        "skills.eps_turn",
-        k.eps_turn,
-        |t| *t > 0.0,
-        "must be a positive angle in radians, or inf (no turn cut)",
-    )?;
-    check("skills.beta", k.beta, positive, "must be positive")?;
-    check(
-        "skills.samples_per_step",
-        k.samples_per_step,
-        positive,
-        "must be positive",
-    )?;
-    check(
-        "skills.eps_success",
-        k.eps_success,
-        positive,
-        "must be positive",
-    )?;
-    Ok(())
-}
-
-/// Refuses a HER section no run can use, naming the key.
-fn validate_her(h: &HerConfig) -> Result<(), ConfigError> {
-    check(
-        "her.relabel_fraction",
-        h.relabel_fraction,
-        |f| (0.0..=1.0).contains(f),
-        "must be in [0, 1]",
-    )?;
-    check(
-        "her.success_reward",
-        h.success_reward,
-        |r| r.is_finite(),
-        "must be finite",
-    )?;
-    Ok(())
-}
-
-/// Refuses a baselines section no run can use, naming the key.
-fn validate_baselines(b: &BaselineConfig) -> Result<(), ConfigError> {
-    check(
-        "baselines.bc.epochs",
-        b.bc.epochs,
-        |&e| e >= 1,
-        "must be at least 1",
-    )?;
-    check(
-        "baselines.bc.lr",
-        b.bc.lr,
-        |l| *l > 0.0 && *l < 1.0,
-        "must be in (0, 1)",
-    )?;
-    check(
-        "baselines.backplay.step_states",
-        b.backplay.step_states,
-        |&n| n >= 1,
-        "must be at least 1",
-    )?;
-    check(
-        "baselines.backplay.advance_at",
-        b.backplay.advance_at,
-        |r| *r > 0.0 && *r <= 1.0,
-        "must be in (0, 1]",
-    )?;
-    check(
-        "baselines.backplay.window",
-        b.backplay.window,
-        |&n| (1..=100_000).contains(&n),
-        "must be in 1..=100000",
-    )?;
-    check(
-        "baselines.pwil.alpha",
-        b.pwil.alpha,
-        positive,
-        "must be positive",
-    )?;
-    check(
-        "baselines.pwil.beta",
-        b.pwil.beta,
-        positive,
-        "must be positive",
-    )?;
-    Ok(())
 }
 
 #[cfg(test)]

@@ -129,13 +129,7 @@ fn kind_name(k: format::WeightKind) -> &'static str {
 pub fn maze_only(bytes: &[u8]) -> Result<(), String> {
     if let Ok(view) = BlobView::parse(bytes) {
         let a = view.meta().arch;
-        let shape = (
-            usize::from(a.state),
-            usize::from(a.goal),
-            [usize::from(a.hidden[0]), usize::from(a.hidden[1])],
-            usize::from(a.action),
-        );
-        if shape != (STATE, GOAL, HIDDEN, ACTION) {
+        if crate::envs::shape_of(a) != (STATE, GOAL, HIDDEN, ACTION) {
             return Err(format!(
                 "a policy of another environment (state {} + goal {} -> {:?} -> {} actions; the maze's is {STATE} + {GOAL} -> {HIDDEN:?} -> {ACTION}): `dcil eval`, `dcil plot` and pushed runs chain maze policies (a Fetch run's chain is its final evaluation in summary.json, and `dcil inspect` checks any blob)",
                 a.state, a.goal, a.hidden, a.action

@@ -9,8 +9,6 @@ use dcil_train::demo::Demo;
 
 use crate::plot::{self, CurvePoint, MazeScene};
 
-pub use crate::plot::SKIPPED;
-
 /// The maze scene of a blob: its skills (starts and goals), its chained run and, when known,
 /// the demonstration. The title is `name` and what the chain reached.
 pub fn scene(blob: &[u8], demo: Option<&Demo<STATE>>, name: &str) -> Result<MazeScene, String> {

@@ -112,6 +112,13 @@ pub fn replace(path: &Path, bytes: &[u8]) -> Result<(), String> {
     Ok(())
 }
 
+/// [`replace`], then the folder synced, so that the new file survives a crash too (a killed
+/// task leaves no half record, and a finished one keeps its record).
+pub fn replace_durably(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    replace(path, bytes)?;
+    sync_dir(&parent_of(path))
+}
+
 /// Refuses a link or a non-file under `path` (nothing there is fine).
 pub fn refuse_link(path: &Path) -> Result<(), String> {
     match fs::symlink_metadata(path) {

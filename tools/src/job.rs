@@ -187,7 +187,15 @@ pub fn check_memory(c: &TrainConfig, available: Option<u64>) -> Result<u64, Stri
 /// Loads and cuts a job's demonstration, after checking that its run fits in memory.
 pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
     check_memory(c, memory_available())?;
-    crate::envs::of(c.env.name)?.prepare(c)
+    let env = crate::envs::of(c.env.name)?;
+    if c.method != Method::Dcil && !env.runs_baselines() {
+        return Err(format!(
+            "--method {}: the baselines run on the maze (the paper's Figure 6); {:?} trains dcil",
+            c.method.name(),
+            c.env.name
+        ));
+    }
+    env.prepare(c)
 }
 
 /// Runs a prepared job with checkpoints, resume and a stop request; its checkpoints are sealed

@@ -354,14 +354,18 @@ impl RunDir {
     pub fn resume(out: &Path) -> Result<Resumed, String> {
         let plain = plain(out)?;
         let name = final_name(&plain)?;
-        let found = partials(&plain, &name);
+        let mut found = partials(&plain, &name);
         let Some(Partial {
             path: stopped,
             lock: Some(lock),
             ..
-        }) = found.into_iter().find(|p| p.lock.is_some())
+        }) = found
+            .iter()
+            .position(|p| p.lock.is_some())
+            .map(|i| found.swap_remove(i))
         else {
-            return Err(match partials(&plain, &name).first() {
+            // Every partial directory there (if any) is a live run's.
+            return Err(match found.first() {
                 Some(p) => live_error(out, &p.path),
                 None => format!("--resume: no stopped run into {}", out.display()),
             });
@@ -480,7 +484,7 @@ impl RunDir {
         let (demo_name, demo_text) = o.data.demo_file();
         files::replace(&self.tmp.join(demo_name), demo_text.as_bytes())?;
         let drawn = if stopped() {
-            Err(crate::figures::SKIPPED.to_owned())
+            Err(crate::plot::SKIPPED.to_owned())
         } else {
             o.data.figures(&self.tmp, &o.blob, &curve, s, &title, stop)
         };

@@ -85,6 +85,17 @@ fn await_checkpoint(out: &Path) {
     }
 }
 
+/// Two run directories hold the same policy blob, byte for byte.
+fn assert_same_blob(a: &Path, b: &Path) {
+    assert_eq!(
+        std::fs::read(a.join("policy.dcil")).unwrap(),
+        std::fs::read(b.join("policy.dcil")).unwrap(),
+        "{} and {} differ",
+        a.display(),
+        b.display()
+    );
+}
+
 /// The partial directory of a run into `out` (`.NAME.partial-…`), if any.
 fn partial_of(out: &Path) -> Option<PathBuf> {
     let name = format!(".{}.partial-", out.file_name()?.to_str()?);
@@ -224,10 +235,7 @@ fn a_resumed_run_is_the_run_never_stopped() {
     assert!(!out.exists());
     let o = resume(&out).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(
-        std::fs::read(out.join("policy.dcil")).unwrap(),
-        std::fs::read(whole.join("policy.dcil")).unwrap()
-    );
+    assert_same_blob(&out, &whole);
     // Its metrics hold every evaluation once.
     let m = std::fs::read_to_string(out.join("metrics.csv")).unwrap();
     assert_eq!(m.lines().count(), 1 + 20, "{m}");
@@ -292,10 +300,7 @@ fn resume_at_once_after_a_kill_and_with_the_runs_own_command_line() {
     let o = train(&out, &["--resume"]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let _ = child.wait();
-    assert_eq!(
-        std::fs::read(out.join("policy.dcil")).unwrap(),
-        std::fs::read(whole.join("policy.dcil")).unwrap()
-    );
+    assert_same_blob(&out, &whole);
 }
 
 /// A failed resume (a damaged checkpoint) says what to do and cuts nothing: the stopped
@@ -639,10 +644,7 @@ fn ctrl_c_saves_a_checkpoint_and_resume_finishes_the_same_run() {
     assert!(!out.exists());
     let o = resume(&out).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert_eq!(
-        std::fs::read(out.join("policy.dcil")).unwrap(),
-        std::fs::read(whole.join("policy.dcil")).unwrap()
-    );
+    assert_same_blob(&out, &whole);
 }
 
 #[test]

@@ -98,7 +98,7 @@ pub struct DcilConfig {
     /// succeeded and overshot into it (0: always the demonstrated start, the paper). A
     /// deviation from the paper for a goal space that leaves part of the next skill's start
     /// free (Fetch's goals hold neither the gripper's orientation nor its fingers).
-    #[serde(skip_serializing_if = "is_zero")]
+    #[serde(skip_serializing_if = "super::is_zero_f32")]
     pub arrival_resets: f32,
     /// Snapshots of real entries kept per skill, the latest (ignored when `arrival_resets` is 0).
     #[serde(skip_serializing_if = "is_default_pool")]
@@ -110,7 +110,7 @@ pub struct DcilConfig {
     /// rollouts, and the entries into the next skill they lead to, are left out of the
     /// statistics, which measure the chain from the skills' starts. A deviation from the
     /// paper; it needs the pieces' states ([`Trainer::set_practice_starts`](crate::dcil::Trainer::set_practice_starts)).
-    #[serde(default, skip_serializing_if = "is_zero")]
+    #[serde(default, skip_serializing_if = "super::is_zero_f32")]
     pub practice_resets: f32,
     /// `practice_resets` also for a skill still unsolved after `explore_double_after` attempts
     /// in a row (one that exploration from its start has not solved), not only for a broken
@@ -139,14 +139,6 @@ pub const DEFAULT_ARRIVAL_POOL: usize = 64;
 )]
 fn is_false(b: &bool) -> bool {
     crate::config::quiet() && !*b
-}
-
-#[allow(
-    clippy::trivially_copy_pass_by_ref,
-    reason = "serde's skip_serializing_if signature"
-)]
-fn is_zero(p: &f32) -> bool {
-    crate::config::quiet() && *p == 0.0
 }
 
 #[allow(

@@ -140,7 +140,7 @@ fn is_default_clearance(c: &f32) -> bool {
     clippy::trivially_copy_pass_by_ref,
     reason = "serde's skip_serializing_if signature"
 )]
-fn is_zero_f32(v: &f32) -> bool {
+pub(crate) fn is_zero_f32(v: &f32) -> bool {
     crate::config::quiet() && *v == 0.0
 }
 

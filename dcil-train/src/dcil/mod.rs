@@ -532,9 +532,9 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
     where
         E: GoalEnv<S, G, A>,
     {
-        let config = &self.config.clone();
-        let cfg = &config.dcil;
         let wall_seconds = self.st.wall_before + self.t0.elapsed().as_secs_f64();
+        let Self { st, config, .. } = self;
+        let cfg = &config.dcil;
         let State {
             mut sac,
             mut norm,
@@ -548,7 +548,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             diverged,
             buffer,
             ..
-        } = self.st;
+        } = st;
         let calibration = buffer
             .spread(CALIBRATION_STATES)
             .flat_map(|t| t.state.iter().chain(&t.goal).copied())

@@ -10,7 +10,6 @@ use dcil_fetch::env::{FetchDemo, FetchEnv, box_placed, expert_demo};
 use dcil_fetch::layout::{self, GOAL, STATE};
 use dcil_fetch::policy::SKILLS;
 use dcil_fetch::sim::{FetchSim, assets_dir};
-use dcil_train::baselines::Method;
 use dcil_train::config::TrainConfig;
 use dcil_train::skills;
 
@@ -81,12 +80,6 @@ impl Environment for Fetch {
     }
 
     fn prepare(&self, c: &TrainConfig) -> Result<Box<dyn PreparedJob>, String> {
-        if c.method != Method::Dcil {
-            return Err(format!(
-                "--method {}: the baselines run on the maze (the paper's Figure 6); Fetch trains dcil",
-                c.method.name()
-            ));
-        }
         let demo = load_demo(c)?;
         let states = demo.demo();
         let cut = skills::extract(&states, &layout::goal_space(), &c.skills)

@@ -93,14 +93,19 @@ pub fn of(name: EnvName) -> Result<&'static dyn Environment, String> {
     }
 }
 
-/// The environment of this build whose device policy has the blob's shape `arch`.
-pub fn for_blob(arch: Arch) -> Result<&'static dyn Environment, String> {
-    let shape = (
+/// A blob's policy shape as [`Environment::policy_shape`] gives it.
+pub fn shape_of(arch: Arch) -> (usize, usize, [usize; 2], usize) {
+    (
         usize::from(arch.state),
         usize::from(arch.goal),
         [usize::from(arch.hidden[0]), usize::from(arch.hidden[1])],
         usize::from(arch.action),
-    );
+    )
+}
+
+/// The environment of this build whose device policy has the blob's shape `arch`.
+pub fn for_blob(arch: Arch) -> Result<&'static dyn Environment, String> {
+    let shape = shape_of(arch);
     let known: &[&'static dyn Environment] = &[
         &maze::Maze,
         #[cfg(feature = "fetch")]

@@ -65,14 +65,6 @@ pub fn script(
     script::write(&args.sbatch(), dcil, workdir, cmd, missing)
 }
 
-/// Writes `text` to `path` through a temporary file in the same folder and a rename, so that
-/// `path` is either absent or whole (a killed task leaves no half record).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    crate::files::replace(path, bytes)?;
-    // The rename is durable once the folder is synced.
-    crate::files::sync_dir(&crate::files::parent_of(path))
-}
-
 /// Submits `script` with `sbatch --parsable`; the job id.
 pub fn submit(script: &Path) -> Result<String, String> {
     let out = std::process::Command::new("sbatch")

@@ -32,7 +32,7 @@ pub(super) fn train(task: &Task, args: &SweepArgs, reuse: bool) -> Result<Option
     let mut on_eval = |_: &dcil_train::dcil::EvalPoint, _: usize| Ok(());
     let mut save = |bytes: &[u8]| {
         std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-        crate::slurm::write_atomic(&path, bytes)
+        crate::files::replace_durably(&path, bytes)
     };
     let ended = job::run_with(
         &task.config,
@@ -120,7 +120,7 @@ pub(super) fn run_task(args: &SweepArgs, plan: &Plan, i: usize) -> Result<(), St
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let mut json = serde_json::to_string(&run).map_err(|e| e.to_string())?;
     json.push('\n');
-    crate::slurm::write_atomic(&dir.join(task.record_file()), json.as_bytes())?;
+    crate::files::replace_durably(&dir.join(task.record_file()), json.as_bytes())?;
     remove_checkpoint(&args.out, task);
     eprintln!("{}", run.line(false));
     Ok(())
@@ -145,7 +145,7 @@ pub(super) fn write_slurm(args: &SweepArgs, plan: &Plan) -> Result<(), String> {
     std::fs::create_dir_all(dir.join("logs")).map_err(|e| format!("{}: {e}", dir.display()))?;
     // The settings the sweep resolved (file and flags), so every task reads the same.
     let config = dir.join("config.toml");
-    slurm::write_atomic(&config, plan.base.to_toml().as_bytes())?;
+    crate::files::replace_durably(&config, plan.base.to_toml().as_bytes())?;
     let names = |v: Vec<&str>| v.join(",");
     let cmd = slurm::TaskCommand {
         config: &config,
@@ -168,7 +168,7 @@ pub(super) fn write_slurm(args: &SweepArgs, plan: &Plan) -> Result<(), String> {
     let workdir = std::env::current_dir().map_err(|e| format!("the working directory: {e}"))?;
     let text = slurm::script(&args.slurm, &exe, &workdir, &cmd, &missing)?;
     let path = dir.join("sweep.sbatch");
-    slurm::write_atomic(&path, text.as_bytes())?;
+    crate::files::replace_durably(&path, text.as_bytes())?;
     println!(
         "wrote {} ({} of {} tasks: --array={})",
         path.display(),

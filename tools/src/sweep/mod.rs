@@ -266,12 +266,13 @@ pub fn run(args: &SweepArgs) -> Result<(), String> {
     std::fs::create_dir_all(&args.out).map_err(|e| format!("{}: {e}", args.out.display()))?;
     // The tables are written at the end: a link under their names is refused now, not after
     // the runs.
-    let figures = ["fig_ablation", "fig_zones", "fig6_baselines", "fig7_fetch"]
+    let figures = FIGURES
         .into_iter()
         .flat_map(|f| [format!("{f}.png"), format!("{f}.svg")]);
-    for name in ["runs.csv", "summary.md", "curves.csv", "runs.jsonl"]
-        .map(String::from)
+    for name in TABLES
         .into_iter()
+        .chain(["runs.jsonl"])
+        .map(String::from)
         .chain(figures)
     {
         crate::files::refuse_link(&args.out.join(name))?;

@@ -10,6 +10,11 @@ use crate::plot::{self, Curves, Series};
 
 use super::*;
 
+/// The tables a sweep writes into its folder (by these names, below).
+pub(super) const TABLES: [&str; 3] = ["runs.csv", "summary.md", "curves.csv"];
+/// The figures a sweep may draw (each as `.png` and `.svg`; by these names, below).
+pub(super) const FIGURES: [&str; 4] = ["fig_ablation", "fig_zones", "fig6_baselines", "fig7_fetch"];
+
 /// runs.csv, summary.md, curves.csv and the figures of `runs` (in task order).
 pub(super) fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<(), String> {
     let base = &plan.base;

@@ -19,6 +19,7 @@
 pub mod controller;
 pub mod hal;
 pub mod safety;
+pub mod sil;
 pub mod trace;
 
 pub use controller::{
@@ -27,4 +28,5 @@ pub use controller::{
 };
 pub use hal::{Actuator, Clock, Sensor};
 pub use safety::{FaultKind, SensorLimits};
+pub use sil::closed_loop;
 pub use trace::{ActionHash, Trace, TraceEntry};

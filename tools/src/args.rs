@@ -23,8 +23,9 @@ macro_rules! overrides {
             /// A TOML config file (`dcil config` prints every key with its default).
             #[arg(long, value_name = "FILE")]
             pub config: Option<PathBuf>,
-            /// The environment: maze or fetch (Fetch needs a build with `--features fetch`);
-            /// its own settings are the defaults the file and the flags override [key: env.name].
+            /// The environment by name (default maze; a name this build lacks is refused, naming
+            /// those it has; fetch needs a build with `--features fetch`); its own settings are
+            /// the defaults the file and the flags override [key: env.name].
             #[arg(long)]
             pub env: Option<dcil_train::config::EnvName>,
             /// Training seed [key: seed].
@@ -200,12 +201,12 @@ impl TrainArgs {
     /// path made absolute (a missing file is refused here, before any training).
     pub fn resolve(&self) -> Result<TrainConfig, String> {
         // The environment first: its settings are what the file and the flags override.
-        let env = match (self.env, &self.config) {
-            (Some(e), _) => e,
+        let env = match (&self.env, &self.config) {
+            (Some(e), _) => e.clone(),
             (None, Some(p)) => config_file::read(p)?.env.name,
-            (None, None) => EnvName::Maze,
+            (None, None) => EnvName::MAZE,
         };
-        let base = defaults_for(env)?;
+        let base = defaults_for(&env)?;
         let mut c = match &self.config {
             Some(p) => config_file::read_over(p, &base)?,
             None => base,
@@ -248,7 +249,7 @@ impl TrainArgs {
 }
 
 /// An environment's own settings (the maze's are [`TrainConfig::default`]).
-pub fn defaults_for(env: EnvName) -> Result<TrainConfig, String> {
+pub fn defaults_for(env: &EnvName) -> Result<TrainConfig, String> {
     crate::envs::of(env).map(|e| e.defaults())
 }
 

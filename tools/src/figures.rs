@@ -198,7 +198,7 @@ pub fn run(args: &PlotArgs) -> Result<(), String> {
         )?;
     }
     let ours = args.force || crate::files::is_dcil_dir(&out);
-    let written = scratch.publish(&out, &|n| ours && crate::rundir::OURS.contains(&n))?;
+    let written = scratch.publish(&out, &|n| ours && crate::rundir::is_ours(n))?;
     for p in written {
         println!("{}", p.display());
     }

@@ -48,10 +48,10 @@ pub fn parent_of(path: &Path) -> PathBuf {
 }
 
 /// Whether `name` is the temporary file of one of `names` (a write that a kill cut short).
-pub fn is_tmp_of(name: &str, names: &[&str]) -> bool {
+pub fn is_tmp_of(name: &str, ours: impl Fn(&str) -> bool) -> bool {
     name.strip_prefix('.')
         .and_then(|n| n.split_once(TMP_TAG))
-        .is_some_and(|(base, _)| names.contains(&base))
+        .is_some_and(|(base, _)| ours(base))
 }
 
 /// Whether `dir` is a real directory (not a link) holding dcil's marker.
@@ -309,9 +309,9 @@ mod tests {
 
     #[test]
     fn temporary_names_are_recognised() {
-        assert!(is_tmp_of(".config.toml.dcil-tmp-00ff", &["config.toml"]));
-        assert!(!is_tmp_of("config.tmp", &["config.toml"]));
-        assert!(!is_tmp_of(".notes.txt.dcil-tmp-1", &["config.toml"]));
+        assert!(is_tmp_of(".config.toml.dcil-tmp-00ff", |n| n == "config.toml"));
+        assert!(!is_tmp_of("config.tmp", |n| n == "config.toml"));
+        assert!(!is_tmp_of(".notes.txt.dcil-tmp-1", |n| n == "config.toml"));
         assert_ne!(nonce(), nonce());
     }
 }

@@ -113,7 +113,7 @@ pub fn demo_name(c: &TrainConfig) -> String {
     let e = &c.env;
     let mut name = match &e.demo {
         Some(p) => p.display().to_string(),
-        None => crate::envs::of(e.name).map_or_else(
+        None => crate::envs::of(&e.name).map_or_else(
             |_| format!("seed {}", e.demo_seed),
             |env| env.generated_name(c),
         ),
@@ -168,7 +168,7 @@ pub fn memory_available() -> Option<u64> {
 /// Refuses settings whose run would not fit in memory (`TrainConfig::memory_estimate`
 /// against what `available` says this machine has), with both figures.
 pub fn check_memory(c: &TrainConfig, available: Option<u64>) -> Result<u64, String> {
-    let (s, g, a) = crate::envs::of(c.env.name)?.dims();
+    let (s, g, a) = crate::envs::of(&c.env.name)?.dims();
     let need = c.memory_estimate(s, g, a);
     let gb = |b: u64| b as f64 / 1e9;
     match available {
@@ -187,7 +187,7 @@ pub fn check_memory(c: &TrainConfig, available: Option<u64>) -> Result<u64, Stri
 /// Loads and cuts a job's demonstration, after checking that its run fits in memory.
 pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
     check_memory(c, memory_available())?;
-    let env = crate::envs::of(c.env.name)?;
+    let env = crate::envs::of(&c.env.name)?;
     if c.method != Method::Dcil && !env.runs_baselines() {
         return Err(format!(
             "--method {}: the baselines run on the maze (the paper's Figure 6); {:?} trains dcil",

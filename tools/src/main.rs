@@ -154,13 +154,14 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Make a demonstration (the maze's RRT, Fetch's scripted expert), or check a
-    /// demonstration file; write it as CSV (maze) or dcil-fetch-demo JSON (Fetch).
+    /// Make a demonstration (the environment's own generator: the maze's RRT, the scripted
+    /// experts of Fetch and the quadrotor), or check a demonstration file; write it as the environment's demonstration file (CSV for the maze
+    /// and the quadrotor, dcil-fetch-demo JSON for Fetch).
     Demo {
-        /// The environment: maze or fetch.
+        /// The environment by name.
         #[arg(long, default_value = "maze")]
         env: dcil_train::config::EnvName,
-        /// RRT seed (maze) or the expert's variation seed (Fetch).
+        /// The generator's seed (the maze's RRT, the experts' variations).
         #[arg(long, default_value_t = 1, conflicts_with = "check")]
         seed: u64,
         /// Check (and with --out, convert to CSV) this CSV, JSON or NumPy .npy file instead of
@@ -270,7 +271,7 @@ fn demo(
     check: Option<PathBuf>,
     out: Option<PathBuf>,
 ) -> Result<(), String> {
-    let mut c = args::defaults_for(env)?;
+    let mut c = args::defaults_for(&env)?;
     (c.env.demo_seed, c.env.demo) = (seed, check.clone());
     let prepared = job::prepare(&c)?;
     let name = check
@@ -453,10 +454,11 @@ fn short(text: &str) -> std::borrow::Cow<'_, str> {
     .into()
 }
 
-/// The default run directory: `runs/latest`, or `runs/latest-fetch` for a Fetch run (so that
-/// one task's latest run does not replace the other's).
+/// The default run directory: `runs/latest`, or the environment's own (`runs/latest-fetch`, so
+/// that one task's latest run does not replace the other's).
 fn default_out(config: Option<&TrainConfig>) -> PathBuf {
-    let env = config.map_or(dcil_train::config::EnvName::Maze, |c| c.env.name);
+    let maze = dcil_train::config::EnvName::MAZE;
+    let env = config.map_or(&maze, |c| &c.env.name);
     PathBuf::from(envs::of(env).map_or("runs/latest", |e| e.default_out()))
 }
 

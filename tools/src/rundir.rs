@@ -56,6 +56,15 @@ pub const OURS: [&str; 20] = [
     CHECKPOINT,
 ];
 
+/// Whether `name` is a file a run directory holds: one of [`OURS`], or a figure an
+/// environment of this build draws ([`crate::envs::Environment::figure_files`]).
+pub fn is_ours(name: &str) -> bool {
+    OURS.contains(&name)
+        || crate::envs::all()
+            .iter()
+            .any(|e| e.figure_files().contains(&name))
+}
+
 /// The checkpoint's name in a run directory.
 pub const CHECKPOINT: &str = "checkpoint.dcilck";
 /// Written last before a finished run takes its name: a stopped run that holds it has every
@@ -119,7 +128,7 @@ fn final_name(out: &Path) -> Result<String, String> {
 }
 
 /// Why `dir` may not be replaced by a run, if it may not: dcil's marker must be there and
-/// every entry must be a regular file of [`OURS`] (or a write of one cut short).
+/// every entry must be a regular file of [`is_ours`] (or a write of one cut short).
 fn why_not_ours(dir: &Path) -> Result<Option<String>, String> {
     if !files::is_dcil_dir(dir) {
         return Ok(Some(format!(
@@ -133,7 +142,7 @@ fn why_not_ours(dir: &Path) -> Result<Option<String>, String> {
         let is_file = e.file_type().is_ok_and(|t| t.is_file());
         let ours = name
             .to_str()
-            .is_some_and(|n| OURS.contains(&n) || files::is_tmp_of(n, &OURS));
+            .is_some_and(|n| is_ours(n) || files::is_tmp_of(n, is_ours));
         if !is_file || !ours {
             return Ok(Some(format!(
                 "{} holds {}, which dcil did not write: --force replaces only a dcil run directory",
@@ -515,7 +524,7 @@ impl RunDir {
             for e in d.flatten() {
                 if e.file_name()
                     .to_str()
-                    .is_some_and(|n| files::is_tmp_of(n, &[CHECKPOINT]))
+                    .is_some_and(|n| files::is_tmp_of(n, |b| b == CHECKPOINT))
                 {
                     let _ = fs::remove_file(e.path());
                 }

@@ -88,15 +88,67 @@ impl Default for TrainConfig {
     }
 }
 
-/// The environments dcil trains on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum EnvName {
-    /// The Dubins maze of the paper (`dcil-maze`).
-    #[default]
-    Maze,
-    /// The Fetch shelf task on MuJoCo (`dcil-fetch`).
-    Fetch,
+/// An environment's name (`env.name`, `--env`): 1 to 32 lower-case ASCII letters, digits and
+/// `-`, starting with a letter. Which names exist is the tool's list of environments; an
+/// environment crate names itself with [`EnvName::named`].
+#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize)]
+#[serde(transparent)]
+pub struct EnvName(std::borrow::Cow<'static, str>);
+
+impl EnvName {
+    /// The Dubins maze of the paper (`dcil-maze`), the default.
+    pub const MAZE: Self = Self::named("maze");
+
+    /// The name `name`, as an environment crate spells its own (a valid name: the tool's test
+    /// of its list of environments checks each).
+    pub const fn named(name: &'static str) -> Self {
+        Self(std::borrow::Cow::Borrowed(name))
+    }
+
+    /// The name as text.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+
+    /// Whether `s` is a valid name.
+    pub fn is_valid(s: &str) -> bool {
+        (1..=32).contains(&s.len())
+            && s.starts_with(|c: char| c.is_ascii_lowercase())
+            && s.bytes()
+                .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b == b'-')
+    }
+}
+
+impl Default for EnvName {
+    fn default() -> Self {
+        Self::MAZE
+    }
+}
+
+impl std::fmt::Display for EnvName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::str::FromStr for EnvName {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if Self::is_valid(s) {
+            Ok(Self(std::borrow::Cow::Owned(s.to_owned())))
+        } else {
+            Err(format!(
+                "{s:?} is not an environment name (1 to 32 of a-z, 0-9 and -, starting with a letter)"
+            ))
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for EnvName {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
 }
 
 /// The environment and where its demonstration comes from.
@@ -155,7 +207,7 @@ fn is_zero_u32(v: &u32) -> bool {
 impl Default for EnvConfig {
     fn default() -> Self {
         Self {
-            name: EnvName::Maze,
+            name: EnvName::MAZE,
             demo_seed: 1,
             demo: None,
             demo_clearance: DEFAULT_CLEARANCE,
@@ -247,13 +299,7 @@ macro_rules! from_serde_name {
     )*};
 }
 
-from_serde_name!(
-    Variant,
-    EnvName,
-    dcil::BonusForm,
-    dcil::Selection,
-    skills::ArcEnd
-);
+from_serde_name!(Variant, dcil::BonusForm, dcil::Selection, skills::ArcEnd);
 
 /// A 64-bit FNV-1a hash (the settings' hash, and the blob's provenance of it).
 pub fn fnv1a(bytes: &[u8]) -> u64 {

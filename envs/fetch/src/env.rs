@@ -272,7 +272,7 @@ pub fn box_placed(state: &[f32; STATE]) -> bool {
 /// they fit a 2-core machine, the maze's loop otherwise.
 pub fn train_config() -> dcil_train::config::TrainConfig {
     let mut c = dcil_train::config::TrainConfig::default();
-    c.env.name = dcil_train::config::EnvName::Fetch;
+    c.env.name = crate::NAME;
     // Pieces of 0.3 m of gripper path (and a cut wherever the grasp flag changes); the
     // authors' budget of twice the piece's length; the paper's success radius.
     c.skills.eps_dist = 0.3;

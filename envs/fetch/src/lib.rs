@@ -28,6 +28,10 @@ pub mod expert;
 #[cfg(feature = "mujoco")]
 pub mod sim;
 
+/// The environment's name in settings and on the command line (`--env fetch`).
+#[cfg(feature = "train")]
+pub const NAME: dcil_train::config::EnvName = dcil_train::config::EnvName::named("fetch");
+
 /// The scene, with `{ASSETS}` where the gymnasium-robotics assets directory goes.
 pub const SCENE_TEMPLATE: &str = include_str!("../scene.xml");
 

@@ -61,36 +61,21 @@ impl Actuator<1> for MazePlant {
     }
 }
 
-/// One closed-loop run of a maze controller on the simulated car: the one loop of simulation in
-/// the loop, which the firmware, `dcil eval --pushes` and the host tests share. Each tick,
-/// `before(n, plant)` may push the car, the sensor reads it, the controller acts on it at time
-/// `n · PERIOD_US`, and `after` sees the tick's report (`None` when the tick failed; the
-/// controller's fault state then ends the run) and the car. It ends when the chain is done, has
-/// failed or is faulted, or after `max_ticks` ticks; the ticks run and the final mode.
+/// One closed-loop run of a maze controller on the simulated car ([`dcil_runtime::closed_loop`]
+/// at the maze's period): the firmware, `dcil eval --pushes` and the host tests run it.
 pub fn closed_loop<const D: usize>(
     ctl: &mut crate::policy::Controller<'_, '_, D>,
     plant: &mut MazePlant,
     max_ticks: u32,
-    mut before: impl FnMut(u32, &mut MazePlant),
-    mut after: impl FnMut(Option<&dcil_runtime::TickReport<1>>, &MazePlant),
+    before: impl FnMut(u32, &mut MazePlant),
+    after: impl FnMut(Option<&dcil_runtime::TickReport<1>>, &MazePlant),
 ) -> (u32, dcil_runtime::Mode) {
-    use dcil_runtime::Mode;
-    let mut n = 0u32;
-    let mut mode = Mode::Ready;
-    while !matches!(mode, Mode::Done | Mode::Failed | Mode::Fault(_)) && n < max_ticks {
-        before(n, plant);
-        let mut sensor = *plant;
-        mode = match ctl.tick(u64::from(n) * crate::policy::PERIOD_US, &mut sensor, plant) {
-            Ok(r) => {
-                after(Some(&r), plant);
-                r.mode
-            }
-            Err(_) => {
-                after(None, plant);
-                ctl.mode()
-            }
-        };
-        n += 1;
-    }
-    (n, mode)
+    dcil_runtime::closed_loop(
+        ctl,
+        plant,
+        crate::policy::PERIOD_US,
+        max_ticks,
+        before,
+        after,
+    )
 }

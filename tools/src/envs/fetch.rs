@@ -10,7 +10,7 @@ use dcil_fetch::env::{FetchDemo, FetchEnv, box_placed, expert_demo};
 use dcil_fetch::layout::{self, GOAL, STATE};
 use dcil_fetch::policy::SKILLS;
 use dcil_fetch::sim::{FetchSim, assets_dir};
-use dcil_train::config::TrainConfig;
+use dcil_train::config::{EnvName, TrainConfig};
 use dcil_train::skills;
 
 use super::{Environment, Prepared as PreparedJob, RunData};
@@ -22,6 +22,21 @@ use crate::plot::{self, CurvePoint};
 pub struct Fetch;
 
 impl Environment for Fetch {
+    fn name(&self) -> EnvName {
+        dcil_fetch::NAME
+    }
+
+    fn figure_files(&self) -> &'static [&'static str] {
+        &[
+            "fetch.png",
+            "fetch.svg",
+            "skills.png",
+            "skills.svg",
+            "learning.png",
+            "learning.svg",
+        ]
+    }
+
     fn defaults(&self) -> TrainConfig {
         dcil_fetch::env::train_config()
     }

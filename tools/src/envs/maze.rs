@@ -9,7 +9,7 @@ use dcil_core::format::MetaView;
 use dcil_maze::env::DubinsMaze;
 use dcil_maze::policy::{self, STATE, STATE_NAMES};
 use dcil_train::baselines::{self, BaselineRun, DemoPairs, Method};
-use dcil_train::config::TrainConfig;
+use dcil_train::config::{EnvName, TrainConfig};
 use dcil_train::demo::Demo;
 use dcil_train::skills;
 
@@ -24,6 +24,20 @@ use crate::plot::CurvePoint;
 pub struct Maze;
 
 impl Environment for Maze {
+    fn name(&self) -> EnvName {
+        EnvName::MAZE
+    }
+
+    fn figure_files(&self) -> &'static [&'static str] {
+        &[
+            "maze.png",
+            "maze.svg",
+            "chain.gif",
+            "learning.png",
+            "learning.svg",
+        ]
+    }
+
     fn defaults(&self) -> TrainConfig {
         TrainConfig::default()
     }

@@ -23,6 +23,11 @@ pub const FETCH_NOT_BUILT: &str = "this dcil was built without the Fetch task: `
 
 /// An environment the tool trains on.
 pub trait Environment: Sync {
+    /// Its name: `--env NAME` and the settings' `env.name`.
+    fn name(&self) -> EnvName;
+    /// The figures its runs draw into a run directory, by file name (besides the tool's own
+    /// files): `--force` may replace them.
+    fn figure_files(&self) -> &'static [&'static str];
     /// The settings `--env NAME` starts from.
     fn defaults(&self) -> TrainConfig;
     /// The run directory `dcil train` writes when given no `--out`.
@@ -82,14 +87,30 @@ pub trait RunData: std::fmt::Debug {
     ) -> Result<Vec<PathBuf>, String>;
 }
 
-/// The environment `name` names.
-pub fn of(name: EnvName) -> Result<&'static dyn Environment, String> {
-    match name {
-        EnvName::Maze => Ok(&maze::Maze),
+/// Every environment of this build: the one place that picks environments (a new robot is
+/// one line here).
+pub fn all() -> &'static [&'static dyn Environment] {
+    &[
+        &maze::Maze,
         #[cfg(feature = "fetch")]
-        EnvName::Fetch => Ok(&fetch::Fetch),
+        &fetch::Fetch,
+    ]
+}
+
+/// The environment `name` names.
+pub fn of(name: &EnvName) -> Result<&'static dyn Environment, String> {
+    match all().iter().find(|e| e.name() == *name) {
+        Some(e) => Ok(*e),
         #[cfg(not(feature = "fetch"))]
-        EnvName::Fetch => Err(FETCH_NOT_BUILT.to_owned()),
+        None if name.as_str() == "fetch" => Err(FETCH_NOT_BUILT.to_owned()),
+        None => Err(format!(
+            "no environment `{name}` in this build (it has: {})",
+            all()
+                .iter()
+                .map(|e| e.name().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
     }
 }
 
@@ -106,12 +127,7 @@ pub fn shape_of(arch: Arch) -> (usize, usize, [usize; 2], usize) {
 /// The environment of this build whose device policy has the blob's shape `arch`.
 pub fn for_blob(arch: Arch) -> Result<&'static dyn Environment, String> {
     let shape = shape_of(arch);
-    let known: &[&'static dyn Environment] = &[
-        &maze::Maze,
-        #[cfg(feature = "fetch")]
-        &fetch::Fetch,
-    ];
-    known
+    all()
         .iter()
         .copied()
         .find(|e| e.policy_shape() == shape)
@@ -130,4 +146,23 @@ pub fn for_blob(arch: Arch) -> Result<&'static dyn Environment, String> {
                 }
             )
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_environment_has_a_valid_name_of_its_own_and_its_settings_name_it() {
+        let names: Vec<_> = all().iter().map(|e| e.name()).collect();
+        for (i, n) in names.iter().enumerate() {
+            assert!(EnvName::is_valid(n.as_str()), "{n}");
+            assert!(!names[..i].contains(n), "{n} twice");
+            let e = of(n).unwrap();
+            assert_eq!(e.defaults().env.name, *n);
+            assert_eq!(e.defaults().validate(), Ok(()));
+        }
+        let err = of(&"nope".parse().unwrap()).err().unwrap();
+        assert!(err.contains("it has: maze"), "{err}");
+    }
 }

@@ -6,6 +6,8 @@
 //! Text is drawn with DejaVu Sans compiled into the tool, so a PNG has its labels on a machine
 //! without any system font.
 
+use std::path::{Path, PathBuf};
+
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -56,7 +58,8 @@ where
         .map_err(err)
 }
 
-fn err<E: std::fmt::Display>(e: E) -> String {
+/// A drawing error as the figures report it.
+pub fn err<E: std::fmt::Display>(e: E) -> String {
     format!("drawing failed: {e}")
 }
 
@@ -134,6 +137,28 @@ macro_rules! png_and_svg {
         }
         Ok(vec![png, svg])
     }};
+}
+
+/// A figure an environment draws itself (its own file in `envs/`): drawn on any backend.
+pub trait Drawing {
+    /// Draws the figure on `root`.
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String>;
+}
+
+fn draw_drawing<DB: DrawingBackend, D: Drawing>(
+    root: &DrawingArea<DB, Shift>,
+    d: &D,
+) -> DrawResult {
+    d.draw(root)
+}
+
+/// Writes `drawing` as `stem.png` and `stem.svg`, `size` pixels.
+pub fn figure_of<D: Drawing>(
+    stem: &Path,
+    size: (u32, u32),
+    drawing: &D,
+) -> Result<Vec<PathBuf>, String> {
+    png_and_svg!(stem, size, draw_drawing, drawing)
 }
 
 mod curves;

@@ -75,7 +75,7 @@ pub(super) fn plan(args: &SweepArgs) -> Result<Plan, String> {
         return Err("no methods".into());
     }
     let baselines = args.methods.iter().any(|m| *m != Method::Dcil);
-    if baselines && !crate::envs::of(base.env.name)?.runs_baselines() {
+    if baselines && !crate::envs::of(&base.env.name)?.runs_baselines() {
         return Err("--methods: the baselines run on the maze (the paper's Figure 6)".into());
     }
     // DCIL runs each variant; a baseline is one run per demonstration and seed.

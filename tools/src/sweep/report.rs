@@ -43,7 +43,7 @@ pub(super) fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<()
     if with_dcil {
         table.push_str(&int8_table(&args.variants, &dcil_runs));
     }
-    let zones = crate::envs::of(base.env.name)?.zones();
+    let zones = crate::envs::of(&base.env.name)?.zones();
     // Runs that place an object (Fetch's box) get the paper's Figure 7.
     let placing = dcil_runs.iter().any(|r| r.summary.box_placed.is_some());
     let mut curves = String::new();

@@ -15,6 +15,7 @@ use crate::plot::CurvePoint;
 #[cfg(feature = "fetch")]
 pub mod fetch;
 pub mod maze;
+pub mod quad;
 
 /// Why `--env fetch` fails in a build without the feature.
 #[cfg(not(feature = "fetch"))]
@@ -94,6 +95,7 @@ pub fn all() -> &'static [&'static dyn Environment] {
         &maze::Maze,
         #[cfg(feature = "fetch")]
         &fetch::Fetch,
+        &quad::QuadEnv,
     ]
 }
 

@@ -84,6 +84,7 @@ nostd() {
     for t in "${NOSTD_TARGETS[@]}"; do
         cargo build --locked --release -p dcil-runtime --target "$t"
         cargo build --locked --release -p dcil-maze --target "$t"
+        cargo build --locked --release -p dcil-quad --target "$t"
     done
     # No dependency of the core may switch on std or alloc.
     local leaks
@@ -229,7 +230,8 @@ slurm() {
 # Cortex-M0 (microbit, soft-float) and RISC-V (virt, riscv32imac, soft-float), once with the
 # committed f32 policy and once with its int8 form. On each, its events and action-trace hash
 # must equal the host's (tests/expected/qemu/maze.trace and maze-int8.trace, checked on the host
-# by the runtime tests). The release builds link with a panic handler that references
+# by the runtime tests), and the quadrotor's slalom image likewise (quad.trace, quad-int8.trace).
+# The release builds link with a panic handler that references
 # an undefined symbol, so they link only if no panic path is left.
 QEMU_BOARDS=(
     "thumbv7em-none-eabihf|qemu-system-arm -M mps2-an386 -cpu cortex-m4"
@@ -263,6 +265,18 @@ qemu() {
             grep -E '^(forward pass|stack)' "$out"
             [ -x "$size" ] && "$size" "$elf"
             passed=$((passed + 1))
+            # The quadrotor's slalom, the third environment, from the same build.
+            want=tests/expected/qemu/quad.trace
+            if [ "$feature" = int8 ]; then want=tests/expected/qemu/quad-int8.trace; fi
+            out=$FW_OUT/qemu-$target-$feature-quad.out
+            # shellcheck disable=SC2086
+            timeout 120 $machine -nographic -monitor none -serial none \
+                -semihosting-config enable=on,target=native -icount shift=0 \
+                -kernel "$FW_OUT/$target/release/quad" > "$out"
+            grep -E '^(event|ticks|skills reached|trace hash)' "$out" | diff - "$want"
+            echo "$target $feature quad: firmware trace identical to the host's ($(grep '^trace hash' "$out"))"
+            grep -E '^(forward pass|stack)' "$out"
+            passed=$((passed + 1))
         done
         # The controller-only image (footprint) must run and exit 0 too.
         # shellcheck disable=SC2086
@@ -272,7 +286,7 @@ qemu() {
         [ -x "$size" ] && "$size" "$FW_OUT/$target/release/controller-only"
         passed=$((passed + 1))
     done
-    echo "blobs embedded: f32 $(stat -c %s envs/maze/data/policy.dcil) bytes, int8 $(stat -c %s envs/maze/data/policy-int8.dcil) bytes"
+    echo "blobs embedded: f32 $(stat -c %s envs/maze/data/policy.dcil) bytes, int8 $(stat -c %s envs/maze/data/policy-int8.dcil) bytes (quad: $(stat -c %s envs/quad/data/policy.dcil), $(stat -c %s envs/quad/data/policy-int8.dcil))"
     echo "$passed passed, 0 failed"
 }
 
@@ -388,13 +402,13 @@ fuzz() {
 
 docs() {
     stage docs
-    RUSTDOCFLAGS="-D warnings" cargo doc --locked --no-deps -p dcil-core -p dcil-runtime -p dcil-maze
+    RUSTDOCFLAGS="-D warnings" cargo doc --locked --no-deps -p dcil-core -p dcil-runtime -p dcil-maze -p dcil-quad
 }
 
 # The committed maze policy (envs/maze/data/policy.dcil and its int8 form policy-int8.dcil,
 # embedded by the firmware and loaded by the host tests) and the settings that made it:
-# `dcil train` at the defaults. Then the host tests print the expected firmware traces if they
-# changed (tests/expected/qemu/maze.trace, maze-int8.trace).
+# `dcil train` at the defaults; the same for the quadrotor (envs/quad/data/). Then the host
+# tests print the expected firmware traces if they changed (tests/expected/qemu/*.trace).
 policy() {
     stage policy
     local run=target/committed-policy
@@ -407,6 +421,13 @@ policy() {
     cp "$run/policy-int8.dcil" envs/maze/data/policy-int8.dcil
     cp "$run/config.toml" envs/maze/data/policy.toml
     cargo run --locked --release -p dcil-tools -- inspect envs/maze/data/policy.dcil | head -3
+    # The quadrotor's committed policy: `dcil train --env quad` at its defaults.
+    run=target/committed-quad
+    cargo run --locked --release -p dcil-tools -- train --env quad --out "$run" --force --quiet
+    cp "$run/policy.dcil" envs/quad/data/policy.dcil
+    cp "$run/policy-int8.dcil" envs/quad/data/policy-int8.dcil
+    cp "$run/config.toml" envs/quad/data/policy.toml
+    cargo test --locked --release -p dcil-tests committed 2>&1 | grep -A20 'must be:' || true
 }
 
 case "${1:-all}" in

@@ -263,3 +263,53 @@ fn panic(_: &core::panic::PanicInfo) -> ! {
     #[cfg(not(feature = "panic-check"))]
     exit(101)
 }
+
+/// A line writer over semihosting without core::fmt (it would cost kilobytes of flash); a
+/// missing host stream writes nothing.
+pub struct Out(pub Option<hio::HostStream>);
+
+impl Out {
+    /// Writes a string.
+    pub fn s(&mut self, s: &str) -> &mut Self {
+        if let Some(h) = &mut self.0 {
+            let _ = h.write_all(s.as_bytes());
+        }
+        self
+    }
+    /// Writes a number in decimal.
+    pub fn u(&mut self, mut v: u32) -> &mut Self {
+        let mut buf = [0u8; 10];
+        let mut i = buf.len();
+        while i > 0 {
+            i -= 1;
+            if let Some(d) = buf.get_mut(i) {
+                *d = b'0' + (v % 10) as u8;
+            }
+            v /= 10;
+            if v == 0 {
+                break;
+            }
+        }
+        if let (Some(h), Some(d)) = (&mut self.0, buf.get(i..)) {
+            let _ = h.write_all(d);
+        }
+        self
+    }
+    /// Writes a number as `0x` and 16 hex digits.
+    pub fn hex(&mut self, v: u64) -> &mut Self {
+        let mut buf = [0u8; 16];
+        for (k, b) in buf.iter_mut().enumerate() {
+            let nib = ((v >> (60 - 4 * k)) & 0xF) as u8;
+            *b = if nib < 10 {
+                b'0' + nib
+            } else {
+                b'a' + nib - 10
+            };
+        }
+        if let Some(h) = &mut self.0 {
+            let _ = h.write_all(b"0x");
+            let _ = h.write_all(&buf);
+        }
+        self
+    }
+}

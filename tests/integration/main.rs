@@ -11,5 +11,7 @@ mod dcil_maze;
 mod format;
 /// Fixed networks whose outputs are pinned as f32 bit patterns.
 mod golden;
+/// The quadrotor (the third environment): training, the committed policy in the loop.
+mod quad;
 /// The controller: safety layer, property tests, simulation in the loop.
 mod runtime;

@@ -280,17 +280,14 @@ fn sil_run<const HH1: usize, const HH2: usize, const NN: usize>(
             .unwrap();
     let mut plant = MazePlant::new(*l.skills.initial_state());
     let (mut states, mut reports) = (Vec::new(), Vec::new());
-    for t in 0.. {
-        states.push(plant.state);
-        let mut sensor = plant;
-        let r = c
-            .tick(t * dcil_maze::policy::PERIOD_US, &mut sensor, &mut plant)
-            .unwrap();
-        reports.push(r);
-        if matches!(r.mode, Mode::Done | Mode::Failed) {
-            break;
-        }
-    }
+    dcil_runtime::closed_loop(
+        &mut c,
+        &mut plant,
+        dcil_maze::policy::PERIOD_US,
+        100_000,
+        |_, p| states.push(p.state),
+        |r, _| reports.push(*r.expect("the committed policy's ticks never fail")),
+    );
     (states, reports, c.skills_reached())
 }
 

@@ -91,9 +91,35 @@ impl Default for TrainConfig {
 /// An environment's name (`env.name`, `--env`): 1 to 32 lower-case ASCII letters, digits and
 /// `-`, starting with a letter. Which names exist is the tool's list of environments; an
 /// environment crate names itself with [`EnvName::named`].
-#[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize)]
-#[serde(transparent)]
+///
+/// Text formats (TOML, JSON) write the name as a string. Compact ones (postcard: the settings'
+/// hash, checkpoints) write the enum the names were before any environment could name itself,
+/// `maze` and `fetch` by their old indices, so the hashes and checkpoints of earlier runs
+/// stay the same.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct EnvName(std::borrow::Cow<'static, str>);
+
+/// [`EnvName`]'s compact form.
+#[derive(Serialize, Deserialize)]
+enum CompactName<'a> {
+    Maze,
+    Fetch,
+    Named(std::borrow::Cow<'a, str>),
+}
+
+impl Serialize for EnvName {
+    fn serialize<Se: serde::Serializer>(&self, s: Se) -> Result<Se::Ok, Se::Error> {
+        if s.is_human_readable() {
+            return s.serialize_str(&self.0);
+        }
+        match &*self.0 {
+            "maze" => CompactName::Maze,
+            "fetch" => CompactName::Fetch,
+            n => CompactName::Named(std::borrow::Cow::Borrowed(n)),
+        }
+        .serialize(s)
+    }
+}
 
 impl EnvName {
     /// The Dubins maze of the paper (`dcil-maze`), the default.
@@ -146,8 +172,16 @@ impl std::str::FromStr for EnvName {
 
 impl<'de> Deserialize<'de> for EnvName {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let s = String::deserialize(d)?;
-        s.parse().map_err(serde::de::Error::custom)
+        let name = if d.is_human_readable() {
+            String::deserialize(d)?
+        } else {
+            match CompactName::deserialize(d)? {
+                CompactName::Maze => "maze".to_owned(),
+                CompactName::Fetch => "fetch".to_owned(),
+                CompactName::Named(n) => n.into_owned(),
+            }
+        };
+        name.parse().map_err(serde::de::Error::custom)
     }
 }
 
@@ -572,6 +606,28 @@ mod tests_over {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn environment_names_read_back_in_both_forms_and_keep_the_old_compact_bytes() {
+        for n in ["maze", "fetch", "quad"] {
+            let name: EnvName = n.parse().unwrap();
+            let bytes = postcard::to_allocvec(&name).unwrap();
+            assert_eq!(postcard::from_bytes::<EnvName>(&bytes).unwrap(), name);
+            let mut c = TrainConfig::default();
+            c.env.name = name.clone();
+            let back = TrainConfig::from_toml(&c.to_toml()).unwrap();
+            assert_eq!(back.env.name, name);
+        }
+        // The indices of the enum these names were.
+        assert_eq!(postcard::to_allocvec(&EnvName::MAZE).unwrap(), [0]);
+        assert_eq!(
+            postcard::to_allocvec(&EnvName::named("fetch")).unwrap(),
+            [1]
+        );
+        for bad in ["", "Maze", "1d", "a b", &"x".repeat(33)] {
+            assert!(bad.parse::<EnvName>().is_err(), "{bad:?}");
+        }
+    }
 
     #[test]
     fn enums_parse_by_their_settings_names() {

@@ -24,6 +24,7 @@
 //! was trained from the demonstration's state there. A quadrotor that arrives tilted or fast
 //! is in a state the next skill never started from, and may crash into the gate after it.
 
+pub mod committed;
 pub mod dynamics;
 pub mod plant;
 pub mod policy;

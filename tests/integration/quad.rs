@@ -1,0 +1,102 @@
+use std::fmt::Write as _;
+
+use dcil_core::TimeoutRule;
+use dcil_quad::QuadPlant;
+use dcil_quad::env::Quad;
+use dcil_quad::policy::{self, ACTION};
+use dcil_runtime::{ActionHash, ControllerConfig, Mode, TickReport};
+use dcil_train::chain_eval;
+
+/// The controller settings of the firmware's quadrotor image (`firmware/src/bin/quad.rs`).
+fn quad_config() -> ControllerConfig<{ policy::STATE }, ACTION> {
+    ControllerConfig {
+        limits: policy::sensor_limits(),
+        stale_budget: 0,
+        safe_action: [0.0, 0.0],
+        timeout_rule: TimeoutRule::Stop,
+        recovery: None,
+    }
+}
+
+/// The firmware's flight on the host: the states read and every tick's report.
+fn flight(l: &policy::Loaded<'_>) -> (Vec<[f32; policy::STATE]>, Vec<TickReport<ACTION>>, usize) {
+    let mut c = policy::Controller::<'_, '_, 8>::new(l, quad_config()).unwrap();
+    let mut plant = QuadPlant::new(*l.skills.initial_state());
+    let (mut states, mut reports) = (Vec::new(), Vec::new());
+    dcil_quad::plant::closed_loop(
+        &mut c,
+        &mut plant,
+        10_000,
+        |_, p| states.push(p.state),
+        |r, _| reports.push(*r.expect("the committed policy's ticks never fail")),
+    );
+    (states, reports, c.skills_reached())
+}
+
+/// The lines the quadrotor image prints, made on the host from the same controller, plant and
+/// hash: `ci.sh qemu` checks that every emulated board prints exactly these.
+fn host_trace(blob: &[u8]) -> String {
+    let mut p = policy::Params::ZERO;
+    let l = policy::load_into(blob, &mut p).unwrap();
+    let (_, reports, reached) = flight(&l);
+    let mut hash = ActionHash::new();
+    let mut out = String::new();
+    for r in &reports {
+        hash.add(&r.action);
+        if let Some(e) = r.event {
+            writeln!(out, "event tick {} {} {}", r.tick, e.name(), e.index()).unwrap();
+        }
+    }
+    writeln!(out, "ticks {}", reports.len()).unwrap();
+    writeln!(out, "skills reached {reached}").unwrap();
+    writeln!(out, "trace hash 0x{:016x}", hash.value()).unwrap();
+    out
+}
+
+fn check(blob: &[u8], trace: &str) {
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let got = host_trace(blob);
+    let want = std::fs::read_to_string(format!("{dir}/expected/qemu/{trace}")).unwrap_or_default();
+    assert_eq!(got, want, "tests/expected/qemu/{trace} must be:\n{got}");
+    // The controller flies what the trainer's chain runner flies.
+    let mut p = policy::Params::ZERO;
+    let l = policy::load_into(blob, &mut p).unwrap();
+    let (states, reports, _) = flight(&l);
+    let eval = chain_eval::run_loaded(&mut Quad::new(), &l);
+    let events: Vec<_> = reports.iter().filter_map(|r| r.event).collect();
+    assert_eq!(events, eval.events);
+    assert_eq!(states, eval.states);
+    // Every goal in order, through every gate, and never into a wall.
+    assert!(eval.chain_success && eval.strict(), "{trace}");
+    assert_eq!(eval.skills_reached, l.skills.len());
+    let last = states.last().unwrap();
+    assert_eq!(
+        dcil_quad::dynamics::zone(last[0]),
+        dcil_quad::dynamics::LAST_ZONE
+    );
+    assert!(matches!(reports.last().unwrap().mode, Mode::Done));
+}
+
+#[test]
+fn the_committed_quad_policy_flies_the_slalom_with_the_expected_trace() {
+    check(&dcil_quad::committed::BLOB.0, "quad.trace");
+}
+
+#[test]
+fn the_committed_int8_quad_policy_flies_it_too() {
+    let mut p = policy::Params::ZERO;
+    let l = policy::load_into(&dcil_quad::committed::BLOB_INT8.0, &mut p).unwrap();
+    assert!(matches!(l.policy.actor(), dcil_core::Actor::Int8(_)));
+    check(&dcil_quad::committed::BLOB_INT8.0, "quad-int8.trace");
+}
+
+#[test]
+fn the_committed_quad_policy_is_what_its_settings_train() {
+    // The settings that made the committed blob are the quadrotor's defaults at demo 1, seed 1.
+    let c = dcil_train::config::TrainConfig::from_toml(dcil_quad::committed::SETTINGS).unwrap();
+    assert_eq!(c, dcil_quad::env::train_config());
+    let mut p = policy::Params::ZERO;
+    let l = policy::load_into(&dcil_quad::committed::BLOB.0, &mut p).unwrap();
+    assert_eq!(l.provenance.config_hash, c.hash());
+    assert_eq!(l.provenance.seed, c.seed);
+}

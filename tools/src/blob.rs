@@ -164,24 +164,165 @@ pub fn maze_chain(bytes: &[u8]) -> Result<(ChainRun<STATE>, Vec<Skill<STATE, GOA
     })
 }
 
-/// Chains the blob's skills in the maze simulator from skill 0's start.
+/// What one exact chained run of a blob did (`dcil eval`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExactChain {
+    /// The chain's events.
+    pub events: Vec<dcil_core::ChainEvent>,
+    /// Skills whose goal was reached.
+    pub skills_reached: usize,
+    /// Whether the last skill's goal was reached.
+    pub chain_success: bool,
+    /// A strict full chain ([`ChainRun::strict`]).
+    pub strict: bool,
+    /// Highest zone of any state (0 when the task has no zones).
+    pub max_zone: u8,
+    /// The run's ticks (its states).
+    pub ticks: usize,
+    /// The blob's skills.
+    pub skills_total: usize,
+    /// The environment's last zone, where it has zones.
+    pub last_zone: Option<u8>,
+}
+
+/// What noisy chained runs of a blob did (`dcil eval --action-noise`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NoisyChains {
+    /// Runs that chained strictly (every goal in order, no timeout).
+    pub strict: u64,
+    /// Runs that did the task.
+    pub full: u64,
+    /// Skills reached, summed over the runs.
+    pub reached: u64,
+    /// The blob's skills.
+    pub skills_total: usize,
+}
+
+/// The uniform action noise of `dcil eval --action-noise`: amplitude, runs, the first run's
+/// seed (run r uses seed + r).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActionNoise {
+    /// Noise in [−amp, amp] on every action, clamped to the bounds.
+    pub amp: f32,
+    /// Runs.
+    pub runs: u64,
+    /// The first run's seed.
+    pub seed: u64,
+}
+
+/// One exact chained run of the loaded blob `l` in `env` (for an environment's
+/// [`crate::envs::Environment::chain`]).
+pub fn chain_loaded<
+    E,
+    const S: usize,
+    const G: usize,
+    const IN: usize,
+    const H1: usize,
+    const H2: usize,
+    const A: usize,
+    const N: usize,
+>(
+    env: &mut E,
+    l: &format::LoadedPolicy<'_, S, G, IN, H1, H2, A, N>,
+    last_zone: Option<u8>,
+) -> ExactChain
+where
+    E: dcil_train::env::GoalEnv<S, G, A>,
+{
+    let run = chain_eval::run_loaded(env, l);
+    ExactChain {
+        strict: run.strict(),
+        ticks: run.states.len(),
+        skills_total: l.skills.len(),
+        last_zone,
+        events: run.events,
+        skills_reached: run.skills_reached,
+        chain_success: run.chain_success,
+        max_zone: run.max_zone,
+    }
+}
+
+/// `noise.runs` chained runs of the loaded blob `l`, each in a fresh `make()`, with uniform
+/// noise on every action (for an environment's [`crate::envs::Environment::noisy_chains`]).
+pub fn noisy_loaded<
+    E,
+    const S: usize,
+    const G: usize,
+    const IN: usize,
+    const H1: usize,
+    const H2: usize,
+    const A: usize,
+    const N: usize,
+>(
+    make: impl Fn() -> E,
+    l: &format::LoadedPolicy<'_, S, G, IN, H1, H2, A, N>,
+    noise: ActionNoise,
+) -> NoisyChains
+where
+    E: dcil_train::env::GoalEnv<S, G, A>,
+{
+    use rand_core::SeedableRng;
+    let (mut strict, mut full, mut reached) = (0u64, 0u64, 0u64);
+    let bounds = l.policy.bounds();
+    for r in 0..noise.runs {
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(noise.seed.wrapping_add(r));
+        let mut scratch = dcil_core::PolicyScratch::ZERO;
+        let run = chain_eval::run_chain(
+            &mut make(),
+            &l.skills,
+            &l.goal_space,
+            dcil_core::TimeoutRule::Continue,
+            |s, g| {
+                let mut a = [0.0f32; A];
+                l.policy.act_into(s, g, &mut scratch, &mut a);
+                for ((a, lo), hi) in a.iter_mut().zip(bounds.low()).zip(bounds.high()) {
+                    let u = 2.0 * dcil_train::rng::uniform_f32(&mut rng) - 1.0;
+                    *a = (*a + noise.amp * u).clamp(*lo, *hi);
+                }
+                a
+            },
+        );
+        strict += u64::from(run.strict());
+        full += u64::from(run.task_done);
+        reached += run.skills_reached as u64;
+    }
+    NoisyChains {
+        strict,
+        full,
+        reached,
+        skills_total: l.skills.len(),
+    }
+}
+
+/// The environment of `bytes`'s policy shape (a valid blob; errors name `path`).
+fn env_of(path: &Path, bytes: &[u8]) -> Result<&'static dyn crate::envs::Environment, String> {
+    let view = BlobView::parse(bytes)
+        .map_err(|e| format!("{}: invalid policy blob: {e}", path.display()))?;
+    crate::envs::for_blob(view.meta().arch).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Chains the blob's skills in its environment's simulator from skill 0's start.
 pub fn eval(path: &Path, json: bool) -> Result<(), String> {
     let bytes = read(path)?;
-    let (run, skills) = maze_chain(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
-    let total = skills.len();
-    let strict = run.strict();
+    let c = env_of(path, &bytes)?
+        .chain(&bytes)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let (run, total, strict) = (&c, c.skills_total, c.strict);
     if json {
         println!(
             "{}",
             serde_json::json!({
                 "chain_success": run.chain_success, "chain_strict": strict,
                 "skills_reached": run.skills_reached, "skills_total": total,
-                "max_zone": run.max_zone, "ticks": run.states.len(),
+                "max_zone": run.max_zone, "ticks": c.ticks,
             })
         );
     } else {
+        let zone = c
+            .last_zone
+            .map_or(String::new(), |z| format!(", zone {} of {z}", run.max_zone));
         println!(
-            "{}: {} ({} of {} skills reached, zone {} of 23, {} ticks)",
+            "{}: {} ({} of {} skills reached{zone}, {} ticks)",
             path.display(),
             if run.chain_success {
                 "chained to the end"
@@ -190,8 +331,7 @@ pub fn eval(path: &Path, json: bool) -> Result<(), String> {
             },
             run.skills_reached,
             total,
-            run.max_zone,
-            run.states.len()
+            c.ticks
         );
         for e in &run.events {
             println!("  {e:?}");
@@ -203,40 +343,15 @@ pub fn eval(path: &Path, json: bool) -> Result<(), String> {
 /// `dcil eval BLOB --action-noise A`: the blob's chain with uniform noise in `[-amp, amp]` on
 /// every action (clamped to the bounds), `runs` runs of seeds `seed + r`.
 pub fn noisy_eval(path: &Path, amp: f32, runs: u64, seed: u64, json: bool) -> Result<(), String> {
-    use rand_core::SeedableRng;
     if !(amp.is_finite() && amp >= 0.0) {
         return Err("--action-noise must be finite and at least 0".into());
     }
     let bytes = read(path)?;
-    let (strict, full, reached, total) = with_maze_policy(&bytes, |l| {
-        let (mut strict, mut full, mut reached) = (0u64, 0u64, 0u64);
-        let bounds = l.policy.bounds();
-        for r in 0..runs {
-            let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(seed.wrapping_add(r));
-            let mut scratch = dcil_core::PolicyScratch::ZERO;
-            let run = chain_eval::run_chain(
-                &mut DubinsMaze::new(),
-                &l.skills,
-                &l.goal_space,
-                dcil_core::TimeoutRule::Continue,
-                |s, g| {
-                    let mut a = [0.0f32; ACTION];
-                    l.policy.act_into(s, g, &mut scratch, &mut a);
-                    for ((a, lo), hi) in a.iter_mut().zip(bounds.low()).zip(bounds.high()) {
-                        let u = 2.0 * dcil_train::rng::uniform_f32(&mut rng) - 1.0;
-                        *a = (*a + amp * u).clamp(*lo, *hi);
-                    }
-                    a
-                },
-            );
-            strict += u64::from(run.strict());
-            full += u64::from(run.task_done);
-            reached += run.skills_reached as u64;
-        }
-        (strict, full, reached, l.skills.len())
-    })
-    .map_err(|e| format!("{}: {e}", path.display()))?;
-    let mean = reached as f64 / runs as f64;
+    let n = env_of(path, &bytes)?
+        .noisy_chains(&bytes, ActionNoise { amp, runs, seed })
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let (strict, full, total) = (n.strict, n.full, n.skills_total);
+    let mean = n.reached as f64 / runs as f64;
     if json {
         println!(
             "{}",

@@ -49,6 +49,26 @@ pub trait Environment: Sync {
     fn policy_shape(&self) -> (usize, usize, [usize; 2], usize);
     /// Loads `bytes` as its device policy, the golden check included (`dcil inspect`).
     fn load_check(&self, bytes: &[u8]) -> Result<(), String>;
+    /// One exact chained run of its device policy `bytes` in its simulator (`dcil eval`).
+    fn chain(&self, _bytes: &[u8]) -> Result<crate::blob::ExactChain, String> {
+        Err(self.no_eval())
+    }
+    /// Chained runs of its device policy `bytes` with noise on every action (`dcil eval
+    /// --action-noise`).
+    fn noisy_chains(
+        &self,
+        _bytes: &[u8],
+        _noise: crate::blob::ActionNoise,
+    ) -> Result<crate::blob::NoisyChains, String> {
+        Err(self.no_eval())
+    }
+    /// Why `dcil eval` does not chain its policies, where it does not.
+    fn no_eval(&self) -> String {
+        format!(
+            "`dcil eval` does not chain {} policies here (a run's chain is its final evaluation in summary.json; `dcil inspect` checks any blob)",
+            self.name()
+        )
+    }
     /// The int8 form of the f32 policy `bytes` of the run in `dir` (weights `flat`, metadata
     /// `meta`), calibrated on its own chained run, and both chains (`dcil quantize`).
     fn quantize(

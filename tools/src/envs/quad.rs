@@ -67,6 +67,26 @@ impl Environment for QuadEnv {
             .map_err(|e| e.to_string())
     }
 
+    fn chain(&self, bytes: &[u8]) -> Result<crate::blob::ExactChain, String> {
+        let mut p = Box::new(policy::Params::ZERO);
+        let l = policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
+        Ok(crate::blob::chain_loaded(
+            &mut Quad::new(),
+            &l,
+            Some(dynamics::LAST_ZONE),
+        ))
+    }
+
+    fn noisy_chains(
+        &self,
+        bytes: &[u8],
+        noise: crate::blob::ActionNoise,
+    ) -> Result<crate::blob::NoisyChains, String> {
+        let mut p = Box::new(policy::Params::ZERO);
+        let l = policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
+        Ok(crate::blob::noisy_loaded(Quad::new, &l, noise))
+    }
+
     fn quantize(
         &self,
         _dir: &Path,

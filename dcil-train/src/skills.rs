@@ -70,6 +70,42 @@ impl<const S: usize, const G: usize> Cut<S, G> {
     ) -> Result<SkillTable<S, G, N>, dcil_core::skill::SkillError> {
         SkillTable::new(&self.skills)
     }
+
+    /// What training needs of the cut: the table, and the states of `states` (the
+    /// demonstration the cut was made from) inside each piece, for practice resets.
+    pub fn skills<const N: usize>(
+        &self,
+        states: &[[f32; S]],
+    ) -> Result<Skills<S, G, N>, dcil_core::skill::SkillError> {
+        Ok(Skills {
+            table: self.table()?,
+            practice: self.inner_states(states),
+        })
+    }
+}
+
+/// What training needs of a cut demonstration, in one value so that every entry point
+/// ([`crate::dcil::train`], [`crate::dcil::Trainer::new`]) trains with the settings' practice
+/// resets: the skill table and, per skill, the demonstration's states inside its piece.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Skills<const S: usize, const G: usize, const N: usize> {
+    /// The skills, as a chain runs them and a blob stores them.
+    pub table: SkillTable<S, G, N>,
+    /// Per skill, the demonstration's states inside its piece ([`Cut::inner_states`]):
+    /// where [`DcilConfig::practice_resets`](crate::dcil::DcilConfig::practice_resets) starts a
+    /// rollout. A skill without any starts every rollout at its start.
+    pub practice: Vec<Vec<[f32; S]>>,
+}
+
+impl<const S: usize, const G: usize, const N: usize> Skills<S, G, N> {
+    /// Skills with no demonstration behind them (a table made by hand): no practice starts, so
+    /// practice resets never start a rollout inside a piece.
+    pub fn without_demo(table: SkillTable<S, G, N>) -> Self {
+        Self {
+            table,
+            practice: Vec::new(),
+        }
+    }
 }
 
 pub use crate::config::skills::{ArcEnd, DEFAULT_FLAG_HOLD, SkillCut};

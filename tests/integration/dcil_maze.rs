@@ -7,7 +7,7 @@ use dcil_train::dcil;
 use dcil_train::demo::Demo;
 use dcil_train::env::GoalEnv;
 use dcil_train::export;
-use dcil_train::skills::{self, SkillCut};
+use dcil_train::skills::{self, SkillCut, Skills};
 
 /// The first `n` states of demonstration 1: the maze's bottom corridor.
 fn short_demo(n: usize) -> Demo<3> {
@@ -24,6 +24,14 @@ fn short_skills(n: usize) -> SkillTable<3, 2, SKILLS> {
     };
     let c = skills::extract(&short_demo(n), &policy::goal_space(), &cut).unwrap();
     c.table().unwrap()
+}
+
+/// A table's skills without the demonstration's practice states: these tests' runs predate
+/// practice resets (`dcil::tests::new_runs_take_their_practice_states_from_the_skills` checks that a cut's reach the trainer).
+fn bare<const S: usize, const G: usize, const N: usize>(
+    table: &SkillTable<S, G, N>,
+) -> Skills<S, G, N> {
+    Skills::without_demo(table.clone())
 }
 
 /// The blob of a run, as `dcil train` exports it (seed and config hash from `cfg`).
@@ -56,12 +64,33 @@ fn config(seed: u64, max_steps: u64, eval_every: u64, early_stop: bool) -> Train
 }
 
 #[test]
+fn a_cut_carries_its_practice_states() {
+    let demo = short_demo(21);
+    let cut = SkillCut {
+        eps_dist: 1.0,
+        ..SkillCut::default()
+    };
+    let c = skills::extract(&demo, &policy::goal_space(), &cut).unwrap();
+    let with = c.skills::<SKILLS>(&demo.states).unwrap();
+    assert_eq!(with.practice, c.inner_states(&demo.states));
+    assert!(with.practice.iter().any(|p| !p.is_empty()));
+    // Without practice resets the states are never used: the same run as a bare table's.
+    let run = |s: &Skills<3, 2, SKILLS>| {
+        let mut cfg = config(1, 1500, 500, false);
+        cfg.dcil.practice_resets = 0.0;
+        let r = dcil::train(&mut DubinsMaze::new(), s, &cfg, |_| {});
+        blob_of(&r, &s.table, &cfg).unwrap()
+    };
+    assert!(run(&with) == run(&bare(&with.table)));
+}
+
+#[test]
 fn dcil_chains_a_short_maze_and_the_blob_replays_it_bit_for_bit() {
     let mut env = DubinsMaze::new();
     let table = short_skills(31);
     assert_eq!(table.len(), 3);
     let cfg = config(1, 30_000, 250, true);
-    let run = dcil::train(&mut env, &table, &cfg, |_| {});
+    let run = dcil::train(&mut env, &bare(&table), &cfg, |_| {});
     eprintln!(
         "short maze: first chain at {:?} env steps, {:.1} s",
         run.first_chain, run.wall_seconds
@@ -133,7 +162,7 @@ fn same_seed_same_blob() {
     let cfg = config(5, 1500, 500, false);
     let blob = || {
         blob_of(
-            &dcil::train(&mut env.clone(), &table, &cfg, |_| {}),
+            &dcil::train(&mut env.clone(), &bare(&table), &cfg, |_| {}),
             &table,
             &cfg,
         )
@@ -151,7 +180,7 @@ fn the_averaged_actor_is_the_one_evaluated_and_returned() {
         c.dcil.actor_ema = ema;
         c
     };
-    let train = |c: &TrainConfig| dcil::train(&mut DubinsMaze::new(), &table, c, |_| {});
+    let train = |c: &TrainConfig| dcil::train(&mut DubinsMaze::new(), &bare(&table), c, |_| {});
     // Rate 0 is "no average": the latest actor.
     let (latest, full_rate) = (train(&cfg(0.0)), train(&cfg(1.0)));
     // Rate 1 averages nothing away: the latest actor, bit for bit.
@@ -184,10 +213,15 @@ fn a_run_paused_checkpointed_and_resumed_gives_the_same_blob() {
     let table = short_skills(21);
     let cfg = config(4, 2000, 250, false);
     let export = |run: &dcil::DcilRun<3>| blob_of(run, &table, &cfg).unwrap();
-    let whole = export(&dcil::train(&mut DubinsMaze::new(), &table, &cfg, |_| {}));
+    let whole = export(&dcil::train(
+        &mut DubinsMaze::new(),
+        &bare(&table),
+        &cfg,
+        |_| {},
+    ));
     // Paused at the third evaluation (750 env steps, after learning started), saved, dropped.
     let mut env = DubinsMaze::new();
-    let mut t = Trainer::new(&mut env, &table, &cfg);
+    let mut t = Trainer::new(&mut env, &bare(&table), &cfg);
     let mut evals = 0;
     let stop = t.run(&mut env, &table, |_| {
         evals += 1;
@@ -249,7 +283,7 @@ fn a_critic_that_blows_up_is_rolled_back_and_reported() {
     cfg.sac.critic_lr = 0.9;
     cfg.sac.actor_lr = 0.9;
     cfg.sac.gamma = 0.999;
-    let run = dcil::train(&mut DubinsMaze::new(), &table, &cfg, |_| {});
+    let run = dcil::train(&mut DubinsMaze::new(), &bare(&table), &cfg, |_| {});
     eprintln!(
         "lr 0.9: {} divergences, diverged {}, {} env steps",
         run.divergences, run.diverged, run.env_steps
@@ -263,7 +297,7 @@ fn a_critic_that_blows_up_is_rolled_back_and_reported() {
     // The default settings never roll back.
     let calm = dcil::train(
         &mut DubinsMaze::new(),
-        &table,
+        &bare(&table),
         &config(2, 3000, 250, false),
         |_| {},
     );
@@ -329,7 +363,7 @@ fn arrival_resets_start_rollouts_where_the_chain_entered_and_resume_the_same() {
     assert_ne!(on.hash(), off.hash());
     let run = |c: &TrainConfig| {
         let mut e = env.clone();
-        let r = dcil::train(&mut e, &table, c, |_| {});
+        let r = dcil::train(&mut e, &bare(&table), c, |_| {});
         (blob_of(&r, &table, c).unwrap(), e.from_arrivals)
     };
     let ((b_off, n_off), (b_on, n_on)) = (run(&off), run(&on));
@@ -339,7 +373,7 @@ fn arrival_resets_start_rollouts_where_the_chain_entered_and_resume_the_same() {
     assert_ne!(b_on, b_off);
     // The pools are part of the checkpoint: paused, resumed, the same run.
     let mut e = env.clone();
-    let mut t = Trainer::new(&mut e, &table, &on);
+    let mut t = Trainer::new(&mut e, &bare(&table), &on);
     let mut evals = 0;
     let stop = t.run(&mut e, &table, |_| {
         evals += 1;
@@ -379,7 +413,7 @@ fn strict_stop_goes_on_past_a_chain_that_timed_out() {
         c.dcil.strict_stop = strict;
         c
     };
-    let train = |c: &TrainConfig| dcil::train(&mut PointMass::new(), &table, c, |_| {});
+    let train = |c: &TrainConfig| dcil::train(&mut PointMass::new(), &bare(&table), c, |_| {});
     // Off, the option is not in the settings (nor in the hash).
     assert!(!cfg(false).to_toml().contains("strict"));
     assert_eq!(cfg(false).hash(), config(2, 1200, 200, true).hash());

@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use dcil_core::{ChainEvent, SkillTable};
+use dcil_core::ChainEvent;
 use dcil_train::baselines::Method;
 use dcil_train::chain_eval::{self, ChainRun};
 use dcil_train::codec::InputCodec;
@@ -14,6 +14,7 @@ use dcil_train::env::GoalEnv;
 use dcil_train::export;
 use dcil_train::run::EvalPoint;
 pub use dcil_train::run::{Control, Pausable, Paused, drive};
+use dcil_train::skills::Skills;
 use serde::{Deserialize, Serialize};
 
 /// A field present in a record (a `null` included) is known.
@@ -256,18 +257,18 @@ pub enum TrainEnd<const S: usize> {
     Stopped(u64),
 }
 
-/// DCIL in `env` on `table`, with checkpoints, resume and a stop request.
+/// DCIL in `env` on `skills`, with checkpoints, resume and a stop request.
 pub fn train_in<E, const S: usize, const G: usize, const A: usize, const N: usize>(
     c: &TrainConfig,
     env: &mut E,
-    table: &SkillTable<S, G, N>,
+    skills: &Skills<S, G, N>,
     demo_states: usize,
-    practice: &[Vec<[f32; S]>],
     mut ctl: Control<'_>,
 ) -> Result<TrainEnd<S>, String>
 where
     E: GoalEnv<S, G, A>,
 {
+    let table = &skills.table;
     let n = table.len();
     let variant = c.ablation.variant();
     tracing::info!(
@@ -282,11 +283,7 @@ where
     );
     let trainer = match &ctl.resume {
         Some(bytes) => Trainer::resume(bytes, c, n).map_err(|e| format!("--resume: {e}"))?,
-        None => {
-            let mut t = Trainer::new(env, table, c);
-            t.set_practice_starts(practice);
-            t
-        }
+        None => Trainer::new(env, skills, c),
     };
     let mut job = dcil_train::dcil::Job {
         trainer,

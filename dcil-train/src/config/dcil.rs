@@ -109,7 +109,7 @@ pub struct DcilConfig {
     /// chaining bonus pays for when the next skill can go on from there (0: never). Such
     /// rollouts, and the entries into the next skill they lead to, are left out of the
     /// statistics, which measure the chain from the skills' starts. A deviation from the
-    /// paper; it needs the pieces' states ([`Trainer::set_practice_starts`](crate::dcil::Trainer::set_practice_starts)).
+    /// paper; it needs the pieces' states ([`Skills::practice`](crate::skills::Skills::practice)).
     #[serde(default, skip_serializing_if = "super::is_zero_f32")]
     pub practice_resets: f32,
     /// `practice_resets` also for a skill still unsolved after `explore_double_after` attempts

@@ -31,6 +31,7 @@ use crate::norm::RunningNorm;
 use crate::replay::{RawBatch, ReplayBuffer, Transition};
 use crate::rng::uniform_f32;
 use crate::sac::{Batch, Sac, UpdateStats};
+use crate::skills::Skills;
 
 mod bonus;
 mod checkpoint;
@@ -198,17 +199,18 @@ pub struct Trainer<const S: usize, const G: usize, const A: usize> {
 }
 
 impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
-    /// A fresh run: seeded networks, the first training rollout reset to its skill's start.
-    /// Practice resets need [`Trainer::set_practice_starts`] next (without it they never
-    /// happen).
+    /// A fresh run on `skills`: seeded networks, the first training rollout reset to its
+    /// skill's start; later rollouts may start at the skills' practice states
+    /// ([`DcilConfig::practice_resets`]), which are part of the run's checkpoint.
     pub fn new<E, const N: usize>(
         env: &mut E,
-        table: &SkillTable<S, G, N>,
+        skills: &Skills<S, G, N>,
         config: &TrainConfig,
     ) -> Self
     where
         E: GoalEnv<S, G, A>,
     {
+        let table = &skills.table;
         let (sc, cfg) = (&config.sac, &config.dcil);
         let od = S + G;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(config.seed);
@@ -249,6 +251,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         st.start_rollout(env, table.skills(), config);
         st.env_state = *env.state();
         st.env_snapshot = env.snapshot();
+        // After the first rollout's start, as the runs before `Skills` made it.
+        st.practice = skills.practice.iter().map(|v| v.concat()).collect();
         Self::with_state(st, config)
     }
 
@@ -265,14 +269,6 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             t0: Instant::now(),
             config: config.clone(),
         }
-    }
-
-    /// Gives [`DcilConfig::practice_resets`] the demonstration's states inside each skill's
-    /// piece ([`Cut::inner_states`](crate::skills::Cut::inner_states)), one list per skill.
-    /// They are part of the run's checkpoint. Without them (or for a skill without any), a
-    /// rollout starts at its skill's start as ever.
-    pub fn set_practice_starts(&mut self, inner: &[Vec<[f32; S]>]) {
-        self.st.practice = inner.iter().map(|v| v.concat()).collect();
     }
 
     /// Env steps taken so far.
@@ -694,26 +690,24 @@ fn select(
     }
 }
 
-/// Trains a DCIL policy on `env` for the skills of `table` (resetting to their starts), in one
-/// go. `progress` is called after every evaluation. It has no demonstration states, so
-/// [`DcilConfig::practice_resets`] does nothing here whatever its value: a run with practice
-/// is [`Trainer::new`], [`Trainer::set_practice_starts`] and [`Trainer::run`], as `dcil train`
-/// makes it.
+/// Trains a DCIL policy on `env` for `skills` (resetting to their starts, and to their
+/// practice states as the settings say), in one go, as `dcil train` does. `progress` is called
+/// after every evaluation.
 pub fn train<E, const S: usize, const G: usize, const A: usize, const N: usize>(
     env: &mut E,
-    table: &SkillTable<S, G, N>,
+    skills: &Skills<S, G, N>,
     config: &TrainConfig,
     mut progress: impl FnMut(&EvalPoint),
 ) -> DcilRun<S>
 where
     E: GoalEnv<S, G, A>,
 {
-    let mut trainer = Trainer::new(env, table, config);
-    trainer.run(env, table, |p| {
+    let mut trainer = Trainer::new(env, skills, config);
+    trainer.run(env, &skills.table, |p| {
         progress(p);
         Flow::Continue
     });
-    trainer.finish(env, table)
+    trainer.finish(env, &skills.table)
 }
 
 #[cfg(test)]
@@ -734,14 +728,37 @@ mod tests {
     }
 
     #[test]
+    fn new_runs_take_their_practice_states_from_the_skills() {
+        let table = two_skills();
+        let inner = vec![vec![[-0.6, 0.0], [-0.4, 0.1]], vec![[0.2, 0.0]]];
+        let skills = Skills {
+            table: table.clone(),
+            practice: inner,
+        };
+        let config = TrainConfig::default();
+        let t = Trainer::new(&mut PointMass::new(), &skills, &config);
+        assert_eq!(
+            t.st.practice,
+            vec![vec![-0.6, 0.0, -0.4, 0.1], vec![0.2, 0.0]]
+        );
+        let bare = Trainer::new(&mut PointMass::new(), &Skills::without_demo(table), &config);
+        assert!(bare.st.practice.is_empty());
+        // The first rollout starts where it did before practice states came with the skills.
+        assert_eq!(t.st.env_state, bare.st.env_state);
+    }
+
+    #[test]
     fn practice_resets_start_a_broken_links_skill_inside_its_piece_and_count_nothing() {
         let table = two_skills();
         let inner = vec![vec![[-0.6, 0.0], [-0.4, 0.1]], vec![[0.2, 0.0]]];
         let mut config = TrainConfig::default();
         config.dcil.practice_resets = 1.0;
         let mut env = PointMass::new();
-        let mut t = Trainer::new(&mut env, &table, &config);
-        t.set_practice_starts(&inner);
+        let skills = Skills {
+            table: table.clone(),
+            practice: inner.clone(),
+        };
+        let mut t = Trainer::new(&mut env, &skills, &config);
         let st = &mut t.st;
         // While skill 0's link works, every rollout starts at its skill's start.
         for _ in 0..200 {
@@ -791,8 +808,11 @@ mod tests {
         config.dcil.practice_unsolved = false;
         config.dcil.explore_double_after = 5;
         let mut env = PointMass::new();
-        let mut t = Trainer::new(&mut env, &table, &config);
-        t.set_practice_starts(&inner);
+        let skills = Skills {
+            table: table.clone(),
+            practice: inner.clone(),
+        };
+        let mut t = Trainer::new(&mut env, &skills, &config);
         let st = &mut t.st;
         // Skill 0 failed 5 times in a row, skill 1 never tried (unsolved, not stuck).
         for _ in 0..5 {
@@ -830,7 +850,7 @@ mod tests {
         // Two steps: skill 0 from its goal's centre succeeds and overshoots, skill 1 times out.
         let stats_after = |practicing: bool| {
             let mut env = PointMass::new();
-            let mut t = Trainer::new(&mut env, &table, &config);
+            let mut t = Trainer::new(&mut env, &Skills::without_demo(table.clone()), &config);
             (t.st.skill, t.st.practicing, t.st.overshot) = (0, practicing, false);
             env.reset_to(&[0.0, 0.0]);
             t.st.env_state = *env.state();

@@ -18,6 +18,7 @@ use dcil_runtime::{ControllerConfig, Mode};
 use dcil_train::dcil::{Flow, Stop, Trainer, train};
 use dcil_train::demo::DemoErrorKind;
 use dcil_train::env::GoalEnv;
+use dcil_train::skills::Skills;
 use dcil_train::{chain_eval, export, skills};
 
 fn sim() -> FetchSim {
@@ -250,7 +251,7 @@ fn dcil_trains_on_fetch_and_a_resumed_run_is_the_same_run() {
     let c = short_config();
     let table = skill_table(&d, &c);
     let mut env = FetchEnv::new(sim(), &d).unwrap();
-    let whole = train(&mut env, &table, &c, |_| {});
+    let whole = train(&mut env, &Skills::without_demo(table.clone()), &c, |_| {});
     assert_eq!(whole.env_steps, 1_200);
     assert_eq!(whole.evals.len(), 3);
     assert!(whole.sac.is_finite() && !whole.diverged);
@@ -276,7 +277,7 @@ fn dcil_trains_on_fetch_and_a_resumed_run_is_the_same_run() {
 
     // Paused at the first evaluation, checkpointed, resumed in a new simulator.
     let mut env = FetchEnv::new(sim(), &d).unwrap();
-    let mut t = Trainer::new(&mut env, &table, &c);
+    let mut t = Trainer::new(&mut env, &Skills::without_demo(table.clone()), &c);
     assert_eq!(t.run(&mut env, &table, |_| Flow::Pause), Stop::Paused);
     let bytes = t.checkpoint();
     drop(t);

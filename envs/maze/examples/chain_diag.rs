@@ -45,15 +45,16 @@ fn main() {
         Some(dcil_maze::policy::HEADING),
     )
     .unwrap();
-    let table = cut.table::<{ dcil_maze::policy::SKILLS }>().unwrap();
+    let skills = cut
+        .skills::<{ dcil_maze::policy::SKILLS }>(&demo.states)
+        .unwrap();
+    let table = &skills.table;
     if let Ok(v) = std::env::var("PRACTICE") {
         cfg.dcil.practice_resets = v.parse().unwrap();
     }
-    let practice = cut.inner_states(&demo.states);
     let sk = cut.skills;
     let mut last = 0;
-    let mut trainer = dcil::Trainer::new(&mut env, &table, &cfg);
-    trainer.set_practice_starts(&practice);
+    let mut trainer = dcil::Trainer::new(&mut env, &skills, &cfg);
     trainer.run(&mut env, &table, |p| {
         if p.env_steps >= last + 5000 {
             last = p.env_steps;

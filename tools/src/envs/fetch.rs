@@ -4,14 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use dcil_core::SkillTable;
 use dcil_core::format::MetaView;
 use dcil_fetch::env::{FetchDemo, FetchEnv, box_placed, expert_demo};
 use dcil_fetch::layout::{self, GOAL, STATE};
 use dcil_fetch::policy::SKILLS;
 use dcil_fetch::sim::{FetchSim, assets_dir};
 use dcil_train::config::{EnvName, TrainConfig};
-use dcil_train::skills;
+use dcil_train::skills::{self, Skills};
 
 use super::{Environment, Prepared as PreparedJob, RunData};
 use crate::job::{self, Control, Ended, Outcome, Summary, TrainEnd};
@@ -99,15 +98,10 @@ impl Environment for Fetch {
         let states = demo.demo();
         let cut = skills::extract(&states, &layout::goal_space(), &c.skills)
             .map_err(|e| format!("{}: {e}", job::demo_name(c)))?;
-        let practice = cut.inner_states(&states.states);
-        let table = cut
-            .table()
+        let skills = cut
+            .skills(&states.states)
             .map_err(|e| format!("{}: skill table: {e}", job::demo_name(c)))?;
-        Ok(Box::new(Prepared {
-            demo,
-            table,
-            practice,
-        }))
+        Ok(Box::new(Prepared { demo, skills }))
     }
 }
 
@@ -116,10 +110,8 @@ impl Environment for Fetch {
 struct Prepared {
     /// The demonstration (observations and simulator states).
     pub demo: FetchDemo,
-    /// Its skills.
-    pub table: SkillTable<STATE, GOAL, SKILLS>,
-    /// The demonstration's states inside each skill's piece (`dcil.practice_resets`).
-    pub practice: Vec<Vec<[f32; STATE]>>,
+    /// Its skills, with the demonstration's states inside each piece.
+    pub skills: Skills<STATE, GOAL, SKILLS>,
 }
 
 /// A finished Fetch run's data for its files and figures.
@@ -158,7 +150,7 @@ impl PreparedJob for Prepared {
             "{name}: {} states, the box {} the target compartment at the end, {} skills at eps_dist {}",
             self.demo.states.len(),
             if placed { "in" } else { "not in" },
-            self.table.len(),
+            self.skills.table.len(),
             c.skills.eps_dist
         );
         (self.demo.to_json(), line)
@@ -171,13 +163,9 @@ impl PreparedJob for Prepared {
 
 /// Trains a prepared Fetch job.
 fn run_with(c: &TrainConfig, p: Prepared, ctl: Control<'_>) -> Result<Ended, String> {
-    let Prepared {
-        demo,
-        table,
-        practice,
-    } = p;
+    let Prepared { demo, skills } = p;
     let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
-    let mut t = match job::train_in(c, &mut env, &table, demo.states.len(), &practice, ctl)? {
+    let mut t = match job::train_in(c, &mut env, &skills, demo.states.len(), ctl)? {
         TrainEnd::Trained(t) => t,
         TrainEnd::Stopped(at) => return Ok(Ended::Stopped(at)),
     };
@@ -187,7 +175,7 @@ fn run_with(c: &TrainConfig, p: Prepared, ctl: Control<'_>) -> Result<Ended, Str
     };
     let alone = dcil_train::chain_eval::each_skill_alone(
         &mut env,
-        &table,
+        &skills.table,
         &codec,
         &mut t.run.sac,
         &t.run.norm,
@@ -199,9 +187,9 @@ fn run_with(c: &TrainConfig, p: Prepared, ctl: Control<'_>) -> Result<Ended, Str
         ));
     }
     let placed = t.run.final_run.states.last().is_some_and(box_placed);
-    let mut summary = job::summarize(c, &t.run, table.len(), Some(placed));
+    let mut summary = job::summarize(c, &t.run, skills.table.len(), Some(placed));
     summary.int8 = Some(job::Int8Summary::of(&t));
-    let goals = table.skills().iter().map(|s| s.goal).collect();
+    let goals = skills.table.skills().iter().map(|s| s.goal).collect();
     Ok(Ended::Done(Box::new(Outcome {
         summary,
         blob: t.blob,

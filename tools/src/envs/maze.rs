@@ -4,14 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use dcil_core::SkillTable;
 use dcil_core::format::MetaView;
 use dcil_maze::env::DubinsMaze;
 use dcil_maze::policy::{self, STATE, STATE_NAMES};
 use dcil_train::baselines::{self, BaselineRun, DemoPairs, Method};
 use dcil_train::config::{EnvName, TrainConfig};
 use dcil_train::demo::Demo;
-use dcil_train::skills;
+use dcil_train::skills::{self, Skills};
 
 use super::{Environment, Prepared, RunData};
 use crate::job::{
@@ -126,15 +125,10 @@ impl Environment for Maze {
             Some(policy::HEADING),
         )
         .map_err(|e| format!("{}: {e}", demo_name(c)))?;
-        let table = cut
-            .table()
+        let skills = cut
+            .skills(&demo.states)
             .map_err(|e| format!("{}: skill table: {e}", demo_name(c)))?;
-        let practice = cut.inner_states(&demo.states);
-        Ok(Box::new(MazeJob {
-            demo,
-            table,
-            practice,
-        }))
+        Ok(Box::new(MazeJob { demo, skills }))
     }
 }
 
@@ -178,9 +172,8 @@ pub fn load_demo(c: &TrainConfig) -> Result<Demo<STATE>, String> {
 #[derive(Debug)]
 struct MazeJob {
     demo: Demo<STATE>,
-    table: SkillTable<STATE, { policy::GOAL }, { policy::SKILLS }>,
-    /// The demonstration's states inside each skill's piece (`dcil.practice_resets`).
-    practice: Vec<Vec<[f32; STATE]>>,
+    /// Its skills, with the demonstration's states inside each piece.
+    skills: Skills<STATE, { policy::GOAL }, { policy::SKILLS }>,
 }
 
 impl Prepared for MazeJob {
@@ -193,18 +186,14 @@ impl Prepared for MazeJob {
             "{name}: {} states, arc length {:.2}, {} skills at eps_dist {}",
             self.demo.states.len(),
             self.demo.arc_length(&policy::goal_space()),
-            self.table.len(),
+            self.skills.table.len(),
             c.skills.eps_dist
         );
         (self.demo.to_csv(&STATE_NAMES), line)
     }
 
     fn run(self: Box<Self>, c: &TrainConfig, ctl: Control<'_>) -> Result<Ended, String> {
-        let MazeJob {
-            demo,
-            table,
-            practice,
-        } = *self;
+        let MazeJob { demo, skills } = *self;
         if c.method != Method::Dcil {
             let run = match baseline_in(c, &demo, ctl)? {
                 Paused::Done(run) => run,
@@ -219,11 +208,11 @@ impl Prepared for MazeJob {
             })));
         }
         let mut env = DubinsMaze::new();
-        let t = match job::train_in(c, &mut env, &table, demo.states.len(), &practice, ctl)? {
+        let t = match job::train_in(c, &mut env, &skills, demo.states.len(), ctl)? {
             TrainEnd::Trained(t) => t,
             TrainEnd::Stopped(at) => return Ok(Ended::Stopped(at)),
         };
-        let mut summary = job::summarize(c, &t.run, table.len(), None);
+        let mut summary = job::summarize(c, &t.run, skills.table.len(), None);
         summary.int8 = Some(Int8Summary::of(&t));
         Ok(Ended::Done(Box::new(Outcome {
             summary,

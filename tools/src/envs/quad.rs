@@ -4,14 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use dcil_core::SkillTable;
 use dcil_core::format::MetaView;
 use dcil_quad::dynamics::{self, GATES};
 use dcil_quad::env::Quad;
 use dcil_quad::policy::{self, GOAL, SKILLS, STATE, STATE_NAMES};
 use dcil_train::config::{EnvName, TrainConfig};
 use dcil_train::demo::Demo;
-use dcil_train::skills;
+use dcil_train::skills::{self, Skills};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -114,15 +113,10 @@ impl Environment for QuadEnv {
         };
         let cut = skills::extract(&demo, &policy::goal_space(), &c.skills)
             .map_err(|e| format!("{}: {e}", demo_name(c)))?;
-        let table = cut
-            .table()
+        let skills = cut
+            .skills(&demo.states)
             .map_err(|e| format!("{}: skill table: {e}", demo_name(c)))?;
-        let practice = cut.inner_states(&demo.states);
-        Ok(Box::new(QuadJob {
-            demo,
-            table,
-            practice,
-        }))
+        Ok(Box::new(QuadJob { demo, skills }))
     }
 }
 
@@ -130,9 +124,8 @@ impl Environment for QuadEnv {
 #[derive(Debug)]
 struct QuadJob {
     demo: Demo<STATE>,
-    table: SkillTable<STATE, GOAL, SKILLS>,
-    /// The demonstration's states inside each skill's piece (`dcil.practice_resets`).
-    practice: Vec<Vec<[f32; STATE]>>,
+    /// Its skills, with the demonstration's states inside each piece.
+    skills: Skills<STATE, GOAL, SKILLS>,
 }
 
 impl Prepared for QuadJob {
@@ -146,26 +139,22 @@ impl Prepared for QuadJob {
             self.demo.states.len(),
             self.demo.states.len() as f64 * policy::PERIOD_US as f64 * 1e-6,
             self.demo.arc_length(&policy::goal_space()),
-            self.table.len(),
+            self.skills.table.len(),
             c.skills.eps_dist
         );
         (self.demo.to_csv(&STATE_NAMES), line)
     }
 
     fn run(self: Box<Self>, c: &TrainConfig, ctl: Control<'_>) -> Result<Ended, String> {
-        let QuadJob {
-            demo,
-            table,
-            practice,
-        } = *self;
+        let QuadJob { demo, skills } = *self;
         let mut env = Quad::new();
-        let t = match job::train_in(c, &mut env, &table, demo.states.len(), &practice, ctl)? {
+        let t = match job::train_in(c, &mut env, &skills, demo.states.len(), ctl)? {
             TrainEnd::Trained(t) => t,
             TrainEnd::Stopped(at) => return Ok(Ended::Stopped(at)),
         };
-        let mut summary = job::summarize(c, &t.run, table.len(), None);
+        let mut summary = job::summarize(c, &t.run, skills.table.len(), None);
         summary.int8 = Some(Int8Summary::of(&t));
-        let goals = table.skills().iter().map(|s| s.goal).collect();
+        let goals = skills.table.skills().iter().map(|s| s.goal).collect();
         Ok(Ended::Done(Box::new(Outcome {
             summary,
             evals: t.run.evals,

@@ -131,7 +131,7 @@ pub fn maze_only(bytes: &[u8]) -> Result<(), String> {
         let a = view.meta().arch;
         if crate::envs::shape_of(a) != (STATE, GOAL, HIDDEN, ACTION) {
             return Err(format!(
-                "a policy of another environment (state {} + goal {} -> {:?} -> {} actions; the maze's is {STATE} + {GOAL} -> {HIDDEN:?} -> {ACTION}): `dcil eval`, `dcil plot` and pushed runs chain maze policies (a Fetch run's chain is its final evaluation in summary.json, and `dcil inspect` checks any blob)",
+                "a policy of another environment (state {} + goal {} -> {:?} -> {} actions; the maze's is {STATE} + {GOAL} -> {HIDDEN:?} -> {ACTION}): `dcil plot` and `dcil eval --pushes` are the maze's (every run's figures are drawn into its directory when it ends; `dcil eval` chains any environment's blob, and `dcil inspect` checks any blob)",
                 a.state, a.goal, a.hidden, a.action
             ));
         }

@@ -158,6 +158,7 @@ pub fn run(args: &PlotArgs) -> Result<(), String> {
         args.path.clone()
     };
     let blob = std::fs::read(&blob_path).map_err(|e| format!("{}: {e}", blob_path.display()))?;
+    crate::blob::maze_only(&blob).map_err(|e| format!("{}: {e}", blob_path.display()))?;
     let demo_path = args.demo.clone().or_else(|| {
         is_dir
             .then(|| args.path.join("demo.csv"))

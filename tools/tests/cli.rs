@@ -1212,20 +1212,131 @@ fn settings_that_cannot_run_are_refused_up_front() {
     ] {
         assert!(text.contains(key), "{key}");
     }
-    // A Fetch blob is refused by the maze-only commands, saying so.
+    // A Fetch blob is refused by eval, saying why: in a build without Fetch no environment has
+    // its shape, in one with it Fetch's chain is its run's final evaluation; pushes are the
+    // maze's.
     let fetch = Path::new(env!("CARGO_MANIFEST_DIR")).join("../envs/fetch/data/policy.dcil");
-    for extra in [&[][..], &["--pushes", "1"], &["--action-noise", "0.01"]] {
+    for (extra, why) in [
+        (&[][..], "chain"),
+        (&["--action-noise", "0.01"][..], "chain"),
+        (&["--pushes", "1"][..], "another environment"),
+    ] {
         let mut a = vec!["eval", fetch.to_str().unwrap()];
         a.extend_from_slice(extra);
         let o = dcil(&a);
         let e = String::from_utf8_lossy(&o.stderr);
+        let said = if cfg!(feature = "fetch") || why != "chain" {
+            e.contains(why)
+        } else {
+            e.contains("no environment of this build has a policy of this shape")
+        };
+        assert!(!o.status.success() && said, "{extra:?}: {e}");
+    }
+    // The quadrotor's blob chains through the same seam; its pushes and plot say they are the
+    // maze's.
+    let quad = Path::new(env!("CARGO_MANIFEST_DIR")).join("../envs/quad/data/policy.dcil");
+    let o = dcil(&["eval", quad.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success()
+            && out.contains("chained to the end (9 of 9 skills reached, zone 4 of 4"),
+        "{out}"
+    );
+    let o = dcil(&[
+        "eval",
+        quad.to_str().unwrap(),
+        "--action-noise",
+        "0.05",
+        "--runs",
+        "20",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["runs"], 20);
+    assert!(v["chain_success"].as_u64().unwrap() <= 20);
+    for a in [
+        &["eval", quad.to_str().unwrap(), "--pushes", "1"][..],
+        &["plot", quad.to_str().unwrap()],
+    ] {
+        let o = dcil(a);
+        let e = String::from_utf8_lossy(&o.stderr);
         assert!(
-            !o.status.success() && e.contains("another environment"),
-            "{extra:?}: {e}"
+            !o.status.success() && e.contains("are the maze's"),
+            "{a:?}: {e}"
         );
     }
     // A negative value of an eval flag gets the flag's own range error.
     let o = dcil(&["eval", policy().to_str().unwrap(), "--action-noise", "-1"]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("--action-noise must be"), "{e}");
+}
+
+#[test]
+fn the_quadrotor_trains_through_the_same_tool_and_its_run_can_be_replaced() {
+    let out = tmp("quad");
+    let o = dcil(&[
+        "train",
+        "--env",
+        "quad",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    // The committed quadrotor policy's run: demo 1, seed 1, every goal in order.
+    assert_eq!(
+        (v["chain_strict"].clone(), v["skills_total"].clone()),
+        (true.into(), 9.into())
+    );
+    assert_eq!(v["demo"], "pilot:1");
+    for f in [
+        "policy.dcil",
+        "policy-int8.dcil",
+        "demo.csv",
+        "config.toml",
+        "slalom.png",
+        "slalom.svg",
+        "learning.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let settings = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(settings.contains("name = \"quad\"") && settings.contains("eval_timeout = \"stop\""));
+    // The blob is the committed one but for its code revision and checksum.
+    let ours = std::fs::read(out.join("policy.dcil")).unwrap();
+    let committed =
+        std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("../envs/quad/data/policy.dcil"))
+            .unwrap();
+    assert_eq!(ours.len(), committed.len());
+    let differing = ours.iter().zip(&committed).filter(|(a, b)| a != b).count();
+    assert!(differing <= 44, "{differing} bytes differ");
+    // Its own figures are dcil's: --force replaces the run.
+    let o = dcil(&[
+        "train",
+        "--env",
+        "quad",
+        "--max-steps",
+        "200",
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A name no environment has is refused, naming those there are.
+    let o = dcil(&[
+        "train",
+        "--env",
+        "boat",
+        "--out",
+        tmp("boat").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("no environment `boat`") && e.contains("quad"),
+        "{e}"
+    );
 }

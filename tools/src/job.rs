@@ -8,89 +8,15 @@ use dcil_core::ChainEvent;
 use dcil_train::baselines::Method;
 use dcil_train::chain_eval::{self, ChainRun};
 use dcil_train::codec::InputCodec;
-use dcil_train::config::{TrainConfig, Variant};
+use dcil_train::config::TrainConfig;
 use dcil_train::dcil::{DcilRun, Trainer};
 use dcil_train::env::GoalEnv;
 use dcil_train::export;
 use dcil_train::run::EvalPoint;
 pub use dcil_train::run::{Control, Pausable, Paused, drive};
 use dcil_train::skills::Skills;
-use serde::{Deserialize, Serialize};
 
-/// A field present in a record (a `null` included) is known.
-fn known<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<u64>>, D::Error> {
-    Option::<u64>::deserialize(d).map(Some)
-}
-
-/// The summary printed as JSON (and kept in a sweep's records).
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Summary {
-    /// The final chained evaluation reached the last goal with the task done (Fetch: the box in
-    /// the compartment).
-    pub chain_success: bool,
-    /// The final chained evaluation reached every goal, none after a timeout.
-    #[serde(default)]
-    pub chain_strict: bool,
-    /// Env steps taken.
-    pub env_steps: u64,
-    /// Env steps at the first full chain.
-    pub env_steps_to_first_chain: Option<u64>,
-    /// Wall seconds at the first full chain.
-    pub wall_seconds_to_first_chain: Option<f64>,
-    /// Env steps at the first strict full chain (every goal, none after a timeout), if any;
-    /// the outer `None` when the record is older than the measure (unknown).
-    #[serde(
-        default,
-        deserialize_with = "known",
-        skip_serializing_if = "Option::is_none"
-    )]
-    pub env_steps_to_first_strict_chain: Option<Option<u64>>,
-    /// Wall seconds of training.
-    pub wall_seconds: f64,
-    /// Env steps per second (evaluations included).
-    pub env_steps_per_second: f64,
-    /// Skills reached in the final chained evaluation.
-    pub skills_reached: usize,
-    /// Skills in the chain.
-    pub skills_total: usize,
-    /// Highest zone (1–23) of the final chained evaluation (0 on Fetch).
-    pub max_zone: u8,
-    /// Fetch: the box is in the target compartment at the end of the final chained run.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub box_placed: Option<bool>,
-    /// Env steps at the evaluation whose policy was exported (the first full chain, else the
-    /// best chain seen).
-    pub policy_from_step: u64,
-    /// The training seed.
-    pub seed: u64,
-    /// The demonstration ("rrt:D" or the file).
-    pub demo: String,
-    /// Which ablation.
-    pub variant: Variant,
-    /// What was trained (DCIL unless a baseline; for a baseline `max_zone` is its progress
-    /// measure and the "chain" is its one goal, the demonstration's end).
-    #[serde(default, skip_serializing_if = "is_dcil")]
-    pub method: Method,
-    /// Updates rolled back because they left a loss or a parameter non-finite.
-    #[serde(default)]
-    pub divergences: u32,
-    /// Training was stopped because updates kept diverging (the policy is the best evaluated).
-    #[serde(default)]
-    pub diverged: bool,
-    /// The int8 policy's chained run (DCIL runs; absent in older records).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub int8: Option<Int8Summary>,
-    /// The run directory, when one was written.
-    pub out: Option<String>,
-}
-
-#[allow(
-    clippy::trivially_copy_pass_by_ref,
-    reason = "serde's skip_serializing_if signature"
-)]
-fn is_dcil(m: &Method) -> bool {
-    *m == Method::Dcil
-}
+pub use crate::record::{Int8Summary, Summary};
 
 /// A finished job.
 #[derive(Debug)]
@@ -330,23 +256,6 @@ where
     })))
 }
 
-/// What the int8 policy of a run does, beside the f32 one.
-#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-pub struct Int8Summary {
-    /// Its chained evaluation reached the last goal with the task done.
-    pub chain_success: bool,
-    /// And every goal, none after a timeout.
-    pub chain_strict: bool,
-    /// Skills reached.
-    pub skills_reached: usize,
-    /// Highest zone of the chained run (0 on Fetch).
-    pub max_zone: u8,
-    /// Bytes of the int8 blob.
-    pub bytes: usize,
-    /// Bytes of the f32 blob.
-    pub f32_bytes: usize,
-}
-
 impl Int8Summary {
     /// The summary of `t`'s int8 policy.
     pub fn of<const S: usize>(t: &Trained<S>) -> Self {
@@ -378,12 +287,13 @@ pub fn summarize<const S: usize>(
         .iter()
         .any(|e| matches!(e, ChainEvent::SkillTimedOut { .. }));
     Summary {
+        record: crate::record::RECORD_VERSION,
         chain_success: run.final_run.task_done,
         chain_strict: run.final_run.task_done && !timed_out,
         env_steps: run.env_steps,
         env_steps_to_first_chain: run.first_chain,
         wall_seconds_to_first_chain: first_wall,
-        env_steps_to_first_strict_chain: Some(run.first_strict_chain),
+        env_steps_to_first_strict_chain: run.first_strict_chain,
         wall_seconds: run.wall_seconds,
         env_steps_per_second: run.env_steps as f64 / run.wall_seconds.max(1e-9),
         skills_reached: run.final_run.skills_reached,

@@ -16,6 +16,7 @@ mod plot;
 mod progress;
 mod pushes;
 mod quantize;
+mod record;
 mod rundir;
 mod slurm;
 mod sweep;

@@ -320,12 +320,13 @@ fn summarize_baseline(c: &TrainConfig, run: &BaselineRun) -> Summary {
         .and_then(|s| run.evals.iter().find(|e| e.env_steps == s))
         .map(|e| e.wall_seconds);
     Summary {
+        record: crate::record::RECORD_VERSION,
         chain_success: done,
         chain_strict: done,
         env_steps: run.env_steps,
         env_steps_to_first_chain: run.first_success,
         wall_seconds_to_first_chain: first_wall,
-        env_steps_to_first_strict_chain: Some(run.first_success),
+        env_steps_to_first_strict_chain: run.first_success,
         wall_seconds: run.wall_seconds,
         env_steps_per_second: run.env_steps as f64 / run.wall_seconds.max(1e-9),
         skills_reached: last.map_or(0, |e| e.skills_reached),

@@ -102,6 +102,7 @@ struct Run {
     /// The run's resolved settings (TOML; seeds and variant included), which a resumed sweep
     /// must match to reuse the run.
     settings: String,
+    #[serde(deserialize_with = "crate::record::any_version")]
     summary: job::Summary,
     /// (env steps, chained so far, max zone) at each evaluation.
     evals: Vec<(u64, bool, u8)>,
@@ -189,8 +190,8 @@ impl Run {
             m.max_zone,
             // Empty: none; "?": a record older than the measure.
             match m.env_steps_to_first_strict_chain {
-                Some(Some(x)) => x.to_string(),
-                Some(None) => String::new(),
+                Some(x) => x.to_string(),
+                None if m.strict_known() => String::new(),
                 None => "?".into(),
             },
             // The int8 policy's final chain; empty for a baseline or an older record.

@@ -242,12 +242,9 @@ pub(super) fn summary_table(
             .count();
         let strict = r
             .iter()
-            .filter(|s| matches!(s.summary.env_steps_to_first_strict_chain, Some(Some(_))))
+            .filter(|s| s.summary.env_steps_to_first_strict_chain.is_some())
             .count();
-        let unknown = r
-            .iter()
-            .filter(|s| s.summary.env_steps_to_first_strict_chain.is_none())
-            .count();
+        let unknown = r.iter().filter(|s| !s.summary.strict_known()).count();
         let chains_cell = if unknown == 0 {
             format!("{chains} ({strict})")
         } else {

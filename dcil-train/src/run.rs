@@ -11,6 +11,39 @@ use serde::{Deserialize, Serialize};
 
 use crate::sac::UpdateStats;
 
+/// The run section every trainer follows, DCIL and each baseline alike: the env-step budget,
+/// the evaluation period and the stop rule. (The settings keep them under `[dcil]`, as
+/// `max_steps`, `eval_every` and `early_stop`, where every recorded run has them.) The period
+/// is a `NonZeroU64`, so no loop guards against a zero.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// Env steps at most.
+    pub max_steps: u64,
+    /// An evaluation every this many env steps.
+    pub eval_every: std::num::NonZeroU64,
+    /// Stop at the first success (DCIL: the first full chain; a baseline: its one goal).
+    pub early_stop: bool,
+}
+
+impl Limits {
+    /// The run section of `c`. [`TrainConfig::validate`](crate::config::TrainConfig::validate)
+    /// refuses a period of 0; a caller who skipped it evaluates every step.
+    pub fn of(c: &crate::config::TrainConfig) -> Self {
+        let d = &c.dcil;
+        Self {
+            max_steps: d.max_steps,
+            eval_every: std::num::NonZeroU64::new(d.eval_every)
+                .unwrap_or(std::num::NonZeroU64::MIN),
+            early_stop: d.early_stop,
+        }
+    }
+
+    /// Whether env step `step` ends with an evaluation.
+    pub fn evaluates_at(&self, step: u64) -> bool {
+        step.is_multiple_of(self.eval_every.get())
+    }
+}
+
 /// One evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EvalPoint {

@@ -3,6 +3,7 @@
 //! states drawn from a window that moves back along the demonstration each time the policy
 //! succeeds often enough from it.
 
+use crate::run::Limits;
 use std::collections::VecDeque;
 
 pub use crate::config::baselines::BackplayConfig;
@@ -83,7 +84,7 @@ impl<const S: usize, const A: usize> Backplay<S, A> {
     {
         // The run's own settings (a copy, so that the loop can borrow the run).
         let config = &self.config.clone();
-        let (bp, cfg) = (&config.baselines.backplay, &config.dcil);
+        let (bp, limits) = (&config.baselines.backplay, Limits::of(config));
         let last = states.len().saturating_sub(1);
         let goal = env.goal_space().project(&states[last]);
         let eps = config.skills.eps_success;
@@ -97,7 +98,7 @@ impl<const S: usize, const A: usize> Backplay<S, A> {
             env.reset_to(&states[i]);
             config.skills.budget(last - i)
         };
-        while !rec.finished && rec.step < cfg.max_steps {
+        while !rec.finished && rec.step < limits.max_steps {
             if pos.new_rollout {
                 (pos.t, pos.t_max) = (0, begin(env, pos.first, &mut learner.rng));
                 pos.new_rollout = false;
@@ -140,7 +141,7 @@ impl<const S: usize, const A: usize> Backplay<S, A> {
                 (rec.diverged, rec.finished) = (true, true);
                 break;
             }
-            if step.is_multiple_of(cfg.eval_every.max(1)) {
+            if limits.evaluates_at(step) {
                 let t_eval = config.skills.budget(last - pos.first);
                 let (best, done, zone0) =
                     rollout(env, &states[pos.first], t_eval, &goal, eps, |s| {
@@ -149,7 +150,7 @@ impl<const S: usize, const A: usize> Backplay<S, A> {
                 let measured = (best.saturating_sub(zone0), done, pos.first == 0);
                 rec.window_starts.push(pos.first);
                 pos.new_rollout = true;
-                if rec.evaluate(t0, measured, learner.last, cfg, &mut on_eval) {
+                if rec.evaluate(t0, measured, learner.last, &limits, &mut on_eval) {
                     return Stop::Paused;
                 }
             }

@@ -11,6 +11,7 @@ pub mod backplay;
 pub mod bc;
 pub mod pwil;
 
+use crate::run::Limits;
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
@@ -19,7 +20,6 @@ use std::time::Instant;
 
 use crate::checkpoint::{self, CheckpointError};
 use crate::config::TrainConfig;
-use crate::dcil::DcilConfig;
 use crate::env::GoalEnv;
 use crate::norm::RunningNorm;
 use crate::rng::{below, uniform_f32};
@@ -253,7 +253,7 @@ impl Record {
         t0: Instant,
         (progress, done, from_start): (u8, bool, bool),
         last_update: UpdateStats,
-        cfg: &DcilConfig,
+        limits: &Limits,
         on_eval: &mut impl FnMut(&EvalPoint) -> Flow,
     ) -> bool {
         let wall = self.wall(t0);
@@ -264,9 +264,9 @@ impl Record {
         self.evals.push(p);
         if p.chain_success && self.first_success.is_none() {
             self.first_success = Some(self.step);
-            self.finished |= cfg.early_stop;
+            self.finished |= limits.early_stop;
         }
-        flow == Flow::Pause && !self.finished && self.step < cfg.max_steps
+        flow == Flow::Pause && !self.finished && self.step < limits.max_steps
     }
 
     fn into_run(self, t0: Instant) -> BaselineRun {

@@ -5,6 +5,7 @@
 //! `α exp(−β T c / √(|S| + |A|))` with `c` the coupling's cost of the step, distances taken
 //! between pairs standardised by the demonstration's spread.
 
+use crate::run::Limits;
 use serde::{Deserialize, Serialize};
 
 pub use crate::config::baselines::PwilConfig;
@@ -160,7 +161,7 @@ impl<const S: usize, const A: usize> Pwil<S, A> {
     {
         // The run's own settings (a copy, so that the loop can borrow the run).
         let config = &self.config.clone();
-        let cfg = &config.dcil;
+        let limits = Limits::of(config);
         let states = demo.states;
         let last = states.len().saturating_sub(1);
         let goal = env.goal_space().project(&states[last]);
@@ -180,7 +181,7 @@ impl<const S: usize, const A: usize> Pwil<S, A> {
         let mut coupling = Coupling::new(&pairs, horizon, &config.baselines.pwil);
         let t0 = self.t0;
         let Parts { learner, rec, pos } = &mut self.st;
-        while !rec.finished && rec.step < cfg.max_steps {
+        while !rec.finished && rec.step < limits.max_steps {
             if pos.new_episode {
                 (pos.t, pos.reached_any) = (0, false);
                 coupling.reset();
@@ -211,12 +212,12 @@ impl<const S: usize, const A: usize> Pwil<S, A> {
                 (rec.diverged, rec.finished) = (true, true);
                 break;
             }
-            if step.is_multiple_of(cfg.eval_every.max(1)) {
+            if limits.evaluates_at(step) {
                 let (best, done, _) = rollout(env, &states[0], horizon, &goal, eps, |s| {
                     learner.act_deterministic(s)
                 });
                 pos.new_episode = true;
-                if rec.evaluate(t0, (best, done, true), learner.last, cfg, &mut on_eval) {
+                if rec.evaluate(t0, (best, done, true), learner.last, &limits, &mut on_eval) {
                     return Stop::Paused;
                 }
             }

@@ -17,8 +17,8 @@ use std::time::Instant;
 
 use dcil_core::{Skill, SkillTable};
 
-use crate::run::Pausable;
 pub use crate::run::{EvalPoint, Flow, Stop};
+use crate::run::{Limits, Pausable};
 use rand_core::SeedableRng;
 use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
@@ -305,7 +305,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         if !env.restore(&self.st.env_snapshot) {
             env.reset_to(&self.st.env_state);
         }
-        while !self.st.finished && self.st.step < cfg.max_steps {
+        let limits = Limits::of(config);
+        while !self.st.finished && self.st.step < limits.max_steps {
             self.st.step += 1;
             let step = self.st.step;
             if !self.collect(env, table.skills(), config, &codec) {
@@ -317,7 +318,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             }
             // A non-finite parameter shows in the next update's losses; the last update before
             // an evaluation is checked here, so no such parameter becomes the snapshot.
-            let evaluating = step.is_multiple_of(cfg.eval_every.max(1));
+            let evaluating = limits.evaluates_at(step);
             if evaluating && !self.st.sac.is_finite() {
                 self.st.roll_back(&self.good);
             }
@@ -512,11 +513,11 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         st.t = 0;
         if run.task_done && st.first_chain.is_none() {
             st.first_chain = Some(step);
-            st.finished |= cfg.early_stop && !cfg.strict_stop;
+            st.finished |= Limits::of(config).early_stop && !cfg.strict_stop;
         }
         if run.strict() && st.first_strict_chain.is_none() {
             st.first_strict_chain = Some(step);
-            st.finished |= cfg.early_stop;
+            st.finished |= Limits::of(config).early_stop;
         }
         p
     }

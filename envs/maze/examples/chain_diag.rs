@@ -55,7 +55,7 @@ fn main() {
     let sk = cut.skills;
     let mut last = 0;
     let mut trainer = dcil::Trainer::new(&mut env, &skills, &cfg);
-    trainer.run(&mut env, &table, |p| {
+    trainer.run(&mut env, table, |p| {
         if p.env_steps >= last + 5000 {
             last = p.env_steps;
             println!(
@@ -65,7 +65,7 @@ fn main() {
         }
         dcil::Flow::Continue
     });
-    let mut run = trainer.finish(&mut env, &table);
+    let mut run = trainer.finish(&mut env, table);
     println!("policy from step {}", run.policy_from_step);
     for (i, s) in sk.iter().enumerate() {
         println!(

@@ -122,7 +122,7 @@ pub fn substep(s: &mut [f32; 6], t: [f32; 2]) -> bool {
         OMEGA_MAX,
     );
     let mut th = th + om * DT;
-    if th > THETA_MAX || th < -THETA_MAX {
+    if !(-THETA_MAX..=THETA_MAX).contains(&th) {
         th = clamp(th, THETA_MAX);
         om = 0.0;
     }

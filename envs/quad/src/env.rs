@@ -94,17 +94,22 @@ impl std::fmt::Display for BadDemo {
 
 impl std::error::Error for BadDemo {}
 
+/// Whether `v` is within ±`m` (never a NaN).
+fn within(v: f32, m: f32) -> bool {
+    (-m..=m).contains(&v)
+}
+
 /// Checks a demonstration against the world: every state outside the walls, tilt and rates
 /// within the dynamics' limits.
 pub fn check_demo(demo: &dcil_train::demo::Demo<STATE>) -> Result<(), BadDemo> {
     for (index, s) in demo.states.iter().enumerate() {
         let why = if dynamics::blocked(s[0], s[1]) {
             "outside the world (0, 6) × (0, 3) or in a gate's wall"
-        } else if !(s[2].abs() <= dynamics::THETA_MAX) {
+        } else if !within(s[2], dynamics::THETA_MAX) {
             "tilt beyond the attitude limit (±1 rad)"
-        } else if !(s[3].abs() <= dynamics::V_MAX && s[4].abs() <= dynamics::V_MAX) {
+        } else if !(within(s[3], dynamics::V_MAX) && within(s[4], dynamics::V_MAX)) {
             "speed beyond ±3 m/s"
-        } else if !(s[5].abs() <= dynamics::OMEGA_MAX) {
+        } else if !within(s[5], dynamics::OMEGA_MAX) {
             "tilt rate beyond ±6 rad/s"
         } else {
             continue;

@@ -30,3 +30,64 @@ pub use hal::{Actuator, Clock, Sensor};
 pub use safety::{FaultKind, SensorLimits};
 pub use sil::closed_loop;
 pub use trace::{ActionHash, Trace, TraceEntry};
+
+#[doc(hidden)]
+pub use dcil_core as __core;
+
+/// An environment's device policy types, named once from its shape constants `STATE`, `GOAL`,
+/// `ACTION`, `HIDDEN` and `SKILLS` (in scope where it is invoked): `INPUT`, `MACS`, `Params`,
+/// `Loaded<'w>`, `Controller<'t, 'w, D>`, `load_into` and `load_in_place`. `$what` names the
+/// environment in their docs ("maze", "Fetch", "quadrotor").
+#[macro_export]
+macro_rules! device_policy {
+    ($what:literal) => {
+        /// Policy input `[state, goal]`.
+        pub const INPUT: usize = STATE + GOAL;
+        /// Multiply-accumulates of one forward pass.
+        pub const MACS: usize = INPUT * HIDDEN[0] + HIDDEN[0] * HIDDEN[1] + HIDDEN[1] * ACTION;
+
+        #[doc = concat!("The ", $what, " actor's weights in RAM.")]
+        pub type Params =
+            $crate::__core::MlpParams<INPUT, { HIDDEN[0] }, { HIDDEN[1] }, ACTION>;
+        #[doc = concat!("A loaded ", $what, " policy.")]
+        pub type Loaded<'w> = $crate::__core::format::LoadedPolicy<
+            'w,
+            STATE,
+            GOAL,
+            INPUT,
+            { HIDDEN[0] },
+            { HIDDEN[1] },
+            ACTION,
+            SKILLS,
+        >;
+        #[doc = concat!("The controller over a ", $what, " policy, with a trace of the last `D` ticks.")]
+        pub type Controller<'t, 'w, const D: usize> = $crate::Controller<
+            't,
+            'w,
+            STATE,
+            GOAL,
+            INPUT,
+            { HIDDEN[0] },
+            { HIDDEN[1] },
+            ACTION,
+            SKILLS,
+            D,
+        >;
+
+        #[doc = concat!("Loads a ", $what, " blob with its weights decoded into `params`.")]
+        pub fn load_into<'w>(
+            blob: &'w [u8],
+            params: &'w mut Params,
+        ) -> Result<Loaded<'w>, $crate::__core::format::LoadError> {
+            $crate::__core::format::load_into(blob, params)
+        }
+
+        #[doc = concat!("Loads a ", $what, " blob whose weights the caller holds as `f32` (in place, from flash).")]
+        pub fn load_in_place<'w>(
+            blob: &'w [u8],
+            weights: &'w [f32],
+        ) -> Result<Loaded<'w>, $crate::__core::format::LoadError> {
+            $crate::__core::format::load_in_place(blob, weights)
+        }
+    };
+}

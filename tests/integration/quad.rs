@@ -1,10 +1,8 @@
-use std::fmt::Write as _;
-
 use dcil_core::TimeoutRule;
 use dcil_quad::QuadPlant;
 use dcil_quad::env::Quad;
 use dcil_quad::policy::{self, ACTION};
-use dcil_runtime::{ActionHash, ControllerConfig, Mode, TickReport};
+use dcil_runtime::{ControllerConfig, Mode, TickReport};
 use dcil_train::chain_eval;
 
 /// The controller settings of the firmware's quadrotor image (`firmware/src/bin/quad.rs`).
@@ -39,18 +37,7 @@ fn host_trace(blob: &[u8]) -> String {
     let mut p = policy::Params::ZERO;
     let l = policy::load_into(blob, &mut p).unwrap();
     let (_, reports, reached) = flight(&l);
-    let mut hash = ActionHash::new();
-    let mut out = String::new();
-    for r in &reports {
-        hash.add(&r.action);
-        if let Some(e) = r.event {
-            writeln!(out, "event tick {} {} {}", r.tick, e.name(), e.index()).unwrap();
-        }
-    }
-    writeln!(out, "ticks {}", reports.len()).unwrap();
-    writeln!(out, "skills reached {reached}").unwrap();
-    writeln!(out, "trace hash 0x{:016x}", hash.value()).unwrap();
-    out
+    dcil_tests::firmware_lines(&reports, reached)
 }
 
 fn check(blob: &[u8], trace: &str) {

@@ -303,17 +303,7 @@ fn host_trace(blob: &[u8]) -> String {
     let mut p = dcil_maze::policy::Params::ZERO;
     let l = dcil_maze::policy::load_into(blob, &mut p).unwrap();
     let (_, reports, reached) = sil_run(&l);
-    let mut hash = dcil_runtime::ActionHash::new();
-    let mut out = String::new();
-    for r in &reports {
-        hash.add(&r.action);
-        if let Some(e) = r.event {
-            writeln!(out, "event tick {} {} {}", r.tick, e.name(), e.index()).unwrap();
-        }
-    }
-    writeln!(out, "ticks {}", reports.len()).unwrap();
-    writeln!(out, "skills reached {reached}").unwrap();
-    writeln!(out, "trace hash 0x{:016x}", hash.value()).unwrap();
+    let mut out = dcil_tests::firmware_lines(&reports, reached);
     // The pushed episode: the same car pushed once (`dcil_maze::DEMO_PUSH`), chain recovery on.
     let pushed = demo_push_run(&l, Some(dcil_runtime::DEFAULT_RECOVERY));
     let mut hash = dcil_runtime::ActionHash::new();

@@ -201,3 +201,25 @@ pub fn hex_dump(bytes: &[u8]) -> String {
         })
         .collect()
 }
+
+/// The lines a firmware image prints for a closed-loop run (`firmware/src/bin/`): each chain
+/// event, the ticks, the skills reached and the action-trace hash, made on the host from the
+/// run's tick reports so the emulated boards' output can be compared with them.
+pub fn firmware_lines<const ACT: usize>(
+    reports: &[dcil_runtime::TickReport<ACT>],
+    reached: usize,
+) -> String {
+    use std::fmt::Write as _;
+    let mut hash = dcil_runtime::ActionHash::new();
+    let mut out = String::new();
+    for r in reports {
+        hash.add(&r.action);
+        if let Some(e) = r.event {
+            let _ = writeln!(out, "event tick {} {} {}", r.tick, e.name(), e.index());
+        }
+    }
+    let _ = writeln!(out, "ticks {}", reports.len());
+    let _ = writeln!(out, "skills reached {reached}");
+    let _ = writeln!(out, "trace hash 0x{:016x}", hash.value());
+    out
+}

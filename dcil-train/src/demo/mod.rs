@@ -119,6 +119,30 @@ impl fmt::Display for DemoError {
 
 impl std::error::Error for DemoError {}
 
+/// Why a demonstration cannot be a trajectory of its environment: the first state that is
+/// not (an environment's `check_demo` says which and why).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BadDemo {
+    /// The state's index (0-based).
+    pub index: usize,
+    /// What is wrong with it.
+    pub why: &'static str,
+}
+
+impl fmt::Display for BadDemo {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "state {} (row {}): {}",
+            self.index,
+            self.index + 1,
+            self.why
+        )
+    }
+}
+
+impl std::error::Error for BadDemo {}
+
 /// Fewest states a demonstration may have.
 pub const MIN_STATES: usize = 2;
 

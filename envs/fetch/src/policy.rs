@@ -1,54 +1,22 @@
 //! The Fetch task's deployed policy, named once (as `dcil_maze::policy` for the maze).
 
-use dcil_core::format::{self, LoadError, LoadedPolicy};
-use dcil_core::{ActionBounds, MlpParams};
+use dcil_core::ActionBounds;
+use dcil_core::format;
 
 pub use crate::layout::{ACTION, GOAL, STATE};
 
-/// Policy input `[state, goal]`.
-pub const INPUT: usize = STATE + GOAL;
 /// The actor's hidden widths on the device (and so in training). The authors used three
 /// layers of 512; dcil-core's actor has two, and docs/fetch.md gives the measured trade-off.
 pub const HIDDEN: [usize; 2] = [128, 128];
 /// Skill capacity of the device's table.
 pub const SKILLS: usize = format::MAX_SKILLS;
-/// Multiply-accumulates of one forward pass.
-pub const MACS: usize = INPUT * HIDDEN[0] + HIDDEN[0] * HIDDEN[1] + HIDDEN[1] * ACTION;
 
-/// The actor's weights in RAM.
-pub type Params = MlpParams<INPUT, { HIDDEN[0] }, { HIDDEN[1] }, ACTION>;
-/// A loaded Fetch policy.
-pub type Loaded<'w> =
-    LoadedPolicy<'w, STATE, GOAL, INPUT, { HIDDEN[0] }, { HIDDEN[1] }, ACTION, SKILLS>;
-
-/// Loads a Fetch blob with its weights decoded into `params`.
-pub fn load_into<'w>(blob: &'w [u8], params: &'w mut Params) -> Result<Loaded<'w>, LoadError> {
-    format::load_into(blob, params)
-}
-
-/// Loads a Fetch blob whose weights the caller holds as `f32` (in place, from flash).
-pub fn load_in_place<'w>(blob: &'w [u8], weights: &'w [f32]) -> Result<Loaded<'w>, LoadError> {
-    format::load_in_place(blob, weights)
-}
+dcil_runtime::device_policy!("Fetch");
 
 /// Every action in [−1, 1] (the simulator maps each onto its actuator's range).
 pub const fn action_bounds() -> ActionBounds<ACTION> {
     ActionBounds::UNIT
 }
-
-/// The controller over a Fetch policy, with a trace of the last `D` ticks.
-pub type Controller<'t, 'w, const D: usize> = dcil_runtime::Controller<
-    't,
-    'w,
-    STATE,
-    GOAL,
-    INPUT,
-    { HIDDEN[0] },
-    { HIDDEN[1] },
-    ACTION,
-    SKILLS,
-    D,
->;
 
 /// One state as the runtime's sensor: it reads the same fresh sample every tick (a simulator's
 /// observation on the host, a frame received over the link on the MCU).

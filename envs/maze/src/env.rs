@@ -101,28 +101,7 @@ pub fn vary_demo(
     out
 }
 
-/// Why a demonstration cannot be a trajectory of the car.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BadDemo {
-    /// The state's index (0-based).
-    pub index: usize,
-    /// What is wrong with it.
-    pub why: &'static str,
-}
-
-impl std::fmt::Display for BadDemo {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "state {} (row {}): {}",
-            self.index,
-            self.index + 1,
-            self.why
-        )
-    }
-}
-
-impl std::error::Error for BadDemo {}
+pub use dcil_train::demo::BadDemo;
 
 /// Checks a demonstration against the maze: every state inside the open box, in no wall, with
 /// |θ| within the dynamics' bound.

@@ -1,8 +1,8 @@
 //! The maze's deployed policy, named once: every user of the shape (firmware, tools, tests,
 //! the trainer's actor widths) refers to these.
 
-use dcil_core::format::{self, LoadError, LoadedPolicy};
-use dcil_core::{ActionBounds, GoalSpace, MlpParams};
+use dcil_core::format;
+use dcil_core::{ActionBounds, GoalSpace};
 use dcil_runtime::SensorLimits;
 
 use crate::dynamics;
@@ -15,8 +15,6 @@ pub const GOAL: usize = 2;
 pub const STATE_NAMES: [&str; STATE] = ["x", "y", "theta"];
 /// The state coordinate of the heading (radians): what a turn cut (`skills.eps_turn`) measures.
 pub const HEADING: usize = 2;
-/// Policy input `[state, goal]`.
-pub const INPUT: usize = STATE + GOAL;
 /// The actor's hidden widths on the device (and so in training).
 pub const HIDDEN: [usize; 2] = [64, 64];
 /// The controller's tick period in microseconds (0.2 s): the time stamps of a closed-loop run.
@@ -26,37 +24,7 @@ pub const ACTION: usize = 1;
 /// Skill capacity of the device's table.
 pub const SKILLS: usize = format::MAX_SKILLS;
 
-/// Multiply-accumulates of one forward pass.
-pub const MACS: usize = INPUT * HIDDEN[0] + HIDDEN[0] * HIDDEN[1] + HIDDEN[1] * ACTION;
-
-/// The actor's weights in RAM.
-pub type Params = MlpParams<INPUT, { HIDDEN[0] }, { HIDDEN[1] }, ACTION>;
-/// A loaded maze policy.
-pub type Loaded<'w> =
-    LoadedPolicy<'w, STATE, GOAL, INPUT, { HIDDEN[0] }, { HIDDEN[1] }, ACTION, SKILLS>;
-/// The controller over a maze policy, with a trace of the last `D` ticks.
-pub type Controller<'t, 'w, const D: usize> = dcil_runtime::Controller<
-    't,
-    'w,
-    STATE,
-    GOAL,
-    INPUT,
-    { HIDDEN[0] },
-    { HIDDEN[1] },
-    ACTION,
-    SKILLS,
-    D,
->;
-
-/// Loads a maze blob with its weights decoded into `params`.
-pub fn load_into<'w>(blob: &'w [u8], params: &'w mut Params) -> Result<Loaded<'w>, LoadError> {
-    format::load_into(blob, params)
-}
-
-/// Loads a maze blob whose weights the caller holds as `f32` (in place, from flash).
-pub fn load_in_place<'w>(blob: &'w [u8], weights: &'w [f32]) -> Result<Loaded<'w>, LoadError> {
-    format::load_in_place(blob, weights)
-}
+dcil_runtime::device_policy!("maze");
 
 /// p_G: the car's (x, y).
 pub fn goal_space() -> GoalSpace<STATE, GOAL> {

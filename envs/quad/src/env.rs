@@ -71,28 +71,7 @@ pub fn train_config() -> TrainConfig {
     c
 }
 
-/// Why a demonstration cannot be a flight of the quadrotor.
-#[derive(Debug, Clone, PartialEq)]
-pub struct BadDemo {
-    /// The state's index (0-based).
-    pub index: usize,
-    /// What is wrong with it.
-    pub why: &'static str,
-}
-
-impl std::fmt::Display for BadDemo {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "state {} (row {}): {}",
-            self.index,
-            self.index + 1,
-            self.why
-        )
-    }
-}
-
-impl std::error::Error for BadDemo {}
+pub use dcil_train::demo::BadDemo;
 
 /// Whether `v` is within ±`m` (never a NaN).
 fn within(v: f32, m: f32) -> bool {

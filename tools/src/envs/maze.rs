@@ -4,7 +4,6 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use dcil_core::format::MetaView;
 use dcil_maze::env::DubinsMaze;
 use dcil_maze::policy::{self, STATE, STATE_NAMES};
 use dcil_train::baselines::{self, BaselineRun, DemoPairs, Method};
@@ -70,51 +69,11 @@ impl Environment for Maze {
         (STATE, policy::GOAL, policy::HIDDEN, policy::ACTION)
     }
 
-    fn load_check(&self, bytes: &[u8]) -> Result<(), String> {
-        let mut p = Box::new(policy::Params::ZERO);
-        policy::load_into(bytes, &mut p)
-            .map(|_| ())
-            .map_err(|e| e.to_string())
-    }
-
-    fn chain(&self, bytes: &[u8]) -> Result<crate::blob::ExactChain, String> {
-        let mut p = Box::new(policy::Params::ZERO);
-        let l = policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
-        Ok(crate::blob::chain_loaded(
-            &mut DubinsMaze::new(),
-            &l,
-            Some(dcil_maze::dynamics::LAST_ZONE),
-        ))
-    }
-
-    fn noisy_chains(
-        &self,
-        bytes: &[u8],
-        noise: crate::blob::ActionNoise,
-    ) -> Result<crate::blob::NoisyChains, String> {
-        let mut p = Box::new(policy::Params::ZERO);
-        let l = policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
-        Ok(crate::blob::noisy_loaded(DubinsMaze::new, &l, noise))
-    }
-
-    fn quantize(
-        &self,
-        _dir: &Path,
-        bytes: &[u8],
-        flat: &[f32],
-        meta: &MetaView<'_>,
-    ) -> Result<(Vec<u8>, crate::quantize::Report), String> {
-        let mut p = Box::new(policy::Params::ZERO);
-        let l = policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
-        crate::quantize::quantize_loaded(&mut DubinsMaze::new(), &l, flat, meta, |b| {
-            let mut q = Box::new(policy::Params::ZERO);
-            let l = policy::load_into(b, &mut q).map_err(|e| e.to_string())?;
-            Ok(dcil_train::chain_eval::run_loaded(
-                &mut DubinsMaze::new(),
-                &l,
-            ))
-        })
-    }
+    simulated_blob_methods!(
+        policy,
+        DubinsMaze::new,
+        Some(dcil_maze::dynamics::LAST_ZONE)
+    );
 
     fn prepare(&self, c: &TrainConfig) -> Result<Box<dyn Prepared>, String> {
         let demo = load_demo(c)?;

@@ -12,6 +12,52 @@ use dcil_train::config::{EnvName, TrainConfig};
 use crate::job::{Control, Ended, Summary};
 use crate::plot::CurvePoint;
 
+/// The blob methods of an `impl Environment` whose device policy module is `$policy` and whose
+/// simulator `$make()` builds from nothing: `load_check`, `chain` and `noisy_chains` (zones up
+/// to `$last_zone`), and `quantize`, calibrated on its own chained run.
+macro_rules! simulated_blob_methods {
+    ($policy:ident, $make:path, $last_zone:expr) => {
+        fn load_check(&self, bytes: &[u8]) -> Result<(), String> {
+            let mut p = Box::new($policy::Params::ZERO);
+            $policy::load_into(bytes, &mut p)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        }
+
+        fn chain(&self, bytes: &[u8]) -> Result<crate::blob::ExactChain, String> {
+            let mut p = Box::new($policy::Params::ZERO);
+            let l = $policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
+            Ok(crate::blob::chain_loaded(&mut $make(), &l, $last_zone))
+        }
+
+        fn noisy_chains(
+            &self,
+            bytes: &[u8],
+            noise: crate::blob::ActionNoise,
+        ) -> Result<crate::blob::NoisyChains, String> {
+            let mut p = Box::new($policy::Params::ZERO);
+            let l = $policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
+            Ok(crate::blob::noisy_loaded($make, &l, noise))
+        }
+
+        fn quantize(
+            &self,
+            _dir: &std::path::Path,
+            bytes: &[u8],
+            flat: &[f32],
+            meta: &dcil_core::format::MetaView<'_>,
+        ) -> Result<(Vec<u8>, crate::quantize::Report), String> {
+            let mut p = Box::new($policy::Params::ZERO);
+            let l = $policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
+            crate::quantize::quantize_loaded(&mut $make(), &l, flat, meta, |b| {
+                let mut q = Box::new($policy::Params::ZERO);
+                let l = $policy::load_into(b, &mut q).map_err(|e| e.to_string())?;
+                Ok(dcil_train::chain_eval::run_loaded(&mut $make(), &l))
+            })
+        }
+    };
+}
+
 #[cfg(feature = "fetch")]
 pub mod fetch;
 pub mod maze;

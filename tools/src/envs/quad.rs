@@ -4,7 +4,6 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use dcil_core::format::MetaView;
 use dcil_quad::dynamics::{self, GATES};
 use dcil_quad::env::Quad;
 use dcil_quad::policy::{self, GOAL, SKILLS, STATE, STATE_NAMES};
@@ -59,48 +58,7 @@ impl Environment for QuadEnv {
         (STATE, GOAL, policy::HIDDEN, policy::ACTION)
     }
 
-    fn load_check(&self, bytes: &[u8]) -> Result<(), String> {
-        let mut p = Box::new(policy::Params::ZERO);
-        policy::load_into(bytes, &mut p)
-            .map(|_| ())
-            .map_err(|e| e.to_string())
-    }
-
-    fn chain(&self, bytes: &[u8]) -> Result<crate::blob::ExactChain, String> {
-        let mut p = Box::new(policy::Params::ZERO);
-        let l = policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
-        Ok(crate::blob::chain_loaded(
-            &mut Quad::new(),
-            &l,
-            Some(dynamics::LAST_ZONE),
-        ))
-    }
-
-    fn noisy_chains(
-        &self,
-        bytes: &[u8],
-        noise: crate::blob::ActionNoise,
-    ) -> Result<crate::blob::NoisyChains, String> {
-        let mut p = Box::new(policy::Params::ZERO);
-        let l = policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
-        Ok(crate::blob::noisy_loaded(Quad::new, &l, noise))
-    }
-
-    fn quantize(
-        &self,
-        _dir: &Path,
-        bytes: &[u8],
-        flat: &[f32],
-        meta: &MetaView<'_>,
-    ) -> Result<(Vec<u8>, crate::quantize::Report), String> {
-        let mut p = Box::new(policy::Params::ZERO);
-        let l = policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
-        crate::quantize::quantize_loaded(&mut Quad::new(), &l, flat, meta, |b| {
-            let mut q = Box::new(policy::Params::ZERO);
-            let l = policy::load_into(b, &mut q).map_err(|e| e.to_string())?;
-            Ok(dcil_train::chain_eval::run_loaded(&mut Quad::new(), &l))
-        })
-    }
+    simulated_blob_methods!(policy, Quad::new, Some(dynamics::LAST_ZONE));
 
     fn prepare(&self, c: &TrainConfig) -> Result<Box<dyn Prepared>, String> {
         let demo = match &c.env.demo {

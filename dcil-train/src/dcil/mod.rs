@@ -35,6 +35,7 @@ use crate::skills::Skills;
 
 mod bonus;
 mod checkpoint;
+mod layers;
 mod stats;
 
 pub use crate::checkpoint::CheckpointError;
@@ -43,6 +44,7 @@ pub use crate::config::dcil::{
 };
 
 use bonus::BonusWork;
+use layers::{ActorAverage, Best};
 use stats::SkillStats;
 
 /// The outcome of [`train`].
@@ -120,15 +122,6 @@ where
     }
 }
 
-/// The best evaluated policy so far.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct Best {
-    skills_reached: usize,
-    env_steps: u64,
-    actor: Vec<f32>,
-    norm: RunningNorm,
-}
-
 /// Everything a run carries from one env step to the next: what a checkpoint holds.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct State<const S: usize, const G: usize, const A: usize> {
@@ -169,8 +162,8 @@ struct State<const S: usize, const G: usize, const A: usize> {
     first_strict_chain: Option<u64>,
     last_update: UpdateStats,
     best: Option<Best>,
-    /// The averaged actor: (its rate, its parameters).
-    ema: Option<(f32, Vec<f32>)>,
+    /// The averaged actor.
+    ema: Option<ActorAverage>,
     /// Wall seconds of the parts of the run before this process.
     wall_before: f64,
     divergences: u32,
@@ -216,7 +209,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(config.seed);
         let sac = Sac::new(sc.clone(), od, A, E::POLICY_HIDDEN, &mut rng);
         let stats = SkillStats::new(table.len(), stats_window(config));
-        let ema = (cfg.actor_ema > 0.0).then(|| (cfg.actor_ema, sac.actor().params().to_vec()));
+        let ema = ActorAverage::new(cfg.actor_ema, &sac);
         let mut st = State {
             norm: RunningNorm::new(od, cfg.norm_clip),
             buffer: ReplayBuffer::new(sc.buffer_size),
@@ -445,10 +438,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 st.roll_back(&self.good);
                 return;
             }
-            if let Some((tau, e)) = st.ema.as_mut() {
-                for (e, p) in e.iter_mut().zip(st.sac.actor().params()) {
-                    *e += *tau * (p - *e);
-                }
+            if let Some(e) = st.ema.as_mut() {
+                e.track(&st.sac);
             }
         }
     }
@@ -470,8 +461,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         let st = &mut self.st;
         let step = st.step;
         // With an averaged actor, the average is what is evaluated and kept.
-        if let Some((_, e)) = st.ema.as_mut() {
-            st.sac.actor_mut().params_mut().swap_with_slice(e);
+        if let Some(e) = st.ema.as_mut() {
+            e.swap(&mut st.sac);
         }
         let run = evaluate(env, table, codec, cfg.eval_timeout, &mut st.sac, &st.norm);
         let p = EvalPoint {
@@ -489,20 +480,9 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             last_update: st.last_update,
         };
         (st.attempts, st.successes) = (0, 0);
-        if st
-            .best
-            .as_ref()
-            .is_none_or(|b| run.skills_reached >= b.skills_reached)
-        {
-            st.best = Some(Best {
-                skills_reached: run.skills_reached,
-                env_steps: step,
-                actor: st.sac.actor().params().to_vec(),
-                norm: st.norm.clone(),
-            });
-        }
-        if let Some((_, e)) = st.ema.as_mut() {
-            st.sac.actor_mut().params_mut().swap_with_slice(e);
+        Best::consider(&mut st.best, run.skills_reached, step, &st.sac, &st.norm);
+        if let Some(e) = st.ema.as_mut() {
+            e.swap(&mut st.sac);
         }
         self.good.clone_from(&st.sac);
         st.rollbacks = 0;
@@ -554,8 +534,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             space: *env.goal_space(),
             encoding: cfg.goal_encoding,
         };
-        if let Some((_, e)) = &ema {
-            sac.actor_mut().params_mut().copy_from_slice(e);
+        if let Some(e) = &ema {
+            e.install(&mut sac);
         }
         let mut final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
         let mut policy_from_step = step;
@@ -659,8 +639,8 @@ impl<const S: usize, const G: usize, const A: usize> State<S, G, A> {
         self.sac.clone_from(good);
         self.divergences += 1;
         self.rollbacks += 1;
-        if let Some((_, e)) = self.ema.as_mut() {
-            e.copy_from_slice(good.actor().params());
+        if let Some(e) = self.ema.as_mut() {
+            e.restart(good);
         }
         if self.rollbacks > MAX_ROLLBACKS {
             self.finished = true;

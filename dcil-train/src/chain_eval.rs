@@ -48,12 +48,38 @@ pub fn run_chain<E, const S: usize, const G: usize, const A: usize, const N: usi
     table: &SkillTable<S, G, N>,
     space: &GoalSpace<S, G>,
     rule: TimeoutRule,
+    policy: impl FnMut(&[f32; S], &[f32; G]) -> [f32; A],
+) -> ChainRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
+    run_chain_observed(
+        env,
+        table,
+        space,
+        rule,
+        table.initial_state(),
+        |s| *s,
+        policy,
+    )
+}
+
+/// [`run_chain`] as a controller with a sensor runs it: from `start`, each tick the chain and
+/// `policy` see `observe(state)` (sensor noise, a delay), not the state. The run records the
+/// true states, and the task is judged on the true last state.
+pub fn run_chain_observed<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    space: &GoalSpace<S, G>,
+    rule: TimeoutRule,
+    start: &[f32; S],
+    mut observe: impl FnMut(&[f32; S]) -> [f32; S],
     mut policy: impl FnMut(&[f32; S], &[f32; G]) -> [f32; A],
 ) -> ChainRun<S>
 where
     E: GoalEnv<S, G, A>,
 {
-    env.reset_to(table.initial_state());
+    env.reset_to(start);
     let mut chain = SkillChain::new(table, space, rule);
     let mut run = ChainRun {
         states: Vec::new(),
@@ -67,10 +93,11 @@ where
         let s = *env.state();
         run.states.push(s);
         run.max_zone = run.max_zone.max(env.zone(&s).unwrap_or(0));
-        let step = chain.step(&space.project(&s));
+        let seen = observe(&s);
+        let step = chain.step(&space.project(&seen));
         run.events.extend(step.event);
         let Some((_, skill)) = step.active else { break };
-        let a = policy(&s, &skill.goal);
+        let a = policy(&seen, &skill.goal);
         env.step(&a);
     }
     run.skills_reached = chain.reached_count();

@@ -198,17 +198,89 @@ pub struct NoisyChains {
     pub skills_total: usize,
 }
 
-/// The uniform action noise of `dcil eval --action-noise`: amplitude, runs, the first run's
-/// seed (run r uses seed + r).
+/// The noise model of `dcil eval` (`docs/robustness.md`), its parts named: what the real
+/// world adds to the exact simulator. Run r draws from seed + r; the action noise from one
+/// stream and everything else from another, so each part's draws do not depend on the others.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ActionNoise {
-    /// Noise in [−amp, amp] on every action, clamped to the bounds.
+pub struct Noise {
+    /// Actuator error: uniform in [−amp, amp] on every action, clamped to the bounds.
     pub amp: f32,
+    /// Sensor noise: Gaussian, this std on each state coordinate the goal space reads
+    /// (the maze's and the quadrotor's positions).
+    pub goal_sigma: f32,
+    /// Sensor noise: Gaussian, this std on every other state coordinate (the maze's heading).
+    pub state_sigma: f32,
+    /// Sensor delay: the controller sees the reading of this many ticks before (the start
+    /// state until then).
+    pub delay: u32,
+    /// A perturbed start: Gaussian, this std on each goal-space coordinate of the start state.
+    pub start_sigma: f32,
     /// Runs.
     pub runs: u64,
     /// The first run's seed.
     pub seed: u64,
 }
+
+impl Noise {
+    /// Only actuator error of `amp`.
+    pub fn action(amp: f32, runs: u64, seed: u64) -> Self {
+        Self {
+            amp,
+            goal_sigma: 0.0,
+            state_sigma: 0.0,
+            delay: 0,
+            start_sigma: 0.0,
+            runs,
+            seed,
+        }
+    }
+
+    /// Refuses a part no run can use, naming its flag.
+    pub fn check(&self) -> Result<(), String> {
+        for (flag, v) in [
+            ("--action-noise", self.amp),
+            ("--goal-noise", self.goal_sigma),
+            ("--state-noise", self.state_sigma),
+            ("--start-noise", self.start_sigma),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{flag} must be finite and at least 0"));
+            }
+        }
+        if self.delay > MAX_DELAY {
+            return Err(format!("--delay is at most {MAX_DELAY} ticks"));
+        }
+        Ok(())
+    }
+
+    /// The noise as a phrase ("action ±0.01, sensor σ 0.005 / 0.01, 1 tick late").
+    pub fn describe(&self) -> String {
+        let mut parts = Vec::new();
+        if self.amp > 0.0 {
+            parts.push(format!("action noise ±{}", self.amp));
+        }
+        if self.goal_sigma > 0.0 || self.state_sigma > 0.0 {
+            parts.push(format!(
+                "sensor noise σ {} (goal coordinates) / {} (the rest)",
+                self.goal_sigma, self.state_sigma
+            ));
+        }
+        if self.delay > 0 {
+            parts.push(format!("a sensor {} tick(s) late", self.delay));
+        }
+        if self.start_sigma > 0.0 {
+            parts.push(format!("start σ {}", self.start_sigma));
+        }
+        if parts.is_empty() {
+            "no noise".into()
+        } else {
+            parts.join(", ")
+        }
+    }
+}
+
+/// The longest sensor delay `dcil eval --delay` takes, in ticks.
+pub const MAX_DELAY: u32 = 1_000;
 
 /// One exact chained run of the loaded blob `l` in `env` (for an environment's
 /// [`crate::envs::Environment::chain`]).
@@ -242,8 +314,8 @@ where
     }
 }
 
-/// `noise.runs` chained runs of the loaded blob `l`, each in a fresh `make()`, with uniform
-/// noise on every action (for an environment's [`crate::envs::Environment::noisy_chains`]).
+/// `noise.runs` chained runs of the loaded blob `l`, each in a fresh `make()`, under `noise`
+/// (for an environment's [`crate::envs::Environment::noisy_chains`]).
 pub fn noisy_loaded<
     E,
     const S: usize,
@@ -256,7 +328,7 @@ pub fn noisy_loaded<
 >(
     make: impl Fn() -> E,
     l: &format::LoadedPolicy<'_, S, G, IN, H1, H2, A, N>,
-    noise: ActionNoise,
+    noise: Noise,
 ) -> NoisyChains
 where
     E: dcil_train::env::GoalEnv<S, G, A>,
@@ -264,14 +336,60 @@ where
     use rand_core::SeedableRng;
     let (mut strict, mut full, mut reached) = (0u64, 0u64, 0u64);
     let bounds = l.policy.bounds();
+    let mut in_goal = [false; S];
+    for d in l.goal_space.dims() {
+        if let Some(g) = in_goal.get_mut(usize::from(d.index)) {
+            *g = true;
+        }
+    }
+    let sigma: [f32; S] = std::array::from_fn(|i| {
+        if in_goal[i] {
+            noise.goal_sigma
+        } else {
+            noise.state_sigma
+        }
+    });
+    let sensed = sigma.iter().any(|&s| s > 0.0) || noise.delay > 0;
     for r in 0..noise.runs {
         let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(noise.seed.wrapping_add(r));
+        // The sensor's and the start's draws: a stream of their own.
+        let mut world = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(
+            noise.seed.wrapping_add(r) ^ 0x5E45_0000_0000_0000,
+        );
+        let mut start = *l.skills.initial_state();
+        if noise.start_sigma > 0.0 {
+            let mut z = [0.0f32; S];
+            dcil_train::rng::fill_normal(&mut world, &mut z);
+            for ((s, z), g) in start.iter_mut().zip(z).zip(in_goal) {
+                if g {
+                    *s += noise.start_sigma * z;
+                }
+            }
+        }
+        let mut late = std::collections::VecDeque::with_capacity(noise.delay as usize + 1);
         let mut scratch = dcil_core::PolicyScratch::ZERO;
-        let run = chain_eval::run_chain(
+        let run = chain_eval::run_chain_observed(
             &mut make(),
             &l.skills,
             &l.goal_space,
             dcil_core::TimeoutRule::Continue,
+            &start,
+            |s| {
+                if !sensed {
+                    return *s;
+                }
+                let mut seen = *s;
+                let mut z = [0.0f32; S];
+                dcil_train::rng::fill_normal(&mut world, &mut z);
+                for ((v, z), sd) in seen.iter_mut().zip(z).zip(sigma) {
+                    *v += sd * z;
+                }
+                late.push_back(seen);
+                if late.len() > noise.delay as usize + 1 {
+                    late.pop_front();
+                }
+                late.front().copied().unwrap_or(seen)
+            },
             |s, g| {
                 let mut a = [0.0f32; A];
                 l.policy.act_into(s, g, &mut scratch, &mut a);
@@ -340,30 +458,56 @@ pub fn eval(path: &Path, json: bool) -> Result<(), String> {
     Ok(())
 }
 
-/// `dcil eval BLOB --action-noise A`: the blob's chain with uniform noise in `[-amp, amp]` on
-/// every action (clamped to the bounds), `runs` runs of seeds `seed + r`.
-pub fn noisy_eval(path: &Path, amp: f32, runs: u64, seed: u64, json: bool) -> Result<(), String> {
-    if !(amp.is_finite() && amp >= 0.0) {
-        return Err("--action-noise must be finite and at least 0".into());
-    }
+/// `dcil eval BLOB --action-noise A --goal-noise … --delay K …`: `noise.runs` chained runs of
+/// the blob under `noise`.
+pub fn noisy_eval(path: &Path, noise: Noise, json: bool) -> Result<(), String> {
+    noise.check()?;
     let bytes = read(path)?;
     let n = env_of(path, &bytes)?
-        .noisy_chains(&bytes, ActionNoise { amp, runs, seed })
+        .noisy_chains(&bytes, noise)
         .map_err(|e| format!("{}: {e}", path.display()))?;
-    let (strict, full, total) = (n.strict, n.full, n.skills_total);
+    let (strict, full, total, runs) = (n.strict, n.full, n.skills_total, noise.runs);
     let mean = n.reached as f64 / runs as f64;
     if json {
+        let mut v = serde_json::json!({
+            "action_noise": noise.amp, "runs": runs, "seed": noise.seed, "chain_strict": strict,
+            "chain_success": full, "skills_reached_mean": mean, "skills_total": total,
+        });
+        // The other parts only when given, so that an action-noise line reads as before.
+        for (k, x, on) in [
+            (
+                "goal_noise",
+                f64::from(noise.goal_sigma),
+                noise.goal_sigma > 0.0,
+            ),
+            (
+                "state_noise",
+                f64::from(noise.state_sigma),
+                noise.state_sigma > 0.0,
+            ),
+            ("delay", f64::from(noise.delay), noise.delay > 0),
+            (
+                "start_noise",
+                f64::from(noise.start_sigma),
+                noise.start_sigma > 0.0,
+            ),
+        ] {
+            if on {
+                v[k] = serde_json::json!(x);
+            }
+        }
+        println!("{v}");
+    } else if noise == Noise::action(noise.amp, runs, noise.seed) {
         println!(
-            "{}",
-            serde_json::json!({
-                "action_noise": amp, "runs": runs, "seed": seed, "chain_strict": strict,
-                "chain_success": full, "skills_reached_mean": mean, "skills_total": total,
-            })
+            "{}: action noise ±{}: {strict} of {runs} runs chain strictly, {full} fully; {mean:.1} of {total} skills on average",
+            path.display(),
+            noise.amp
         );
     } else {
         println!(
-            "{}: action noise ±{amp}: {strict} of {runs} runs chain strictly, {full} fully; {mean:.1} of {total} skills on average",
-            path.display()
+            "{}: {}: {strict} of {runs} runs chain strictly, {full} fully; {mean:.1} of {total} skills on average",
+            path.display(),
+            noise.describe()
         );
     }
     Ok(())

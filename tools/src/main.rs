@@ -98,7 +98,9 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Chain a blob's skills in the maze simulator and report.
+    /// Chain a blob's skills in its environment's simulator and report: once exactly, or
+    /// --runs times under a noise model (any of --action-noise, --goal-noise, --state-noise,
+    /// --delay, --start-noise; docs/robustness.md), or pushed (the maze).
     Eval {
         /// The blob.
         policy: PathBuf,
@@ -120,10 +122,45 @@ enum Command {
             allow_negative_numbers = true
         )]
         action_noise: Option<f32>,
-        /// With --pushes or --action-noise: runs.
+        /// Sensor noise: Gaussian of this std on each state coordinate the goal space reads
+        /// (positions), independent every tick.
+        #[arg(
+            long,
+            value_name = "SIGMA",
+            conflicts_with = "pushes",
+            allow_negative_numbers = true
+        )]
+        goal_noise: Option<f32>,
+        /// Sensor noise: Gaussian of this std on every other state coordinate (the maze's
+        /// heading, the quadrotor's tilt and rates).
+        #[arg(
+            long,
+            value_name = "SIGMA",
+            conflicts_with = "pushes",
+            allow_negative_numbers = true
+        )]
+        state_noise: Option<f32>,
+        /// Sensor delay: the controller sees the reading of K ticks before.
+        #[arg(
+            long,
+            value_name = "K",
+            conflicts_with = "pushes",
+            allow_negative_numbers = true
+        )]
+        delay: Option<u32>,
+        /// A perturbed start: Gaussian of this std on each goal-space coordinate of the first
+        /// skill's start state.
+        #[arg(
+            long,
+            value_name = "SIGMA",
+            conflicts_with = "pushes",
+            allow_negative_numbers = true
+        )]
+        start_noise: Option<f32>,
+        /// With --pushes or a noise: runs.
         #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=1_000_000), allow_negative_numbers = true)]
         runs: u64,
-        /// With --pushes or --action-noise: seed of the first run (run r uses seed + r).
+        /// With --pushes or a noise: seed of the first run (run r uses seed + r).
         #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
         push_seed: u64,
         /// With --pushes: largest displacement of a push.
@@ -379,11 +416,31 @@ fn main() -> ExitCode {
         Command::Eval {
             policy,
             json,
-            action_noise: Some(amp),
+            action_noise,
+            goal_noise,
+            state_noise,
+            delay,
+            start_noise,
             runs,
             push_seed,
             ..
-        } => blob::noisy_eval(&policy, amp, runs, push_seed, json),
+        } if action_noise.is_some()
+            || goal_noise.is_some()
+            || state_noise.is_some()
+            || delay.is_some()
+            || start_noise.is_some() =>
+        {
+            let noise = blob::Noise {
+                amp: action_noise.unwrap_or(0.0),
+                goal_sigma: goal_noise.unwrap_or(0.0),
+                state_sigma: state_noise.unwrap_or(0.0),
+                delay: delay.unwrap_or(0),
+                start_sigma: start_noise.unwrap_or(0.0),
+                runs,
+                seed: push_seed,
+            };
+            blob::noisy_eval(&policy, noise, json)
+        }
         Command::Eval {
             policy,
             json,

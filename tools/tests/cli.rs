@@ -1340,3 +1340,67 @@ fn the_quadrotor_trains_through_the_same_tool_and_its_run_can_be_replaced() {
         "{e}"
     );
 }
+
+#[test]
+fn eval_runs_every_part_of_the_noise_model_seeded() {
+    let quad = Path::new(env!("CARGO_MANIFEST_DIR")).join("../envs/quad/data/policy.dcil");
+    let q = quad.to_str().unwrap();
+    let json = |extra: &[&str]| {
+        let mut a = vec!["eval", q, "--runs", "12", "--push-seed", "5", "--json"];
+        a.extend_from_slice(extra);
+        let o = dcil(&a);
+        assert!(
+            o.status.success(),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    // Each part is named in the line; the same seed gives the same counts.
+    let all = [
+        "--action-noise",
+        "0.02",
+        "--goal-noise",
+        "0.01",
+        "--state-noise",
+        "0.02",
+        "--start-noise",
+        "0.02",
+    ];
+    let v = json(&all);
+    for k in ["action_noise", "goal_noise", "state_noise", "start_noise"] {
+        assert!(v.get(k).is_some(), "{k}: {v}");
+    }
+    assert_eq!(v, json(&all));
+    // A part at 0 is no part: the action-noise draws do not depend on the sensor's stream.
+    let a = json(&["--action-noise", "0.02"]);
+    let b = json(&[
+        "--action-noise",
+        "0.02",
+        "--goal-noise",
+        "0",
+        "--state-noise",
+        "0",
+    ]);
+    assert_eq!(a["chain_strict"], b["chain_strict"]);
+    assert_eq!(a["skills_reached_mean"], b["skills_reached_mean"]);
+    // Sensor noise costs chains the exact world keeps (the committed quadrotor policy: 12 of 12
+    // without it).
+    assert_eq!(json(&["--action-noise", "0"])["chain_strict"], 12);
+    let noisy = json(&["--goal-noise", "0.05", "--state-noise", "0.1"]);
+    assert!(noisy["chain_strict"].as_u64().unwrap() < 12, "{noisy}");
+    // A tick of sensor delay is deterministic: every run the same.
+    let late = json(&["--delay", "1"]);
+    let mean = late["skills_reached_mean"].as_f64().unwrap();
+    assert_eq!(mean.fract(), 0.0, "{late}");
+    // Values no run can use are refused, naming the flag.
+    for (flag, bad) in [
+        ("--goal-noise", "-0.1"),
+        ("--start-noise", "NaN"),
+        ("--delay", "5000"),
+    ] {
+        let o = dcil(&["eval", q, flag, bad]);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains(flag), "{flag} {bad}: {e}");
+    }
+}

@@ -33,7 +33,7 @@ macro_rules! simulated_blob_methods {
         fn noisy_chains(
             &self,
             bytes: &[u8],
-            noise: crate::blob::ActionNoise,
+            noise: crate::blob::Noise,
         ) -> Result<crate::blob::NoisyChains, String> {
             let mut p = Box::new($policy::Params::ZERO);
             let l = $policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
@@ -104,7 +104,7 @@ pub trait Environment: Sync {
     fn noisy_chains(
         &self,
         _bytes: &[u8],
-        _noise: crate::blob::ActionNoise,
+        _noise: crate::blob::Noise,
     ) -> Result<crate::blob::NoisyChains, String> {
         Err(self.no_eval())
     }

@@ -222,6 +222,19 @@ pub struct Noise {
 }
 
 impl Noise {
+    /// What every `dcil train` measures its exported policies under (issue 32's target): ±0.01
+    /// actuator error, sensor σ 0.005 on the goal coordinates and 0.01 on the rest, 100 runs
+    /// from noise seed 3,000,001 (no setting saw them).
+    pub const ROBUSTNESS: Self = Self {
+        amp: 0.01,
+        goal_sigma: 0.005,
+        state_sigma: 0.01,
+        delay: 0,
+        start_sigma: 0.0,
+        runs: 100,
+        seed: 3_000_001,
+    };
+
     /// Only actuator error of `amp`.
     pub fn action(amp: f32, runs: u64, seed: u64) -> Self {
         Self {

@@ -151,7 +151,7 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
         );
         on_eval(p, n)
     };
-    job.run(
+    let ended = job.run(
         &c,
         Control {
             checkpoint_every,
@@ -160,7 +160,40 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
             on_eval: &mut logged,
             save,
         },
-    )
+    )?;
+    Ok(match ended {
+        Ended::Done(mut o) if !o.blob.is_empty() => {
+            o.summary.robustness =
+                robustness(crate::envs::of(&c.env.name)?, &o.blob, &o.int8_blob)?;
+            Ended::Done(o)
+        }
+        other => other,
+    })
+}
+
+/// The exported policies' chains under the environment's robustness noise
+/// ([`crate::envs::Environment::robustness_noise`]), f32 and int8; `None` where it has none.
+fn robustness(
+    env: &dyn crate::envs::Environment,
+    blob: &[u8],
+    int8_blob: &[u8],
+) -> Result<Option<crate::record::Robustness>, String> {
+    let Some(noise) = env.robustness_noise() else {
+        return Ok(None);
+    };
+    let rate = |b: &[u8]| -> Result<Option<u64>, String> {
+        if b.is_empty() {
+            return Ok(None);
+        }
+        env.noisy_chains(b, noise).map(|n| Some(n.strict))
+    };
+    Ok(Some(crate::record::Robustness {
+        runs: noise.runs,
+        seed: noise.seed,
+        noise: noise.describe(),
+        f32_strict: rate(blob)?.unwrap_or(0),
+        int8_strict: rate(int8_blob)?,
+    }))
 }
 
 /// A trained and exported policy.
@@ -308,6 +341,7 @@ pub fn summarize<const S: usize>(
         divergences: run.divergences,
         diverged: run.diverged,
         int8: None,
+        robustness: None,
         out: None,
     }
 }

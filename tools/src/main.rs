@@ -706,7 +706,16 @@ fn drive(
                 q.skills_reached, s.skills_total
             ),
             _ => String::new(),
-        },
+        } + &s.robustness.as_ref().map_or(String::new(), |r| {
+            format!(
+                "; under noise ({}) {} of {} runs chain strictly{}",
+                r.noise,
+                r.f32_strict,
+                r.runs,
+                r.int8_strict
+                    .map_or(String::new(), |q| format!(" (int8: {q})"))
+            )
+        }),
         if s.method == dcil_train::baselines::Method::Dcil {
             out.join("policy.dcil")
         } else {

@@ -75,8 +75,27 @@ pub struct Summary {
     /// The int8 policy's chained run (DCIL runs; absent in older records).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub int8: Option<Int8Summary>,
+    /// The exported policies under the environment's robustness noise (DCIL runs of an
+    /// environment that has one; absent in older records).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robustness: Option<Robustness>,
     /// The run directory, when one was written.
     pub out: Option<String>,
+}
+
+/// The exported policies' chains under noise: how many of `runs` noisy runs chain strictly.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct Robustness {
+    /// The noise, as `dcil eval` names it.
+    pub noise: String,
+    /// Runs.
+    pub runs: u64,
+    /// The first run's noise seed.
+    pub seed: u64,
+    /// Strict chains of the f32 policy.
+    pub f32_strict: u64,
+    /// Strict chains of the int8 policy, if there is one.
+    pub int8_strict: Option<u64>,
 }
 
 #[allow(

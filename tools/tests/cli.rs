@@ -1292,6 +1292,15 @@ fn the_quadrotor_trains_through_the_same_tool_and_its_run_can_be_replaced() {
         (true.into(), 9.into())
     );
     assert_eq!(v["demo"], "pilot:1");
+    // Every DCIL run ends with its exported policies measured under noise, f32 and int8.
+    let r = &v["robustness"];
+    assert_eq!(
+        (r["runs"].as_u64(), r["seed"].as_u64()),
+        (Some(100), Some(3_000_001)),
+        "{v}"
+    );
+    assert!(r["f32_strict"].as_u64().unwrap() <= 100 && r["int8_strict"].as_u64().is_some());
+    assert!(r["noise"].as_str().unwrap().contains("action noise ±0.01"));
     for f in [
         "policy.dcil",
         "policy-int8.dcil",

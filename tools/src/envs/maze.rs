@@ -300,6 +300,7 @@ fn summarize_baseline(c: &TrainConfig, run: &BaselineRun) -> Summary {
         divergences: u32::from(run.diverged),
         diverged: run.diverged,
         int8: None,
+        robustness: None,
         out: None,
     }
 }

@@ -14,9 +14,14 @@ use crate::plot::CurvePoint;
 
 /// The blob methods of an `impl Environment` whose device policy module is `$policy` and whose
 /// simulator `$make()` builds from nothing: `load_check`, `chain` and `noisy_chains` (zones up
-/// to `$last_zone`), and `quantize`, calibrated on its own chained run.
+/// to `$last_zone`), `quantize`, calibrated on its own chained run, and the train-end
+/// robustness noise [`crate::blob::Noise::ROBUSTNESS`].
 macro_rules! simulated_blob_methods {
     ($policy:ident, $make:path, $last_zone:expr) => {
+        fn robustness_noise(&self) -> Option<crate::blob::Noise> {
+            Some(crate::blob::Noise::ROBUSTNESS)
+        }
+
         fn load_check(&self, bytes: &[u8]) -> Result<(), String> {
             let mut p = Box::new($policy::Params::ZERO);
             $policy::load_into(bytes, &mut p)
@@ -107,6 +112,11 @@ pub trait Environment: Sync {
         _noise: crate::blob::Noise,
     ) -> Result<crate::blob::NoisyChains, String> {
         Err(self.no_eval())
+    }
+    /// The noise every `dcil train` of it measures its exported policies under (f32 and int8,
+    /// in `summary.json`), if it has one.
+    fn robustness_noise(&self) -> Option<crate::blob::Noise> {
+        None
     }
     /// Why `dcil eval` does not chain its policies, where it does not.
     fn no_eval(&self) -> String {

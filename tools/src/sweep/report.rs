@@ -42,6 +42,7 @@ pub(super) fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<()
     };
     if with_dcil {
         table.push_str(&int8_table(&args.variants, &dcil_runs));
+        table.push_str(&robustness_table(&args.variants, &dcil_runs));
     }
     let zones = crate::envs::of(&base.env.name)?.zones();
     // Runs that place an object (Fetch's box) get the paper's Figure 7.
@@ -332,6 +333,50 @@ pub(super) fn summary_table(
         );
     }
     (t, json)
+}
+
+/// The exported policies under the train-end noise (`summary.robustness`), over the runs that
+/// measured it (empty if none did, as in sweeps recorded before it).
+pub(super) fn robustness_table(variants: &[Variant], runs: &[Run]) -> String {
+    let mut t = String::new();
+    for &v in variants {
+        let r: Vec<&crate::record::Robustness> = of(runs, v)
+            .into_iter()
+            .filter_map(|s| s.summary.robustness.as_ref())
+            .collect();
+        let Some(first) = r.first() else { continue };
+        if t.is_empty() {
+            let _ = write!(
+                t,
+                "\nUnder noise ({}, {} runs per policy from noise seed {}):\n\n| variant | policies | f32: strict chains of the noisy runs (mean) | f32 policies at ≥ 95 % | int8: strict chains (mean) | int8 policies at ≥ 90 % |\n|---|---|---|---|---|---|\n",
+                first.noise, first.runs, first.seed
+            );
+        }
+        let share = |x: u64, n: u64| 100.0 * x as f64 / n.max(1) as f64;
+        let (f32_mean, _) = mean_std(
+            &r.iter()
+                .map(|x| share(x.f32_strict, x.runs))
+                .collect::<Vec<_>>(),
+        );
+        let f32_ok = r
+            .iter()
+            .filter(|x| share(x.f32_strict, x.runs) >= 95.0)
+            .count();
+        let q: Vec<f64> = r
+            .iter()
+            .filter_map(|x| x.int8_strict.map(|k| share(k, x.runs)))
+            .collect();
+        let (int8_mean, _) = mean_std(&q);
+        let int8_ok = q.iter().filter(|&&x| x >= 90.0).count();
+        let _ = writeln!(
+            t,
+            "| {} | {} | {f32_mean:.1} % | {f32_ok} | {int8_mean:.1} % | {int8_ok} of {} |",
+            v.name(),
+            r.len(),
+            q.len()
+        );
+    }
+    t
 }
 
 /// The int8 policies beside the f32 ones, over the runs that have one (empty if none does).

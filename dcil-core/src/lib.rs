@@ -33,6 +33,7 @@ pub mod format;
 pub mod goal;
 pub mod nn;
 pub mod policy;
+pub mod rng;
 pub mod skill;
 
 pub use chain::{ChainEvent, ChainState, Recovery, SkillChain, Step, TimeoutRule};

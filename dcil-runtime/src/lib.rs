@@ -28,7 +28,7 @@ pub use controller::{
 };
 pub use hal::{Actuator, Clock, Sensor};
 pub use safety::{FaultKind, SensorLimits};
-pub use sil::closed_loop;
+pub use sil::{Degraded, closed_loop, closed_loop_degraded};
 pub use trace::{ActionHash, Trace, TraceEntry};
 
 #[doc(hidden)]

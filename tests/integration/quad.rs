@@ -87,3 +87,41 @@ fn the_committed_quad_policy_is_what_its_settings_train() {
     assert_eq!(l.provenance.config_hash, c.hash());
     assert_eq!(l.provenance.seed, c.seed);
 }
+
+/// The committed flight with its sensor degraded ([`dcil_runtime::Degraded`]): the reports.
+fn degraded_flight<const DL: usize>(sigma: [f32; policy::STATE]) -> Vec<TickReport<ACTION>> {
+    use rand_core::SeedableRng;
+    let mut p = policy::Params::ZERO;
+    let l = policy::load_into(&dcil_quad::committed::BLOB.0, &mut p).unwrap();
+    let mut c = policy::Controller::<'_, '_, 8>::new(&l, quad_config()).unwrap();
+    let mut plant = QuadPlant::new(*l.skills.initial_state());
+    let rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(4_000_001);
+    let mut sensor = dcil_runtime::Degraded::<_, _, { policy::STATE }, DL>::new(plant, rng, sigma);
+    let mut reports = Vec::new();
+    dcil_runtime::closed_loop_degraded(
+        &mut c,
+        &mut plant,
+        &mut sensor,
+        policy::PERIOD_US,
+        2_000,
+        |_, _| {},
+        |r, _| reports.push(*r.expect("finite readings never fail a tick")),
+    );
+    reports
+}
+
+#[test]
+fn the_degraded_sensor_in_the_loop_is_the_plain_one_without_noise_and_a_tick_late_breaks_the_chain()
+{
+    let mut p = policy::Params::ZERO;
+    let l = policy::load_into(&dcil_quad::committed::BLOB.0, &mut p).unwrap();
+    let (_, plain, _) = flight(&l);
+    assert_eq!(degraded_flight::<0>([0.0; policy::STATE]), plain);
+    // What `dcil eval --delay 1` measures (results/noise-baseline), the controller shows too.
+    let late = degraded_flight::<1>([0.0; policy::STATE]);
+    assert_ne!(late.last().map(|r| r.mode), Some(Mode::Done));
+    // Sensor noise of the robustness target: the controller runs, seeded.
+    let sigma = [0.005, 0.005, 0.01, 0.01, 0.01, 0.01];
+    assert_eq!(degraded_flight::<0>(sigma), degraded_flight::<0>(sigma));
+    assert_ne!(degraded_flight::<0>(sigma), plain);
+}

@@ -29,30 +29,24 @@ pub fn closed_loop<
     plant: &mut P,
     period_us: u64,
     max_ticks: u32,
-    mut before: impl FnMut(u32, &mut P),
-    mut after: impl FnMut(Option<&TickReport<A>>, &P),
+    before: impl FnMut(u32, &mut P),
+    after: impl FnMut(Option<&TickReport<A>>, &P),
 ) -> (u32, Mode)
 where
     P: Sensor<S> + Actuator<A> + Copy,
 {
-    let mut n = 0u32;
-    let mut mode = Mode::Ready;
-    while !matches!(mode, Mode::Done | Mode::Failed | Mode::Fault(_)) && n < max_ticks {
-        before(n, plant);
-        let mut sensor = *plant;
-        mode = match ctl.tick(u64::from(n).saturating_mul(period_us), &mut sensor, plant) {
-            Ok(r) => {
-                after(Some(&r), plant);
-                r.mode
-            }
-            Err(_) => {
-                after(None, plant);
-                ctl.mode()
-            }
-        };
-        n += 1;
-    }
-    (n, mode)
+    run(
+        ctl,
+        plant,
+        period_us,
+        max_ticks,
+        before,
+        after,
+        |ctl, t, plant| {
+            let mut sensor = *plant;
+            ctl.tick(t, &mut sensor, plant).ok()
+        },
+    )
 }
 
 /// [`closed_loop`] with the plant read through `sensor`, a [`Degraded`] view of it (sensor
@@ -80,28 +74,63 @@ pub fn closed_loop_degraded<
     sensor: &mut Degraded<P, R, S, DL>,
     period_us: u64,
     max_ticks: u32,
-    mut before: impl FnMut(u32, &mut P),
-    mut after: impl FnMut(Option<&TickReport<A>>, &P),
+    before: impl FnMut(u32, &mut P),
+    after: impl FnMut(Option<&TickReport<A>>, &P),
 ) -> (u32, Mode)
 where
     P: Sensor<S> + Actuator<A> + Copy,
     R: rand_core::Rng,
 {
+    run(
+        ctl,
+        plant,
+        period_us,
+        max_ticks,
+        before,
+        after,
+        |ctl, t, plant| {
+            *sensor.inner_mut() = *plant;
+            ctl.tick(t, sensor, plant).ok()
+        },
+    )
+}
+
+/// The loop both entry points run: `tick(ctl, now, plant)` is one controller tick on the
+/// plant, read as the entry point reads it (`None`: the tick failed).
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the controller, the plant, the clock, the observers and the tick are the loop"
+)]
+fn run<
+    P,
+    const S: usize,
+    const G: usize,
+    const IN: usize,
+    const H1: usize,
+    const H2: usize,
+    const A: usize,
+    const N: usize,
+    const D: usize,
+>(
+    ctl: &mut Controller<'_, '_, S, G, IN, H1, H2, A, N, D>,
+    plant: &mut P,
+    period_us: u64,
+    max_ticks: u32,
+    mut before: impl FnMut(u32, &mut P),
+    mut after: impl FnMut(Option<&TickReport<A>>, &P),
+    mut tick: impl FnMut(
+        &mut Controller<'_, '_, S, G, IN, H1, H2, A, N, D>,
+        u64,
+        &mut P,
+    ) -> Option<TickReport<A>>,
+) -> (u32, Mode) {
     let mut n = 0u32;
     let mut mode = Mode::Ready;
     while !matches!(mode, Mode::Done | Mode::Failed | Mode::Fault(_)) && n < max_ticks {
         before(n, plant);
-        *sensor.inner_mut() = *plant;
-        mode = match ctl.tick(u64::from(n).saturating_mul(period_us), sensor, plant) {
-            Ok(r) => {
-                after(Some(&r), plant);
-                r.mode
-            }
-            Err(_) => {
-                after(None, plant);
-                ctl.mode()
-            }
-        };
+        let report = tick(ctl, u64::from(n).saturating_mul(period_us), plant);
+        after(report.as_ref(), plant);
+        mode = report.map_or_else(|| ctl.mode(), |r| r.mode);
         n += 1;
     }
     (n, mode)

@@ -309,3 +309,78 @@ mod tests {
         assert!(e.starts_with("--critic-hidden"), "{e}");
     }
 }
+
+/// `dcil eval`'s noise model on the command line (`docs/robustness.md`): a part not given is
+/// no part.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct NoiseArgs {
+    /// Add uniform noise in [-A, A] to every action (clamped to the bounds) and report how
+    /// many of --runs runs still chain: how much action error (an int8 policy's, an
+    /// actuator's) the chain tolerates.
+    #[arg(
+        long,
+        value_name = "A",
+        conflicts_with = "pushes",
+        allow_negative_numbers = true
+    )]
+    pub action_noise: Option<f32>,
+    /// Sensor noise: Gaussian of this std on each state coordinate the goal space reads
+    /// (positions), independent every tick.
+    #[arg(
+        long,
+        value_name = "SIGMA",
+        conflicts_with = "pushes",
+        allow_negative_numbers = true
+    )]
+    pub goal_noise: Option<f32>,
+    /// Sensor noise: Gaussian of this std on every other state coordinate (the maze's
+    /// heading, the quadrotor's tilt and rates).
+    #[arg(
+        long,
+        value_name = "SIGMA",
+        conflicts_with = "pushes",
+        allow_negative_numbers = true
+    )]
+    pub state_noise: Option<f32>,
+    /// Sensor delay: the controller sees the reading of K ticks before.
+    #[arg(
+        long,
+        value_name = "K",
+        conflicts_with = "pushes",
+        allow_negative_numbers = true
+    )]
+    pub delay: Option<u32>,
+    /// A perturbed start: Gaussian of this std on each goal-space coordinate of the first
+    /// skill's start state.
+    #[arg(
+        long,
+        value_name = "SIGMA",
+        conflicts_with = "pushes",
+        allow_negative_numbers = true
+    )]
+    pub start_noise: Option<f32>,
+}
+
+impl NoiseArgs {
+    /// Whether any part is given (the runs are noisy ones).
+    pub fn given(&self) -> bool {
+        self.action_noise.is_some()
+            || self.goal_noise.is_some()
+            || self.state_noise.is_some()
+            || self.delay.is_some()
+            || self.start_noise.is_some()
+    }
+
+    /// The noise of `runs` runs from seed `seed`.
+    pub fn noise(&self, runs: u64, seed: u64) -> crate::blob::Noise {
+        crate::blob::Noise {
+            amp: self.action_noise.unwrap_or(0.0),
+            goal_sigma: self.goal_noise.unwrap_or(0.0),
+            state_sigma: self.state_noise.unwrap_or(0.0),
+            delay: self.delay.unwrap_or(0),
+            start_sigma: self.start_noise.unwrap_or(0.0),
+            runs,
+            seed,
+        }
+    }
+}

@@ -235,19 +235,6 @@ impl Noise {
         seed: 3_000_001,
     };
 
-    /// Only actuator error of `amp`.
-    pub fn action(amp: f32, runs: u64, seed: u64) -> Self {
-        Self {
-            amp,
-            goal_sigma: 0.0,
-            state_sigma: 0.0,
-            delay: 0,
-            start_sigma: 0.0,
-            runs,
-            seed,
-        }
-    }
-
     /// Refuses a part no run can use, naming its flag.
     pub fn check(&self) -> Result<(), String> {
         for (flag, v) in [
@@ -269,10 +256,12 @@ impl Noise {
     /// The noise as a phrase ("action ±0.01, sensor σ 0.005 / 0.01, 1 tick late").
     pub fn describe(&self) -> String {
         let mut parts = Vec::new();
-        if self.amp > 0.0 {
+        let sensed = self.goal_sigma > 0.0 || self.state_sigma > 0.0;
+        // Actuator error alone, even at 0, is named as `--action-noise` always named it.
+        if self.amp > 0.0 || !(sensed || self.delay > 0 || self.start_sigma > 0.0) {
             parts.push(format!("action noise ±{}", self.amp));
         }
-        if self.goal_sigma > 0.0 || self.state_sigma > 0.0 {
+        if sensed {
             parts.push(format!(
                 "sensor noise σ {} (goal coordinates) / {} (the rest)",
                 self.goal_sigma, self.state_sigma
@@ -284,11 +273,7 @@ impl Noise {
         if self.start_sigma > 0.0 {
             parts.push(format!("start σ {}", self.start_sigma));
         }
-        if parts.is_empty() {
-            "no noise".into()
-        } else {
-            parts.join(", ")
-        }
+        parts.join(", ")
     }
 }
 
@@ -510,12 +495,6 @@ pub fn noisy_eval(path: &Path, noise: Noise, json: bool) -> Result<(), String> {
             }
         }
         println!("{v}");
-    } else if noise == Noise::action(noise.amp, runs, noise.seed) {
-        println!(
-            "{}: action noise ±{}: {strict} of {runs} runs chain strictly, {full} fully; {mean:.1} of {total} skills on average",
-            path.display(),
-            noise.amp
-        );
     } else {
         println!(
             "{}: {}: {strict} of {runs} runs chain strictly, {full} fully; {mean:.1} of {total} skills on average",

@@ -112,51 +112,9 @@ enum Command {
         /// pushes, over --runs runs.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100), allow_negative_numbers = true)]
         pushes: Option<u32>,
-        /// Add uniform noise in [-A, A] to every action (clamped to the bounds) and report how
-        /// many of --runs runs still chain: how much action error (an int8 policy's, an
-        /// actuator's) the chain tolerates.
-        #[arg(
-            long,
-            value_name = "A",
-            conflicts_with = "pushes",
-            allow_negative_numbers = true
-        )]
-        action_noise: Option<f32>,
-        /// Sensor noise: Gaussian of this std on each state coordinate the goal space reads
-        /// (positions), independent every tick.
-        #[arg(
-            long,
-            value_name = "SIGMA",
-            conflicts_with = "pushes",
-            allow_negative_numbers = true
-        )]
-        goal_noise: Option<f32>,
-        /// Sensor noise: Gaussian of this std on every other state coordinate (the maze's
-        /// heading, the quadrotor's tilt and rates).
-        #[arg(
-            long,
-            value_name = "SIGMA",
-            conflicts_with = "pushes",
-            allow_negative_numbers = true
-        )]
-        state_noise: Option<f32>,
-        /// Sensor delay: the controller sees the reading of K ticks before.
-        #[arg(
-            long,
-            value_name = "K",
-            conflicts_with = "pushes",
-            allow_negative_numbers = true
-        )]
-        delay: Option<u32>,
-        /// A perturbed start: Gaussian of this std on each goal-space coordinate of the first
-        /// skill's start state.
-        #[arg(
-            long,
-            value_name = "SIGMA",
-            conflicts_with = "pushes",
-            allow_negative_numbers = true
-        )]
-        start_noise: Option<f32>,
+        /// The noise model.
+        #[command(flatten)]
+        noise: args::NoiseArgs,
         /// With --pushes or a noise: runs.
         #[arg(long, default_value_t = 200, value_parser = clap::value_parser!(u64).range(1..=1_000_000), allow_negative_numbers = true)]
         runs: u64,
@@ -416,31 +374,11 @@ fn main() -> ExitCode {
         Command::Eval {
             policy,
             json,
-            action_noise,
-            goal_noise,
-            state_noise,
-            delay,
-            start_noise,
+            noise,
             runs,
             push_seed,
             ..
-        } if action_noise.is_some()
-            || goal_noise.is_some()
-            || state_noise.is_some()
-            || delay.is_some()
-            || start_noise.is_some() =>
-        {
-            let noise = blob::Noise {
-                amp: action_noise.unwrap_or(0.0),
-                goal_sigma: goal_noise.unwrap_or(0.0),
-                state_sigma: state_noise.unwrap_or(0.0),
-                delay: delay.unwrap_or(0),
-                start_sigma: start_noise.unwrap_or(0.0),
-                runs,
-                seed: push_seed,
-            };
-            blob::noisy_eval(&policy, noise, json)
-        }
+        } if noise.given() => blob::noisy_eval(&policy, noise.noise(runs, push_seed), json),
         Command::Eval {
             policy,
             json,

@@ -458,6 +458,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         E: GoalEnv<S, G, A>,
     {
         let cfg = &config.dcil;
+        let early_stop = Limits::of(config).early_stop;
         let st = &mut self.st;
         let step = st.step;
         // With an averaged actor, the average is what is evaluated and kept.
@@ -493,11 +494,11 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         st.t = 0;
         if run.task_done && st.first_chain.is_none() {
             st.first_chain = Some(step);
-            st.finished |= Limits::of(config).early_stop && !cfg.strict_stop;
+            st.finished |= early_stop && !cfg.strict_stop;
         }
         if run.strict() && st.first_strict_chain.is_none() {
             st.first_strict_chain = Some(step);
-            st.finished |= Limits::of(config).early_stop;
+            st.finished |= early_stop;
         }
         p
     }

@@ -12,6 +12,7 @@
 //! - [`run`]: the protocol every trainer follows (evaluations, pauses, checkpoints).
 //! - [`dcil`]: the "conquer" step, DCIL's training loop.
 //! - [`chain_eval`]: the chained evaluation, of the trainer's policy or of a loaded blob.
+//! - [`noise`]: the noise model chains are measured (and trained) under.
 //! - [`export`]: the trained actor, normaliser and skills as a dcil-core policy blob.
 //! - [`quant`]: the actor's post-training int8 quantisation, for an int8 blob.
 //! - [`baselines`]: the paper's baselines on the same engine: BC, Backplay, PWIL.
@@ -38,6 +39,7 @@ pub mod env;
 pub mod export;
 pub mod her_train;
 pub mod nn;
+pub mod noise;
 pub mod norm;
 pub mod quant;
 pub mod replay;

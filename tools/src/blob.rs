@@ -198,87 +198,7 @@ pub struct NoisyChains {
     pub skills_total: usize,
 }
 
-/// The noise model of `dcil eval` (`docs/robustness.md`), its parts named: what the real
-/// world adds to the exact simulator. Run r draws from seed + r; the action noise from one
-/// stream and everything else from another, so each part's draws do not depend on the others.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Noise {
-    /// Actuator error: uniform in [−amp, amp] on every action, clamped to the bounds.
-    pub amp: f32,
-    /// Sensor noise: Gaussian, this std on each state coordinate the goal space reads
-    /// (the maze's and the quadrotor's positions).
-    pub goal_sigma: f32,
-    /// Sensor noise: Gaussian, this std on every other state coordinate (the maze's heading).
-    pub state_sigma: f32,
-    /// Sensor delay: the controller sees the reading of this many ticks before (the start
-    /// state until then).
-    pub delay: u32,
-    /// A perturbed start: Gaussian, this std on each goal-space coordinate of the start state.
-    pub start_sigma: f32,
-    /// Runs.
-    pub runs: u64,
-    /// The first run's seed.
-    pub seed: u64,
-}
-
-impl Noise {
-    /// What every `dcil train` measures its exported policies under (issue 32's target): ±0.01
-    /// actuator error, sensor σ 0.005 on the goal coordinates and 0.01 on the rest, 100 runs
-    /// from noise seed 3,000,001 (no setting saw them).
-    pub const ROBUSTNESS: Self = Self {
-        amp: 0.01,
-        goal_sigma: 0.005,
-        state_sigma: 0.01,
-        delay: 0,
-        start_sigma: 0.0,
-        runs: 100,
-        seed: 3_000_001,
-    };
-
-    /// Refuses a part no run can use, naming its flag.
-    pub fn check(&self) -> Result<(), String> {
-        for (flag, v) in [
-            ("--action-noise", self.amp),
-            ("--goal-noise", self.goal_sigma),
-            ("--state-noise", self.state_sigma),
-            ("--start-noise", self.start_sigma),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{flag} must be finite and at least 0"));
-            }
-        }
-        if self.delay > MAX_DELAY {
-            return Err(format!("--delay is at most {MAX_DELAY} ticks"));
-        }
-        Ok(())
-    }
-
-    /// The noise as a phrase ("action ±0.01, sensor σ 0.005 / 0.01, 1 tick late").
-    pub fn describe(&self) -> String {
-        let mut parts = Vec::new();
-        let sensed = self.goal_sigma > 0.0 || self.state_sigma > 0.0;
-        // Actuator error alone, even at 0, is named as `--action-noise` always named it.
-        if self.amp > 0.0 || !(sensed || self.delay > 0 || self.start_sigma > 0.0) {
-            parts.push(format!("action noise ±{}", self.amp));
-        }
-        if sensed {
-            parts.push(format!(
-                "sensor noise σ {} (goal coordinates) / {} (the rest)",
-                self.goal_sigma, self.state_sigma
-            ));
-        }
-        if self.delay > 0 {
-            parts.push(format!("a sensor {} tick(s) late", self.delay));
-        }
-        if self.start_sigma > 0.0 {
-            parts.push(format!("start σ {}", self.start_sigma));
-        }
-        parts.join(", ")
-    }
-}
-
-/// The longest sensor delay `dcil eval --delay` takes, in ticks.
-pub const MAX_DELAY: u32 = 1_000;
+pub use dcil_train::noise::Noise;
 
 /// One exact chained run of the loaded blob `l` in `env` (for an environment's
 /// [`crate::envs::Environment::chain`]).
@@ -331,70 +251,18 @@ pub fn noisy_loaded<
 where
     E: dcil_train::env::GoalEnv<S, G, A>,
 {
-    use rand_core::SeedableRng;
     let (mut strict, mut full, mut reached) = (0u64, 0u64, 0u64);
-    let bounds = l.policy.bounds();
-    let mut in_goal = [false; S];
-    for d in l.goal_space.dims() {
-        if let Some(g) = in_goal.get_mut(usize::from(d.index)) {
-            *g = true;
-        }
-    }
-    let sigma: [f32; S] = std::array::from_fn(|i| {
-        if in_goal[i] {
-            noise.goal_sigma
-        } else {
-            noise.state_sigma
-        }
-    });
-    let sensed = sigma.iter().any(|&s| s > 0.0) || noise.delay > 0;
     for r in 0..noise.runs {
-        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(noise.seed.wrapping_add(r));
-        // The sensor's and the start's draws: a stream of their own.
-        let mut world = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(
-            noise.seed.wrapping_add(r) ^ 0x5E45_0000_0000_0000,
-        );
-        let mut start = *l.skills.initial_state();
-        if noise.start_sigma > 0.0 {
-            let mut z = [0.0f32; S];
-            dcil_train::rng::fill_normal(&mut world, &mut z);
-            for ((s, z), g) in start.iter_mut().zip(z).zip(in_goal) {
-                if g {
-                    *s += noise.start_sigma * z;
-                }
-            }
-        }
-        let mut late = std::collections::VecDeque::with_capacity(noise.delay as usize + 1);
         let mut scratch = dcil_core::PolicyScratch::ZERO;
-        let run = chain_eval::run_chain_observed(
+        let run = dcil_train::noise::noisy_run(
             &mut make(),
             &l.skills,
             &l.goal_space,
-            dcil_core::TimeoutRule::Continue,
-            &start,
-            |s| {
-                if !sensed {
-                    return *s;
-                }
-                let mut seen = *s;
-                let mut z = [0.0f32; S];
-                dcil_train::rng::fill_normal(&mut world, &mut z);
-                for ((v, z), sd) in seen.iter_mut().zip(z).zip(sigma) {
-                    *v += sd * z;
-                }
-                late.push_back(seen);
-                if late.len() > noise.delay as usize + 1 {
-                    late.pop_front();
-                }
-                late.front().copied().unwrap_or(seen)
-            },
+            &noise,
+            r,
             |s, g| {
                 let mut a = [0.0f32; A];
                 l.policy.act_into(s, g, &mut scratch, &mut a);
-                for ((a, lo), hi) in a.iter_mut().zip(bounds.low()).zip(bounds.high()) {
-                    let u = 2.0 * dcil_train::rng::uniform_f32(&mut rng) - 1.0;
-                    *a = (*a + noise.amp * u).clamp(*lo, *hi);
-                }
                 a
             },
         );

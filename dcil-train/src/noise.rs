@@ -1,0 +1,198 @@
+//! The noise model (`docs/robustness.md`): what the real world adds to the exact simulator, its
+//! parts named. `dcil eval` measures a blob under it, every `dcil train` its exported policies,
+//! and the trainer's robust stop rule ([`DcilConfig::robust_runs`]) its policy while it trains:
+//! one definition, one engine ([`noisy_run`]).
+//!
+//! [`DcilConfig::robust_runs`]: crate::dcil::DcilConfig::robust_runs
+
+use std::collections::VecDeque;
+
+use dcil_core::{GoalSpace, SkillTable, TimeoutRule};
+use rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+use crate::chain_eval::{ChainRun, run_chain_observed};
+use crate::env::GoalEnv;
+use crate::rng::{fill_normal, uniform_f32};
+
+/// The noise of a chained run. Run r draws from seed + r; the actuator's draws from one stream
+/// and the sensor's and the start's from another, so one part's draws do not depend on the
+/// others'.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Noise {
+    /// Actuator error: uniform in [−amp, amp] on every action, clamped to the bounds.
+    pub amp: f32,
+    /// Sensor noise: Gaussian, this std on each state coordinate the goal space reads
+    /// (the maze's and the quadrotor's positions).
+    pub goal_sigma: f32,
+    /// Sensor noise: Gaussian, this std on every other state coordinate (the maze's heading).
+    pub state_sigma: f32,
+    /// Sensor delay: the controller sees the reading of this many ticks before (the start
+    /// state until then).
+    pub delay: u32,
+    /// A perturbed start: Gaussian, this std on each goal-space coordinate of the start state.
+    pub start_sigma: f32,
+    /// Runs.
+    pub runs: u64,
+    /// The first run's seed.
+    pub seed: u64,
+}
+
+/// The longest sensor delay a [`Noise`] takes, in ticks.
+pub const MAX_DELAY: u32 = 1_000;
+
+impl Noise {
+    /// What every `dcil train` measures its exported policies under (issue 32's target): ±0.01
+    /// actuator error, sensor σ 0.005 on the goal coordinates and 0.01 on the rest, 100 runs
+    /// from noise seed 3,000,001 (no setting saw them).
+    pub const ROBUSTNESS: Self = Self {
+        amp: 0.01,
+        goal_sigma: 0.005,
+        state_sigma: 0.01,
+        delay: 0,
+        start_sigma: 0.0,
+        runs: 100,
+        seed: 3_000_001,
+    };
+
+    /// Refuses a part no run can use, naming its `dcil eval` flag.
+    pub fn check(&self) -> Result<(), String> {
+        for (flag, v) in [
+            ("--action-noise", self.amp),
+            ("--goal-noise", self.goal_sigma),
+            ("--state-noise", self.state_sigma),
+            ("--start-noise", self.start_sigma),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{flag} must be finite and at least 0"));
+            }
+        }
+        if self.delay > MAX_DELAY {
+            return Err(format!("--delay is at most {MAX_DELAY} ticks"));
+        }
+        Ok(())
+    }
+
+    /// The noise as a phrase ("action noise ±0.01, sensor noise σ 0.005 (goal coordinates) /
+    /// 0.01 (the rest)").
+    pub fn describe(&self) -> String {
+        let mut parts = Vec::new();
+        let sensed = self.goal_sigma > 0.0 || self.state_sigma > 0.0;
+        // Actuator error alone, even at 0, is named as `--action-noise` always named it.
+        if self.amp > 0.0 || !(sensed || self.delay > 0 || self.start_sigma > 0.0) {
+            parts.push(format!("action noise ±{}", self.amp));
+        }
+        if sensed {
+            parts.push(format!(
+                "sensor noise σ {} (goal coordinates) / {} (the rest)",
+                self.goal_sigma, self.state_sigma
+            ));
+        }
+        if self.delay > 0 {
+            parts.push(format!("a sensor {} tick(s) late", self.delay));
+        }
+        if self.start_sigma > 0.0 {
+            parts.push(format!("start σ {}", self.start_sigma));
+        }
+        parts.join(", ")
+    }
+}
+
+/// Which state coordinates the goal space reads.
+pub fn goal_coordinates<const S: usize, const G: usize>(space: &GoalSpace<S, G>) -> [bool; S] {
+    let mut in_goal = [false; S];
+    for d in space.dims() {
+        if let Some(g) = in_goal.get_mut(usize::from(d.index)) {
+            *g = true;
+        }
+    }
+    in_goal
+}
+
+/// Run `r` of `noise` (its seed `noise.seed + r`): the skills of `table` chained in `env` from
+/// their initial state (perturbed), `policy(seen, goal)` acting in env units on what the sensor
+/// reads, its action then disturbed and clamped to `env`'s bounds.
+pub fn noisy_run<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    space: &GoalSpace<S, G>,
+    noise: &Noise,
+    r: u64,
+    mut policy: impl FnMut(&[f32; S], &[f32; G]) -> [f32; A],
+) -> ChainRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
+    let in_goal = goal_coordinates(space);
+    let sigma: [f32; S] = std::array::from_fn(|i| {
+        if in_goal[i] {
+            noise.goal_sigma
+        } else {
+            noise.state_sigma
+        }
+    });
+    let sensed = sigma.iter().any(|&s| s > 0.0) || noise.delay > 0;
+    let bounds = *env.action_bounds();
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(noise.seed.wrapping_add(r));
+    // The sensor's and the start's draws: a stream of their own.
+    let mut world =
+        Xoshiro256PlusPlus::seed_from_u64(noise.seed.wrapping_add(r) ^ 0x5E45_0000_0000_0000);
+    let mut start = *table.initial_state();
+    if noise.start_sigma > 0.0 {
+        let mut z = [0.0f32; S];
+        fill_normal(&mut world, &mut z);
+        for ((s, z), g) in start.iter_mut().zip(z).zip(in_goal) {
+            if g {
+                *s += noise.start_sigma * z;
+            }
+        }
+    }
+    let mut late = VecDeque::with_capacity(noise.delay as usize + 1);
+    run_chain_observed(
+        env,
+        table,
+        space,
+        TimeoutRule::Continue,
+        &start,
+        |s| {
+            if !sensed {
+                return *s;
+            }
+            let mut seen = *s;
+            let mut z = [0.0f32; S];
+            fill_normal(&mut world, &mut z);
+            for ((v, z), sd) in seen.iter_mut().zip(z).zip(sigma) {
+                *v += sd * z;
+            }
+            late.push_back(seen);
+            if late.len() > noise.delay as usize + 1 {
+                late.pop_front();
+            }
+            late.front().copied().unwrap_or(seen)
+        },
+        |s, g| {
+            let mut a = policy(s, g);
+            for ((a, lo), hi) in a.iter_mut().zip(bounds.low()).zip(bounds.high()) {
+                let u = 2.0 * uniform_f32(&mut rng) - 1.0;
+                *a = (*a + noise.amp * u).clamp(*lo, *hi);
+            }
+            a
+        },
+    )
+}
+
+/// Strict chains of `noise.runs` runs ([`noisy_run`]) in `env`.
+pub fn strict_chains<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    space: &GoalSpace<S, G>,
+    noise: &Noise,
+    mut policy: impl FnMut(&[f32; S], &[f32; G]) -> [f32; A],
+) -> u64
+where
+    E: GoalEnv<S, G, A>,
+{
+    (0..noise.runs)
+        .map(|r| u64::from(noisy_run(env, table, space, noise, r, &mut policy).strict()))
+        .sum()
+}

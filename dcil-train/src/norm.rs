@@ -1,5 +1,8 @@
 //! Running observation statistics (SB3's `RunningMeanStd` and `VecNormalize`): initial count
-//! 1e-4, mean 0, variance 1; normalised value `(x − μ)/sqrt(σ² + 1e-8)`, clipped.
+//! 1e-4, mean 0, variance 1; normalised value `(x − μ)/sqrt(σ² + 1e-8)`, clipped. A floor on
+//! the standard deviation, in the input's own units ([`RunningNorm::with_std_floor`]), keeps an
+//! input that never moved in training (Fetch's base link, doors and latches: σ ≈ 0) from
+//! turning a millimetre of sensor noise into ten standard deviations.
 //!
 //! Statistics accumulate in f64; normalisation uses an f32 snapshot through dcil-core's
 //! normaliser, so what the trainer feeds its networks is bit for bit what the exported policy
@@ -15,6 +18,9 @@ pub struct RunningNorm {
     var: Vec<f64>,
     count: f64,
     clip: f32,
+    /// The standard deviation's floor, in input units (0: SB3's `sqrt(σ² + 1e-8)` alone).
+    #[serde(default)]
+    std_floor: f64,
     mean_f32: Vec<f32>,
     inv_std_f32: Vec<f32>,
     frozen: bool,
@@ -28,12 +34,23 @@ impl RunningNorm {
             var: vec![1.0; dim],
             count: 1e-4,
             clip,
+            std_floor: 0.0,
             mean_f32: vec![0.0; dim],
             inv_std_f32: vec![0.0; dim],
             frozen: false,
         };
         n.refresh();
         n
+    }
+
+    /// The same statistics with the standard deviation at least `floor` (input units) in every
+    /// input; a floor of 0 or less (or NaN) is none.
+    pub fn with_std_floor(mut self, floor: f32) -> Self {
+        self.std_floor = if floor > 0.0 { f64::from(floor) } else { 0.0 };
+        if !self.frozen {
+            self.refresh();
+        }
+        self
     }
 
     /// An identity normaliser that never updates (for tests and ablations).
@@ -52,7 +69,7 @@ impl RunningNorm {
             .zip(self.mean.iter().zip(&self.var))
         {
             *m = *mu as f32;
-            *s = (1.0 / (var + 1e-8).sqrt()) as f32;
+            *s = (1.0 / (var + 1e-8).sqrt().max(self.std_floor)) as f32;
         }
     }
 
@@ -110,6 +127,35 @@ impl RunningNorm {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_floor_bounds_what_noise_on_a_static_input_becomes() {
+        let (mut bare, mut floored) = (
+            RunningNorm::new(2, 10.0),
+            RunningNorm::new(2, 10.0).with_std_floor(0.01),
+        );
+        for k in 0..100_000 {
+            // The first input moves over [0, 9]; the second never moves.
+            let x = [(k % 10) as f32, 0.25];
+            bare.update(&x);
+            floored.update(&x);
+        }
+        let mut out = [0.0f32; 2];
+        // 1 mm of noise on the static input: about 10 σ without the floor, 0.1 with it.
+        bare.normalize(&[4.5, 0.251], &mut out);
+        assert!(out[1] > 9.0, "{out:?}");
+        floored.normalize(&[4.5, 0.251], &mut out);
+        assert!((out[1] - 0.1).abs() < 1e-3, "{out:?}");
+        // The input that moves is normalised as before, and the static one at its mean is 0.
+        assert_eq!(bare.inv_std()[0], floored.inv_std()[0]);
+        floored.normalize(&[4.5, 0.25], &mut out);
+        assert_eq!(out[1], 0.0);
+        // No floor is the old normaliser bit for bit.
+        assert_eq!(
+            RunningNorm::new(2, 10.0).with_std_floor(0.0),
+            RunningNorm::new(2, 10.0)
+        );
+    }
 
     #[test]
     fn converges_to_sample_moments() {

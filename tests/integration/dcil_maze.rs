@@ -433,3 +433,129 @@ fn strict_stop_goes_on_past_a_chain_that_timed_out() {
     assert_eq!(strict.env_steps, 1200, "no strict chain: the whole budget");
     assert_eq!(strict.evals.len(), 6);
 }
+
+/// `dcil.robust_runs` chains of `blob` under the robust stop rule's noise, as the trainer ran
+/// them.
+fn robust_chains(blob: &[u8], runs: u32) -> u64 {
+    let mut params = Params::ZERO;
+    let l = policy::load_into(blob, &mut params).unwrap();
+    let noise = dcil_train::noise::Noise {
+        runs: u64::from(runs),
+        seed: dcil::ROBUST_SEED,
+        ..dcil_train::noise::Noise::ROBUSTNESS
+    };
+    let mut scratch = dcil_core::PolicyScratch::ZERO;
+    dcil_train::noise::strict_chains(
+        &mut DubinsMaze::new(),
+        &l.skills,
+        &l.goal_space,
+        &noise,
+        |s, g| {
+            let mut a = [0.0f32; 1];
+            l.policy.act_into(s, g, &mut scratch, &mut a);
+            a
+        },
+    )
+}
+
+#[test]
+fn the_robust_stop_rule_exports_the_most_robust_policy_it_measured() {
+    let table = short_skills(31);
+    let mut cfg = config(1, 12_000, 250, true);
+    (
+        cfg.dcil.robust_runs,
+        cfg.dcil.robust_every,
+        cfg.dcil.robust_target,
+    ) = (10, 500, 1.0);
+    (cfg.dcil.start_noise, cfg.dcil.start_noise_rest) = (0.02, 0.05);
+    let run = dcil::train(&mut DubinsMaze::new(), &bare(&table), &cfg, |_| {});
+    let first = run.first_strict_chain.expect("a strict chain");
+    assert!(!run.robust.is_empty());
+    // Measured at strict chains only, at least `robust_every` apart, from the first one on.
+    assert_eq!(run.robust[0].env_steps, first);
+    for w in run.robust.windows(2) {
+        assert!(w[1].env_steps >= w[0].env_steps + 500, "{w:?}");
+    }
+    for r in &run.robust {
+        let e = run
+            .evals
+            .iter()
+            .find(|e| e.env_steps == r.env_steps)
+            .unwrap();
+        assert!(e.chain_strict && r.runs == 10 && r.int8_strict.is_some());
+    }
+    // The run goes on past its first chain until a measurement meets the target, or the budget.
+    let met = run.robust.iter().position(|r| r.meets(1.0));
+    match met {
+        Some(i) => assert_eq!(run.env_steps, run.robust[i].env_steps),
+        None => assert_eq!(run.env_steps, 12_000),
+    }
+    // The policy exported is the best measured (the latest on ties), and its blobs keep what
+    // the trainer measured, f32 and int8, bit for bit the same runs.
+    let best = run.robust.iter().max_by_key(|r| r.score()).unwrap();
+    let best = run
+        .robust
+        .iter()
+        .rev()
+        .find(|r| r.score() == best.score())
+        .unwrap();
+    assert_eq!(run.robust_policy, Some(*best));
+    assert_eq!(run.policy_from_step, best.env_steps);
+    let blob = blob_of(&run, &table, &cfg).unwrap();
+    assert_eq!(robust_chains(&blob, 10), u64::from(best.f32_strict));
+    let env = DubinsMaze::new();
+    let codec = dcil_train::codec::InputCodec {
+        space: *env.goal_space(),
+        encoding: cfg.dcil.goal_encoding,
+    };
+    let q = export::quantize::<3, 2, 1>(&run.sac, &run.norm, &codec, &run.calibration).unwrap();
+    let src = export::BlobSource {
+        sac: &run.sac,
+        norm: &run.norm,
+        table: &table,
+        space: env.goal_space(),
+        bounds: env.action_bounds(),
+        encoding: cfg.dcil.goal_encoding,
+        seed: cfg.seed,
+        config_hash: cfg.hash(),
+    };
+    let int8 = export::int8_policy_blob(&src, &q).unwrap();
+    assert_eq!(
+        Some(u32::try_from(robust_chains(&int8, 10)).unwrap()),
+        best.int8_strict
+    );
+}
+
+#[test]
+fn training_noise_and_the_robust_rule_are_off_by_default_and_out_of_the_settings() {
+    let c = TrainConfig::default();
+    let text = c.to_toml();
+    for key in [
+        "robust",
+        "train_action_noise",
+        "train_goal_noise",
+        "train_state_noise",
+        "start_noise",
+        "norm_std_floor",
+        "train_eps_scale",
+    ] {
+        assert!(!text.contains(key), "{key} in the default settings text");
+    }
+    let mut on = c.clone();
+    on.dcil.robust_runs = 20;
+    assert!(on.to_toml().contains("robust_runs = 20"));
+    assert_ne!(on.hash(), c.hash());
+}
+
+#[test]
+fn perturbed_starts_stay_out_of_the_walls() {
+    use dcil_train::env::GoalEnv;
+    let env = DubinsMaze::new();
+    let from = [0.6, 0.5, 0.0];
+    assert!(env.start_allowed(&from, &[0.7, 0.55, 0.1]));
+    // Into the outer wall (y < 0), within 0.05 of it, across the inner wall, a wild heading.
+    assert!(!env.start_allowed(&from, &[0.6, -0.1, 0.0]));
+    assert!(!env.start_allowed(&from, &[0.6, 0.03, 0.0]));
+    assert!(!env.start_allowed(&from, &[0.6, 1.5, 0.0]));
+    assert!(!env.start_allowed(&from, &[0.6, 0.5, 7.0]));
+}

@@ -170,6 +170,11 @@ overrides! {
     gradient_steps: usize => sac.gradient_steps;
     /// Lower bound of critic targets and of the bonus's value; -inf: none [key: sac.value_floor].
     value_floor: f32 => sac.value_floor;
+    /// Weight of the actor's smoothness term (CAPS): its actions at an input and at the input
+    /// moved by noise are pulled together; 0: off [key: sac.smooth_weight].
+    smooth_weight: f32 => sac.smooth_weight;
+    /// Std of that noise, in normalised units [key: sac.smooth_sigma].
+    smooth_sigma: f32 => sac.smooth_sigma;
     /// Polyak rate of the averaged actor that is evaluated and exported; 0: the latest actor
     /// [key: dcil.actor_ema].
     actor_ema: f32 => dcil.actor_ema;
@@ -194,6 +199,38 @@ overrides! {
     /// in a row [key: dcil.practice_unsolved].
     #[arg(value_name = "BOOL")]
     practice_unsolved: bool => dcil.practice_unsolved;
+    /// The observation normaliser's standard-deviation floor, in input units; 0: none
+    /// [key: dcil.norm_std_floor].
+    norm_std_floor: f32 => dcil.norm_std_floor;
+    /// Training rollouts: uniform actuator error in ±A on every executed action (env units);
+    /// 0: none [key: dcil.train_action_noise].
+    train_action_noise: f32 => dcil.train_action_noise;
+    /// Training rollouts: Gaussian sensor noise of this std on the goal coordinates the
+    /// policy reads; 0: none [key: dcil.train_goal_noise].
+    train_goal_noise: f32 => dcil.train_goal_noise;
+    /// Training rollouts: Gaussian sensor noise on the other state coordinates
+    /// [key: dcil.train_state_noise].
+    train_state_noise: f32 => dcil.train_state_noise;
+    /// Training starts: Gaussian of this std around each demonstrated start's goal
+    /// coordinates; 0: the start itself [key: dcil.start_noise].
+    start_noise: f32 => dcil.start_noise;
+    /// Training starts: Gaussian of this std on the other coordinates (the maze's heading)
+    /// [key: dcil.start_noise_rest].
+    start_noise_rest: f32 => dcil.start_noise_rest;
+    /// Training counts a goal reached within this share of its radius; the chain keeps the
+    /// whole radius [key: dcil.train_eps_scale].
+    train_eps_scale: f32 => dcil.train_eps_scale;
+    /// The robust stop rule: noisy chains of the policy (and its int8 form) at each strict
+    /// chain; the most robust is exported and the run ends when one keeps --robust-target of
+    /// them; 0: off, the first chain ends the run [key: dcil.robust_runs].
+    robust_runs: u32 => dcil.robust_runs;
+    /// The share of the robust runs that ends the run [key: dcil.robust_target].
+    robust_target: f32 => dcil.robust_target;
+    /// Env steps at least between two robust measurements [key: dcil.robust_every].
+    robust_every: u64 => dcil.robust_every;
+    /// The robust measurement also chains the int8 form [key: dcil.robust_int8].
+    #[arg(value_name = "BOOL")]
+    robust_int8: bool => dcil.robust_int8;
 }
 
 impl TrainArgs {

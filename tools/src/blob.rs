@@ -186,7 +186,7 @@ pub struct ExactChain {
 }
 
 /// What noisy chained runs of a blob did (`dcil eval --action-noise`).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct NoisyChains {
     /// Runs that chained strictly (every goal in order, no timeout).
     pub strict: u64,
@@ -196,6 +196,8 @@ pub struct NoisyChains {
     pub reached: u64,
     /// The blob's skills.
     pub skills_total: usize,
+    /// Per skill: the runs whose first timeout was that skill's (where the chain broke).
+    pub first_timeouts: Vec<u64>,
 }
 
 pub use dcil_train::noise::Noise;
@@ -252,6 +254,7 @@ where
     E: dcil_train::env::GoalEnv<S, G, A>,
 {
     let (mut strict, mut full, mut reached) = (0u64, 0u64, 0u64);
+    let mut first_timeouts = vec![0u64; l.skills.len()];
     for r in 0..noise.runs {
         let mut scratch = dcil_core::PolicyScratch::ZERO;
         let run = dcil_train::noise::noisy_run(
@@ -269,12 +272,20 @@ where
         strict += u64::from(run.strict());
         full += u64::from(run.task_done);
         reached += run.skills_reached as u64;
+        let first = run.events.iter().find_map(|e| match e {
+            dcil_core::ChainEvent::SkillTimedOut { skill } => Some(*skill),
+            _ => None,
+        });
+        if let Some(n) = first.and_then(|k| first_timeouts.get_mut(k)) {
+            *n += 1;
+        }
     }
     NoisyChains {
         strict,
         full,
         reached,
         skills_total: l.skills.len(),
+        first_timeouts,
     }
 }
 
@@ -339,6 +350,9 @@ pub fn noisy_eval(path: &Path, noise: Noise, json: bool) -> Result<(), String> {
             "action_noise": noise.amp, "runs": runs, "seed": noise.seed, "chain_strict": strict,
             "chain_success": full, "skills_reached_mean": mean, "skills_total": total,
         });
+        if n.first_timeouts.iter().any(|&k| k > 0) {
+            v["first_timeouts"] = serde_json::json!(n.first_timeouts);
+        }
         // The other parts only when given, so that an action-noise line reads as before.
         for (k, x, on) in [
             (
@@ -369,6 +383,16 @@ pub fn noisy_eval(path: &Path, noise: Noise, json: bool) -> Result<(), String> {
             path.display(),
             noise.describe()
         );
+        if n.first_timeouts.iter().any(|&k| k > 0) {
+            let at: Vec<String> = n
+                .first_timeouts
+                .iter()
+                .enumerate()
+                .filter(|(_, k)| **k > 0)
+                .map(|(i, k)| format!("skill {i}: {k}"))
+                .collect();
+            println!("  the chain first timed out at {}", at.join(", "));
+        }
     }
     Ok(())
 }

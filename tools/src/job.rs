@@ -334,6 +334,20 @@ pub fn summarize<const S: usize>(
         max_zone: run.final_run.max_zone,
         box_placed,
         policy_from_step: run.policy_from_step,
+        wall_seconds_to_policy: run
+            .evals
+            .iter()
+            .find(|e| e.env_steps == run.policy_from_step)
+            .map(|e| e.wall_seconds),
+        robust_stop: (c.dcil.robust_runs > 0).then(|| crate::record::RobustStop {
+            measurements: run.robust.len(),
+            runs: c.dcil.robust_runs,
+            f32_strict: run.robust_policy.map(|p| p.f32_strict),
+            int8_strict: run.robust_policy.and_then(|p| p.int8_strict),
+            met: run
+                .robust_policy
+                .is_some_and(|p| p.meets(c.dcil.robust_target)),
+        }),
         seed: c.seed,
         demo: demo_name(c),
         variant: c.ablation.variant(),

@@ -53,9 +53,16 @@ pub struct Summary {
     /// Fetch: the box is in the target compartment at the end of the final chained run.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub box_placed: Option<bool>,
-    /// Env steps at the evaluation whose policy was exported (the first full chain, else the
-    /// best chain seen).
+    /// Env steps at the evaluation whose policy was exported (with the robust stop rule the
+    /// most robust measured policy; else the first full chain, else the best chain seen).
     pub policy_from_step: u64,
+    /// Wall seconds of training at that evaluation (DCIL runs; absent in older records).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wall_seconds_to_policy: Option<f64>,
+    /// The robust stop rule's measurements (`dcil.robust_runs`), when it ran: how many, and the
+    /// exported policy's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robust_stop: Option<RobustStop>,
     /// The training seed.
     pub seed: u64,
     /// The demonstration ("rrt:D" or the file).
@@ -96,6 +103,22 @@ pub struct Robustness {
     pub f32_strict: u64,
     /// Strict chains of the int8 policy, if there is one.
     pub int8_strict: Option<u64>,
+}
+
+/// What the robust stop rule measured while training (on its own noise seeds).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct RobustStop {
+    /// Robust measurements made.
+    pub measurements: usize,
+    /// Noisy runs per measurement.
+    pub runs: u32,
+    /// The exported policy's strict chains in them, f32 (absent: no measured policy was
+    /// exported).
+    pub f32_strict: Option<u32>,
+    /// And its int8 form's.
+    pub int8_strict: Option<u32>,
+    /// Whether the exported policy met the target (the run ended by the rule).
+    pub met: bool,
 }
 
 #[allow(

@@ -72,6 +72,11 @@ pub struct DcilConfig {
     pub selection_window: usize,
     /// Clip of the normalised observations.
     pub norm_clip: f32,
+    /// The floor of the observation normaliser's standard deviation, in the inputs' own units
+    /// (metres, radians): an input that never moved in training reads sensor noise as
+    /// noise/floor standard deviations, not noise/1e-4 (0: no floor, SB3's normaliser).
+    #[serde(default, skip_serializing_if = "super::is_zero_f32")]
+    pub norm_std_floor: f32,
     /// What evaluation does when a skill times out.
     pub eval_timeout: TimeoutRule,
     /// How the goal enters the policy input. Relative goals (`goal − p_G(state)`) are a
@@ -117,6 +122,118 @@ pub struct DcilConfig {
     /// link's.
     #[serde(default, skip_serializing_if = "is_false")]
     pub practice_unsolved: bool,
+    /// Training rollouts: uniform actuator error in ±this on every action the environment
+    /// executes (env units, clamped to the bounds); the buffer keeps the policy's action (0:
+    /// none). The noise model's actuator part ([`Noise::amp`](crate::noise::Noise::amp)).
+    #[serde(default, skip_serializing_if = "super::is_zero_f32")]
+    pub train_action_noise: f32,
+    /// Training rollouts: the policy acts on a reading with Gaussian noise of this std on each
+    /// state coordinate the goal space reads; the buffer keeps the true states (0: none).
+    #[serde(default, skip_serializing_if = "super::is_zero_f32")]
+    pub train_goal_noise: f32,
+    /// As `train_goal_noise`, on every other state coordinate (the maze's heading).
+    #[serde(default, skip_serializing_if = "super::is_zero_f32")]
+    pub train_state_noise: f32,
+    /// A training rollout reset to its skill's demonstrated start begins instead at that start
+    /// with Gaussian noise of this std on each goal coordinate, drawn again (up to 8 times)
+    /// where the environment refuses it ([`GoalEnv::start_allowed`]), else the start itself
+    /// (0: the start, the paper).
+    ///
+    /// [`GoalEnv::start_allowed`]: crate::env::GoalEnv::start_allowed
+    #[serde(default, skip_serializing_if = "super::is_zero_f32")]
+    pub start_noise: f32,
+    /// As `start_noise`, on every other state coordinate (the maze's heading).
+    #[serde(default, skip_serializing_if = "super::is_zero_f32")]
+    pub start_noise_rest: f32,
+    /// Training rollouts and their relabelled rewards count a goal reached within this share of
+    /// its radius (1: the radius; the chain and its evaluation always use the whole radius):
+    /// a policy trained to the centre keeps a margin that noise eats into before a goal is
+    /// missed.
+    #[serde(default = "default_one", skip_serializing_if = "is_one")]
+    pub train_eps_scale: f32,
+    /// The robust stop rule: at an evaluation whose exact chain is strict, the policy (and,
+    /// with `robust_int8`, its int8 form) is also chained this many times under
+    /// [`Noise::ROBUSTNESS`](crate::noise::Noise::ROBUSTNESS)'s noise on the training noise
+    /// seeds ([`ROBUST_SEED`]); the policy kept and exported is the best so measured, and
+    /// with `early_stop` the run goes on past its first chain until one keeps `robust_target`
+    /// of them or the budget is spent (0: off, the first chain ends the run).
+    #[serde(default, skip_serializing_if = "super::is_zero_u32")]
+    pub robust_runs: u32,
+    /// The share of the robust runs a policy must chain strictly in (f32 and int8 both) to end
+    /// the run.
+    #[serde(
+        default = "default_robust_target",
+        skip_serializing_if = "is_default_target"
+    )]
+    pub robust_target: f32,
+    /// Env steps at least between two robust measurements.
+    #[serde(
+        default = "default_robust_every",
+        skip_serializing_if = "is_default_every"
+    )]
+    pub robust_every: u64,
+    /// The robust measurement also quantises the policy to int8 and chains that form; a
+    /// policy's score is the worse of the two.
+    #[serde(default = "default_true", skip_serializing_if = "is_true")]
+    pub robust_int8: bool,
+}
+
+/// The first noise seed of the robust stop rule's runs: seeds no report uses (`dcil train`'s
+/// report is at 3,000,001, results' tables at 2,000,001 and 1,000,001).
+pub const ROBUST_SEED: u64 = 5_000_001;
+
+/// [`DcilConfig::robust_target`] by default.
+pub const DEFAULT_ROBUST_TARGET: f32 = 0.95;
+
+/// [`DcilConfig::robust_every`] by default.
+pub const DEFAULT_ROBUST_EVERY: u64 = 1_000;
+
+fn default_robust_target() -> f32 {
+    DEFAULT_ROBUST_TARGET
+}
+
+fn default_robust_every() -> u64 {
+    DEFAULT_ROBUST_EVERY
+}
+
+fn default_one() -> f32 {
+    1.0
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_one(v: &f32) -> bool {
+    crate::config::quiet() && *v == 1.0
+}
+
+fn default_true() -> bool {
+    true
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_true(b: &bool) -> bool {
+    crate::config::quiet() && *b
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_default_target(t: &f32) -> bool {
+    crate::config::quiet() && *t == DEFAULT_ROBUST_TARGET
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_default_every(n: &u64) -> bool {
+    crate::config::quiet() && *n == DEFAULT_ROBUST_EVERY
 }
 
 /// The weight of an arrival's shortfall in [`BonusForm::Deficit`] by default.
@@ -171,6 +288,7 @@ impl Default for DcilConfig {
             selection: Selection::Inverse,
             selection_window: 20,
             norm_clip: 10.0,
+            norm_std_floor: 0.0,
             eval_timeout: TimeoutRule::Continue,
             goal_encoding: GoalEncoding::Relative,
             actor_ema: 0.0,
@@ -181,6 +299,16 @@ impl Default for DcilConfig {
             arrival_pool: DEFAULT_ARRIVAL_POOL,
             practice_resets: 0.5,
             practice_unsolved: true,
+            train_action_noise: 0.0,
+            train_goal_noise: 0.0,
+            train_state_noise: 0.0,
+            start_noise: 0.0,
+            start_noise_rest: 0.0,
+            train_eps_scale: 1.0,
+            robust_runs: 0,
+            robust_target: DEFAULT_ROBUST_TARGET,
+            robust_every: DEFAULT_ROBUST_EVERY,
+            robust_int8: true,
         }
     }
 }
@@ -208,6 +336,12 @@ impl DcilConfig {
             "must be in 1..=100000",
         )?;
         check("dcil.norm_clip", d.norm_clip, positive, "must be positive")?;
+        check(
+            "dcil.norm_std_floor",
+            d.norm_std_floor,
+            |v| v.is_finite() && *v >= 0.0,
+            "must be a number at least 0",
+        )?;
         check(
             "dcil.bonus_deficit",
             d.bonus_deficit,
@@ -237,6 +371,44 @@ impl DcilConfig {
             d.practice_resets,
             |p| (0.0..=1.0).contains(p),
             "must be in [0, 1]",
+        )?;
+        for (key, v) in [
+            ("dcil.train_action_noise", d.train_action_noise),
+            ("dcil.train_goal_noise", d.train_goal_noise),
+            ("dcil.train_state_noise", d.train_state_noise),
+            ("dcil.start_noise", d.start_noise),
+            ("dcil.start_noise_rest", d.start_noise_rest),
+        ] {
+            check(
+                key,
+                v,
+                |v| v.is_finite() && *v >= 0.0,
+                "must be a number at least 0",
+            )?;
+        }
+        check(
+            "dcil.train_eps_scale",
+            d.train_eps_scale,
+            |v| *v > 0.0 && *v <= 1.0,
+            "must be in (0, 1]",
+        )?;
+        check(
+            "dcil.robust_runs",
+            d.robust_runs,
+            |&n| n <= 10_000,
+            "must be at most 10000",
+        )?;
+        check(
+            "dcil.robust_target",
+            d.robust_target,
+            |t| (0.0..=1.0).contains(t),
+            "must be in [0, 1]",
+        )?;
+        check(
+            "dcil.robust_every",
+            d.robust_every,
+            |&n| n >= 1,
+            "must be at least 1",
         )?;
         check(
             "dcil.arrival_pool",

@@ -234,7 +234,7 @@ pub(crate) fn is_zero_f32(v: &f32) -> bool {
     clippy::trivially_copy_pass_by_ref,
     reason = "serde's skip_serializing_if signature"
 )]
-fn is_zero_u32(v: &u32) -> bool {
+pub(crate) fn is_zero_u32(v: &u32) -> bool {
     crate::config::quiet() && *v == 0
 }
 

@@ -82,3 +82,64 @@ impl Best {
         }
     }
 }
+
+/// One robust measurement ([`DcilConfig::robust_runs`](super::DcilConfig::robust_runs)): strict
+/// chains of the policy, and of its int8 form, under the noise.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RobustPoint {
+    /// Env steps of training at the measurement.
+    pub env_steps: u64,
+    /// Noisy runs.
+    pub runs: u32,
+    /// Strict chains of the f32 policy.
+    pub f32_strict: u32,
+    /// Strict chains of its int8 form (None: not measured, or the actor cannot be quantised).
+    pub int8_strict: Option<u32>,
+}
+
+impl RobustPoint {
+    /// What the stop rule and the choice of policy rank by: the worse form's chains, then both
+    /// together.
+    pub fn score(&self) -> (u32, u32) {
+        let q = self.int8_strict.unwrap_or(self.f32_strict);
+        (self.f32_strict.min(q), self.f32_strict + q)
+    }
+
+    /// Whether it keeps `target` of its runs in both forms.
+    pub fn meets(&self, target: f32) -> bool {
+        f64::from(self.score().0) >= f64::from(target) * f64::from(self.runs)
+    }
+}
+
+/// The most robust measured policy so far, with what its int8 form was calibrated on.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub(super) struct RobustBest {
+    pub(super) point: RobustPoint,
+    pub(super) actor: Vec<f32>,
+    pub(super) norm: RunningNorm,
+    pub(super) calibration: Vec<f32>,
+}
+
+impl RobustBest {
+    /// After a measurement: kept when it scores at least as well as the best so far (the
+    /// latest on ties).
+    pub(super) fn consider(
+        best: &mut Option<Self>,
+        point: RobustPoint,
+        sac: &Sac,
+        norm: &RunningNorm,
+        calibration: Vec<f32>,
+    ) {
+        if best
+            .as_ref()
+            .is_none_or(|b| point.score() >= b.point.score())
+        {
+            *best = Some(Self {
+                point,
+                actor: sac.actor().params().to_vec(),
+                norm: norm.clone(),
+                calibration,
+            });
+        }
+    }
+}

@@ -40,11 +40,13 @@ mod stats;
 
 pub use crate::checkpoint::CheckpointError;
 pub use crate::config::dcil::{
-    BonusForm, DEFAULT_ARRIVAL_POOL, DEFAULT_BONUS_DEFICIT, DcilConfig, Selection,
+    BonusForm, DEFAULT_ARRIVAL_POOL, DEFAULT_BONUS_DEFICIT, DEFAULT_ROBUST_EVERY,
+    DEFAULT_ROBUST_TARGET, DcilConfig, ROBUST_SEED, Selection,
 };
+pub use layers::RobustPoint;
 
 use bonus::BonusWork;
-use layers::{ActorAverage, Best};
+use layers::{ActorAverage, Best, RobustBest};
 use stats::SkillStats;
 
 /// The outcome of [`train`].
@@ -68,9 +70,14 @@ pub struct DcilRun<const S: usize> {
     pub wall_seconds: f64,
     /// The chained run of the returned policy.
     pub final_run: ChainRun<S>,
-    /// Env steps at the evaluation whose policy is returned: the first full chain, else the
-    /// evaluation that chained the most skills (latest on ties), else the end of training.
+    /// Env steps at the evaluation whose policy is returned: with the robust stop rule the
+    /// most robust measured policy's; else the first full chain, else the evaluation that
+    /// chained the most skills (latest on ties), else the end of training.
     pub policy_from_step: u64,
+    /// Every robust measurement ([`DcilConfig::robust_runs`]).
+    pub robust: Vec<RobustPoint>,
+    /// The returned policy's robust measurement, when it is the most robust one.
+    pub robust_policy: Option<RobustPoint>,
     /// Updates that left a parameter or a loss non-finite, each rolled back to the last
     /// evaluated parameters.
     pub divergences: u32,
@@ -171,6 +178,11 @@ struct State<const S: usize, const G: usize, const A: usize> {
     rollbacks: u32,
     finished: bool,
     diverged: bool,
+    /// Robust measurements, and the most robust policy measured.
+    #[serde(default)]
+    robust: Vec<RobustPoint>,
+    #[serde(default)]
+    robust_best: Option<RobustBest>,
 }
 
 /// A DCIL run in progress: [`Trainer::new`] (or [`Trainer::resume`] from a checkpoint),
@@ -211,7 +223,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         let stats = SkillStats::new(table.len(), stats_window(config));
         let ema = ActorAverage::new(cfg.actor_ema, &sac);
         let mut st = State {
-            norm: RunningNorm::new(od, cfg.norm_clip),
+            norm: RunningNorm::new(od, cfg.norm_clip).with_std_floor(cfg.norm_std_floor),
             buffer: ReplayBuffer::new(sc.buffer_size),
             rng,
             stats,
@@ -239,6 +251,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             rollbacks: 0,
             finished: false,
             diverged: false,
+            robust: Vec::new(),
+            robust_best: None,
             sac,
         };
         st.start_rollout(env, table.skills(), config);
@@ -353,7 +367,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         };
         let space = codec.space;
         let state = *env.state();
-        codec.write(&state, &sk.goal, &mut self.x);
+        let seen = sensed(&state, &space, cfg, &mut st.rng);
+        codec.write(&seen, &sk.goal, &mut self.x);
         st.norm.update(&self.x);
         st.norm.normalize(&self.x, &mut self.obs);
         let mut a = [0.0f32; A];
@@ -364,16 +379,26 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             st.sac
                 .act_stochastic_scaled(&self.obs, &mut st.rng, st.scale, &mut a);
         }
-        env.step(&env.action_bounds().scale(&a));
+        let mut u = env.action_bounds().scale(&a);
+        if cfg.train_action_noise > 0.0 {
+            let b = env.action_bounds();
+            for ((u, lo), hi) in u.iter_mut().zip(b.low()).zip(b.high()) {
+                let e = 2.0 * uniform_f32(&mut st.rng) - 1.0;
+                *u = (*u + cfg.train_action_noise * e).clamp(*lo, *hi);
+            }
+        }
+        env.step(&u);
         st.t += 1;
-        let success = space.reached(&env.achieved(), &sk.goal, sk.eps);
+        // Training may aim inside the goal's radius, for a margin the deployed chain keeps.
+        let eps = sk.eps * cfg.train_eps_scale;
+        let success = space.reached(&env.achieved(), &sk.goal, eps);
         let timeout = !success && st.t >= sk.budget;
         st.buffer.push(Transition {
             state,
             action: a,
             next_state: *env.state(),
             goal: sk.goal,
-            eps: sk.eps,
+            eps,
             timeout,
             tag: st.skill as u16,
         });
@@ -466,6 +491,33 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             e.swap(&mut st.sac);
         }
         let run = evaluate(env, table, codec, cfg.eval_timeout, &mut st.sac, &st.norm);
+        let robust_due = cfg.robust_runs > 0
+            && run.strict()
+            && st
+                .robust
+                .last()
+                .is_none_or(|r| step >= r.env_steps.saturating_add(cfg.robust_every));
+        let mut robust_met = false;
+        if robust_due {
+            let calibration: Vec<f32> = st
+                .buffer
+                .spread(CALIBRATION_STATES)
+                .flat_map(|t| t.state.iter().chain(&t.goal).copied())
+                .collect();
+            let point = measure_robust(
+                env,
+                table,
+                codec,
+                cfg,
+                &mut st.sac,
+                &st.norm,
+                &calibration,
+                step,
+            );
+            robust_met = point.meets(cfg.robust_target);
+            st.robust.push(point);
+            RobustBest::consider(&mut st.robust_best, point, &st.sac, &st.norm, calibration);
+        }
         let p = EvalPoint {
             env_steps: step,
             wall_seconds: st.wall_before + self.t0.elapsed().as_secs_f64(),
@@ -492,14 +544,17 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         st.buffer.end_episode();
         st.start_rollout(env, table.skills(), config);
         st.t = 0;
+        // With the robust stop rule, a chain ends the run only once it is robust.
+        let robust = cfg.robust_runs > 0;
         if run.task_done && st.first_chain.is_none() {
             st.first_chain = Some(step);
-            st.finished |= early_stop && !cfg.strict_stop;
+            st.finished |= early_stop && !cfg.strict_stop && !robust;
         }
         if run.strict() && st.first_strict_chain.is_none() {
             st.first_strict_chain = Some(step);
-            st.finished |= early_stop;
+            st.finished |= early_stop && !robust;
         }
+        st.finished |= early_stop && robust_met;
         p
     }
 
@@ -525,9 +580,11 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             divergences,
             diverged,
             buffer,
+            robust,
+            robust_best,
             ..
         } = st;
-        let calibration = buffer
+        let mut calibration: Vec<f32> = buffer
             .spread(CALIBRATION_STATES)
             .flat_map(|t| t.state.iter().chain(&t.goal).copied())
             .collect();
@@ -540,8 +597,16 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         }
         let mut final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
         let mut policy_from_step = step;
-        // Selection by evaluation: keep the best chain seen, not the last weights.
-        if let Some(b) = best
+        let mut robust_policy = None;
+        // Selection by evaluation: the most robust policy measured, else the best chain seen,
+        // not the last weights.
+        if let Some(b) = robust_best {
+            sac.actor_mut().params_mut().copy_from_slice(&b.actor);
+            (norm, calibration) = (b.norm, b.calibration);
+            final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
+            policy_from_step = b.point.env_steps;
+            robust_policy = Some(b.point);
+        } else if let Some(b) = best
             && !final_run.task_done
             && b.skills_reached > final_run.skills_reached
         {
@@ -563,7 +628,94 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             divergences,
             diverged,
             calibration,
+            robust,
+            robust_policy,
         }
+    }
+}
+
+/// What the policy acts on in a training rollout: the state, or with
+/// [`DcilConfig::train_goal_noise`] / [`DcilConfig::train_state_noise`] a noisy reading of it
+/// (no draw when both are 0).
+fn sensed<const S: usize, const G: usize>(
+    state: &[f32; S],
+    space: &dcil_core::GoalSpace<S, G>,
+    cfg: &DcilConfig,
+    rng: &mut Xoshiro256PlusPlus,
+) -> [f32; S] {
+    let (gs, rs) = (cfg.train_goal_noise, cfg.train_state_noise);
+    if gs == 0.0 && rs == 0.0 {
+        return *state;
+    }
+    let in_goal = crate::noise::goal_coordinates(space);
+    let mut z = [0.0f32; S];
+    crate::rng::fill_normal(rng, &mut z);
+    let mut seen = *state;
+    for ((v, z), g) in seen.iter_mut().zip(z).zip(in_goal) {
+        *v += if g { gs } else { rs } * z;
+    }
+    seen
+}
+
+/// The robust measurement at env step `step`: `cfg.robust_runs` chains of the deterministic
+/// policy under [`Noise::ROBUSTNESS`](crate::noise::Noise::ROBUSTNESS)'s noise from
+/// [`ROBUST_SEED`], and as many of its int8 form calibrated on `calibration`.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the trainer's parts, borrowed apart"
+)]
+fn measure_robust<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    codec: &InputCodec<S, G>,
+    cfg: &DcilConfig,
+    sac: &mut Sac,
+    norm: &RunningNorm,
+    calibration: &[f32],
+    step: u64,
+) -> RobustPoint
+where
+    E: GoalEnv<S, G, A>,
+{
+    let noise = crate::noise::Noise {
+        runs: u64::from(cfg.robust_runs),
+        seed: ROBUST_SEED,
+        ..crate::noise::Noise::ROBUSTNESS
+    };
+    let bounds = *env.action_bounds();
+    let (mut x, mut obs) = (vec![0.0f32; S + G], vec![0.0f32; S + G]);
+    let mut input = |s: &[f32; S], g: &[f32; G], obs: &mut Vec<f32>| {
+        codec.write(s, g, &mut x);
+        norm.normalize(&x, obs);
+    };
+    let f32_strict = crate::noise::strict_chains(env, table, &codec.space, &noise, |s, g| {
+        input(s, g, &mut obs);
+        let mut a = [0.0f32; A];
+        sac.act_deterministic(&obs, &mut a);
+        bounds.scale(&a)
+    });
+    let int8_strict = if cfg.robust_int8 {
+        crate::export::quantize::<S, G, A>(sac, norm, codec, calibration)
+            .ok()
+            .map(|q| {
+                crate::noise::strict_chains(env, table, &codec.space, &noise, |s, g| {
+                    input(s, g, &mut obs);
+                    let mut pre = [0.0f32; A];
+                    q.forward(&obs, &mut pre);
+                    let mut a = [0.0f32; A];
+                    bounds.squash(&pre, &mut a);
+                    a
+                })
+            })
+    } else {
+        None
+    };
+    let count = |n: u64| u32::try_from(n).unwrap_or(u32::MAX);
+    RobustPoint {
+        env_steps: step,
+        runs: cfg.robust_runs,
+        f32_strict: count(f32_strict),
+        int8_strict: int8_strict.map(count),
     }
 }
 
@@ -630,7 +782,8 @@ impl<const S: usize, const G: usize, const A: usize> State<S, G, A> {
         } else if !self.overshot
             && let Some(sk) = skills.get(self.skill)
         {
-            env.reset_to(&sk.start);
+            let start = perturbed_start(env, &sk.start, cfg, &mut self.rng);
+            env.reset_to(&start);
         }
     }
 
@@ -648,6 +801,37 @@ impl<const S: usize, const G: usize, const A: usize> State<S, G, A> {
             self.diverged = true;
         }
     }
+}
+
+/// A demonstrated start, or with [`DcilConfig::start_noise`] / [`DcilConfig::start_noise_rest`]
+/// a draw around it the environment allows (up to 8 tries, else the start; no draw when both
+/// are 0).
+fn perturbed_start<E, const S: usize, const G: usize, const A: usize>(
+    env: &E,
+    start: &[f32; S],
+    cfg: &DcilConfig,
+    rng: &mut Xoshiro256PlusPlus,
+) -> [f32; S]
+where
+    E: GoalEnv<S, G, A>,
+{
+    let (gs, rs) = (cfg.start_noise, cfg.start_noise_rest);
+    if gs == 0.0 && rs == 0.0 {
+        return *start;
+    }
+    let in_goal = crate::noise::goal_coordinates(env.goal_space());
+    for _ in 0..8 {
+        let mut z = [0.0f32; S];
+        crate::rng::fill_normal(rng, &mut z);
+        let mut to = *start;
+        for ((v, z), g) in to.iter_mut().zip(z).zip(in_goal) {
+            *v += if g { gs } else { rs } * z;
+        }
+        if env.start_allowed(start, &to) {
+            return to;
+        }
+    }
+    *start
 }
 
 /// The window of the per-skill success ratios (1 with uniform selection).

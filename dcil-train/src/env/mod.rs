@@ -43,6 +43,13 @@ pub trait GoalEnv<const S: usize, const G: usize, const A: usize> {
         None
     }
 
+    /// Whether a training rollout may start at `to`, a perturbation of the start `from`
+    /// ([`DcilConfig::start_noise`](crate::dcil::DcilConfig::start_noise)): false for a state
+    /// the task cannot be in (the maze: inside a wall, or across one from `from`).
+    fn start_allowed(&self, _from: &[f32; S], _to: &[f32; S]) -> bool {
+        true
+    }
+
     /// p_G of the current state.
     fn achieved(&self) -> [f32; G] {
         self.goal_space().project(self.state())

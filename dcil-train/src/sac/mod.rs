@@ -51,6 +51,20 @@ struct Work {
     d_actor: Vec<f32>,
     grads_actor: Vec<f32>,
     single: [Vec<f32>; 2],
+    /// The smoothness term's buffers (made at its first use; `sac.smooth_weight`).
+    #[serde(default)]
+    smooth: Option<Box<SmoothWork>>,
+}
+
+/// What [`SacConfig::smooth_weight`]'s term needs besides the actor's own pass: the moved
+/// inputs, their forward pass, the two output gradients and the parameter gradients.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+struct SmoothWork {
+    obs: Vec<f32>,
+    work: MlpWork,
+    d_out: Vec<f32>,
+    d_moved: Vec<f32>,
+    grads: Vec<f32>,
 }
 
 /// SAC's networks, optimisers and work buffers.
@@ -135,6 +149,7 @@ impl Sac {
             d_actor: vec![0.0; n * 2 * act_dim],
             grads_actor: vec![0.0; actor.params().len()],
             single: [Vec::new(), Vec::new()],
+            smooth: None,
         };
         Self {
             actor_opt: Adam::new(actor.params().len(), cfg.actor_lr),
@@ -410,6 +425,65 @@ impl Sac {
         ((loss / n as f64) as f32, (mean_logp / n as f64) as f32)
     }
 
+    /// Adds to `grads` the gradient of the smoothness term `λ/n · Σ ‖tanh μ(x) − tanh μ(x̃)‖²`,
+    /// x̃ = x + σ·z, after [`Self::actor_loss_grad_sampled`] on `obs` (whose forward pass it
+    /// reuses). Draws the n × obs_dim values of z from `rng`.
+    fn add_smoothness(&mut self, obs: &[f32], n: usize, rng: &mut impl Rng, grads: &mut [f32]) {
+        let (od, ad) = (self.obs_dim, self.act_dim);
+        let (weight, sigma) = (self.cfg.smooth_weight, self.cfg.smooth_sigma);
+        let actor = &self.actor;
+        let batch_cap = self.batch_cap;
+        let sw = self.w.smooth.get_or_insert_with(|| {
+            Box::new(SmoothWork {
+                obs: vec![0.0; batch_cap * od],
+                work: actor.work(batch_cap),
+                d_out: vec![0.0; batch_cap * 2 * ad],
+                d_moved: vec![0.0; batch_cap * 2 * ad],
+                grads: vec![0.0; actor.params().len()],
+            })
+        });
+        let moved = &mut sw.obs[..n * od];
+        fill_normal(rng, moved);
+        for (m, x) in moved.iter_mut().zip(&obs[..n * od]) {
+            *m = x + sigma * *m;
+        }
+        actor.forward(&sw.obs, n, &mut sw.work);
+        let (here, there) = (self.w.actor.output(), sw.work.output());
+        let c = 2.0 * weight / n as f32;
+        sw.d_out[..n * 2 * ad].fill(0.0);
+        sw.d_moved[..n * 2 * ad].fill(0.0);
+        for b in 0..n {
+            for k in 0..ad {
+                let i = b * 2 * ad + k;
+                let (a, m) = (libm::tanhf(here[i]), libm::tanhf(there[i]));
+                sw.d_out[i] = c * (a - m) * (1.0 - a * a);
+                sw.d_moved[i] = -c * (a - m) * (1.0 - m * m);
+            }
+        }
+        actor.backward(
+            obs,
+            n,
+            &mut self.w.actor,
+            &sw.d_out,
+            Some(&mut sw.grads),
+            None,
+        );
+        for (g, s) in grads.iter_mut().zip(&sw.grads) {
+            *g += s;
+        }
+        actor.backward(
+            &sw.obs,
+            n,
+            &mut sw.work,
+            &sw.d_moved,
+            Some(&mut sw.grads),
+            None,
+        );
+        for (g, s) in grads.iter_mut().zip(&sw.grads) {
+            *g += s;
+        }
+    }
+
     /// One SAC gradient step on `batch`.
     pub fn update(&mut self, batch: &Batch, rng: &mut impl Rng) -> UpdateStats {
         let (n, od, ad) = (batch.n, self.obs_dim, self.act_dim);
@@ -446,6 +520,9 @@ impl Sac {
         let mut grads = std::mem::take(&mut self.w.grads_actor);
         let (actor_loss, mean_logp) =
             self.actor_loss_grad_sampled(&batch.obs, n, alpha, &mut grads);
+        if self.cfg.smooth_weight > 0.0 {
+            self.add_smoothness(&batch.obs, n, rng, &mut grads);
+        }
         self.actor_opt.step(self.actor.params_mut(), &grads);
         self.w.grads_actor = grads;
         self.w.noise = noise;
@@ -666,6 +743,64 @@ mod tests {
                 &format!("actor param {k}"),
             );
         }
+    }
+
+    /// The smoothness term `λ/n Σ ‖tanh μ(x) − tanh μ(x + σz)‖²` of `sac`'s actor, z from a
+    /// generator seeded with `seed` (as [`Sac::add_smoothness`] draws it).
+    fn smoothness(sac: &Sac, obs: &[f32], seed: u64) -> f64 {
+        let (w, sigma) = (sac.cfg.smooth_weight, sac.cfg.smooth_sigma);
+        let mut z = vec![0.0; N * OD];
+        fill_normal(&mut Xoshiro256PlusPlus::seed_from_u64(seed), &mut z);
+        let moved: Vec<f32> = obs[..N * OD]
+            .iter()
+            .zip(&z)
+            .map(|(x, z)| x + sigma * z)
+            .collect();
+        let (mut a, mut m) = (sac.actor.work(N), sac.actor.work(N));
+        sac.actor.forward(obs, N, &mut a);
+        sac.actor.forward(&moved, N, &mut m);
+        let mut sum = 0.0f64;
+        for b in 0..N {
+            for k in 0..AD {
+                let i = b * 2 * AD + k;
+                let d = libm::tanhf(a.output()[i]) - libm::tanhf(m.output()[i]);
+                sum += f64::from(d * d);
+            }
+        }
+        f64::from(w) * sum / N as f64
+    }
+
+    #[test]
+    fn the_smoothness_gradient_matches_finite_differences() {
+        let (mut sac, b) = setup(true);
+        (sac.cfg.smooth_weight, sac.cfg.smooth_sigma) = (0.7, 0.3);
+        let eps = noise(4);
+        let mut g = vec![0.0; sac.actor().params().len()];
+        // The actor's own pass first (whose forward the term reuses), then the term alone.
+        sac.actor_loss_grad(&b.obs, N, &eps, 0.3, &mut g);
+        g.fill(0.0);
+        sac.add_smoothness(&b.obs, N, &mut Xoshiro256PlusPlus::seed_from_u64(9), &mut g);
+        assert!(g.iter().any(|v| *v != 0.0));
+        let h = 1e-3f32;
+        for k in 0..g.len() {
+            let (mut p, mut q) = (sac.clone(), sac.clone());
+            p.actor_mut().params_mut()[k] += h;
+            q.actor_mut().params_mut()[k] -= h;
+            let fd = (smoothness(&p, &b.obs, 9) - smoothness(&q, &b.obs, 9)) / (2.0 * h as f64);
+            close(fd, g[k], &format!("actor param {k}"));
+        }
+        // Off, an update draws nothing more and is SAC's.
+        let (mut off, mut on) = (setup(true).0, setup(true).0);
+        on.cfg.smooth_weight = 0.5;
+        let (mut r0, mut r1) = (
+            Xoshiro256PlusPlus::seed_from_u64(1),
+            Xoshiro256PlusPlus::seed_from_u64(1),
+        );
+        off.update(&b, &mut r0);
+        on.update(&b, &mut r1);
+        assert_ne!(off.actor().params(), on.actor().params());
+        assert_eq!(off.critic(0).params(), on.critic(0).params());
+        assert_ne!(r0, r1);
     }
 
     #[test]

@@ -53,6 +53,13 @@ impl GoalEnv<STATE, GOAL, ACTION> for DubinsMaze {
     fn zone(&self, state: &[f32; STATE]) -> Option<u8> {
         Some(maze::zone(state[0], state[1]))
     }
+    /// As a push is (`dcil eval --pushes`): not across a wall, at least 0.05 from one, and a
+    /// heading within ±2π.
+    fn start_allowed(&self, from: &[f32; STATE], to: &[f32; STATE]) -> bool {
+        maze::motion_is_valid([from[0], from[1]], [to[0], to[1]])
+            && maze::wall_distance(to[0], to[1]) > 0.05
+            && to[2].abs() <= core::f32::consts::TAU
+    }
 }
 
 /// The steering between consecutive states of a state-only demonstration (one state per

@@ -293,6 +293,8 @@ fn summarize_baseline(c: &TrainConfig, run: &BaselineRun) -> Summary {
         max_zone: run.final_zone(),
         box_placed: None,
         policy_from_step: run.env_steps,
+        wall_seconds_to_policy: None,
+        robust_stop: None,
         seed: c.seed,
         demo: demo_name(c),
         variant: c.ablation.variant(),

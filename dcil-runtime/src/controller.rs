@@ -36,6 +36,7 @@ pub const DEFAULT_RECOVERY: Recovery = Recovery {
     track_radius: 0.25,
     hold: 1,
     max_reentries: 4,
+    max_step: 0.0,
 };
 
 /// Controller settings no controller can run with (checked once, by [`Controller::new`]).

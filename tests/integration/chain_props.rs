@@ -131,7 +131,7 @@ proptest! {
     ) {
         let t = table(&budgets);
         let gs = GoalSpace::prefix();
-        let rule = Recovery { track_radius: 0.3, hold, max_reentries };
+        let rule = Recovery { track_radius: 0.3, hold, max_reentries, max_step: 0.0 };
         let mut c = SkillChain::new(&t, &gs, TimeoutRule::Continue).with_recovery(Some(rule));
         c.start();
         let (mut steps, mut reentries, mut quiet) = (0u32, 0u16, 0u32);
@@ -153,6 +153,111 @@ proptest! {
         let bound = (u32::from(max_reentries) + 1) * (budgets.iter().sum::<u32>() + 1);
         prop_assert!(steps <= bound, "{} steps, bound {}", steps, bound);
     }
+}
+
+proptest! {
+    /// With `max_step`, recovery never changes a run the forward-only chain takes through every
+    /// goal without a timeout, whatever the path (each tick's achieved goal within `max_step`
+    /// of the last, as a robot's is): the same events, tick for tick.
+    #[test]
+    fn recovery_with_a_reach_bound_keeps_every_run_the_forward_chain_keeps(
+        budgets in prop::collection::vec(12u32..30, 1..=CAP),
+        turns in prop::collection::vec(-0.6f32..0.6, 1..400),
+        step in 0.05f32..0.12,
+        hold in 1u32..3,
+    ) {
+        let t = table(&budgets);
+        let gs = GoalSpace::prefix();
+        // A walk of steps of length `step`, heading changed by `turns`, from skill 0's start.
+        let mut walk = vec![[-1.0f32, 0.0]];
+        let mut heading = 0.0f32;
+        for dh in &turns {
+            heading += dh;
+            let p = walk[walk.len() - 1];
+            walk.push([p[0] + step * heading.cos(), p[1] + step * heading.sin()]);
+        }
+        // The events with the tick of each.
+        let chain = |recovery: Option<Recovery>| {
+            let mut c = SkillChain::new(&t, &gs, TimeoutRule::Continue).with_recovery(recovery);
+            let mut events = vec![(0, c.start())];
+            for (tick, g) in walk.iter().enumerate() {
+                if c.is_finished() {
+                    break;
+                }
+                events.extend(c.step(g).event.map(|e| (tick + 1, e)));
+            }
+            (events, c.state())
+        };
+        let (forward, state) = chain(None);
+        let rule = Recovery { track_radius: 0.2, hold, max_reentries: 4, max_step: step };
+        let (with, _) = chain(Some(rule));
+        let first_timeout = forward
+            .iter()
+            .find(|(_, e)| matches!(e, ChainEvent::SkillTimedOut { .. }))
+            .map(|(t, _)| *t);
+        if state == ChainState::Done && first_timeout.is_none() {
+            prop_assert_eq!(&with, &forward);
+        }
+        // A re-entry only once the running goal is out of reach: the two chains agree up to
+        // it, and the forward chain never reaches the goal the re-entry left.
+        let reentry = with.iter().find_map(|(t, e)| match e {
+            ChainEvent::ReEntered { from, .. } => Some((*t, *from)),
+            _ => None,
+        });
+        if let Some((r, from)) = reentry {
+            let before = |v: &Vec<(usize, ChainEvent)>| -> Vec<(usize, ChainEvent)> {
+                v.iter().filter(|(t, _)| *t < r).copied().collect()
+            };
+            prop_assert_eq!(before(&with), before(&forward));
+            let reached_later = forward.iter().any(|(t, e)| {
+                *t >= r && matches!(e, ChainEvent::SkillReached { skill, .. } if *skill == from)
+                    || *t >= r && from + 1 == budgets.len() && matches!(e, ChainEvent::ChainDone { .. })
+            });
+            prop_assert!(!reached_later, "{:?} vs {:?}", with, forward);
+        }
+    }
+}
+
+#[test]
+fn a_detour_the_forward_chain_survives_is_left_alone_with_a_reach_bound() {
+    // Skills along the x axis; the robot swings wide past skill 0's goal, nearer skill 1's
+    // path than its own, and comes back to the goal within the budget, then goes straight on
+    // through the others. Every step is at most 0.11.
+    let t = table(&[20, 20, 20]);
+    let gs = GoalSpace::prefix();
+    let mut walk: Vec<[f32; 2]> = (0..=13)
+        .map(|k| [-1.0 + 0.1 * k as f32, 0.4 * k as f32 / 13.0])
+        .collect();
+    walk.extend((1..=5).map(|k| [0.3 - 0.06 * k as f32, 0.4 - 0.08 * k as f32]));
+    walk.extend((1..=20).map(|k| [0.1 * k as f32, 0.0]));
+    let run = |recovery| {
+        let mut c = SkillChain::new(&t, &gs, TimeoutRule::Continue).with_recovery(recovery);
+        let mut events = vec![c.start()];
+        for g in &walk {
+            events.extend(c.step(g).event);
+        }
+        (events, c.state())
+    };
+    let (forward, state) = run(None);
+    assert_eq!(state, ChainState::Done);
+    let rule = Recovery {
+        track_radius: 0.25,
+        hold: 1,
+        max_reentries: 4,
+        max_step: 0.0,
+    };
+    let (eager, _) = run(Some(rule));
+    assert!(
+        eager
+            .iter()
+            .any(|e| matches!(e, ChainEvent::ReEntered { .. })),
+        "{eager:?}"
+    );
+    let (bounded, _) = run(Some(Recovery {
+        max_step: 0.11,
+        ..rule
+    }));
+    assert_eq!(bounded, forward);
 }
 
 #[test]

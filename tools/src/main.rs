@@ -136,6 +136,11 @@ enum Command {
         /// Recovery: re-entries at most per run.
         #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.max_reentries, allow_negative_numbers = true)]
         max_reentries: u16,
+        /// Recovery: the farthest the car moves in a tick (the maze: 0.2); above 0, a re-entry
+        /// waits until the running goal is out of reach in its budget, so recovery never
+        /// changes a run the forward chain takes through every goal; 0: it does not wait.
+        #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.max_step, allow_negative_numbers = true)]
+        max_step: f32,
     },
     /// Quantise a run's f32 policy to int8, calibrated on the states of its own chained run
     /// (a finished run already holds policy-int8.dcil, calibrated on its replay states), and
@@ -200,6 +205,9 @@ fn push_eval(
     if !(recovery.track_radius.is_finite() && recovery.track_radius > 0.0) {
         return Err("--track-radius must be finite and above 0".into());
     }
+    if !(recovery.max_step.is_finite() && recovery.max_step >= 0.0) {
+        return Err("--max-step must be finite and at least 0".into());
+    }
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
     blob::maze_only(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
     let (plain, with) =
@@ -217,7 +225,7 @@ fn push_eval(
                 "pushes_per_run": plan.pushes, "push_seed": plan.seed,
                 "push_radius": plan.radius, "push_turn": plan.turn,
                 "recovery": {"track_radius": recovery.track_radius, "hold": recovery.hold,
-                             "max_reentries": recovery.max_reentries},
+                             "max_reentries": recovery.max_reentries, "max_step": recovery.max_step},
                 "forward_only": row(&plain), "with_recovery": row(&with),
             })
         );
@@ -242,8 +250,18 @@ fn push_eval(
         ("forward only (the paper)".to_string(), plain),
         (
             format!(
-                "with recovery (radius {}, hold {}, at most {})",
-                recovery.track_radius, recovery.hold, recovery.max_reentries
+                "with recovery (radius {}, hold {}, at most {}{})",
+                recovery.track_radius,
+                recovery.hold,
+                recovery.max_reentries,
+                if recovery.max_step > 0.0 {
+                    format!(
+                        ", waiting for the goal out of reach at {} a tick",
+                        recovery.max_step
+                    )
+                } else {
+                    String::new()
+                }
             ),
             with,
         ),
@@ -396,6 +414,7 @@ fn main() -> ExitCode {
             track_radius,
             hold,
             max_reentries,
+            max_step,
             ..
         } => push_eval(
             &policy,
@@ -411,6 +430,7 @@ fn main() -> ExitCode {
                 track_radius,
                 hold,
                 max_reentries,
+                max_step,
             },
         ),
         Command::Demo {

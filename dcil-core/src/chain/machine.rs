@@ -111,6 +111,12 @@ impl ChainEvent {
 /// running skill's own, nothing changes (its budget runs on) and the count starts again.
 /// Flags count as in the goal distance: a path is out of reach unless the achieved flags
 /// equal its start's or its goal's.
+///
+/// With `max_step` > 0 the rule also waits until the running skill's goal is out of reach in
+/// what is left of its budget (farther than `eps + max_step · (budget − ticks + 1)`, with
+/// `max_step` the farthest the achieved goal moves in one tick): a re-entry then only ever
+/// happens where the forward-only chain would time out on that skill, so a run the forward
+/// chain takes through every goal without a timeout is the same run, tick for tick.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Recovery {
     /// How far from its path the state may be and still be on the running skill.
@@ -121,12 +127,20 @@ pub struct Recovery {
     /// Re-entries at most, per start of the chain (so a chain still ends within a bounded
     /// number of ticks).
     pub max_reentries: u16,
+    /// The farthest the achieved goal can move in one tick (goal-space units; the maze's car:
+    /// 0.2). 0: unknown, and the rule does not wait for the goal to be out of reach.
+    #[serde(default)]
+    pub max_step: f32,
 }
 
 impl Recovery {
     /// A usable rule: a finite, positive radius and a hold of at least one tick.
     pub fn is_valid(&self) -> bool {
-        self.track_radius.is_finite() && self.track_radius > 0.0 && self.hold >= 1
+        self.track_radius.is_finite()
+            && self.track_radius > 0.0
+            && self.hold >= 1
+            && self.max_step.is_finite()
+            && self.max_step >= 0.0
     }
 }
 
@@ -299,6 +313,7 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
         &self,
         skill: &Skill<S, G>,
         index: usize,
+        ticks: u32,
         achieved: &[f32; G],
     ) -> (u32, Option<usize>) {
         let Some(r) = self.recovery else {
@@ -309,6 +324,15 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
         let off = if on { 0 } else { self.off.saturating_add(1) };
         if off < r.hold || self.reentries >= r.max_reentries {
             return (off, None);
+        }
+        if r.max_step > 0.0 {
+            let left = skill.budget.saturating_sub(ticks).saturating_add(1);
+            let reach = skill.eps + r.max_step * left as f32;
+            // Its goal still in reach (NaN: not provably out of it): the forward chain might
+            // take it, so the rule waits, still counting.
+            if !(self.space.distance(achieved, &skill.goal) > reach) {
+                return (off, None);
+            }
         }
         let mut best: Option<(usize, f32)> = None;
         for (k, s) in self.table.skills().iter().enumerate() {
@@ -345,7 +369,7 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
                 let (off, reenter) = if reached {
                     (0, None)
                 } else {
-                    self.track(current, skill, achieved)
+                    self.track(current, skill, ticks, achieved)
                 };
                 let (next, event) = if reached {
                     if last {
@@ -529,6 +553,7 @@ mod tests {
     }
 
     const RULE: Recovery = Recovery {
+        max_step: 0.0,
         track_radius: 0.3,
         hold: 2,
         max_reentries: 1,

@@ -1,0 +1,52 @@
+"""Issue 32's tables from results/maze-robust/*.csv: per set and noise level, the strict
+chains of 100 (pushes: runs that reached the last goal with recovery), before and after, f32 and
+int8, as the mean over the set's policies, the worst one, and how many reach 95 (f32) or 90
+(int8) of 100; then env steps and wall time to the exported policy."""
+import csv
+import statistics as st
+import sys
+from pathlib import Path
+
+here = Path(sys.argv[1])
+
+
+def load(config, set_):
+    p = here / f"{config}-{set_}.csv"
+    if not p.exists():
+        return None
+    with p.open() as f:
+        return list(csv.DictReader(f))
+
+
+sets = [s for s in ("grid", "test", "fresh", "dev") if load("before", s) or load("after", s)]
+for set_ in sets:
+    before, after = load("before", set_), load("after", set_)
+    rows = before or after
+    levels = [k[4:] for k in rows[0] if k.startswith("f32 ")]
+    n = {c: len(r) for c, r in (("before", before), ("after", after)) if r}
+    print(f"\n### {set_} ({', '.join(f'{c}: {k} runs' for c, k in n.items())})\n")
+    print("| noise | f32 before | f32 after | int8 before | int8 after |")
+    print("|---|---|---|---|---|")
+
+    def cell(rs, key, bar):
+        if not rs:
+            return "–"
+        v = [int(r[key]) for r in rs]
+        return f"{st.mean(v):.1f} (worst {min(v)}, {sum(x >= bar for x in v)} of {len(v)} ≥ {bar})"
+
+    for lv in levels:
+        print(
+            f"| {lv} | {cell(before, 'f32 ' + lv, 95)} | {cell(after, 'f32 ' + lv, 95)} "
+            f"| {cell(before, 'int8 ' + lv, 90)} | {cell(after, 'int8 ' + lv, 90)} |"
+        )
+    print("\n| | before | after |\n|---|---|---|")
+
+    def steps(rs, key):
+        if not rs:
+            return "–"
+        v = [float(r[key]) for r in rs if r[key]]
+        return f"median {st.median(v):,.0f}, max {max(v):,.0f} ({len(v)} of {len(rs)})"
+
+    print(f"| env steps to the first chain | {steps(before, 'first_chain')} | {steps(after, 'first_chain')} |")
+    print(f"| env steps to the exported policy | {steps(before, 'policy_from_step')} | {steps(after, 'policy_from_step')} |")
+    print(f"| wall seconds to the exported policy | {steps(before, 'wall_to_policy')} | {steps(after, 'wall_to_policy')} |")

@@ -412,11 +412,9 @@ docs() {
 policy() {
     stage policy
     local run=target/committed-policy
-    # The committed policy was made with the paper's chaining bonus and without practice
-    # resets, the defaults until 2026-12-18; the QEMU traces in tests/expected/ are its (a
-    # policy of today's defaults needs them made again).
-    cargo run --locked --release -p dcil-tools -- train --bonus paper --practice-resets 0 \
-        --practice-unsolved false --out "$run" --force --quiet
+    # `dcil train` at today's defaults (trained for robustness, issue 32); the QEMU traces in
+    # tests/expected/ are its.
+    cargo run --locked --release -p dcil-tools -- train --out "$run" --force --quiet
     cp "$run/policy.dcil" envs/maze/data/policy.dcil
     cp "$run/policy-int8.dcil" envs/maze/data/policy-int8.dcil
     cp "$run/config.toml" envs/maze/data/policy.toml

@@ -53,14 +53,16 @@ fn blob_of(
     })
 }
 
-/// The default configuration with this seed, step budget and evaluation period.
+/// The default configuration with this seed, step budget and evaluation period, without the
+/// training for robustness (these tests are of the engine beneath it, and the first chain ends
+/// their runs; `the_robust_stop_rule_…` turns it on).
 fn config(seed: u64, max_steps: u64, eval_every: u64, early_stop: bool) -> TrainConfig {
     let mut c = TrainConfig {
         seed,
         ..TrainConfig::default()
     };
     (c.dcil.max_steps, c.dcil.eval_every, c.dcil.early_stop) = (max_steps, eval_every, early_stop);
-    c
+    c.without_robust_training()
 }
 
 #[test]
@@ -527,24 +529,35 @@ fn the_robust_stop_rule_exports_the_most_robust_policy_it_measured() {
 }
 
 #[test]
-fn training_noise_and_the_robust_rule_are_off_by_default_and_out_of_the_settings() {
+fn the_maze_trains_for_robustness_by_default_and_settings_without_the_keys_do_not() {
     let c = TrainConfig::default();
     let text = c.to_toml();
     for key in [
-        "robust",
+        "smooth_weight = 1.0",
+        "start_noise = 0.1",
+        "start_noise_rest = 0.3",
+        "robust_runs = 50",
+    ] {
+        assert!(text.contains(key), "{key} not in the default settings text");
+    }
+    // Training noise, the normaliser's floor and the goal margin stay off, out of the text.
+    for key in [
         "train_action_noise",
         "train_goal_noise",
         "train_state_noise",
-        "start_noise",
-        "norm_std_floor",
-        "train_eps_scale",
     ] {
         assert!(!text.contains(key), "{key} in the default settings text");
     }
-    let mut on = c.clone();
-    on.dcil.robust_runs = 20;
-    assert!(on.to_toml().contains("robust_runs = 20"));
-    assert_ne!(on.hash(), c.hash());
+    assert!(!text.contains("norm_std_floor") && !text.contains("train_eps_scale"));
+    // Without it: none of its keys in the text, as every settings text before issue 32 was;
+    // such a text reads back as off.
+    let off = c.clone().without_robust_training();
+    let t = off.to_toml();
+    assert!(!t.contains("robust") && !t.contains("smooth") && !t.contains("start_noise"));
+    assert_eq!(TrainConfig::from_toml(&t).unwrap(), off);
+    assert_ne!(off.hash(), c.hash());
+    // The quadrotor's settings were measured without it.
+    assert_eq!(dcil_quad::env::train_config().dcil.robust_runs, 0);
 }
 
 #[test]

@@ -406,12 +406,23 @@ fn the_committed_policy_was_made_with_its_committed_settings() {
 }
 
 /// `dcil_maze::DEMO_PUSH`, the firmware's pushed episode: the committed policy's car, pushed
-/// once, reaches the end with chain recovery and not with the paper's forward-only chain.
+/// once, reaches the end with chain recovery (one re-entry) and, trained from perturbed starts
+/// since issue 32, with the paper's forward-only chain too (the policy of 2026-12-16 did not).
 #[test]
-fn the_demo_push_is_recovered_only_with_recovery() {
+fn the_demo_push_is_recovered_with_and_without_recovery() {
     let mut p = dcil_maze::policy::Params::ZERO;
     let l = dcil_maze::policy::load_into(&dcil_maze::committed::BLOB.0, &mut p).unwrap();
-    let run = |recovery| demo_push_run(&l, recovery).last().map(|r| r.mode);
-    assert_eq!(run(Some(dcil_runtime::DEFAULT_RECOVERY)), Some(Mode::Done));
-    assert_ne!(run(None), Some(Mode::Done));
+    let with = demo_push_run(&l, Some(dcil_runtime::DEFAULT_RECOVERY));
+    let reentries = with
+        .iter()
+        .filter(|r| matches!(r.event, Some(dcil_core::ChainEvent::ReEntered { .. })))
+        .count();
+    assert_eq!(
+        (with.last().map(|r| r.mode), reentries),
+        (Some(Mode::Done), 1)
+    );
+    assert_eq!(
+        demo_push_run(&l, None).last().map(|r| r.mode),
+        Some(Mode::Done)
+    );
 }

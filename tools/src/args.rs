@@ -170,11 +170,11 @@ overrides! {
     gradient_steps: usize => sac.gradient_steps;
     /// Lower bound of critic targets and of the bonus's value; -inf: none [key: sac.value_floor].
     value_floor: f32 => sac.value_floor;
-    /// Weight of the actor's smoothness term (CAPS): its actions at an input and at the input
-    /// moved by noise are pulled together; 0: off [key: sac.smooth_weight].
-    smooth_weight: f32 => sac.smooth_weight;
-    /// Std of that noise, in normalised units [key: sac.smooth_sigma].
-    smooth_sigma: f32 => sac.smooth_sigma;
+    /// Weight of the DCIL actor's smoothness term (CAPS): its actions at an input and at the
+    /// input moved by noise are pulled together; 0: off [key: dcil.smooth_weight].
+    smooth_weight: f32 => dcil.smooth_weight;
+    /// Std of that noise, in normalised units [key: dcil.smooth_sigma].
+    smooth_sigma: f32 => dcil.smooth_sigma;
     /// Polyak rate of the averaged actor that is evaluated and exported; 0: the latest actor
     /// [key: dcil.actor_ema].
     actor_ema: f32 => dcil.actor_ema;

@@ -151,6 +151,19 @@ pub struct DcilConfig {
     /// missed.
     #[serde(default = "default_one", skip_serializing_if = "is_one")]
     pub train_eps_scale: f32,
+    /// The actor's smoothness (CAPS' spatial term, Mysore et al. 2021): its loss adds this
+    /// weight times the mean squared difference of its deterministic actions (tanh of the
+    /// mean) at each batch input and at that input moved by Gaussian noise of std
+    /// `smooth_sigma`, in normalised units: a policy that a small sensor error cannot swing
+    /// (0: off, SAC's loss). A DCIL setting: the baselines' SAC is SAC's.
+    #[serde(default, skip_serializing_if = "super::is_zero_f32")]
+    pub smooth_weight: f32,
+    /// The std of that noise, in the normaliser's units (standard deviations of each input).
+    #[serde(
+        default = "default_smooth_sigma",
+        skip_serializing_if = "is_default_smooth_sigma"
+    )]
+    pub smooth_sigma: f32,
     /// The robust stop rule: at an evaluation whose exact chain is strict, the policy (and,
     /// with `robust_int8`, its int8 form) is also chained this many times under
     /// [`Noise::ROBUSTNESS`](crate::noise::Noise::ROBUSTNESS)'s noise on the training noise
@@ -181,6 +194,21 @@ pub struct DcilConfig {
 /// The first noise seed of the robust stop rule's runs: seeds no report uses (`dcil train`'s
 /// report is at 3,000,001, results' tables at 2,000,001 and 1,000,001).
 pub const ROBUST_SEED: u64 = 5_000_001;
+
+/// [`DcilConfig::smooth_sigma`] by default.
+pub const DEFAULT_SMOOTH_SIGMA: f32 = 0.05;
+
+fn default_smooth_sigma() -> f32 {
+    DEFAULT_SMOOTH_SIGMA
+}
+
+#[allow(
+    clippy::trivially_copy_pass_by_ref,
+    reason = "serde's skip_serializing_if signature"
+)]
+fn is_default_smooth_sigma(v: &f32) -> bool {
+    crate::config::quiet() && *v == DEFAULT_SMOOTH_SIGMA
+}
 
 /// [`DcilConfig::robust_target`] by default.
 pub const DEFAULT_ROBUST_TARGET: f32 = 0.95;
@@ -302,10 +330,12 @@ impl Default for DcilConfig {
             train_action_noise: 0.0,
             train_goal_noise: 0.0,
             train_state_noise: 0.0,
-            start_noise: 0.0,
-            start_noise_rest: 0.0,
+            start_noise: 0.1,
+            start_noise_rest: 0.3,
             train_eps_scale: 1.0,
-            robust_runs: 0,
+            smooth_weight: 1.0,
+            smooth_sigma: DEFAULT_SMOOTH_SIGMA,
+            robust_runs: 50,
             robust_target: DEFAULT_ROBUST_TARGET,
             robust_every: DEFAULT_ROBUST_EVERY,
             robust_int8: true,
@@ -391,6 +421,18 @@ impl DcilConfig {
             d.train_eps_scale,
             |v| *v > 0.0 && *v <= 1.0,
             "must be in (0, 1]",
+        )?;
+        check(
+            "dcil.smooth_weight",
+            d.smooth_weight,
+            |v| v.is_finite() && *v >= 0.0,
+            "must be a number at least 0",
+        )?;
+        check(
+            "dcil.smooth_sigma",
+            d.smooth_sigma,
+            positive,
+            "must be positive",
         )?;
         check(
             "dcil.robust_runs",

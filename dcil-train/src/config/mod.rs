@@ -88,6 +88,20 @@ impl Default for TrainConfig {
     }
 }
 
+impl TrainConfig {
+    /// The same settings without the maze's training for robustness (issue 32: the actor's
+    /// smoothness, perturbed starts, the robust stop rule): what an environment whose defaults
+    /// were measured without them keeps (the quadrotor, Fetch), so its settings text, and its
+    /// runs, stay as they were.
+    #[must_use]
+    pub fn without_robust_training(mut self) -> Self {
+        self.dcil.smooth_weight = 0.0;
+        (self.dcil.start_noise, self.dcil.start_noise_rest) = (0.0, 0.0);
+        self.dcil.robust_runs = 0;
+        self
+    }
+}
+
 /// An environment's name (`env.name`, `--env`): 1 to 32 lower-case ASCII letters, digits and
 /// `-`, starting with a letter. Which names exist is the tool's list of environments; an
 /// environment crate names itself with [`EnvName::named`].

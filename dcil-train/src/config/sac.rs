@@ -56,34 +56,6 @@ pub struct SacConfig {
     /// clipped to the feasible range, so an extrapolation error below it is not bootstrapped
     /// (`-inf`: no clip).
     pub value_floor: f32,
-    /// The actor's smoothness (CAPS' spatial term, Mysore et al. 2021): its loss adds this
-    /// weight times the mean squared difference of its deterministic actions (tanh of the
-    /// mean) at each batch input and at that input moved by Gaussian noise of std
-    /// `smooth_sigma`, in normalised units; a policy that a small sensor error cannot swing
-    /// (0: off, SAC's loss).
-    #[serde(default, skip_serializing_if = "super::is_zero_f32")]
-    pub smooth_weight: f32,
-    /// The std of that noise, in the normaliser's units (standard deviations of each input).
-    #[serde(
-        default = "default_smooth_sigma",
-        skip_serializing_if = "is_default_smooth_sigma"
-    )]
-    pub smooth_sigma: f32,
-}
-
-/// [`SacConfig::smooth_sigma`] by default.
-pub const DEFAULT_SMOOTH_SIGMA: f32 = 0.05;
-
-fn default_smooth_sigma() -> f32 {
-    DEFAULT_SMOOTH_SIGMA
-}
-
-#[allow(
-    clippy::trivially_copy_pass_by_ref,
-    reason = "serde's skip_serializing_if signature"
-)]
-fn is_default_smooth_sigma(v: &f32) -> bool {
-    super::quiet() && *v == DEFAULT_SMOOTH_SIGMA
 }
 
 impl Default for SacConfig {
@@ -130,8 +102,6 @@ impl SacConfig {
             entropy_in_target: true,
             log_std_bounds: (-20.0, 2.0),
             value_floor: f32::NEG_INFINITY,
-            smooth_weight: 0.0,
-            smooth_sigma: DEFAULT_SMOOTH_SIGMA,
         }
     }
 }
@@ -196,18 +166,6 @@ impl SacConfig {
             s.log_std_bounds,
             |(lo, hi)| lo.is_finite() && hi.is_finite() && lo < hi,
             "must be two finite numbers, low < high",
-        )?;
-        check(
-            "sac.smooth_weight",
-            s.smooth_weight,
-            |v| v.is_finite() && *v >= 0.0,
-            "must be a number at least 0",
-        )?;
-        check(
-            "sac.smooth_sigma",
-            s.smooth_sigma,
-            positive,
-            "must be positive",
         )?;
         check(
             "sac.value_floor",

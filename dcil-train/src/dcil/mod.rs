@@ -219,7 +219,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         let (sc, cfg) = (&config.sac, &config.dcil);
         let od = S + G;
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(config.seed);
-        let sac = Sac::new(sc.clone(), od, A, E::POLICY_HIDDEN, &mut rng);
+        let mut sac = Sac::new(sc.clone(), od, A, E::POLICY_HIDDEN, &mut rng);
+        sac.set_smoothness(cfg.smooth_weight, cfg.smooth_sigma);
         let stats = SkillStats::new(table.len(), stats_window(config));
         let ema = ActorAverage::new(cfg.actor_ema, &sac);
         let mut st = State {
@@ -901,7 +902,7 @@ mod tests {
             table: table.clone(),
             practice: inner,
         };
-        let config = TrainConfig::default();
+        let config = TrainConfig::default().without_robust_training();
         let t = Trainer::new(&mut PointMass::new(), &skills, &config);
         assert_eq!(
             t.st.practice,
@@ -917,7 +918,7 @@ mod tests {
     fn practice_resets_start_a_broken_links_skill_inside_its_piece_and_count_nothing() {
         let table = two_skills();
         let inner = vec![vec![[-0.6, 0.0], [-0.4, 0.1]], vec![[0.2, 0.0]]];
-        let mut config = TrainConfig::default();
+        let mut config = TrainConfig::default().without_robust_training();
         config.dcil.practice_resets = 1.0;
         let mut env = PointMass::new();
         let skills = Skills {
@@ -954,7 +955,7 @@ mod tests {
         }
         assert!(seen.iter().all(|&n| n > 20), "{seen:?}");
         // Off: the demonstrated start, and no draw from the random stream.
-        let mut off = TrainConfig::default();
+        let mut off = TrainConfig::default().without_robust_training();
         (off.dcil.practice_resets, off.dcil.practice_unsolved) = (0.0, false);
         let rng = st.rng.clone();
         let mut again = st.rng.clone();
@@ -969,7 +970,7 @@ mod tests {
     fn practice_unsolved_also_starts_a_stuck_skill_inside_its_piece() {
         let table = two_skills();
         let inner = vec![vec![[-0.6, 0.0]], vec![[0.2, 0.0]]];
-        let mut config = TrainConfig::default();
+        let mut config = TrainConfig::default().without_robust_training();
         config.dcil.practice_resets = 1.0;
         config.dcil.practice_unsolved = false;
         config.dcil.explore_double_after = 5;
@@ -1009,7 +1010,7 @@ mod tests {
             budget,
         };
         let table: SkillTable<2, 2, 4> = SkillTable::new(&[skill(0.0, 20), skill(0.8, 1)]).unwrap();
-        let mut config = TrainConfig::default();
+        let mut config = TrainConfig::default().without_robust_training();
         config.dcil.practice_resets = 1.0;
         config.dcil.max_steps = 2;
         config.sac.learning_starts = 10;

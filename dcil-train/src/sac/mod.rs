@@ -51,12 +51,12 @@ struct Work {
     d_actor: Vec<f32>,
     grads_actor: Vec<f32>,
     single: [Vec<f32>; 2],
-    /// The smoothness term's buffers (made at its first use; `sac.smooth_weight`).
+    /// The smoothness term's buffers (made at its first use; [`Sac::set_smoothness`]).
     #[serde(default)]
     smooth: Option<Box<SmoothWork>>,
 }
 
-/// What [`SacConfig::smooth_weight`]'s term needs besides the actor's own pass: the moved
+/// What the smoothness term ([`Sac::set_smoothness`]) needs besides the actor's own pass: the moved
 /// inputs, their forward pass, the two output gradients and the parameter gradients.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct SmoothWork {
@@ -82,6 +82,9 @@ pub struct Sac {
     alpha_opt: Option<Adam>,
     target_entropy: f32,
     w: Work,
+    /// The smoothness term's weight and noise ([`Sac::set_smoothness`]; none: SAC's loss).
+    #[serde(default)]
+    smooth: Option<(f32, f32)>,
 }
 
 const HALF_LN_2PI: f32 = 0.918_938_5;
@@ -166,7 +169,17 @@ impl Sac {
             alpha_opt,
             target_entropy,
             w,
+            smooth: None,
         }
+    }
+
+    /// Adds to the actor's loss the smoothness term of weight `weight` with noise of std
+    /// `sigma` (in the normalised input's units) ([`crate::dcil::DcilConfig::smooth_weight`]):
+    /// `λ/n · Σ ‖tanh μ(x) − tanh μ(x̃)‖²`, x̃ = x + σ·z, pulls the actor's actions at nearby
+    /// inputs together (CAPS' spatial term, Mysore et al. 2021); a weight of 0
+    /// (or less) is none.
+    pub fn set_smoothness(&mut self, weight: f32, sigma: f32) {
+        self.smooth = (weight > 0.0).then_some((weight, sigma));
     }
 
     /// Whether every parameter (actor, critics, target critics, log α) is finite: a diverged
@@ -428,9 +441,16 @@ impl Sac {
     /// Adds to `grads` the gradient of the smoothness term `λ/n · Σ ‖tanh μ(x) − tanh μ(x̃)‖²`,
     /// x̃ = x + σ·z, after [`Self::actor_loss_grad_sampled`] on `obs` (whose forward pass it
     /// reuses). Draws the n × obs_dim values of z from `rng`.
-    fn add_smoothness(&mut self, obs: &[f32], n: usize, rng: &mut impl Rng, grads: &mut [f32]) {
+    fn add_smoothness(
+        &mut self,
+        obs: &[f32],
+        n: usize,
+        weight: f32,
+        sigma: f32,
+        rng: &mut impl Rng,
+        grads: &mut [f32],
+    ) {
         let (od, ad) = (self.obs_dim, self.act_dim);
-        let (weight, sigma) = (self.cfg.smooth_weight, self.cfg.smooth_sigma);
         let actor = &self.actor;
         let batch_cap = self.batch_cap;
         let sw = self.w.smooth.get_or_insert_with(|| {
@@ -520,8 +540,8 @@ impl Sac {
         let mut grads = std::mem::take(&mut self.w.grads_actor);
         let (actor_loss, mean_logp) =
             self.actor_loss_grad_sampled(&batch.obs, n, alpha, &mut grads);
-        if self.cfg.smooth_weight > 0.0 {
-            self.add_smoothness(&batch.obs, n, rng, &mut grads);
+        if let Some((weight, sigma)) = self.smooth {
+            self.add_smoothness(&batch.obs, n, weight, sigma, rng, &mut grads);
         }
         self.actor_opt.step(self.actor.params_mut(), &grads);
         self.w.grads_actor = grads;
@@ -748,7 +768,7 @@ mod tests {
     /// The smoothness term `λ/n Σ ‖tanh μ(x) − tanh μ(x + σz)‖²` of `sac`'s actor, z from a
     /// generator seeded with `seed` (as [`Sac::add_smoothness`] draws it).
     fn smoothness(sac: &Sac, obs: &[f32], seed: u64) -> f64 {
-        let (w, sigma) = (sac.cfg.smooth_weight, sac.cfg.smooth_sigma);
+        let (w, sigma) = sac.smooth.unwrap();
         let mut z = vec![0.0; N * OD];
         fill_normal(&mut Xoshiro256PlusPlus::seed_from_u64(seed), &mut z);
         let moved: Vec<f32> = obs[..N * OD]
@@ -773,13 +793,20 @@ mod tests {
     #[test]
     fn the_smoothness_gradient_matches_finite_differences() {
         let (mut sac, b) = setup(true);
-        (sac.cfg.smooth_weight, sac.cfg.smooth_sigma) = (0.7, 0.3);
+        sac.set_smoothness(0.7, 0.3);
         let eps = noise(4);
         let mut g = vec![0.0; sac.actor().params().len()];
         // The actor's own pass first (whose forward the term reuses), then the term alone.
         sac.actor_loss_grad(&b.obs, N, &eps, 0.3, &mut g);
         g.fill(0.0);
-        sac.add_smoothness(&b.obs, N, &mut Xoshiro256PlusPlus::seed_from_u64(9), &mut g);
+        sac.add_smoothness(
+            &b.obs,
+            N,
+            0.7,
+            0.3,
+            &mut Xoshiro256PlusPlus::seed_from_u64(9),
+            &mut g,
+        );
         assert!(g.iter().any(|v| *v != 0.0));
         let h = 1e-3f32;
         for k in 0..g.len() {
@@ -791,7 +818,7 @@ mod tests {
         }
         // Off, an update draws nothing more and is SAC's.
         let (mut off, mut on) = (setup(true).0, setup(true).0);
-        on.cfg.smooth_weight = 0.5;
+        on.set_smoothness(0.5, 0.05);
         let (mut r0, mut r1) = (
             Xoshiro256PlusPlus::seed_from_u64(1),
             Xoshiro256PlusPlus::seed_from_u64(1),

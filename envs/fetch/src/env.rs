@@ -298,5 +298,7 @@ pub fn train_config() -> dcil_train::config::TrainConfig {
     c.dcil.eval_timeout = dcil_core::TimeoutRule::Stop;
     c.dcil.explore_double_after = 0;
     c.dcil.explore_links = false;
-    c
+    // Training for robustness (smoothness, perturbed starts, the robust stop rule) is a maze
+    // measurement too (docs/robustness.md).
+    c.without_robust_training()
 }

@@ -38,8 +38,8 @@ pub struct Push {
 }
 
 /// The push of the pushed episode the firmware and the host both run (`docs/robustness.md`): the
-/// committed policy's car, pushed at tick 30, does not reach the end with the paper's
-/// forward-only chain and does with chain recovery (one re-entry).
+/// committed policy's car, pushed at tick 30, reaches the end with chain recovery (one
+/// re-entry) and with the paper's forward-only chain too.
 pub const DEMO_PUSH: Push = Push {
     tick: 30,
     delta: [0.1, -0.1, -0.5],

@@ -68,7 +68,9 @@ pub fn train_config() -> TrainConfig {
     // A chain succeeds only by reaching every goal in order: with the maze's rule (go on after
     // a timeout) a flight can reach the finish past goals it missed.
     c.dcil.eval_timeout = dcil_core::TimeoutRule::Stop;
-    c
+    // Training for robustness (smoothness, perturbed starts, the robust stop rule) is a maze
+    // measurement (docs/robustness.md); these settings were measured without it.
+    c.without_robust_training()
 }
 
 pub use dcil_train::demo::BadDemo;

@@ -45,15 +45,18 @@ levels=(
     "sensor σ 0.005 / 0.01 rad|--goal-noise 0.005 --state-noise 0.01"
     "action ±0.01 + sensor (the target)|--action-noise 0.01 --goal-noise 0.005 --state-noise 0.01"
     "sensor 1 tick late|--delay 1"
-    "1 push ≤ 0.4, ±1 rad, recovery|--pushes 1 --push-radius 0.4 --push-turn 1"
-    "2 pushes ≤ 0.4, ±1 rad, recovery|--pushes 2 --push-radius 0.4 --push-turn 1"
+    "1 push ≤ 0.4 ±1 rad forward only|--pushes 1 --push-radius 0.4 --push-turn 1 forward_only"
+    "1 push ≤ 0.4 ±1 rad recovery|--pushes 1 --push-radius 0.4 --push-turn 1 with_recovery"
+    "2 pushes ≤ 0.4 ±1 rad forward only|--pushes 2 --push-radius 0.4 --push-turn 1 forward_only"
+    "2 pushes ≤ 0.4 ±1 rad recovery|--pushes 2 --push-radius 0.4 --push-turn 1 with_recovery"
 )
-strict_of() { # BLOB FLAGS -> strict chains of 100 (pushes: runs that reached the last goal with recovery)
+strict_of() { # BLOB FLAGS -> strict chains of 100 (pushes: runs that reached the last goal, by the chain named last)
     local blob=$1; shift
     if [ $# -eq 0 ]; then
         "$dcil" eval "$blob" --json | python3 -c 'import json,sys; print(int(json.load(sys.stdin)["chain_strict"]) * 100)'
     elif [ "$1" = --pushes ]; then
-        "$dcil" eval "$blob" "$@" --runs 100 --push-seed 2000001 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["with_recovery"]["chain_done"])'
+        local chain=${*: -1}
+        "$dcil" eval "$blob" "${@:1:$#-1}" --runs 100 --push-seed 2000001 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)[sys.argv[1]]["chain_done"])' "$chain"
     else
         "$dcil" eval "$blob" "$@" --runs 100 --push-seed 2000001 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["chain_strict"])'
     fi

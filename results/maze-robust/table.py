@@ -39,7 +39,22 @@ for set_ in sets:
             f"| {lv} | {cell(before, 'f32 ' + lv, 95)} | {cell(after, 'f32 ' + lv, 95)} "
             f"| {cell(before, 'int8 ' + lv, 90)} | {cell(after, 'int8 ' + lv, 90)} |"
         )
+    def worse(rs, k):
+        if not rs:
+            return "–"
+        fwd, rec = f"{k} push{'es' if k > 1 else ''} ≤ 0.4 ±1 rad forward only", f"{k} push{'es' if k > 1 else ''} ≤ 0.4 ±1 rad recovery"
+        n = sum(int(r["f32 " + rec]) < int(r["f32 " + fwd]) for r in rs)
+        return f"{n} of {len(rs)}"
+
     print("\n| | before | after |\n|---|---|---|")
+    for k in (1, 2):
+        print(f"| f32 policies that recovery brings fewer runs to the end than forward only, {k} push(es) | {worse(before, k)} | {worse(after, k)} |")
+    def kept(rs):
+        if not rs:
+            return "–"
+        return f"{sum(int(r['int8 exact']) == 100 for r in rs)} of {len(rs)}"
+
+    print(f"| int8 forms that keep the exact chain | {kept(before)} | {kept(after)} |")
 
     def steps(rs, key):
         if not rs:

@@ -572,3 +572,52 @@ fn perturbed_starts_stay_out_of_the_walls() {
     assert!(!env.start_allowed(&from, &[0.6, 1.5, 0.0]));
     assert!(!env.start_allowed(&from, &[0.6, 0.5, 7.0]));
 }
+
+#[test]
+fn a_robust_run_killed_after_its_first_measurement_resumes_to_the_same_blob() {
+    use dcil_train::dcil::{Flow, Stop, Trainer};
+    let table = short_skills(31);
+    let mut cfg = config(1, 8_000, 250, true);
+    (
+        cfg.dcil.robust_runs,
+        cfg.dcil.robust_every,
+        cfg.dcil.robust_target,
+    ) = (10, 500, 1.0);
+    (
+        cfg.dcil.start_noise,
+        cfg.dcil.start_noise_rest,
+        cfg.dcil.smooth_weight,
+    ) = (0.1, 0.3, 1.0);
+    let whole = dcil::train(&mut DubinsMaze::new(), &bare(&table), &cfg, |_| {});
+    let first = whole
+        .robust
+        .first()
+        .expect("a robust measurement")
+        .env_steps;
+    // Paused at the evaluation after the first measurement, saved, dropped, resumed.
+    let mut env = DubinsMaze::new();
+    let mut t = Trainer::new(&mut env, &bare(&table), &cfg);
+    let stop = t.run(&mut env, &table, |p| {
+        if p.env_steps == first + 250 {
+            Flow::Pause
+        } else {
+            Flow::Continue
+        }
+    });
+    if whole.env_steps > first + 250 {
+        assert_eq!(stop, Stop::Paused);
+    }
+    let bytes = t.checkpoint();
+    drop(t);
+    let mut env = DubinsMaze::new();
+    let mut t = Trainer::<3, 2, 1>::resume(&bytes, &cfg, table.len()).unwrap();
+    let _ = t.run(&mut env, &table, |_| Flow::Continue);
+    let resumed = t.finish(&mut env, &table);
+    assert_eq!(resumed.robust, whole.robust);
+    assert_eq!(resumed.robust_policy, whole.robust_policy);
+    assert_eq!(resumed.calibration, whole.calibration);
+    assert_eq!(
+        blob_of(&resumed, &table, &cfg).unwrap(),
+        blob_of(&whole, &table, &cfg).unwrap()
+    );
+}

@@ -144,13 +144,19 @@ fn pushed_runs_compare_the_forward_chain_with_recovery() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
     };
-    // Pushes of size 0 change nothing: every run ends, and recovery never re-enters.
-    let v = pushed(&["--pushes", "1", "--push-radius", "0", "--push-turn", "0"]);
+    // Pushes of size 0: every run ends, with recovery too. The committed policy's path strays
+    // from a skill's straight path once, so the rule as before re-enters there (and still
+    // ends); with a reach bound it never re-enters a run the forward chain takes to the end.
+    let zero = ["--pushes", "1", "--push-radius", "0", "--push-turn", "0"];
+    let v = pushed(&zero);
     for k in ["forward_only", "with_recovery"] {
         assert_eq!(v[k]["chain_done"], 40, "{v}");
-        assert_eq!(v[k]["reentries"], 0, "{v}");
         assert_eq!(v[k]["stuck"], 0, "{v}");
     }
+    assert_eq!(v["forward_only"]["reentries"], 0, "{v}");
+    let bounded = pushed(&[&zero[..], &["--max-step", "0.2"]].concat());
+    assert_eq!(bounded["with_recovery"]["chain_done"], 40, "{bounded}");
+    assert_eq!(bounded["with_recovery"]["reentries"], 0, "{bounded}");
     // Real pushes: the same pushes for both, and the same result twice.
     let a = pushed(&["--pushes", "1", "--push-seed", "7"]);
     assert_eq!(a, pushed(&["--pushes", "1", "--push-seed", "7"]));

@@ -259,10 +259,14 @@ fn kill_unreaped(child: &std::process::Child) {
     let t = Instant::now();
     loop {
         let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
-        // The state is the field after the parenthesised name.
-        if stat
-            .rsplit_once(") ")
-            .is_some_and(|(_, r)| r.starts_with('Z'))
+        // The state is the field after the parenthesised name. A leader is a zombie as soon as
+        // it exits, while its other threads (which share its files, and so the run's lock) may
+        // still be exiting on a loaded machine: dead means the leader alone is left.
+        let threads = std::fs::read_dir(format!("/proc/{pid}/task")).map_or(0, Iterator::count);
+        if threads <= 1
+            && stat
+                .rsplit_once(") ")
+                .is_some_and(|(_, r)| r.starts_with('Z'))
         {
             return;
         }

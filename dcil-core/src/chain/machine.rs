@@ -330,7 +330,8 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
             let reach = skill.eps + r.max_step * left as f32;
             // Its goal still in reach (NaN: not provably out of it): the forward chain might
             // take it, so the rule waits, still counting.
-            if !(self.space.distance(achieved, &skill.goal) > reach) {
+            let out_of_reach = self.space.distance(achieved, &skill.goal) > reach;
+            if !out_of_reach {
                 return (off, None);
             }
         }

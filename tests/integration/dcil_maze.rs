@@ -53,6 +53,32 @@ fn blob_of(
     })
 }
 
+/// The int8 blob of a run, as `dcil train` exports it (calibrated on the run's replay states),
+/// and its int8 network.
+fn int8_blob_of(
+    run: &dcil::DcilRun<3>,
+    table: &SkillTable<3, 2, SKILLS>,
+    cfg: &TrainConfig,
+) -> (Vec<u8>, dcil_train::quant::Int8Actor) {
+    let env = DubinsMaze::new();
+    let codec = dcil_train::codec::InputCodec {
+        space: *env.goal_space(),
+        encoding: cfg.dcil.goal_encoding,
+    };
+    let q = export::quantize::<3, 2, 1>(&run.sac, &run.norm, &codec, &run.calibration).unwrap();
+    let src = export::BlobSource {
+        sac: &run.sac,
+        norm: &run.norm,
+        table,
+        space: env.goal_space(),
+        bounds: env.action_bounds(),
+        encoding: cfg.dcil.goal_encoding,
+        seed: cfg.seed,
+        config_hash: cfg.hash(),
+    };
+    (export::int8_policy_blob(&src, &q).unwrap(), q)
+}
+
 /// The default configuration with this seed, step budget and evaluation period, without the
 /// training for robustness (these tests are of the engine beneath it, and the first chain ends
 /// their runs; `the_robust_stop_rule_…` turns it on).
@@ -129,18 +155,7 @@ fn dcil_chains_a_short_maze_and_the_blob_replays_it_bit_for_bit() {
         5 * (run.env_steps as usize).min(dcil::CALIBRATION_STATES),
         "calibrated on replay rows (every one, or 4096 spread over the buffer)"
     );
-    let q = export::quantize::<3, 2, 1>(&run.sac, &run.norm, &codec, &run.calibration).unwrap();
-    let src = export::BlobSource {
-        sac: &run.sac,
-        norm: &run.norm,
-        table: &table,
-        space: env.goal_space(),
-        bounds: env.action_bounds(),
-        encoding: cfg.dcil.goal_encoding,
-        seed: cfg.seed,
-        config_hash: cfg.hash(),
-    };
-    let int8 = export::int8_policy_blob(&src, &q).unwrap();
+    let (int8, q) = int8_blob_of(&run, &table, &cfg);
     assert!(int8.len() * 3 < blob.len());
     let loaded = policy::load_into(&int8, &mut params).unwrap();
     assert!(matches!(loaded.policy.actor(), dcil_core::Actor::Int8(_)));
@@ -505,23 +520,7 @@ fn the_robust_stop_rule_exports_the_most_robust_policy_it_measured() {
     assert_eq!(run.policy_from_step, best.env_steps);
     let blob = blob_of(&run, &table, &cfg).unwrap();
     assert_eq!(robust_chains(&blob, 10), u64::from(best.f32_strict));
-    let env = DubinsMaze::new();
-    let codec = dcil_train::codec::InputCodec {
-        space: *env.goal_space(),
-        encoding: cfg.dcil.goal_encoding,
-    };
-    let q = export::quantize::<3, 2, 1>(&run.sac, &run.norm, &codec, &run.calibration).unwrap();
-    let src = export::BlobSource {
-        sac: &run.sac,
-        norm: &run.norm,
-        table: &table,
-        space: env.goal_space(),
-        bounds: env.action_bounds(),
-        encoding: cfg.dcil.goal_encoding,
-        seed: cfg.seed,
-        config_hash: cfg.hash(),
-    };
-    let int8 = export::int8_policy_blob(&src, &q).unwrap();
+    let (int8, _) = int8_blob_of(&run, &table, &cfg);
     assert_eq!(
         Some(u32::try_from(robust_chains(&int8, 10)).unwrap()),
         best.int8_strict

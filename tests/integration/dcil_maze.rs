@@ -555,8 +555,8 @@ fn the_maze_trains_for_robustness_by_default_and_settings_without_the_keys_do_no
     assert!(!t.contains("robust") && !t.contains("smooth") && !t.contains("start_noise"));
     assert_eq!(TrainConfig::from_toml(&t).unwrap(), off);
     assert_ne!(off.hash(), c.hash());
-    // The quadrotor's settings were measured without it.
-    assert_eq!(dcil_quad::env::train_config().dcil.robust_runs, 0);
+    // The quadrotor trains for it too (results/quad-robust).
+    assert_eq!(dcil_quad::env::train_config().dcil.robust_runs, 50);
 }
 
 #[test]

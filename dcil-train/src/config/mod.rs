@@ -91,8 +91,8 @@ impl Default for TrainConfig {
 impl TrainConfig {
     /// The same settings without the maze's training for robustness (issue 32: the actor's
     /// smoothness, perturbed starts, the robust stop rule): what an environment whose defaults
-    /// were measured without them keeps (the quadrotor, Fetch), so its settings text, and its
-    /// runs, stay as they were.
+    /// were measured without them keeps (Fetch), so its settings text, and its runs, stay as
+    /// they were.
     #[must_use]
     pub fn without_robust_training(mut self) -> Self {
         self.dcil.smooth_weight = 0.0;

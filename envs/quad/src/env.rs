@@ -68,9 +68,10 @@ pub fn train_config() -> TrainConfig {
     // A chain succeeds only by reaching every goal in order: with the maze's rule (go on after
     // a timeout) a flight can reach the finish past goals it missed.
     c.dcil.eval_timeout = dcil_core::TimeoutRule::Stop;
-    // Training for robustness (smoothness, perturbed starts, the robust stop rule) is a maze
-    // measurement (docs/robustness.md); these settings were measured without it.
-    c.without_robust_training()
+    // Training for robustness as the maze's defaults do it (the robust stop rule, smoothness,
+    // perturbed starts): on the held-out runs 2-11 x 2-4, 71.1 % -> 98.8 % of noisy chains
+    // strict (results/quad-robust).
+    c
 }
 
 pub use dcil_train::demo::BadDemo;

@@ -475,15 +475,22 @@ fn robust_chains(blob: &[u8], runs: u32) -> u64 {
     )
 }
 
-#[test]
-fn the_robust_stop_rule_exports_the_most_robust_policy_it_measured() {
-    let table = short_skills(31);
-    let mut cfg = config(1, 12_000, 250, true);
+/// [`config`] (seed 1, an evaluation every 250 env steps, early stop) with the robust stop rule
+/// on 10 noisy runs, at least 500 env steps apart, every run to be kept.
+fn robust_config(max_steps: u64) -> TrainConfig {
+    let mut cfg = config(1, max_steps, 250, true);
     (
         cfg.dcil.robust_runs,
         cfg.dcil.robust_every,
         cfg.dcil.robust_target,
     ) = (10, 500, 1.0);
+    cfg
+}
+
+#[test]
+fn the_robust_stop_rule_exports_the_most_robust_policy_it_measured() {
+    let table = short_skills(31);
+    let mut cfg = robust_config(12_000);
     (cfg.dcil.start_noise, cfg.dcil.start_noise_rest) = (0.02, 0.05);
     let run = dcil::train(&mut DubinsMaze::new(), &bare(&table), &cfg, |_| {});
     let first = run.first_strict_chain.expect("a strict chain");
@@ -576,12 +583,7 @@ fn perturbed_starts_stay_out_of_the_walls() {
 fn a_robust_run_killed_after_its_first_measurement_resumes_to_the_same_blob() {
     use dcil_train::dcil::{Flow, Stop, Trainer};
     let table = short_skills(31);
-    let mut cfg = config(1, 8_000, 250, true);
-    (
-        cfg.dcil.robust_runs,
-        cfg.dcil.robust_every,
-        cfg.dcil.robust_target,
-    ) = (10, 500, 1.0);
+    let mut cfg = robust_config(8_000);
     (
         cfg.dcil.start_noise,
         cfg.dcil.start_noise_rest,

@@ -500,11 +500,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 .is_none_or(|r| step >= r.env_steps.saturating_add(cfg.robust_every));
         let mut robust_met = false;
         if robust_due {
-            let calibration: Vec<f32> = st
-                .buffer
-                .spread(CALIBRATION_STATES)
-                .flat_map(|t| t.state.iter().chain(&t.goal).copied())
-                .collect();
+            let calibration = calibration_rows(&st.buffer);
             let point = measure_robust(
                 env,
                 table,
@@ -585,10 +581,6 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             robust_best,
             ..
         } = st;
-        let mut calibration: Vec<f32> = buffer
-            .spread(CALIBRATION_STATES)
-            .flat_map(|t| t.state.iter().chain(&t.goal).copied())
-            .collect();
         let codec = InputCodec {
             space: *env.goal_space(),
             encoding: cfg.goal_encoding,
@@ -596,26 +588,28 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         if let Some(e) = &ema {
             e.install(&mut sac);
         }
-        let mut final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
-        let mut policy_from_step = step;
-        let mut robust_policy = None;
-        // Selection by evaluation: the most robust policy measured, else the best chain seen,
-        // not the last weights.
-        if let Some(b) = robust_best {
-            sac.actor_mut().params_mut().copy_from_slice(&b.actor);
-            (norm, calibration) = (b.norm, b.calibration);
-            final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
-            policy_from_step = b.point.env_steps;
-            robust_policy = Some(b.point);
-        } else if let Some(b) = best
-            && !final_run.task_done
-            && b.skills_reached > final_run.skills_reached
+        // Selection by evaluation: the most robust policy measured (with what its int8 form was
+        // calibrated on), else the best chain seen, not the last weights.
+        let (final_run, policy_from_step, robust_policy, calibration) = if let Some(b) = robust_best
         {
             sac.actor_mut().params_mut().copy_from_slice(&b.actor);
             norm = b.norm;
-            final_run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
-            policy_from_step = b.env_steps;
-        }
+            let run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
+            (run, b.point.env_steps, Some(b.point), b.calibration)
+        } else {
+            let mut run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
+            let mut from = step;
+            if let Some(b) = best
+                && !run.task_done
+                && b.skills_reached > run.skills_reached
+            {
+                sac.actor_mut().params_mut().copy_from_slice(&b.actor);
+                norm = b.norm;
+                run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
+                from = b.env_steps;
+            }
+            (run, from, None, calibration_rows(&buffer))
+        };
         DcilRun {
             sac,
             norm,
@@ -633,6 +627,17 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             robust_policy,
         }
     }
+}
+
+/// Raw `[state, goal]` rows of up to [`CALIBRATION_STATES`] replay transitions, evenly spread
+/// over `buffer`: what an int8 form is calibrated on.
+fn calibration_rows<const S: usize, const G: usize, const A: usize>(
+    buffer: &ReplayBuffer<S, G, A>,
+) -> Vec<f32> {
+    buffer
+        .spread(CALIBRATION_STATES)
+        .flat_map(|t| t.state.iter().chain(&t.goal).copied())
+        .collect()
 }
 
 /// What the policy acts on in a training rollout: the state, or with

@@ -345,6 +345,23 @@ fetch() {
         [ -s "$run/$f" ] || { echo "the Fetch run wrote no $f"; exit 1; }
     done
     "$HOST_OUT/release/dcil" demo --env fetch --check "$run/demo.json"
+    # The run's train-end measurement: from perturbed starts, with action noise.
+    grep -q 'start perturbed' "$run/summary.json" || { echo "no robustness in the Fetch summary"; exit 1; }
+    # dcil eval on the committed Fetch policy: the demonstration made again from the expert
+    # seed its policy.toml names; the exact chain, then perturbed starts (seeded: twice the same).
+    "$HOST_OUT/release/dcil" eval envs/fetch/data/policy.dcil --json \
+        | grep -q '"chain_strict":true.*"task_done":true' || { echo "the committed Fetch chain broke"; exit 1; }
+    local a b
+    a=$("$HOST_OUT/release/dcil" eval envs/fetch/data/policy-int8.dcil --start-perturb 1 --runs 3 --json)
+    b=$("$HOST_OUT/release/dcil" eval envs/fetch/data/policy-int8.dcil --start-perturb 1 --runs 3 --json)
+    [ "$a" = "$b" ] && grep -q '"start_perturb":1' <<< "$a" || { echo "perturbed Fetch runs: $a / $b"; exit 1; }
+    # A Fetch blob away from its demonstration is refused, saying why.
+    local alone=target/ci-fetch-alone
+    mkdir -p "$alone" && cp envs/fetch/data/policy.dcil "$alone/"
+    if "$HOST_OUT/release/dcil" eval "$alone/policy.dcil" 2> "$alone/err"; then
+        echo "a Fetch blob without its demonstration was chained"; exit 1
+    fi
+    grep -q "no demo.json" "$alone/err" || { cat "$alone/err"; exit 1; }
     pil
 }
 

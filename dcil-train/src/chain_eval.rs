@@ -73,13 +73,28 @@ pub fn run_chain_observed<E, const S: usize, const G: usize, const A: usize, con
     space: &GoalSpace<S, G>,
     rule: TimeoutRule,
     start: &[f32; S],
+    observe: impl FnMut(&[f32; S]) -> [f32; S],
+    policy: impl FnMut(&[f32; S], &[f32; G]) -> [f32; A],
+) -> ChainRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
+    env.reset_to(start);
+    run_chain_here(env, table, space, rule, observe, policy)
+}
+
+/// [`run_chain_observed`] from where `env` is now (a start it was reset to and moved from).
+pub fn run_chain_here<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    space: &GoalSpace<S, G>,
+    rule: TimeoutRule,
     mut observe: impl FnMut(&[f32; S]) -> [f32; S],
     mut policy: impl FnMut(&[f32; S], &[f32; G]) -> [f32; A],
 ) -> ChainRun<S>
 where
     E: GoalEnv<S, G, A>,
 {
-    env.reset_to(start);
     let mut chain = SkillChain::new(table, space, rule);
     let mut run = ChainRun {
         states: Vec::new(),

@@ -396,6 +396,26 @@ pub struct NoiseArgs {
         allow_negative_numbers = true
     )]
     pub start_noise: Option<f32>,
+    /// A perturbed start: the environment's own perturbation of its first start state at
+    /// this scale (1: as the environment defines it; Fetch: the box ±1 cm in x and y and
+    /// ±0.05 rad in yaw, each arm joint ±0.01 rad, uniform).
+    #[arg(
+        long,
+        value_name = "SCALE",
+        conflicts_with = "pushes",
+        allow_negative_numbers = true
+    )]
+    pub start_perturb: Option<f32>,
+    /// Run the blob with its normaliser's standard deviation floored at this many input units
+    /// (what `dcil.norm_std_floor` trains with): how far a floor takes a trained policy's
+    /// inputs that never moved in training out of noise's reach.
+    #[arg(
+        long,
+        value_name = "UNITS",
+        conflicts_with = "pushes",
+        allow_negative_numbers = true
+    )]
+    pub norm_floor: Option<f32>,
 }
 
 impl NoiseArgs {
@@ -406,6 +426,8 @@ impl NoiseArgs {
             || self.state_noise.is_some()
             || self.delay.is_some()
             || self.start_noise.is_some()
+            || self.start_perturb.is_some()
+            || self.norm_floor.is_some()
     }
 
     /// The noise of `runs` runs from seed `seed`.
@@ -416,6 +438,7 @@ impl NoiseArgs {
             state_sigma: self.state_noise.unwrap_or(0.0),
             delay: self.delay.unwrap_or(0),
             start_sigma: self.start_noise.unwrap_or(0.0),
+            start_perturb: self.start_perturb.unwrap_or(0.0),
             runs,
             seed,
         }

@@ -175,6 +175,9 @@ pub struct ExactChain {
     pub chain_success: bool,
     /// A strict full chain ([`ChainRun::strict`]).
     pub strict: bool,
+    /// Whether the chain reached its last goal and the environment's task is done
+    /// ([`ChainRun::task_done`]; Fetch: the box in the target compartment).
+    pub task_done: bool,
     /// Highest zone of any state (0 when the task has no zones).
     pub max_zone: u8,
     /// The run's ticks (its states).
@@ -202,6 +205,61 @@ pub struct NoisyChains {
 
 pub use dcil_train::noise::Noise;
 
+/// A blob and what its environment may need beside it to chain it: an environment whose
+/// resets need more than the blob's skill states (Fetch: its demonstration's simulator
+/// states) finds them in the blob's run directory or its settings.
+#[derive(Debug, Clone, Copy)]
+// Only Fetch reads where a blob is: a build without it reads the bytes alone.
+#[cfg_attr(not(feature = "fetch"), allow(dead_code))]
+pub struct BlobAt<'a> {
+    /// The blob.
+    pub bytes: &'a [u8],
+    /// The directory it was read from (its run's `demo.json` and `policy.toml`).
+    pub dir: Option<&'a Path>,
+    /// The settings it was trained with, where the caller has them (a run that just ended).
+    pub config: Option<&'a dcil_train::config::TrainConfig>,
+}
+
+impl<'a> BlobAt<'a> {
+    /// The blob read from `path`.
+    pub fn file(path: &'a Path, bytes: &'a [u8]) -> Self {
+        Self {
+            bytes,
+            dir: path.parent(),
+            config: None,
+        }
+    }
+}
+
+/// `policy` with its normaliser's standard deviation at least `floor` input units in every
+/// input (`floor` ≤ 0: as it is): what [`dcil_train::norm::RunningNorm::with_std_floor`]
+/// trains with, applied to a trained policy.
+pub fn with_norm_floor<
+    'w,
+    const S: usize,
+    const G: usize,
+    const IN: usize,
+    const H1: usize,
+    const H2: usize,
+    const A: usize,
+>(
+    policy: &dcil_core::GoalPolicy<'w, S, G, IN, H1, H2, A>,
+    space: dcil_core::GoalSpace<S, G>,
+    floor: f32,
+) -> dcil_core::GoalPolicy<'w, S, G, IN, H1, H2, A> {
+    if floor.is_nan() || floor <= 0.0 {
+        return *policy;
+    }
+    let mut n = *policy.normalizer();
+    for s in &mut n.inv_std {
+        *s = s.min(1.0 / floor);
+    }
+    // A floored normaliser is valid when the blob's was (every scale stays finite and positive).
+    dcil_core::GoalPolicy::new(n, *policy.actor(), *policy.bounds())
+        .map(|p| p.with_goal_encoding(space, policy.goal_encoding()))
+        .unwrap_or(*policy)
+}
+
 /// One exact chained run of the loaded blob `l` in `env` (for an environment's
 /// [`crate::envs::Environment::chain`]).
 pub fn chain_loaded<
@@ -224,6 +282,7 @@ where
     let run = chain_eval::run_loaded(env, l);
     ExactChain {
         strict: run.strict(),
+        task_done: run.task_done,
         ticks: run.states.len(),
         skills_total: l.skills.len(),
         last_zone,
@@ -234,8 +293,11 @@ where
     }
 }
 
-/// `noise.runs` chained runs of the loaded blob `l`, each in a fresh `make()`, under `noise`
-/// (for an environment's [`crate::envs::Environment::noisy_chains`]).
+/// `noise.runs` chained runs of the loaded blob `l`, each in a fresh `make()`, under `noise`,
+/// its normaliser floored at `norm_floor` ([`with_norm_floor`]), each chain going on after a
+/// timeout ([`TimeoutRule::Continue`](dcil_core::TimeoutRule): `dcil eval`'s count of skills
+/// reached) or ending there (`Stop`: the same strict count, sooner); for an environment's
+/// [`crate::envs::Environment::noisy_chains`].
 pub fn noisy_loaded<
     E,
     const S: usize,
@@ -246,26 +308,31 @@ pub fn noisy_loaded<
     const A: usize,
     const N: usize,
 >(
-    make: impl Fn() -> E,
+    make: impl Fn() -> Result<E, String>,
     l: &format::LoadedPolicy<'_, S, G, IN, H1, H2, A, N>,
     noise: Noise,
-) -> NoisyChains
+    norm_floor: f32,
+    rule: dcil_core::TimeoutRule,
+) -> Result<NoisyChains, String>
 where
     E: dcil_train::env::GoalEnv<S, G, A>,
 {
+    noise.check_in(&make()?)?;
+    let policy = with_norm_floor(&l.policy, l.goal_space, norm_floor);
     let (mut strict, mut full, mut reached) = (0u64, 0u64, 0u64);
     let mut first_timeouts = vec![0u64; l.skills.len()];
     for r in 0..noise.runs {
         let mut scratch = dcil_core::PolicyScratch::ZERO;
         let run = dcil_train::noise::noisy_run(
-            &mut make(),
+            &mut make()?,
             &l.skills,
             &l.goal_space,
             &noise,
             r,
+            rule,
             |s, g| {
                 let mut a = [0.0f32; A];
-                l.policy.act_into(s, g, &mut scratch, &mut a);
+                policy.act_into(s, g, &mut scratch, &mut a);
                 a
             },
         );
@@ -280,13 +347,13 @@ where
             *n += 1;
         }
     }
-    NoisyChains {
+    Ok(NoisyChains {
         strict,
         full,
         reached,
         skills_total: l.skills.len(),
         first_timeouts,
-    }
+    })
 }
 
 /// The environment of `bytes`'s policy shape (a valid blob; errors name `path`).
@@ -300,7 +367,7 @@ fn env_of(path: &Path, bytes: &[u8]) -> Result<&'static dyn crate::envs::Environ
 pub fn eval(path: &Path, json: bool) -> Result<(), String> {
     let bytes = read(path)?;
     let c = env_of(path, &bytes)?
-        .chain(&bytes)
+        .chain(&BlobAt::file(path, &bytes))
         .map_err(|e| format!("{}: {e}", path.display()))?;
     let (run, total, strict) = (&c, c.skills_total, c.strict);
     if json {
@@ -308,6 +375,7 @@ pub fn eval(path: &Path, json: bool) -> Result<(), String> {
             "{}",
             serde_json::json!({
                 "chain_success": run.chain_success, "chain_strict": strict,
+                "task_done": c.task_done,
                 "skills_reached": run.skills_reached, "skills_total": total,
                 "max_zone": run.max_zone, "ticks": c.ticks,
             })
@@ -319,7 +387,9 @@ pub fn eval(path: &Path, json: bool) -> Result<(), String> {
         println!(
             "{}: {} ({} of {} skills reached{zone}, {} ticks)",
             path.display(),
-            if run.chain_success {
+            if run.chain_success && !c.task_done {
+                "chained to the end, the task not done"
+            } else if run.chain_success {
                 "chained to the end"
             } else {
                 "chain not completed"
@@ -337,11 +407,20 @@ pub fn eval(path: &Path, json: bool) -> Result<(), String> {
 
 /// `dcil eval BLOB --action-noise A --goal-noise … --delay K …`: `noise.runs` chained runs of
 /// the blob under `noise`.
-pub fn noisy_eval(path: &Path, noise: Noise, json: bool) -> Result<(), String> {
+pub fn noisy_eval(path: &Path, noise: Noise, norm_floor: f32, json: bool) -> Result<(), String> {
     noise.check()?;
+    if !(norm_floor.is_finite() && norm_floor >= 0.0) {
+        return Err("--norm-floor must be finite and at least 0".to_owned());
+    }
     let bytes = read(path)?;
-    let n = env_of(path, &bytes)?
-        .noisy_chains(&bytes, noise)
+    let env = env_of(path, &bytes)?;
+    let n = env
+        .noisy_chains(
+            &BlobAt::file(path, &bytes),
+            noise,
+            norm_floor,
+            dcil_core::TimeoutRule::Continue,
+        )
         .map_err(|e| format!("{}: {e}", path.display()))?;
     let (strict, full, total, runs) = (n.strict, n.full, n.skills_total, noise.runs);
     let mean = n.reached as f64 / runs as f64;
@@ -371,6 +450,12 @@ pub fn noisy_eval(path: &Path, noise: Noise, json: bool) -> Result<(), String> {
                 f64::from(noise.start_sigma),
                 noise.start_sigma > 0.0,
             ),
+            (
+                "start_perturb",
+                f64::from(noise.start_perturb),
+                noise.start_perturb > 0.0,
+            ),
+            ("norm_floor", f64::from(norm_floor), norm_floor > 0.0),
         ] {
             if on {
                 v[k] = serde_json::json!(x);
@@ -378,10 +463,18 @@ pub fn noisy_eval(path: &Path, noise: Noise, json: bool) -> Result<(), String> {
         }
         println!("{v}");
     } else {
+        let mut what = noise.describe();
+        if noise.start_perturb > 0.0
+            && let Some(p) = env.start_perturbation()
+        {
+            what.push_str(&format!(" ({p})"));
+        }
+        if norm_floor > 0.0 {
+            what.push_str(&format!(", the normaliser's std floored at {norm_floor}"));
+        }
         println!(
-            "{}: {}: {strict} of {runs} runs chain strictly, {full} fully; {mean:.1} of {total} skills on average",
+            "{}: {what}: {strict} of {runs} runs chain strictly, {full} fully; {mean:.1} of {total} skills on average",
             path.display(),
-            noise.describe()
         );
         if n.first_timeouts.iter().any(|&k| k > 0) {
             let at: Vec<String> = n

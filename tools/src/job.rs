@@ -164,7 +164,7 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
     Ok(match ended {
         Ended::Done(mut o) if !o.blob.is_empty() => {
             o.summary.robustness =
-                robustness(crate::envs::of(&c.env.name)?, &o.blob, &o.int8_blob)?;
+                robustness(crate::envs::of(&c.env.name)?, &c, &o.blob, &o.int8_blob)?;
             Ended::Done(o)
         }
         other => other,
@@ -175,6 +175,7 @@ pub fn run_with(c: &TrainConfig, job: Prepared, ctl: Control<'_>) -> Result<Ende
 /// ([`crate::envs::Environment::robustness_noise`]), f32 and int8; `None` where it has none.
 fn robustness(
     env: &dyn crate::envs::Environment,
+    c: &TrainConfig,
     blob: &[u8],
     int8_blob: &[u8],
 ) -> Result<Option<crate::record::Robustness>, String> {
@@ -185,12 +186,22 @@ fn robustness(
         if b.is_empty() {
             return Ok(None);
         }
-        env.noisy_chains(b, noise).map(|n| Some(n.strict))
+        let at = crate::blob::BlobAt {
+            bytes: b,
+            dir: None,
+            config: Some(c),
+        };
+        // Only the strict count is kept: each run ends at its first timeout.
+        env.noisy_chains(&at, noise, 0.0, dcil_core::TimeoutRule::Stop)
+            .map(|n| Some(n.strict))
     };
     Ok(Some(crate::record::Robustness {
         runs: noise.runs,
         seed: noise.seed,
-        noise: noise.describe(),
+        noise: match env.start_perturbation() {
+            Some(p) if noise.start_perturb > 0.0 => format!("{} ({p})", noise.describe()),
+            _ => noise.describe(),
+        },
         f32_strict: rate(blob)?.unwrap_or(0),
         int8_strict: rate(int8_blob)?,
     }))

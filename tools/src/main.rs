@@ -396,7 +396,12 @@ fn main() -> ExitCode {
             runs,
             push_seed,
             ..
-        } if noise.given() => blob::noisy_eval(&policy, noise.noise(runs, push_seed), json),
+        } if noise.given() => blob::noisy_eval(
+            &policy,
+            noise.noise(runs, push_seed),
+            noise.norm_floor.unwrap_or(0.0),
+            json,
+        ),
         Command::Eval {
             policy,
             json,

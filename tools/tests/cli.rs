@@ -1413,9 +1413,31 @@ fn eval_runs_every_part_of_the_noise_model_seeded() {
         ("--goal-noise", "-0.1"),
         ("--start-noise", "NaN"),
         ("--delay", "5000"),
+        ("--start-perturb", "-1"),
+        ("--norm-floor", "inf"),
     ] {
         let o = dcil(&["eval", q, flag, bad]);
         let e = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success() && e.contains(flag), "{flag} {bad}: {e}");
     }
+    // The quadrotor's state is its whole simulator state: it has no start perturbation of its
+    // own (Fetch has), and says so.
+    let o = dcil(&["eval", q, "--start-perturb", "1"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("no start perturbation of its own"),
+        "{e}"
+    );
+    // A floor of 0 is none; a floor above every input's std changes what the policy does.
+    let floored = |f: &str| json(&["--action-noise", "0", "--norm-floor", f]);
+    assert_eq!(floored("0")["chain_strict"], 12);
+    assert_eq!(
+        floored("0")["skills_reached_mean"],
+        json(&["--action-noise", "0"])["skills_reached_mean"]
+    );
+    assert_eq!(floored("1000")["norm_floor"], 1000.0);
+    assert_ne!(
+        floored("1000")["skills_reached_mean"],
+        json(&["--action-noise", "0"])["skills_reached_mean"]
+    );
 }

@@ -50,6 +50,26 @@ pub trait GoalEnv<const S: usize, const G: usize, const A: usize> {
         true
     }
 
+    /// The environment's own perturbation of a start state, as a phrase, where it has one
+    /// ([`GoalEnv::perturb_start`]; Fetch: its box and arm joints, which a state's coordinates
+    /// cannot move on their own).
+    fn start_perturbation(&self) -> Option<&'static str> {
+        None
+    }
+
+    /// Moves the environment, just reset to a start state, by its own perturbation at `scale`
+    /// (1: as [`GoalEnv::start_perturbation`] names it), drawing from `rng`. False, and the
+    /// environment as it was, where it has none.
+    fn perturb_start(&mut self, _scale: f32, _rng: &mut impl Rng) -> bool {
+        false
+    }
+
+    /// Whether a sensor reads state coordinate `i` exactly (Fetch's contact flags): the noise
+    /// model's sensor noise leaves it alone, as it leaves the goal space's flags.
+    fn exact_coordinate(&self, _i: usize) -> bool {
+        false
+    }
+
     /// p_G of the current state.
     fn achieved(&self) -> [f32; G] {
         self.goal_space().project(self.state())

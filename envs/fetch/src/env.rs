@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::layout::{self, ACTION, GOAL, STATE};
 use crate::policy;
-use crate::sim::{FetchError, FetchSim, SimState};
+use crate::sim::{FetchError, FetchSim, Perturbation, SimState};
 
 /// A Fetch demonstration: the observation and the simulator state of every control period.
 #[derive(Debug, Clone, PartialEq)]
@@ -256,11 +256,50 @@ impl GoalEnv<STATE, GOAL, ACTION> for FetchEnv {
         self.state = self.sim.observe();
         ok
     }
+    fn start_perturbation(&self) -> Option<&'static str> {
+        Some(START_PERTURBATION)
+    }
+    /// The box shifted by up to ±1 cm in x and y and turned by up to ±0.05 rad, each arm joint
+    /// turned by up to ±0.01 rad, uniform, all times `scale`.
+    fn perturb_start(&mut self, scale: f32, rng: &mut impl rand_core::Rng) -> bool {
+        let mut u = |half: f64| {
+            half * f64::from(scale) * f64::from(2.0 * dcil_train::rng::uniform_f32(rng) - 1.0)
+        };
+        let p = Perturbation {
+            box_xy: [u(0.01), u(0.01)],
+            box_yaw: u(0.05),
+            arm: std::array::from_fn(|_| u(0.01)),
+        };
+        self.sim.perturb(&p);
+        self.state = self.sim.observe();
+        true
+    }
+    /// The contact flags and the grasped flag.
+    fn exact_coordinate(&self, i: usize) -> bool {
+        i >= layout::CONTACTS
+    }
     /// The task: the box in the target compartment at the end.
     fn task_achieved(&self, last: &[f32; STATE]) -> bool {
         box_placed(last)
     }
 }
+
+/// [`FetchEnv`]'s start perturbation at scale 1 (issue 32; the Fetch issue's robust goal).
+pub const START_PERTURBATION: &str =
+    "the box ±1 cm in x and y and ±0.05 rad in yaw, each arm joint ±0.01 rad, uniform";
+
+/// What every `dcil train --env fetch` measures its exported policies under (f32 and int8, in
+/// `summary.json`): the start perturbed at scale 1 ([`START_PERTURBATION`]) and ±0.01 error on
+/// every action, 50 runs from noise seed 3,000,001. No sensor noise: the Fetch policies trained
+/// so far read 1 mm on their static inputs as a 10σ move (`docs/robustness.md`).
+pub const ROBUSTNESS: dcil_train::noise::Noise = dcil_train::noise::Noise {
+    amp: 0.01,
+    goal_sigma: 0.0,
+    state_sigma: 0.0,
+    start_perturb: 1.0,
+    runs: 50,
+    ..dcil_train::noise::Noise::ROBUSTNESS
+};
 
 /// Where the box is at the end of a chained run's last state: in the target compartment.
 pub fn box_placed(state: &[f32; STATE]) -> bool {

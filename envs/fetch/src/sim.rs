@@ -82,8 +82,9 @@ pub const STATE_SIGNATURE: &str = "mujoco-3.17.0/mjSTATE_INTEGRATION";
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimState(pub Vec<f64>);
 
-/// The scene, stepped one action (20 × 2 ms) at a time.
-#[derive(Debug)]
+/// The scene, stepped one action (20 × 2 ms) at a time. A clone is the same scene in the same
+/// state (MuJoCo's `mj_copyModel` and `mj_copyData`).
+#[derive(Debug, Clone)]
 pub struct FetchSim {
     pub(crate) data: MjData<Box<MjModel>>,
     bodies: [usize; BODIES.len()],
@@ -91,6 +92,20 @@ pub struct FetchSim {
     geoms: [usize; 4],
     /// Each actuator's range.
     pub(crate) ranges: [[f64; 2]; ACTION],
+    /// Where the arm's joints and the box's free joint are in `qpos`.
+    arm_qpos: [usize; ARM_JOINTS.len()],
+    object_qpos: usize,
+}
+
+/// A move of the scene's start ([`FetchSim::perturb`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Perturbation {
+    /// The box's shift on the table, x and y (m).
+    pub box_xy: [f64; 2],
+    /// The box's turn about the vertical (rad).
+    pub box_yaw: f64,
+    /// Each arm joint's turn (rad), in [`ARM_JOINTS`] order.
+    pub arm: [f64; ARM_JOINTS.len()],
 }
 
 impl FetchSim {
@@ -140,6 +155,7 @@ impl FetchSim {
         for (a, name) in arm.iter_mut().zip(ARM_JOINTS) {
             *a = model.jnt_qposadr()[id(MjtObjBase::mjOBJ_JOINT, name)?] as usize;
         }
+        let object_qpos = model.jnt_qposadr()[id(MjtObjBase::mjOBJ_JOINT, "obj0")?] as usize;
         for (b, name) in fingers.into_iter().zip(FINGERS) {
             model.body_mass_mut()[b] = FINGER_MASS;
             model.body_inertia_mut()[b] = [FINGER_INERTIA; 3];
@@ -167,6 +183,8 @@ impl FetchSim {
             bodies,
             geoms,
             ranges,
+            arm_qpos: arm,
+            object_qpos,
         })
     }
 
@@ -187,6 +205,28 @@ impl FetchSim {
         // mj_step leaves the positions and contacts of the state before its last integration;
         // recomputing them makes an observation a function of the saved state alone, the same
         // after a step as after a restore of what the step saved.
+        self.data.forward();
+    }
+
+    /// Moves the scene as it is by `p`: the box shifted and turned about the vertical through
+    /// its centre, the arm's joints turned; velocities as they were. Non-finite values move
+    /// nothing.
+    pub fn perturb(&mut self, p: &Perturbation) {
+        let or0 = |v: f64| if v.is_finite() { v } else { 0.0 };
+        let a = self.object_qpos;
+        let qpos = self.data.qpos_mut();
+        qpos[a] += or0(p.box_xy[0]);
+        qpos[a + 1] += or0(p.box_xy[1]);
+        // q ← (cos y/2, 0, 0, sin y/2) ⊗ q: a turn about the world's z axis.
+        let (c, z) = ((or0(p.box_yaw) / 2.0).cos(), (or0(p.box_yaw) / 2.0).sin());
+        let [w, x, y, k] = [qpos[a + 3], qpos[a + 4], qpos[a + 5], qpos[a + 6]];
+        qpos[a + 3] = c * w - z * k;
+        qpos[a + 4] = c * x - z * y;
+        qpos[a + 5] = c * y + z * x;
+        qpos[a + 6] = c * k + z * w;
+        for (&at, d) in self.arm_qpos.iter().zip(p.arm) {
+            qpos[at] += or0(d);
+        }
         self.data.forward();
     }
 

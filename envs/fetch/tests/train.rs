@@ -13,13 +13,15 @@ use dcil_fetch::env::{FetchDemo, FetchEnv, box_placed, train_config};
 use dcil_fetch::expert::{Recording, demonstrate};
 use dcil_fetch::layout::{self, GRASPED, STATE};
 use dcil_fetch::policy::{self, Params, SKILLS};
-use dcil_fetch::sim::{FetchSim, Observed, assets_dir};
+use dcil_fetch::sim::{FetchSim, Observed, Perturbation, assets_dir};
 use dcil_runtime::{ControllerConfig, Mode};
 use dcil_train::dcil::{Flow, Stop, Trainer, train};
 use dcil_train::demo::DemoErrorKind;
 use dcil_train::env::GoalEnv;
 use dcil_train::skills::Skills;
 use dcil_train::{chain_eval, export, skills};
+use rand_core::SeedableRng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 
 fn sim() -> FetchSim {
     FetchSim::load(&assets_dir().unwrap()).unwrap()
@@ -190,6 +192,70 @@ fn resets_go_to_the_demonstrations_saved_states() {
     env.reset_to(&odd);
     assert_eq!(env.misses(), 1);
     assert_eq!(bits(env.state()), bits(&d.states[0]));
+}
+
+/// The box's yaw from its quaternion in a state.
+fn box_yaw(s: &[f32; STATE]) -> f64 {
+    let q = &s[layout::OBJECT_POS + 3..layout::OBJECT_POS + 7];
+    let [w, x, y, z] = [q[0], q[1], q[2], q[3]].map(f64::from);
+    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z))
+}
+
+#[test]
+fn a_perturbed_start_moves_the_box_and_the_arm_as_it_says_and_a_clone_steps_the_same() {
+    let d = demo();
+    let mut s = sim();
+    s.restore(&d.sims[0]).unwrap();
+    let before = s.observe();
+    s.perturb(&Perturbation {
+        box_xy: [0.01, -0.004],
+        box_yaw: 0.05,
+        arm: [0.0; 7],
+    });
+    let after = s.observe();
+    let at = layout::OBJECT_POS;
+    assert!((f64::from(after[at] - before[at]) - 0.01).abs() < 1e-6);
+    assert!((f64::from(after[at + 1] - before[at + 1]) + 0.004).abs() < 1e-6);
+    assert_eq!(after[at + 2], before[at + 2]);
+    assert!((box_yaw(&after) - box_yaw(&before) - 0.05).abs() < 1e-5);
+    // Velocities as they were; the arm where it was.
+    let v = layout::BODIES.len() * layout::POSE;
+    assert_eq!(
+        bits(&after)[v..v + layout::NV],
+        bits(&before)[v..v + layout::NV]
+    );
+    assert_eq!(after[layout::GRIPPER_POS], before[layout::GRIPPER_POS]);
+    // A clone is the same scene: the same steps give the same bits.
+    let mut twin = s.clone();
+    for _ in 0..5 {
+        s.step(&[0.2; layout::ACTION]);
+        twin.step(&[0.2; layout::ACTION]);
+    }
+    assert_eq!(bits(&s.observe()), bits(&twin.observe()));
+
+    // The environment's perturbation at scale 1: the box by at most 1 cm and 0.05 rad, the
+    // gripper moved by the arm's joints; seeded; back at the start on a reset.
+    let mut env = FetchEnv::new(sim(), &d).unwrap();
+    let mut moved = Vec::new();
+    for seed in [1u64, 2, 1] {
+        env.reset_to(&d.states[0]);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(seed);
+        assert!(env.perturb_start(1.0, &mut rng));
+        let p = *env.state();
+        let dx = (p[at] - before[at])
+            .abs()
+            .max((p[at + 1] - before[at + 1]).abs());
+        assert!(dx > 0.0 && dx <= 0.0101, "{dx}");
+        assert!((box_yaw(&p) - box_yaw(&before)).abs() <= 0.0501);
+        assert_ne!(p[layout::GRIPPER_POS], before[layout::GRIPPER_POS]);
+        moved.push(bits(&p));
+    }
+    assert_ne!(moved[0], moved[1]);
+    assert_eq!(moved[0], moved[2]);
+    env.reset_to(&d.states[0]);
+    assert_eq!(bits(env.state()), bits(&d.states[0]));
+    assert_eq!(env.misses(), 0);
+    assert!(env.exact_coordinate(GRASPED) && !env.exact_coordinate(layout::OBJECT_POS));
 }
 
 #[test]

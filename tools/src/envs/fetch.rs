@@ -13,6 +13,7 @@ use dcil_train::config::{EnvName, TrainConfig};
 use dcil_train::skills::{self, Skills};
 
 use super::{Environment, Prepared as PreparedJob, RunData};
+use crate::blob::BlobAt;
 use crate::job::{self, Control, Ended, Outcome, Summary, TrainEnd};
 use crate::plot::{self, CurvePoint};
 
@@ -72,6 +73,44 @@ impl Environment for Fetch {
             .map_err(|e| e.to_string())
     }
 
+    fn robustness_noise(&self) -> Option<crate::blob::Noise> {
+        Some(dcil_fetch::env::ROBUSTNESS)
+    }
+
+    fn start_perturbation(&self) -> Option<&'static str> {
+        Some(dcil_fetch::env::START_PERTURBATION)
+    }
+
+    fn chain(&self, b: &BlobAt<'_>) -> Result<crate::blob::ExactChain, String> {
+        use dcil_fetch::policy as fetch;
+        let mut p = Box::new(fetch::Params::ZERO);
+        let l = fetch::load_into(b.bytes, &mut p).map_err(|e| e.to_string())?;
+        let demo = demo_for(b, &l.skills)?;
+        let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
+        Ok(crate::blob::chain_loaded(&mut env, &l, None))
+    }
+
+    fn noisy_chains(
+        &self,
+        b: &BlobAt<'_>,
+        noise: crate::blob::Noise,
+        norm_floor: f32,
+        rule: dcil_core::TimeoutRule,
+    ) -> Result<crate::blob::NoisyChains, String> {
+        use dcil_fetch::policy as fetch;
+        let mut p = Box::new(fetch::Params::ZERO);
+        let l = fetch::load_into(b.bytes, &mut p).map_err(|e| e.to_string())?;
+        let demo = demo_for(b, &l.skills)?;
+        let base = sim()?;
+        crate::blob::noisy_loaded(
+            || FetchEnv::new(base.clone(), &demo).map_err(|e| e.to_string()),
+            &l,
+            noise,
+            norm_floor,
+            rule,
+        )
+    }
+
     fn quantize(
         &self,
         dir: &Path,
@@ -125,6 +164,52 @@ pub struct FetchRun {
     pub chain: Vec<[f32; STATE]>,
     /// Each skill alone from its start with the final policy.
     pub alone: Vec<dcil_train::chain_eval::SkillAlone>,
+}
+
+/// The demonstration whose simulator states a Fetch blob's skills start from: the one its
+/// caller trained it on, its run's `demo.json`, or the one the settings beside it name (a
+/// run's `config.toml`, the committed policy's `policy.toml`). Refused unless it holds every
+/// skill's start.
+fn demo_for(
+    b: &BlobAt<'_>,
+    skills: &dcil_core::SkillTable<STATE, GOAL, SKILLS>,
+) -> Result<FetchDemo, String> {
+    let demo = match (b.config, b.dir) {
+        (Some(c), _) => load_demo(c)?,
+        (None, Some(dir)) => {
+            let json = dir.join("demo.json");
+            let settings = ["config.toml", "policy.toml"]
+                .map(|f| dir.join(f))
+                .into_iter()
+                .find(|p| p.is_file());
+            if json.is_file() {
+                FetchDemo::load(&json, &mut sim()?).map_err(|e| e.to_string())?
+            } else if let Some(p) = settings {
+                load_demo(&crate::config_file::read_over(
+                    &p,
+                    &dcil_fetch::env::train_config(),
+                )?)?
+            } else {
+                return Err(format!(
+                    "a Fetch policy chains from its demonstration's simulator states: no demo.json, config.toml or policy.toml beside it in `{}`",
+                    dir.display()
+                ));
+            }
+        }
+        (None, None) => return Err("a Fetch policy needs its demonstration".to_owned()),
+    };
+    let have: std::collections::HashSet<[u32; STATE]> =
+        demo.states.iter().map(|s| s.map(f32::to_bits)).collect();
+    match skills
+        .skills()
+        .iter()
+        .position(|s| !have.contains(&s.start.map(f32::to_bits)))
+    {
+        Some(k) => Err(format!(
+            "the demonstration beside the policy is not the one it was trained on (skill {k}'s start is not one of its states)"
+        )),
+        None => Ok(demo),
+    }
 }
 
 fn sim() -> Result<FetchSim, String> {

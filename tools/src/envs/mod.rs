@@ -29,20 +29,22 @@ macro_rules! simulated_blob_methods {
                 .map_err(|e| e.to_string())
         }
 
-        fn chain(&self, bytes: &[u8]) -> Result<crate::blob::ExactChain, String> {
+        fn chain(&self, b: &crate::blob::BlobAt<'_>) -> Result<crate::blob::ExactChain, String> {
             let mut p = Box::new($policy::Params::ZERO);
-            let l = $policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
+            let l = $policy::load_into(b.bytes, &mut p).map_err(|e| e.to_string())?;
             Ok(crate::blob::chain_loaded(&mut $make(), &l, $last_zone))
         }
 
         fn noisy_chains(
             &self,
-            bytes: &[u8],
+            b: &crate::blob::BlobAt<'_>,
             noise: crate::blob::Noise,
+            norm_floor: f32,
+            rule: dcil_core::TimeoutRule,
         ) -> Result<crate::blob::NoisyChains, String> {
             let mut p = Box::new($policy::Params::ZERO);
-            let l = $policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
-            Ok(crate::blob::noisy_loaded($make, &l, noise))
+            let l = $policy::load_into(b.bytes, &mut p).map_err(|e| e.to_string())?;
+            crate::blob::noisy_loaded(|| Ok($make()), &l, noise, norm_floor, rule)
         }
 
         fn quantize(
@@ -100,18 +102,26 @@ pub trait Environment: Sync {
     fn policy_shape(&self) -> (usize, usize, [usize; 2], usize);
     /// Loads `bytes` as its device policy, the golden check included (`dcil inspect`).
     fn load_check(&self, bytes: &[u8]) -> Result<(), String>;
-    /// One exact chained run of its device policy `bytes` in its simulator (`dcil eval`).
-    fn chain(&self, _bytes: &[u8]) -> Result<crate::blob::ExactChain, String> {
+    /// One exact chained run of its device policy `b` in its simulator (`dcil eval`).
+    fn chain(&self, _b: &crate::blob::BlobAt<'_>) -> Result<crate::blob::ExactChain, String> {
         Err(self.no_eval())
     }
-    /// Chained runs of its device policy `bytes` with noise on every action (`dcil eval
-    /// --action-noise`).
+    /// Chained runs of its device policy `b` under `noise` (`dcil eval --action-noise …`),
+    /// its normaliser floored at `norm_floor` input units (0: as it is), each chain going on
+    /// after a timeout or ending there as `rule` says ([`crate::blob::noisy_loaded`]).
     fn noisy_chains(
         &self,
-        _bytes: &[u8],
+        _b: &crate::blob::BlobAt<'_>,
         _noise: crate::blob::Noise,
+        _norm_floor: f32,
+        _rule: dcil_core::TimeoutRule,
     ) -> Result<crate::blob::NoisyChains, String> {
         Err(self.no_eval())
+    }
+    /// Its simulator's own perturbation of a start, as a phrase (`dcil eval --start-perturb`),
+    /// where it has one.
+    fn start_perturbation(&self) -> Option<&'static str> {
+        None
     }
     /// The noise every `dcil train` of it measures its exported policies under (f32 and int8,
     /// in `summary.json`), if it has one.

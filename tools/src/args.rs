@@ -217,6 +217,14 @@ overrides! {
     /// Training starts: Gaussian of this std on the other coordinates (the maze's heading)
     /// [key: dcil.start_noise_rest].
     start_noise_rest: f32 => dcil.start_noise_rest;
+    /// Training starts: the environment's own start perturbation at this scale after each
+    /// reset to a demonstrated start (Fetch: the box ±1 cm and ±0.05 rad, the arm's joints
+    /// ±0.01 rad, at 1); 0: none [key: dcil.start_perturb].
+    start_perturb: f32 => dcil.start_perturb;
+    /// Training starts: with this probability a rollout starts at a perturbed demonstration
+    /// state inside its skill's piece (left out of the statistics); 0: none
+    /// [key: dcil.inside_resets].
+    inside_resets: f32 => dcil.inside_resets;
     /// Training counts a goal reached within this share of its radius; the chain keeps the
     /// whole radius [key: dcil.train_eps_scale].
     train_eps_scale: f32 => dcil.train_eps_scale;

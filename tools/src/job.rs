@@ -238,6 +238,12 @@ pub fn train_in<E, const S: usize, const G: usize, const A: usize, const N: usiz
 where
     E: GoalEnv<S, G, A>,
 {
+    if c.dcil.start_perturb > 0.0 && env.start_perturbation().is_none() {
+        return Err(format!(
+            "dcil.start_perturb: {} has no start perturbation of its own (dcil.start_noise moves its starts)",
+            c.env.name
+        ));
+    }
     let table = &skills.table;
     let n = table.len();
     let variant = c.ablation.variant();

@@ -216,6 +216,7 @@ fn push_eval(
         serde_json::json!({
             "runs": plan.runs, "chain_done": t.done, "at_end": t.at_end,
             "reentries": t.reentries, "pushes_applied": t.pushes, "stuck": t.stuck,
+            "no_escape": t.doomed,
         })
     };
     if json {
@@ -243,9 +244,9 @@ fn push_eval(
         plan.seed.saturating_add(plan.runs - 1)
     );
     println!(
-        "| chain | reached the last goal | car in zone 23 at the end | ended against a wall | re-entries |"
+        "| chain | reached the last goal | car in zone 23 at the end | ended against a wall | a push left no escape | re-entries |"
     );
-    println!("|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|");
     for (name, t) in [
         ("forward only (the paper)".to_string(), plain),
         (
@@ -267,12 +268,13 @@ fn push_eval(
         ),
     ] {
         println!(
-            "| {name} | {} ({:.1} %) | {} ({:.1} %) | {} | {} |",
+            "| {name} | {} ({:.1} %) | {} ({:.1} %) | {} | {} | {} |",
             t.done,
             pct(t.done),
             t.at_end,
             pct(t.at_end),
             t.stuck,
+            t.doomed,
             t.reentries
         );
     }

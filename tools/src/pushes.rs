@@ -43,6 +43,30 @@ pub struct Tally {
     /// Pushes applied (a push that would put the car in a wall or through one is drawn again,
     /// up to 16 times, else left out).
     pub pushes: u64,
+    /// Runs a push left with no escape ([`escapable`]): no steering keeps the car off the walls
+    /// for the next [`ESCAPE_TICKS`] ticks, so no policy and no chain rule brings such a run
+    /// home. The runs without are the physical limit of what reaches the end.
+    pub doomed: u64,
+}
+
+/// The ticks a pushed car must be able to stay off the walls for to count as escapable (2 m
+/// of travel at 0.2 a tick; the car's turning radius is 0.5 and a corridor 0.8 wide).
+pub const ESCAPE_TICKS: u32 = 10;
+
+/// The steerings [`escapable`] tries each tick, straight first.
+const ESCAPE_STEERS: [f32; 5] = [0.0, 1.0, -1.0, 0.5, -0.5];
+
+/// Whether some steering, one of [`ESCAPE_STEERS`] each tick, keeps the car off every wall for
+/// `ticks` ticks from `state` (a tick with a rejected substep is a wall). A depth-first search
+/// that stops at the first such path.
+pub fn escapable(state: [f32; 3], ticks: u32) -> bool {
+    if ticks == 0 {
+        return true;
+    }
+    ESCAPE_STEERS.iter().any(|&a| {
+        let mut s = state;
+        dynamics::step(&mut s, a) == dynamics::SUBSTEPS && escapable(s, ticks - 1)
+    })
 }
 
 /// Ticks at most per run (the unpushed chain takes about 100).
@@ -71,7 +95,7 @@ fn run(
     let mut ctl = policy::Controller::<'_, '_, 8>::new(loaded, cfg).map_err(|e| e.to_string())?;
     let mut plant = MazePlant::new(*loaded.skills.initial_state());
     let (mut still, mut last) = (0u32, plant.state);
-    let (mut pushes, mut reentries) = (0u64, 0u64);
+    let (mut pushes, mut reentries, mut doomed) = (0u64, 0u64, false);
     let (_, mode) = dcil_maze::plant::closed_loop(
         &mut ctl,
         &mut plant,
@@ -79,6 +103,7 @@ fn run(
         |n, plant| {
             for _ in at.iter().filter(|t| **t == n) {
                 pushes += u64::from(push(&mut plant.state, plan, &mut rng));
+                doomed |= !escapable(plant.state, ESCAPE_TICKS);
             }
         },
         |r, plant| {
@@ -95,6 +120,7 @@ fn run(
     );
     tally.pushes += pushes;
     tally.reentries += reentries;
+    tally.doomed += u64::from(doomed);
     tally.stuck += u64::from(still >= 10);
     tally.done += u64::from(mode == Mode::Done);
     tally.at_end += u64::from(dynamics::zone(plant.state[0], plant.state[1]) == 23);
@@ -138,4 +164,21 @@ pub fn compare(
         run(&loaded, Some(recovery), plan, seed, &mut with)?;
     }
     Ok((plain, with))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_car_facing_a_wall_it_cannot_turn_away_from_has_no_escape() {
+        // The demonstrations' start, heading along the first corridor.
+        assert!(escapable([0.6, 0.5, 0.0], ESCAPE_TICKS));
+        // 0.15 from the outer wall's centre line, heading straight at it: the first move hits.
+        assert!(!escapable([0.15, 2.5, std::f32::consts::PI], ESCAPE_TICKS));
+        // 0.45 from it: a half turn of radius 0.5 does not fit either.
+        assert!(!escapable([0.45, 2.5, std::f32::consts::PI], ESCAPE_TICKS));
+        // Zero ticks ask nothing.
+        assert!(escapable([0.15, 2.5, std::f32::consts::PI], 0));
+    }
 }

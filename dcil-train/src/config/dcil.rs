@@ -122,6 +122,13 @@ pub struct DcilConfig {
     /// link's.
     #[serde(default, skip_serializing_if = "is_false")]
     pub practice_unsolved: bool,
+    /// A training rollout of any skill starts, with this probability, at a demonstration state
+    /// inside its piece, uniformly chosen and perturbed as a start is (`start_noise`,
+    /// `start_noise_rest`, `start_perturb`): a policy that acts from off the path anywhere
+    /// along it, not only near the skills' starts (what a pushed car needs). Such rollouts
+    /// stay out of the statistics, as practice rollouts do (0: none).
+    #[serde(default, skip_serializing_if = "super::is_zero_f32")]
+    pub inside_resets: f32,
     /// Training rollouts: uniform actuator error in ±this on every action the environment
     /// executes (env units, clamped to the bounds); the buffer keeps the policy's action (0:
     /// none). The noise model's actuator part ([`Noise::amp`](crate::noise::Noise::amp)).
@@ -145,6 +152,13 @@ pub struct DcilConfig {
     /// As `start_noise`, on every other state coordinate (the maze's heading).
     #[serde(default, skip_serializing_if = "super::is_zero_f32")]
     pub start_noise_rest: f32,
+    /// A training rollout reset to its skill's demonstrated start is then moved by the
+    /// environment's own start perturbation at this scale ([`GoalEnv::perturb_start`]; Fetch:
+    /// the box and the arm's joints), where it has one (0: none).
+    ///
+    /// [`GoalEnv::perturb_start`]: crate::env::GoalEnv::perturb_start
+    #[serde(default, skip_serializing_if = "super::is_zero_f32")]
+    pub start_perturb: f32,
     /// Training rollouts and their relabelled rewards count a goal reached within this share of
     /// its radius (1: the radius; the chain and its evaluation always use the whole radius):
     /// a policy trained to the centre keeps a margin that noise eats into before a goal is
@@ -326,12 +340,14 @@ impl Default for DcilConfig {
             arrival_resets: 0.0,
             arrival_pool: DEFAULT_ARRIVAL_POOL,
             practice_resets: 0.5,
+            inside_resets: 0.0,
             practice_unsolved: true,
             train_action_noise: 0.0,
             train_goal_noise: 0.0,
             train_state_noise: 0.0,
             start_noise: 0.1,
             start_noise_rest: 0.3,
+            start_perturb: 0.0,
             train_eps_scale: 1.0,
             smooth_weight: 1.0,
             smooth_sigma: DEFAULT_SMOOTH_SIGMA,
@@ -402,12 +418,19 @@ impl DcilConfig {
             |p| (0.0..=1.0).contains(p),
             "must be in [0, 1]",
         )?;
+        check(
+            "dcil.inside_resets",
+            d.inside_resets,
+            |p| (0.0..=1.0).contains(p),
+            "must be in [0, 1]",
+        )?;
         for (key, v) in [
             ("dcil.train_action_noise", d.train_action_noise),
             ("dcil.train_goal_noise", d.train_goal_noise),
             ("dcil.train_state_noise", d.train_state_noise),
             ("dcil.start_noise", d.start_noise),
             ("dcil.start_noise_rest", d.start_noise_rest),
+            ("dcil.start_perturb", d.start_perturb),
         ] {
             check(
                 key,

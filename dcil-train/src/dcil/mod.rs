@@ -786,10 +786,28 @@ impl<const S: usize, const G: usize, const A: usize> State<S, G, A> {
             env.reset_to(&state);
             (self.practicing, self.scale) = (true, 1.0);
         } else if !self.overshot
+            && cfg.inside_resets > 0.0
+            && let Some(inner) = self.practice.get(self.skill)
+            && inner.len() >= S
+            && uniform_f32(&mut self.rng) < cfg.inside_resets
+        {
+            let i = crate::rng::below(&mut self.rng, inner.len() / S);
+            let mut state = [0.0f32; S];
+            state.copy_from_slice(&inner[i * S..(i + 1) * S]);
+            let start = perturbed_start(env, &state, cfg, &mut self.rng);
+            env.reset_to(&start);
+            if cfg.start_perturb > 0.0 {
+                env.perturb_start(cfg.start_perturb, &mut self.rng);
+            }
+            (self.practicing, self.scale) = (true, 1.0);
+        } else if !self.overshot
             && let Some(sk) = skills.get(self.skill)
         {
             let start = perturbed_start(env, &sk.start, cfg, &mut self.rng);
             env.reset_to(&start);
+            if cfg.start_perturb > 0.0 {
+                env.perturb_start(cfg.start_perturb, &mut self.rng);
+            }
         }
     }
 
@@ -1002,6 +1020,72 @@ mod tests {
         config.dcil.practice_unsolved = true;
         let n = practised(&config, st);
         assert!(n[0] > 20 && n[1] == 0, "{n:?}");
+    }
+
+    /// A point mass whose own start perturbation moves it by 0.01·scale in x, counted.
+    struct Nudged {
+        inner: PointMass,
+        nudges: usize,
+    }
+
+    impl GoalEnv<2, 2, 2> for Nudged {
+        const POLICY_HIDDEN: [usize; 2] = [64, 64];
+        fn goal_space(&self) -> &dcil_core::GoalSpace<2, 2> {
+            self.inner.goal_space()
+        }
+        fn action_bounds(&self) -> &dcil_core::ActionBounds<2> {
+            self.inner.action_bounds()
+        }
+        fn reset_to(&mut self, state: &[f32; 2]) {
+            self.inner.reset_to(state);
+        }
+        fn step(&mut self, action: &[f32; 2]) {
+            self.inner.step(action);
+        }
+        fn state(&self) -> &[f32; 2] {
+            self.inner.state()
+        }
+        fn start_perturbation(&self) -> Option<&'static str> {
+            Some("x + 0.01")
+        }
+        fn perturb_start(&mut self, scale: f32, _rng: &mut impl rand_core::Rng) -> bool {
+            let mut s = *self.inner.state();
+            s[0] += 0.01 * scale;
+            self.inner.reset_to(&s);
+            self.nudges += 1;
+            true
+        }
+    }
+
+    #[test]
+    fn the_environments_start_perturbation_moves_every_reset_to_a_demonstrated_start() {
+        let table: SkillTable<2, 2, 4> = SkillTable::new(&[Skill {
+            start: [-0.5, 0.0],
+            goal: [0.5, 0.0],
+            eps: 0.05,
+            budget: 5,
+        }])
+        .unwrap();
+        let nudges = |scale: f32| {
+            let mut config = TrainConfig::default().without_robust_training();
+            (config.dcil.max_steps, config.sac.learning_starts) = (40, 1_000);
+            config.dcil.start_perturb = scale;
+            let mut env = Nudged {
+                inner: PointMass::new(),
+                nudges: 0,
+            };
+            let mut t = Trainer::new(&mut env, &Skills::without_demo(table.clone()), &config);
+            let _ = t.run(&mut env, &table, |_| Flow::Continue);
+            (env.nudges, t.st.attempts)
+        };
+        let (none, _) = nudges(0.0);
+        assert_eq!(none, 0);
+        // Every rollout of the one skill times out at its start: each began with a nudge.
+        let (n, attempts) = nudges(1.0);
+        assert!(
+            n >= 8 && n as u64 >= u64::from(attempts),
+            "{n} nudges, {attempts} attempts"
+        );
     }
 
     #[test]

@@ -31,12 +31,14 @@ pub struct ControllerConfig<const S: usize, const A: usize> {
 pub const MAX_STALE_BUDGET: u32 = 65_535;
 
 /// The recovery rule `dcil eval --pushes` measures by default (`docs/robustness.md`: chosen on
-/// push seeds the reported runs do not use).
+/// push seeds the reported runs do not use; re-entries only onto another skill's path, chosen
+/// on the dev policies of issue 32).
 pub const DEFAULT_RECOVERY: Recovery = Recovery {
     track_radius: 0.25,
     hold: 1,
     max_reentries: 4,
     max_step: 0.0,
+    anywhere: false,
 };
 
 /// Controller settings no controller can run with (checked once, by [`Controller::new`]).

@@ -131,7 +131,7 @@ proptest! {
     ) {
         let t = table(&budgets);
         let gs = GoalSpace::prefix();
-        let rule = Recovery { track_radius: 0.3, hold, max_reentries, max_step: 0.0 };
+        let rule = Recovery { track_radius: 0.3, hold, max_reentries, max_step: 0.0, anywhere: true };
         let mut c = SkillChain::new(&t, &gs, TimeoutRule::Continue).with_recovery(Some(rule));
         c.start();
         let (mut steps, mut reentries, mut quiet) = (0u32, 0u16, 0u32);
@@ -165,6 +165,7 @@ proptest! {
         turns in prop::collection::vec(-0.6f32..0.6, 1..400),
         step in 0.05f32..0.12,
         hold in 1u32..3,
+        anywhere in any::<bool>(),
     ) {
         let t = table(&budgets);
         let gs = GoalSpace::prefix();
@@ -189,7 +190,7 @@ proptest! {
             (events, c.state())
         };
         let (forward, state) = chain(None);
-        let rule = Recovery { track_radius: 0.2, hold, max_reentries: 4, max_step: step };
+        let rule = Recovery { track_radius: 0.2, hold, max_reentries: 4, max_step: step, anywhere };
         let (with, _) = chain(Some(rule));
         let first_timeout = forward
             .iter()
@@ -245,6 +246,7 @@ fn a_detour_the_forward_chain_survives_is_left_alone_with_a_reach_bound() {
         hold: 1,
         max_reentries: 4,
         max_step: 0.0,
+        anywhere: true,
     };
     let (eager, _) = run(Some(rule));
     assert!(
@@ -268,4 +270,31 @@ fn reaching_every_goal_in_turn_completes_in_one_step_each() {
     assert_eq!(state, ChainState::Done);
     assert_eq!(steps, 4);
     assert_eq!(events.last(), Some(&ChainEvent::ChainDone { reached: 4 }));
+}
+
+proptest! {
+    /// Without `anywhere`, a re-entry happens only where the achieved goal is within the track
+    /// radius of the skill it re-enters (on that skill's path), whatever the walk.
+    #[test]
+    fn recovery_re_enters_only_onto_a_path(
+        budgets in prop::collection::vec(4u32..30, 1..=CAP),
+        goals in prop::collection::vec(prop::array::uniform2(-2.0f32..8.0), 1..200),
+        hold in 1u32..3,
+    ) {
+        let t = table(&budgets);
+        let gs = GoalSpace::prefix();
+        let rule = Recovery { track_radius: 0.3, hold, max_reentries: 8, max_step: 0.0, anywhere: false };
+        let mut c = SkillChain::new(&t, &gs, TimeoutRule::Continue).with_recovery(Some(rule));
+        c.start();
+        for g in &goals {
+            if c.is_finished() {
+                break;
+            }
+            if let Some(ChainEvent::ReEntered { to, .. }) = c.step(g).event {
+                let k = &t.skills()[to];
+                let d = gs.distance_to_segment(g, &gs.project(&k.start), &k.goal);
+                prop_assert!(d <= 0.3, "re-entered {} at {:?}, {} from its path", to, g, d);
+            }
+        }
+    }
 }

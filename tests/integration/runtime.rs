@@ -406,10 +406,10 @@ fn the_committed_policy_was_made_with_its_committed_settings() {
 }
 
 /// `dcil_maze::DEMO_PUSH`, the firmware's pushed episode: the committed policy's car, pushed
-/// once, reaches the end with chain recovery (one re-entry) and, trained from perturbed starts
-/// since issue 32, with the paper's forward-only chain too (the policy of 2026-12-16 did not).
+/// 0.3 in −x, reaches the end with chain recovery (one re-entry, onto the path the push put it
+/// on), f32 and int8, and not with the paper's forward-only chain.
 #[test]
-fn the_demo_push_is_recovered_with_and_without_recovery() {
+fn the_demo_push_is_recovered_by_recovery_alone() {
     let mut p = dcil_maze::policy::Params::ZERO;
     let l = dcil_maze::policy::load_into(&dcil_maze::committed::BLOB.0, &mut p).unwrap();
     let with = demo_push_run(&l, Some(dcil_runtime::DEFAULT_RECOVERY));
@@ -421,8 +421,16 @@ fn the_demo_push_is_recovered_with_and_without_recovery() {
         (with.last().map(|r| r.mode), reentries),
         (Some(Mode::Done), 1)
     );
-    assert_eq!(
+    assert_ne!(
         demo_push_run(&l, None).last().map(|r| r.mode),
+        Some(Mode::Done)
+    );
+    let mut p8 = dcil_maze::policy::Params::ZERO;
+    let l8 = dcil_maze::policy::load_into(&dcil_maze::committed::BLOB_INT8.0, &mut p8).unwrap();
+    let with8 = demo_push_run(&l8, Some(dcil_runtime::DEFAULT_RECOVERY));
+    assert_eq!(with8.last().map(|r| r.mode), Some(Mode::Done));
+    assert_ne!(
+        demo_push_run(&l8, None).last().map(|r| r.mode),
         Some(Mode::Done)
     );
 }

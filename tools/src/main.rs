@@ -141,6 +141,11 @@ enum Command {
         /// changes a run the forward chain takes through every goal; 0: it does not wait.
         #[arg(long, default_value_t = dcil_runtime::DEFAULT_RECOVERY.max_step, allow_negative_numbers = true)]
         max_step: f32,
+        /// Recovery: re-enter at the nearest skill's path even where the car is on no skill's
+        /// path (the rule until 2026-12-21, which loses unpushed runs on some policies); by
+        /// default a re-entry needs the car within --track-radius of the new skill's path.
+        #[arg(long)]
+        anywhere: bool,
     },
     /// Quantise a run's f32 policy to int8, calibrated on the states of its own chained run
     /// (a finished run already holds policy-int8.dcil, calibrated on its replay states), and
@@ -226,7 +231,8 @@ fn push_eval(
                 "pushes_per_run": plan.pushes, "push_seed": plan.seed,
                 "push_radius": plan.radius, "push_turn": plan.turn,
                 "recovery": {"track_radius": recovery.track_radius, "hold": recovery.hold,
-                             "max_reentries": recovery.max_reentries, "max_step": recovery.max_step},
+                             "max_reentries": recovery.max_reentries, "max_step": recovery.max_step,
+                             "anywhere": recovery.anywhere},
                 "forward_only": row(&plain), "with_recovery": row(&with),
             })
         );
@@ -251,10 +257,15 @@ fn push_eval(
         ("forward only (the paper)".to_string(), plain),
         (
             format!(
-                "with recovery (radius {}, hold {}, at most {}{})",
+                "with recovery (radius {}, hold {}, at most {}, {}{})",
                 recovery.track_radius,
                 recovery.hold,
                 recovery.max_reentries,
+                if recovery.anywhere {
+                    "anywhere"
+                } else {
+                    "onto a path"
+                },
                 if recovery.max_step > 0.0 {
                     format!(
                         ", waiting for the goal out of reach at {} a tick",
@@ -422,6 +433,7 @@ fn main() -> ExitCode {
             hold,
             max_reentries,
             max_step,
+            anywhere,
             ..
         } => push_eval(
             &policy,
@@ -438,6 +450,7 @@ fn main() -> ExitCode {
                 hold,
                 max_reentries,
                 max_step,
+                anywhere,
             },
         ),
         Command::Demo {

@@ -144,17 +144,26 @@ fn pushed_runs_compare_the_forward_chain_with_recovery() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
     };
-    // Pushes of size 0: every run ends, with recovery too. The committed policy's path strays
-    // from a skill's straight path once, so the rule as before re-enters there (and still
-    // ends); with a reach bound it never re-enters a run the forward chain takes to the end.
+    // Pushes of size 0: every run ends, with recovery too, and the default rule (re-entries
+    // only onto a path) never re-enters. The committed policy's path strays from a skill's
+    // straight path once, so the rule that re-enters anywhere does there (and still ends);
+    // with a reach bound it never re-enters a run the forward chain takes to the end.
     let zero = ["--pushes", "1", "--push-radius", "0", "--push-turn", "0"];
     let v = pushed(&zero);
     for k in ["forward_only", "with_recovery"] {
         assert_eq!(v[k]["chain_done"], 40, "{v}");
         assert_eq!(v[k]["stuck"], 0, "{v}");
+        assert_eq!(v[k]["reentries"], 0, "{v}");
+        assert_eq!(v[k]["no_escape"], 0, "{v}");
     }
-    assert_eq!(v["forward_only"]["reentries"], 0, "{v}");
-    let bounded = pushed(&[&zero[..], &["--max-step", "0.2"]].concat());
+    let anywhere = pushed(&[&zero[..], &["--anywhere"]].concat());
+    assert_eq!(anywhere["with_recovery"]["chain_done"], 40, "{anywhere}");
+    assert!(
+        anywhere["with_recovery"]["reentries"].as_u64().unwrap() > 0,
+        "{anywhere}"
+    );
+    assert_eq!(anywhere["recovery"]["anywhere"], true);
+    let bounded = pushed(&[&zero[..], &["--max-step", "0.2", "--anywhere"]].concat());
     assert_eq!(bounded["with_recovery"]["chain_done"], 40, "{bounded}");
     assert_eq!(bounded["with_recovery"]["reentries"], 0, "{bounded}");
     // Real pushes: the same pushes for both, and the same result twice.

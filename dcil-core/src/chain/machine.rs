@@ -105,10 +105,14 @@ impl ChainEvent {
 
 /// Chain recovery, a rule beyond the paper (whose chain only moves forward): when the achieved
 /// goal has stayed farther than `track_radius` from the running skill's path — the segment from
-/// the projection of its start to its goal, in goal space — for `hold` ticks in a row, the
-/// chain re-enters at the skill whose path is nearest (ties: the later skill), with that
-/// skill's whole budget, at most `max_reentries` times per start. If the nearest path is the
-/// running skill's own, nothing changes (its budget runs on) and the count starts again.
+/// the projection of its start to its goal, in goal space — for `hold` ticks in a row, and is
+/// within `track_radius` of another skill's path, the chain re-enters at the skill whose path
+/// is nearest (ties: the later skill), with that skill's whole budget, at most `max_reentries`
+/// times per start. If the nearest path is the running skill's own, or the achieved goal is on
+/// no skill's path, nothing changes (its budget runs on) and the count starts again. With
+/// `anywhere`, the rule re-enters at the nearest path wherever the achieved goal is (the rule
+/// until 2026-12-21; on a policy whose own path bends away from a skill's straight segment it
+/// re-enters on runs no push disturbed, and loses them: `docs/robustness.md`).
 /// Flags count as in the goal distance: a path is out of reach unless the achieved flags
 /// equal its start's or its goal's.
 ///
@@ -131,6 +135,9 @@ pub struct Recovery {
     /// 0.2). 0: unknown, and the rule does not wait for the goal to be out of reach.
     #[serde(default)]
     pub max_step: f32,
+    /// Re-enter at the nearest path even where the achieved goal is on no skill's path.
+    #[serde(default)]
+    pub anywhere: bool,
 }
 
 impl Recovery {
@@ -344,8 +351,9 @@ impl<'t, const S: usize, const G: usize, const N: usize> SkillChain<'t, S, G, N>
             }
         }
         match best {
-            Some((k, _)) if k != index => (0, Some(k)),
-            // Its own path is the nearest: it runs on, and the count starts again.
+            Some((k, d)) if k != index && (r.anywhere || d <= r.track_radius) => (0, Some(k)),
+            // Its own path is the nearest, or the state is on none: it runs on, and the count
+            // starts again.
             _ => (0, None),
         }
     }
@@ -558,7 +566,31 @@ mod tests {
         track_radius: 0.3,
         hold: 2,
         max_reentries: 1,
+        anywhere: false,
     };
+
+    #[test]
+    fn recovery_re_enters_only_onto_a_path_unless_anywhere() {
+        let t = line();
+        let gs = GoalSpace::prefix();
+        let run = |rule: Recovery| {
+            let mut c = SkillChain::new(&t, &gs, TimeoutRule::Continue).with_recovery(Some(rule));
+            c.start();
+            // Off skill 0's path and 0.5 from skill 2's, the nearest: on no path.
+            let off = [c.step(&[2.5, 0.5]).event, c.step(&[2.5, 0.5]).event];
+            // Then on skill 2's path (within 0.3).
+            let on = [c.step(&[2.5, 0.2]).event, c.step(&[2.5, 0.2]).event];
+            (off, on)
+        };
+        let (off, on) = run(RULE);
+        assert_eq!(off, [None, None]);
+        assert_eq!(on, [None, Some(ChainEvent::ReEntered { from: 0, to: 2 })]);
+        let (off, _) = run(Recovery {
+            anywhere: true,
+            ..RULE
+        });
+        assert_eq!(off, [None, Some(ChainEvent::ReEntered { from: 0, to: 2 })]);
+    }
 
     #[test]
     fn recovery_re_enters_at_the_nearest_path_after_the_hold() {

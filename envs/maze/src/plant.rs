@@ -38,11 +38,12 @@ pub struct Push {
 }
 
 /// The push of the pushed episode the firmware and the host both run (`docs/robustness.md`): the
-/// committed policy's car, pushed at tick 30, reaches the end with chain recovery (one
-/// re-entry) and with the paper's forward-only chain too.
+/// committed policy's car, pushed 0.3 in −x at tick 30, reaches the end with chain recovery
+/// (one re-entry, at tick 31, onto skill 3's path, where the push put it) and not with the
+/// paper's forward-only chain, f32 and int8.
 pub const DEMO_PUSH: Push = Push {
     tick: 30,
-    delta: [0.1, -0.1, -0.5],
+    delta: [-0.3, 0.0, 0.0],
 };
 
 impl Sensor<3> for MazePlant {

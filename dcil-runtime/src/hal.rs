@@ -24,3 +24,17 @@ pub trait Clock {
     /// The current time.
     fn now_us(&mut self) -> Result<u64, Self::Error>;
 }
+
+impl<T: Sensor<S> + ?Sized, const S: usize> Sensor<S> for &mut T {
+    type Error = T::Error;
+    fn read(&mut self, out: &mut [f32; S]) -> Result<bool, Self::Error> {
+        (**self).read(out)
+    }
+}
+
+impl<T: Actuator<A> + ?Sized, const A: usize> Actuator<A> for &mut T {
+    type Error = T::Error;
+    fn write(&mut self, action: &[f32; A]) -> Result<(), Self::Error> {
+        (**self).write(action)
+    }
+}

@@ -18,6 +18,7 @@
 
 pub mod controller;
 pub mod hal;
+pub mod latency;
 pub mod safety;
 pub mod sil;
 pub mod trace;
@@ -27,8 +28,9 @@ pub use controller::{
     RuntimeError, TickReport,
 };
 pub use hal::{Actuator, Clock, Sensor};
+pub use latency::{PredictedSensor, Predictor, RecordingActuator};
 pub use safety::{FaultKind, SensorLimits};
-pub use sil::{Degraded, closed_loop, closed_loop_degraded};
+pub use sil::{Degraded, closed_loop, closed_loop_degraded, closed_loop_predicted};
 pub use trace::{ActionHash, Trace, TraceEntry};
 
 #[doc(hidden)]

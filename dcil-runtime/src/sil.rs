@@ -2,7 +2,10 @@
 //! loop the firmware images, `dcil eval` and the host tests share for every environment.
 
 use crate::controller::{Controller, Mode, TickReport};
+use core::cell::Cell;
+
 use crate::hal::{Actuator, Sensor};
+use crate::latency::{PredictedSensor, Predictor, RecordingActuator};
 
 /// One closed-loop run of `ctl` on `plant`, a simulated robot that is its own sensor and
 /// actuator. Each tick `n`, `before(n, plant)` may disturb the plant (a push), the sensor reads
@@ -91,6 +94,66 @@ where
         |ctl, t, plant| {
             *sensor.inner_mut() = *plant;
             ctl.tick(t, sensor, plant).ok()
+        },
+    )
+}
+
+/// [`closed_loop_degraded`] with the controller predicting past the sensor's delay: each reading
+/// of `sensor` rolled forward by `model` through the actions written since ([`Predictor`]), as
+/// a controller on a machine whose latency and model it knows would run.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the controller, the plant, its sensor, the predictor and its model, the clock and the two observers are the loop"
+)]
+pub fn closed_loop_predicted<
+    P,
+    R,
+    M,
+    const S: usize,
+    const G: usize,
+    const IN: usize,
+    const H1: usize,
+    const H2: usize,
+    const A: usize,
+    const N: usize,
+    const D: usize,
+    const DL: usize,
+    const CAP: usize,
+>(
+    ctl: &mut Controller<'_, '_, S, G, IN, H1, H2, A, N, D>,
+    plant: &mut P,
+    sensor: &mut Degraded<P, R, S, DL>,
+    predictor: &Cell<Predictor<S, A, CAP>>,
+    mut model: M,
+    period_us: u64,
+    max_ticks: u32,
+    before: impl FnMut(u32, &mut P),
+    after: impl FnMut(Option<&TickReport<A>>, &P),
+) -> (u32, Mode)
+where
+    P: Sensor<S> + Actuator<A> + Copy,
+    R: rand_core::Rng,
+    M: FnMut(&mut [f32; S], &[f32; A]),
+{
+    run(
+        ctl,
+        plant,
+        period_us,
+        max_ticks,
+        before,
+        after,
+        |ctl, t, plant| {
+            *sensor.inner_mut() = *plant;
+            let mut seen = PredictedSensor {
+                inner: &mut *sensor,
+                predictor,
+                model: &mut model,
+            };
+            let mut act = RecordingActuator {
+                inner: plant,
+                predictor,
+            };
+            ctl.tick(t, &mut seen, &mut act).ok()
         },
     )
 }

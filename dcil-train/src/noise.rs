@@ -5,6 +5,7 @@
 //!
 //! [`DcilConfig::robust_runs`]: crate::dcil::DcilConfig::robust_runs
 
+use std::cell::RefCell;
 use std::collections::VecDeque;
 
 use dcil_core::{GoalKind, GoalSpace, SkillTable, TimeoutRule};
@@ -35,6 +36,10 @@ pub struct Noise {
     /// A perturbed start: the environment's own perturbation of its start, at this scale
     /// ([`GoalEnv::perturb_start`]; 0: none).
     pub start_perturb: f32,
+    /// The controller predicts past the sensor's delay with the environment's own model of a
+    /// tick ([`GoalEnv::model_step`], [`dcil_runtime::Predictor`]), through the actions it
+    /// commanded (not the ones the actuator's error made of them).
+    pub predict: bool,
     /// Runs.
     pub runs: u64,
     /// The first run's seed.
@@ -43,6 +48,9 @@ pub struct Noise {
 
 /// The longest sensor delay a [`Noise`] takes, in ticks.
 pub const MAX_DELAY: u32 = 1_000;
+
+/// The longest sensor delay [`Noise::predict`] predicts past, in ticks.
+pub const MAX_PREDICTED_DELAY: usize = 16;
 
 impl Noise {
     /// What every `dcil train` measures its exported policies under (issue 32's target): ±0.01
@@ -55,6 +63,7 @@ impl Noise {
         delay: 0,
         start_sigma: 0.0,
         start_perturb: 0.0,
+        predict: false,
         runs: 100,
         seed: 3_000_001,
     };
@@ -87,6 +96,19 @@ impl Noise {
         E: GoalEnv<S, G, A>,
     {
         self.check()?;
+        if self.predict {
+            let mut s = *env.state();
+            if !E::model_step(&mut s, &[0.0; A]) {
+                return Err(
+                    "--predict: this environment has no model of a tick to predict with".to_owned(),
+                );
+            }
+            if self.delay as usize > MAX_PREDICTED_DELAY {
+                return Err(format!(
+                    "--predict: a delay of at most {MAX_PREDICTED_DELAY} ticks"
+                ));
+            }
+        }
         if self.start_perturb > 0.0 && env.start_perturbation().is_none() {
             return Err(
                 "--start-perturb: this environment has no start perturbation of its own (its state is the whole simulator state: --start-noise moves its start)".to_owned(),
@@ -113,6 +135,9 @@ impl Noise {
         }
         if self.delay > 0 {
             parts.push(format!("a sensor {} tick(s) late", self.delay));
+        }
+        if self.predict {
+            parts.push("predicted past the delay".to_owned());
         }
         if self.start_sigma > 0.0 {
             parts.push(format!("start σ {}", self.start_sigma));
@@ -199,6 +224,12 @@ where
         let _ = env.perturb_start(noise.start_perturb, &mut world);
     }
     let mut late = VecDeque::with_capacity(noise.delay as usize + 1);
+    // The controller's commanded actions, which its predictor rolls a late reading through
+    // (refused where the delay is above its capacity: `Noise::check_in`).
+    let predictor = RefCell::new(
+        dcil_runtime::Predictor::<S, A, MAX_PREDICTED_DELAY>::new(noise.delay as usize)
+            .filter(|_| noise.predict),
+    );
     run_chain_here(
         env,
         table,
@@ -218,10 +249,23 @@ where
             if late.len() > noise.delay as usize + 1 {
                 late.pop_front();
             }
-            late.front().copied().unwrap_or(seen)
+            let reading = late.front().copied().unwrap_or(seen);
+            match &*predictor.borrow() {
+                Some(p) => p.predict(&reading, |s, a| {
+                    E::model_step(s, a);
+                }),
+                None => reading,
+            }
         },
         |s, g| {
             let mut a = policy(s, g);
+            if let Some(p) = predictor.borrow_mut().as_mut() {
+                let mut commanded = a;
+                for ((c, lo), hi) in commanded.iter_mut().zip(bounds.low()).zip(bounds.high()) {
+                    *c = c.clamp(*lo, *hi);
+                }
+                p.record(&commanded);
+            }
             for ((a, lo), hi) in a.iter_mut().zip(bounds.low()).zip(bounds.high()) {
                 let u = 2.0 * uniform_f32(&mut rng) - 1.0;
                 *a = (*a + noise.amp * u).clamp(*lo, *hi);

@@ -45,6 +45,8 @@ levels=(
     "sensor σ 0.005 / 0.01 rad|--goal-noise 0.005 --state-noise 0.01"
     "action ±0.01 + sensor (the target)|--action-noise 0.01 --goal-noise 0.005 --state-noise 0.01"
     "sensor 1 tick late|--delay 1"
+    "sensor 1 tick late, predicted|--delay 1 --predict"
+    "the target + 1 tick late, predicted|--action-noise 0.01 --goal-noise 0.005 --state-noise 0.01 --delay 1 --predict"
     "1 push ≤ 0.4 ±1 rad forward only|--pushes 1 --push-radius 0.4 --push-turn 1 forward_only"
     "1 push ≤ 0.4 ±1 rad recovery|--pushes 1 --push-radius 0.4 --push-turn 1 with_recovery"
     "2 pushes ≤ 0.4 ±1 rad forward only|--pushes 2 --push-radius 0.4 --push-turn 1 forward_only"

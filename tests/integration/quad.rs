@@ -125,3 +125,36 @@ fn the_degraded_sensor_in_the_loop_is_the_plain_one_without_noise_and_a_tick_lat
     assert_eq!(degraded_flight::<0>(sigma), degraded_flight::<0>(sigma));
     assert_ne!(degraded_flight::<0>(sigma), plain);
 }
+
+/// The committed flight a tick late, the controller predicting past the delay with the
+/// quadrotor's dynamics ([`dcil_runtime::Predictor`]): the plain flight again, tick for tick
+/// (an exact model predicts the state as it is), where without it the chain breaks.
+#[test]
+fn a_controller_that_predicts_past_a_tick_of_delay_flies_the_plain_flight() {
+    use rand_core::SeedableRng;
+    let mut p = policy::Params::ZERO;
+    let l = policy::load_into(&dcil_quad::committed::BLOB.0, &mut p).unwrap();
+    let (_, plain, _) = flight(&l);
+    let mut c = policy::Controller::<'_, '_, 8>::new(&l, quad_config()).unwrap();
+    let mut plant = QuadPlant::new(*l.skills.initial_state());
+    let rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(4_000_001);
+    let mut sensor =
+        dcil_runtime::Degraded::<_, _, { policy::STATE }, 1>::new(plant, rng, [0.0; policy::STATE]);
+    let predictor = core::cell::Cell::new(dcil_runtime::Predictor::<_, _, 4>::new(1).unwrap());
+    let mut reports = Vec::new();
+    dcil_runtime::closed_loop_predicted(
+        &mut c,
+        &mut plant,
+        &mut sensor,
+        &predictor,
+        |s: &mut [f32; policy::STATE], a: &[f32; ACTION]| {
+            dcil_quad::dynamics::step(s, *a);
+        },
+        policy::PERIOD_US,
+        2_000,
+        |_, _| {},
+        |r, _| reports.push(*r.expect("finite readings never fail a tick")),
+    );
+    assert_eq!(reports, plain);
+    assert_eq!(reports.last().map(|r| r.mode), Some(Mode::Done));
+}

@@ -424,6 +424,11 @@ pub struct NoiseArgs {
         allow_negative_numbers = true
     )]
     pub norm_floor: Option<f32>,
+    /// With --delay: the controller predicts past the delay, rolling the late reading through
+    /// the actions it commanded since with the environment's own model of a tick (the maze's
+    /// and the quadrotor's dynamics; `dcil_runtime::Predictor` on the device).
+    #[arg(long, requires = "delay", conflicts_with = "pushes")]
+    pub predict: bool,
 }
 
 impl NoiseArgs {
@@ -447,6 +452,7 @@ impl NoiseArgs {
             delay: self.delay.unwrap_or(0),
             start_sigma: self.start_noise.unwrap_or(0.0),
             start_perturb: self.start_perturb.unwrap_or(0.0),
+            predict: self.predict,
             runs,
             seed,
         }

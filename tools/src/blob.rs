@@ -461,6 +461,9 @@ pub fn noisy_eval(path: &Path, noise: Noise, norm_floor: f32, json: bool) -> Res
                 v[k] = serde_json::json!(x);
             }
         }
+        if noise.predict {
+            v["predict"] = serde_json::json!(true);
+        }
         println!("{v}");
     } else {
         let mut what = noise.describe();

@@ -1417,6 +1417,18 @@ fn eval_runs_every_part_of_the_noise_model_seeded() {
     let late = json(&["--delay", "1"]);
     let mean = late["skills_reached_mean"].as_f64().unwrap();
     assert_eq!(mean.fract(), 0.0, "{late}");
+    assert!(late["chain_strict"].as_u64().unwrap() < 12, "{late}");
+    // Predicted past the delay with the quadrotor's own model, every run chains again.
+    let predicted = json(&["--delay", "1", "--predict"]);
+    assert_eq!(
+        (&predicted["chain_strict"], &predicted["predict"]),
+        (&12.into(), &true.into())
+    );
+    let o = dcil(&["eval", q, "--predict"]);
+    assert!(!o.status.success(), "--predict needs --delay");
+    let o = dcil(&["eval", q, "--delay", "17", "--predict"]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("at most 16"), "{e}");
     // Values no run can use are refused, naming the flag.
     for (flag, bad) in [
         ("--goal-noise", "-0.1"),

@@ -70,6 +70,16 @@ pub trait GoalEnv<const S: usize, const G: usize, const A: usize> {
         false
     }
 
+    /// The environment's model of one tick: moves `state` as one step of `action` would, for
+    /// a controller that predicts past a late sensor ([`dcil_runtime::Predictor`]); false where
+    /// the environment has none (the default: its state is not its whole simulator state).
+    fn model_step(_state: &mut [f32; S], _action: &[f32; A]) -> bool
+    where
+        Self: Sized,
+    {
+        false
+    }
+
     /// p_G of the current state.
     fn achieved(&self) -> [f32; G] {
         self.goal_space().project(self.state())

@@ -47,6 +47,11 @@ impl GoalEnv<STATE, GOAL, ACTION> for DubinsMaze {
     fn step(&mut self, action: &[f32; ACTION]) {
         maze::step(&mut self.state, action[0]);
     }
+    /// Its dynamics, walls included: the state is the whole simulator state.
+    fn model_step(state: &mut [f32; STATE], action: &[f32; ACTION]) -> bool {
+        maze::step(state, action[0]);
+        true
+    }
     fn state(&self) -> &[f32; STATE] {
         &self.state
     }

@@ -49,6 +49,11 @@ impl GoalEnv<STATE, GOAL, ACTION> for Quad {
     fn step(&mut self, action: &[f32; ACTION]) {
         dynamics::step(&mut self.state, *action);
     }
+    /// Its dynamics: the state is the whole simulator state.
+    fn model_step(state: &mut [f32; STATE], action: &[f32; ACTION]) -> bool {
+        dynamics::step(state, *action);
+        true
+    }
     fn state(&self) -> &[f32; STATE] {
         &self.state
     }

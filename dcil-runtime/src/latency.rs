@@ -22,16 +22,22 @@ pub struct Predictor<const S: usize, const A: usize, const CAP: usize> {
 }
 
 impl<const S: usize, const A: usize, const CAP: usize> Predictor<S, A, CAP> {
+    /// The predictor of a sensor on time: it gives every reading as it is.
+    pub const NONE: Self = Self {
+        actions: [[0.0; A]; CAP],
+        delay: 0,
+        recorded: 0,
+        next: 0,
+    };
+
     /// A predictor for a sensor `delay` ticks late; `None` above `CAP`.
     pub const fn new(delay: usize) -> Option<Self> {
         if delay > CAP {
             return None;
         }
         Some(Self {
-            actions: [[0.0; A]; CAP],
             delay,
-            recorded: 0,
-            next: 0,
+            ..Self::NONE
         })
     }
 

@@ -84,17 +84,18 @@ where
     P: Sensor<S> + Actuator<A> + Copy,
     R: rand_core::Rng,
 {
-    run(
+    // A predictor of no delay passes every reading through as it is.
+    let none = Cell::new(Predictor::<S, A, 0>::NONE);
+    closed_loop_predicted(
         ctl,
         plant,
+        sensor,
+        &none,
+        |_: &mut [f32; S], _: &[f32; A]| {},
         period_us,
         max_ticks,
         before,
         after,
-        |ctl, t, plant| {
-            *sensor.inner_mut() = *plant;
-            ctl.tick(t, sensor, plant).ok()
-        },
     )
 }
 

@@ -151,27 +151,27 @@ impl Noise {
 
 /// Which state coordinates the goal space reads.
 pub fn goal_coordinates<const S: usize, const G: usize>(space: &GoalSpace<S, G>) -> [bool; S] {
-    let mut in_goal = [false; S];
-    for d in space.dims() {
-        if let Some(g) = in_goal.get_mut(usize::from(d.index)) {
+    coordinates_where(space, |_| true)
+}
+
+/// Which state coordinates the goal space reads as dimensions `keep` accepts.
+fn coordinates_where<const S: usize, const G: usize>(
+    space: &GoalSpace<S, G>,
+    keep: impl Fn(GoalKind) -> bool,
+) -> [bool; S] {
+    let mut read = [false; S];
+    for d in space.dims().iter().filter(|d| keep(d.kind)) {
+        if let Some(g) = read.get_mut(usize::from(d.index)) {
             *g = true;
         }
     }
-    in_goal
+    read
 }
 
 /// Which state coordinates are the goal space's flags (read exactly: a sensor's contact is not
 /// a noisy position).
 pub fn flag_coordinates<const S: usize, const G: usize>(space: &GoalSpace<S, G>) -> [bool; S] {
-    let mut flag = [false; S];
-    for d in space.dims() {
-        if d.kind == GoalKind::Flag
-            && let Some(f) = flag.get_mut(usize::from(d.index))
-        {
-            *f = true;
-        }
-    }
-    flag
+    coordinates_where(space, |k| k == GoalKind::Flag)
 }
 
 /// Run `r` of `noise` (its seed `noise.seed + r`): the skills of `table` chained in `env` from

@@ -205,15 +205,13 @@ pub struct NoisyChains {
 
 pub use dcil_train::noise::Noise;
 
-/// A blob and what its environment may need beside it to chain it: an environment whose
-/// resets need more than the blob's skill states (Fetch: its demonstration's simulator
-/// states) finds them in the blob's run directory or its settings.
+/// Where a blob comes from, for an environment whose resets need more than the blob's skill
+/// states (Fetch: its demonstration's simulator states, found in the blob's run directory or
+/// its settings).
 #[derive(Debug, Clone, Copy)]
 // Only Fetch reads where a blob is: a build without it reads the bytes alone.
 #[cfg_attr(not(feature = "fetch"), allow(dead_code))]
 pub struct BlobAt<'a> {
-    /// The blob.
-    pub bytes: &'a [u8],
     /// The directory it was read from (its run's `demo.json` and `policy.toml`).
     pub dir: Option<&'a Path>,
     /// The settings it was trained with, where the caller has them (a run that just ended).
@@ -221,13 +219,20 @@ pub struct BlobAt<'a> {
 }
 
 impl<'a> BlobAt<'a> {
-    /// The blob read from `path`.
-    pub fn file(path: &'a Path, bytes: &'a [u8]) -> Self {
+    /// A blob read from `path`.
+    pub fn file(path: &'a Path) -> Self {
         Self {
-            bytes,
             dir: path.parent(),
             config: None,
         }
+    }
+}
+
+/// `noise` as a phrase, with `env`'s start perturbation named where it perturbs the start.
+pub fn describe_in(env: &dyn crate::envs::Environment, noise: &Noise) -> String {
+    match env.start_perturbation() {
+        Some(p) if noise.start_perturb > 0.0 => format!("{} ({p})", noise.describe()),
+        _ => noise.describe(),
     }
 }
 
@@ -367,7 +372,7 @@ fn env_of(path: &Path, bytes: &[u8]) -> Result<&'static dyn crate::envs::Environ
 pub fn eval(path: &Path, json: bool) -> Result<(), String> {
     let bytes = read(path)?;
     let c = env_of(path, &bytes)?
-        .chain(&BlobAt::file(path, &bytes))
+        .chain(&bytes, &BlobAt::file(path))
         .map_err(|e| format!("{}: {e}", path.display()))?;
     let (run, total, strict) = (&c, c.skills_total, c.strict);
     if json {
@@ -416,12 +421,14 @@ pub fn noisy_eval(path: &Path, noise: Noise, norm_floor: f32, json: bool) -> Res
     let env = env_of(path, &bytes)?;
     let n = env
         .noisy_chains(
-            &BlobAt::file(path, &bytes),
+            &[&bytes],
+            &BlobAt::file(path),
             noise,
             norm_floor,
             dcil_core::TimeoutRule::Continue,
         )
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .swap_remove(0);
     let (strict, full, total, runs) = (n.strict, n.full, n.skills_total, noise.runs);
     let mean = n.reached as f64 / runs as f64;
     if json {
@@ -466,12 +473,7 @@ pub fn noisy_eval(path: &Path, noise: Noise, norm_floor: f32, json: bool) -> Res
         }
         println!("{v}");
     } else {
-        let mut what = noise.describe();
-        if noise.start_perturb > 0.0
-            && let Some(p) = env.start_perturbation()
-        {
-            what.push_str(&format!(" ({p})"));
-        }
+        let mut what = describe_in(env, &noise);
         if norm_floor > 0.0 {
             what.push_str(&format!(", the normaliser's std floored at {norm_floor}"));
         }

@@ -182,28 +182,32 @@ fn robustness(
     let Some(noise) = env.robustness_noise() else {
         return Ok(None);
     };
-    let rate = |b: &[u8]| -> Result<Option<u64>, String> {
-        if b.is_empty() {
-            return Ok(None);
-        }
-        let at = crate::blob::BlobAt {
-            bytes: b,
-            dir: None,
-            config: Some(c),
-        };
-        // Only the strict count is kept: each run ends at its first timeout.
-        env.noisy_chains(&at, noise, 0.0, dcil_core::TimeoutRule::Stop)
-            .map(|n| Some(n.strict))
+    let at = crate::blob::BlobAt {
+        dir: None,
+        config: Some(c),
+    };
+    let blobs: Vec<&[u8]> = [blob, int8_blob]
+        .into_iter()
+        .filter(|b| !b.is_empty())
+        .collect();
+    // Both forms in one call (an environment loads what it needs for them once); only the
+    // strict counts are kept, so each run ends at its first timeout.
+    let mut strict = env
+        .noisy_chains(&blobs, &at, noise, 0.0, dcil_core::TimeoutRule::Stop)?
+        .into_iter()
+        .map(|n| n.strict);
+    let f32_strict = if blob.is_empty() { None } else { strict.next() };
+    let int8_strict = if int8_blob.is_empty() {
+        None
+    } else {
+        strict.next()
     };
     Ok(Some(crate::record::Robustness {
         runs: noise.runs,
         seed: noise.seed,
-        noise: match env.start_perturbation() {
-            Some(p) if noise.start_perturb > 0.0 => format!("{} ({p})", noise.describe()),
-            _ => noise.describe(),
-        },
-        f32_strict: rate(blob)?.unwrap_or(0),
-        int8_strict: rate(int8_blob)?,
+        noise: crate::blob::describe_in(env, &noise),
+        f32_strict: f32_strict.unwrap_or(0),
+        int8_strict,
     }))
 }
 

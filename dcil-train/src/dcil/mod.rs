@@ -794,20 +794,12 @@ impl<const S: usize, const G: usize, const A: usize> State<S, G, A> {
             let i = crate::rng::below(&mut self.rng, inner.len() / S);
             let mut state = [0.0f32; S];
             state.copy_from_slice(&inner[i * S..(i + 1) * S]);
-            let start = perturbed_start(env, &state, cfg, &mut self.rng);
-            env.reset_to(&start);
-            if cfg.start_perturb > 0.0 {
-                env.perturb_start(cfg.start_perturb, &mut self.rng);
-            }
+            reset_perturbed(env, &state, cfg, &mut self.rng);
             (self.practicing, self.scale) = (true, 1.0);
         } else if !self.overshot
             && let Some(sk) = skills.get(self.skill)
         {
-            let start = perturbed_start(env, &sk.start, cfg, &mut self.rng);
-            env.reset_to(&start);
-            if cfg.start_perturb > 0.0 {
-                env.perturb_start(cfg.start_perturb, &mut self.rng);
-            }
+            reset_perturbed(env, &sk.start, cfg, &mut self.rng);
         }
     }
 
@@ -856,6 +848,23 @@ where
         }
     }
     *start
+}
+
+/// `env` reset to [`perturbed_start`] of `start`, then moved by its own start perturbation at
+/// [`DcilConfig::start_perturb`] (none at 0).
+fn reset_perturbed<E, const S: usize, const G: usize, const A: usize>(
+    env: &mut E,
+    start: &[f32; S],
+    cfg: &DcilConfig,
+    rng: &mut Xoshiro256PlusPlus,
+) where
+    E: GoalEnv<S, G, A>,
+{
+    let to = perturbed_start(env, start, cfg, rng);
+    env.reset_to(&to);
+    if cfg.start_perturb > 0.0 {
+        env.perturb_start(cfg.start_perturb, rng);
+    }
 }
 
 /// The window of the per-skill success ratios (1 with uniform selection).

@@ -45,7 +45,7 @@ impl GoalEnv<STATE, GOAL, ACTION> for DubinsMaze {
         self.state = *state;
     }
     fn step(&mut self, action: &[f32; ACTION]) {
-        maze::step(&mut self.state, action[0]);
+        Self::model_step(&mut self.state, action);
     }
     /// Its dynamics, walls included: the state is the whole simulator state.
     fn model_step(state: &mut [f32; STATE], action: &[f32; ACTION]) -> bool {

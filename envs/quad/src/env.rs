@@ -47,7 +47,7 @@ impl GoalEnv<STATE, GOAL, ACTION> for Quad {
         self.state = *state;
     }
     fn step(&mut self, action: &[f32; ACTION]) {
-        dynamics::step(&mut self.state, *action);
+        Self::model_step(&mut self.state, action);
     }
     /// Its dynamics: the state is the whole simulator state.
     fn model_step(state: &mut [f32; STATE], action: &[f32; ACTION]) -> bool {

@@ -81,34 +81,49 @@ impl Environment for Fetch {
         Some(dcil_fetch::env::START_PERTURBATION)
     }
 
-    fn chain(&self, b: &BlobAt<'_>) -> Result<crate::blob::ExactChain, String> {
+    fn chain(&self, bytes: &[u8], at: &BlobAt<'_>) -> Result<crate::blob::ExactChain, String> {
         use dcil_fetch::policy as fetch;
         let mut p = Box::new(fetch::Params::ZERO);
-        let l = fetch::load_into(b.bytes, &mut p).map_err(|e| e.to_string())?;
-        let demo = demo_for(b, &l.skills)?;
+        let l = fetch::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
+        let demo = demo_for(at, &[&l.skills])?;
         let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
         Ok(crate::blob::chain_loaded(&mut env, &l, None))
     }
 
     fn noisy_chains(
         &self,
-        b: &BlobAt<'_>,
+        blobs: &[&[u8]],
+        at: &BlobAt<'_>,
         noise: crate::blob::Noise,
         norm_floor: f32,
         rule: dcil_core::TimeoutRule,
-    ) -> Result<crate::blob::NoisyChains, String> {
+    ) -> Result<Vec<crate::blob::NoisyChains>, String> {
         use dcil_fetch::policy as fetch;
-        let mut p = Box::new(fetch::Params::ZERO);
-        let l = fetch::load_into(b.bytes, &mut p).map_err(|e| e.to_string())?;
-        let demo = demo_for(b, &l.skills)?;
+        let mut params: Vec<Box<fetch::Params>> = blobs
+            .iter()
+            .map(|_| Box::new(fetch::Params::ZERO))
+            .collect();
+        let loaded = blobs
+            .iter()
+            .zip(&mut params)
+            .map(|(b, p)| fetch::load_into(b, p).map_err(|e| e.to_string()))
+            .collect::<Result<Vec<_>, _>>()?;
+        // One demonstration and one scene for every blob.
+        let skills: Vec<_> = loaded.iter().map(|l| &l.skills).collect();
+        let demo = demo_for(at, &skills)?;
         let base = sim()?;
-        crate::blob::noisy_loaded(
-            || FetchEnv::new(base.clone(), &demo).map_err(|e| e.to_string()),
-            &l,
-            noise,
-            norm_floor,
-            rule,
-        )
+        loaded
+            .iter()
+            .map(|l| {
+                crate::blob::noisy_loaded(
+                    || FetchEnv::new(base.clone(), &demo).map_err(|e| e.to_string()),
+                    l,
+                    noise,
+                    norm_floor,
+                    rule,
+                )
+            })
+            .collect()
     }
 
     fn quantize(
@@ -166,15 +181,15 @@ pub struct FetchRun {
     pub alone: Vec<dcil_train::chain_eval::SkillAlone>,
 }
 
-/// The demonstration whose simulator states a Fetch blob's skills start from: the one its
-/// caller trained it on, its run's `demo.json`, or the one the settings beside it name (a
-/// run's `config.toml`, the committed policy's `policy.toml`). Refused unless it holds every
-/// skill's start.
+/// The demonstration whose simulator states Fetch blobs' skills (`tables`) start from: the one
+/// their caller trained them on, their run's `demo.json`, or the one the settings beside them
+/// name (a run's `config.toml`, the committed policy's `policy.toml`). Refused unless it holds
+/// every skill's start.
 fn demo_for(
-    b: &BlobAt<'_>,
-    skills: &dcil_core::SkillTable<STATE, GOAL, SKILLS>,
+    at: &BlobAt<'_>,
+    tables: &[&dcil_core::SkillTable<STATE, GOAL, SKILLS>],
 ) -> Result<FetchDemo, String> {
-    let demo = match (b.config, b.dir) {
+    let demo = match (at.config, at.dir) {
         (Some(c), _) => load_demo(c)?,
         (None, Some(dir)) => {
             let json = dir.join("demo.json");
@@ -200,11 +215,11 @@ fn demo_for(
     };
     let have: std::collections::HashSet<[u32; STATE]> =
         demo.states.iter().map(|s| s.map(f32::to_bits)).collect();
-    match skills
-        .skills()
-        .iter()
-        .position(|s| !have.contains(&s.start.map(f32::to_bits)))
-    {
+    match tables.iter().find_map(|t| {
+        t.skills()
+            .iter()
+            .position(|s| !have.contains(&s.start.map(f32::to_bits)))
+    }) {
         Some(k) => Err(format!(
             "the demonstration beside the policy is not the one it was trained on (skill {k}'s start is not one of its states)"
         )),

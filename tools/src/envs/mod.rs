@@ -29,22 +29,32 @@ macro_rules! simulated_blob_methods {
                 .map_err(|e| e.to_string())
         }
 
-        fn chain(&self, b: &crate::blob::BlobAt<'_>) -> Result<crate::blob::ExactChain, String> {
+        fn chain(
+            &self,
+            bytes: &[u8],
+            _at: &crate::blob::BlobAt<'_>,
+        ) -> Result<crate::blob::ExactChain, String> {
             let mut p = Box::new($policy::Params::ZERO);
-            let l = $policy::load_into(b.bytes, &mut p).map_err(|e| e.to_string())?;
+            let l = $policy::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
             Ok(crate::blob::chain_loaded(&mut $make(), &l, $last_zone))
         }
 
         fn noisy_chains(
             &self,
-            b: &crate::blob::BlobAt<'_>,
+            blobs: &[&[u8]],
+            _at: &crate::blob::BlobAt<'_>,
             noise: crate::blob::Noise,
             norm_floor: f32,
             rule: dcil_core::TimeoutRule,
-        ) -> Result<crate::blob::NoisyChains, String> {
+        ) -> Result<Vec<crate::blob::NoisyChains>, String> {
             let mut p = Box::new($policy::Params::ZERO);
-            let l = $policy::load_into(b.bytes, &mut p).map_err(|e| e.to_string())?;
-            crate::blob::noisy_loaded(|| Ok($make()), &l, noise, norm_floor, rule)
+            blobs
+                .iter()
+                .map(|b| {
+                    let l = $policy::load_into(b, &mut p).map_err(|e| e.to_string())?;
+                    crate::blob::noisy_loaded(|| Ok($make()), &l, noise, norm_floor, rule)
+                })
+                .collect()
         }
 
         fn quantize(
@@ -102,20 +112,27 @@ pub trait Environment: Sync {
     fn policy_shape(&self) -> (usize, usize, [usize; 2], usize);
     /// Loads `bytes` as its device policy, the golden check included (`dcil inspect`).
     fn load_check(&self, bytes: &[u8]) -> Result<(), String>;
-    /// One exact chained run of its device policy `b` in its simulator (`dcil eval`).
-    fn chain(&self, _b: &crate::blob::BlobAt<'_>) -> Result<crate::blob::ExactChain, String> {
+    /// One exact chained run of its device policy `bytes` (from `at`) in its simulator
+    /// (`dcil eval`).
+    fn chain(
+        &self,
+        _bytes: &[u8],
+        _at: &crate::blob::BlobAt<'_>,
+    ) -> Result<crate::blob::ExactChain, String> {
         Err(self.no_eval())
     }
-    /// Chained runs of its device policy `b` under `noise` (`dcil eval --action-noise …`),
-    /// its normaliser floored at `norm_floor` input units (0: as it is), each chain going on
-    /// after a timeout or ending there as `rule` says ([`crate::blob::noisy_loaded`]).
+    /// Chained runs of each of its device policies `blobs` (from `at`) under `noise` (`dcil
+    /// eval --action-noise …`), each normaliser floored at `norm_floor` input units (0: as it
+    /// is), each chain going on after a timeout or ending there as `rule` says
+    /// ([`crate::blob::noisy_loaded`]); what the blobs share is loaded once.
     fn noisy_chains(
         &self,
-        _b: &crate::blob::BlobAt<'_>,
+        _blobs: &[&[u8]],
+        _at: &crate::blob::BlobAt<'_>,
         _noise: crate::blob::Noise,
         _norm_floor: f32,
         _rule: dcil_core::TimeoutRule,
-    ) -> Result<crate::blob::NoisyChains, String> {
+    ) -> Result<Vec<crate::blob::NoisyChains>, String> {
         Err(self.no_eval())
     }
     /// Its simulator's own perturbation of a start, as a phrase (`dcil eval --start-perturb`),

@@ -347,6 +347,20 @@ fetch() {
     "$HOST_OUT/release/dcil" demo --env fetch --check "$run/demo.json"
     # The run's train-end measurement: from perturbed starts, with action noise.
     grep -q 'start perturbed' "$run/summary.json" || { echo "no robustness in the Fetch summary"; exit 1; }
+    # The fingers' goal (issue 33): the same skills, a 7-value goal, its blob evaluated by the
+    # tool; a goal space Fetch lacks is refused.
+    local fingers=target/ci-fetch-fingers
+    "$HOST_OUT/release/dcil" train --env fetch --goal fingers --demo-seed 2 --max-steps 400 \
+        --eval-every 200 --learning-starts 200 --batch-size 32 --out "$fingers" --force --quiet \
+        --json | tail -n 1 | grep -q '"skills_total":17' || { echo "the fingers' run"; exit 1; }
+    "$HOST_OUT/release/dcil" inspect "$fingers/policy.dcil" > "$fingers.inspect"
+    grep -q 'goal 7' "$fingers.inspect" || { echo "the fingers' blob has no 7-value goal"; exit 1; }
+    "$HOST_OUT/release/dcil" eval "$fingers/policy.dcil" --json | grep -q '"skills_total":17' \
+        || { echo "dcil eval did not chain the fingers' blob"; exit 1; }
+    if "$HOST_OUT/release/dcil" train --env fetch --goal box --out "$fingers-box" 2> "$fingers.err"; then
+        echo "--goal box was trained"; exit 1
+    fi
+    grep -q "gripper, fingers" "$fingers.err" || { cat "$fingers.err"; exit 1; }
     # dcil eval on the committed Fetch policy: the demonstration made again from the expert
     # seed its policy.toml names; the exact chain, then perturbed starts (seeded: twice the same).
     # Its chain reaches every goal, and (issue 33) the box is not at rest in the compartment

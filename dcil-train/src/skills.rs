@@ -64,6 +64,39 @@ impl<const S: usize, const G: usize> Cut<S, G> {
             .collect()
     }
 
+    /// The same pieces, starts, radii and budgets, with each goal the projection by `space` of
+    /// the demonstration state its piece ends at: a goal space that sees more than the one the
+    /// cut was made in, on the same skills. `states` is the demonstration the cut was made from;
+    /// a piece ending beyond it is an error, never a panic.
+    pub fn in_goal_space<const H: usize>(
+        &self,
+        space: &GoalSpace<S, H>,
+        states: &[[f32; S]],
+    ) -> Result<Cut<S, H>, CutError> {
+        let skills = self
+            .skills
+            .iter()
+            .zip(&self.ranges)
+            .enumerate()
+            .map(|(skill, (s, &(_, last)))| {
+                let end = states.get(last).ok_or(CutError::PieceBeyondDemo {
+                    skill,
+                    states: states.len(),
+                })?;
+                Ok(Skill {
+                    start: s.start,
+                    goal: space.project(end),
+                    eps: s.eps,
+                    budget: s.budget,
+                })
+            })
+            .collect::<Result<Vec<_>, CutError>>()?;
+        Ok(Cut {
+            skills,
+            ranges: self.ranges.clone(),
+        })
+    }
+
     /// The skills as the table a chain runs and a blob stores.
     pub fn table<const N: usize>(
         &self,
@@ -121,6 +154,13 @@ pub enum CutError {
     TooManySkills(usize),
     /// A turn cut (`eps_turn`) on a state without a heading coordinate.
     NoHeading,
+    /// A skill's piece ends past the demonstration it is seen in ([`Cut::in_goal_space`]).
+    PieceBeyondDemo {
+        /// The skill.
+        skill: usize,
+        /// The demonstration's states.
+        states: usize,
+    },
 }
 
 impl std::fmt::Display for CutError {
@@ -136,6 +176,10 @@ impl std::fmt::Display for CutError {
             Self::NoHeading => write!(
                 f,
                 "skill cut: eps_turn needs a heading in the state, which this environment has not"
+            ),
+            Self::PieceBeyondDemo { skill, states } => write!(
+                f,
+                "skill {skill}'s piece ends past the demonstration's {states} states"
             ),
         }
     }
@@ -310,6 +354,38 @@ mod tests {
             eps_dist: 1.0,
             ..SkillCut::default()
         }
+    }
+
+    #[test]
+    fn a_cut_seen_in_a_wider_goal_space_keeps_its_pieces() {
+        let d = Demo {
+            states: (0..26)
+                .map(|i| [i as f32 * 0.1, 0.0, -(i as f32)])
+                .collect(),
+        };
+        let c = extract(&d, &GoalSpace::<3, 2>::prefix(), &paper()).unwrap();
+        // The same space gives the same cut back.
+        assert_eq!(
+            c.in_goal_space(&GoalSpace::<3, 2>::prefix(), &d.states),
+            Ok(c.clone())
+        );
+        let wide = GoalSpace::<3, 3>::prefix();
+        let w = c.in_goal_space(&wide, &d.states).unwrap();
+        assert_eq!(w.ranges, c.ranges);
+        for (a, b) in w.skills.iter().zip(&c.skills) {
+            assert_eq!((a.start, a.eps, a.budget), (b.start, b.eps, b.budget));
+            assert_eq!(a.goal[..2], b.goal[..]);
+        }
+        // The third coordinate is the piece's end state's.
+        assert_eq!(w.skills[0].goal[2], -10.0);
+        // A demonstration shorter than the cut's pieces is refused.
+        assert_eq!(
+            c.in_goal_space(&wide, &d.states[..5]),
+            Err(CutError::PieceBeyondDemo {
+                skill: 0,
+                states: 5
+            })
+        );
     }
 
     #[test]

@@ -38,6 +38,11 @@ macro_rules! overrides {
             /// [key: env.demo].
             #[arg(long)]
             pub demo: Option<PathBuf>,
+            /// The environment's goal space by name, where it has more than one (Fetch: gripper,
+            /// the paper's gripper position and grasp flag, or fingers, both fingers' positions
+            /// and the grasp flag) [key: env.goal].
+            #[arg(long)]
+            pub goal: Option<String>,
             /// The ablation: full, no-overshoot, no-bonus or neither [keys: ablation.*].
             #[arg(long)]
             pub variant: Option<Variant>,
@@ -62,6 +67,7 @@ macro_rules! overrides {
                     || self.seed.is_some()
                     || self.demo_seed.is_some()
                     || self.demo.is_some()
+                    || self.goal.is_some()
                     || self.variant.is_some()
                     || self.alpha.is_some()
                     || self.lr.is_some()
@@ -271,6 +277,10 @@ impl TrainArgs {
         if let Some(d) = &self.demo {
             c.env.demo = Some(d.clone());
             set.push(("env.demo", format!("--demo {}", d.display())));
+        }
+        if let Some(g) = &self.goal {
+            c.env.goal = Some(g.clone());
+            set.push(("env.goal", format!("--goal {g}")));
         }
         if let Some(v) = self.variant {
             c.ablation = v.ablation();

@@ -122,6 +122,21 @@ pub fn prepare(c: &TrainConfig) -> Result<Prepared, String> {
             c.env.name
         ));
     }
+    if let Some(g) = &c.env.goal
+        && !env.goal_spaces().contains(&g.as_str())
+    {
+        return Err(match env.goal_spaces() {
+            [] => format!(
+                "--goal {g}: {} has one goal space (leave env.goal out)",
+                c.env.name
+            ),
+            names => format!(
+                "--goal {g}: {}'s goal spaces are {}",
+                c.env.name,
+                names.join(", ")
+            ),
+        });
+    }
     env.prepare(c)
 }
 

@@ -1194,6 +1194,15 @@ fn settings_that_cannot_run_are_refused_up_front() {
         !o.status.success() && e.contains("budget over 100000"),
         "{e}"
     );
+    // The maze has one goal space; the run directory is not made.
+    let g = dir.join("g");
+    let o = dcil(&["train", "--goal", "fingers", "--out", g.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("--goal fingers: maze has one goal space"),
+        "{e}"
+    );
+    assert!(!g.exists());
     let o = dcil(&[
         "sweep",
         "--demos",

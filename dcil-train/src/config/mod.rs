@@ -221,6 +221,10 @@ pub struct EnvConfig {
     /// (positions and headings; 0: none; the ends are kept).
     #[serde(skip_serializing_if = "is_zero_u32")]
     pub demo_smooth: u32,
+    /// The environment's goal space by name, where it offers more than one (Fetch: `gripper`,
+    /// the paper's, or `fingers`); none: its default. The environment refuses a name it lacks.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub goal: Option<String>,
 }
 
 /// The RRT's clearance from the walls by default.
@@ -261,6 +265,7 @@ impl Default for EnvConfig {
             demo_clearance: DEFAULT_CLEARANCE,
             demo_jitter: 0.0,
             demo_smooth: 0,
+            goal: None,
         }
     }
 }

@@ -171,23 +171,36 @@ pub fn expert_demo(seed: u64) -> Result<FetchDemo, FetchError> {
 }
 
 /// The Fetch task for the trainer: resets go through the simulator states of the registered
-/// demonstration.
+/// demonstration. `G` is the goal's length: the paper's [`GOAL`] by default, or
+/// [`layout::FINGERS_GOAL`] ([`FetchEnv::with_goal_space`]).
 #[derive(Debug)]
-pub struct FetchEnv {
+pub struct FetchEnv<const G: usize = GOAL> {
     sim: FetchSim,
     state: [f32; STATE],
     resets: HashMap<[u32; STATE], SimState>,
     first: SimState,
     misses: u64,
-    space: GoalSpace<STATE, GOAL>,
+    space: GoalSpace<STATE, G>,
     bounds: ActionBounds<ACTION>,
     /// What the last judgement of the task left ([`settle`]).
     settled: Option<Settled>,
 }
 
 impl FetchEnv {
-    /// The scene, at the first state of `demo`, able to reset to any of its states.
-    pub fn new(mut sim: FetchSim, demo: &FetchDemo) -> Result<Self, FetchError> {
+    /// The scene, at the first state of `demo`, able to reset to any of its states, with the
+    /// paper's goal.
+    pub fn new(sim: FetchSim, demo: &FetchDemo) -> Result<Self, FetchError> {
+        Self::with_goal_space(sim, demo, layout::goal_space())
+    }
+}
+
+impl<const G: usize> FetchEnv<G> {
+    /// [`FetchEnv::new`] with the goal space `space`.
+    pub fn with_goal_space(
+        mut sim: FetchSim,
+        demo: &FetchDemo,
+        space: GoalSpace<STATE, G>,
+    ) -> Result<Self, FetchError> {
         let first = demo.sims.first().ok_or(FetchError::StateSize {
             expected: 1,
             found: 0,
@@ -205,7 +218,7 @@ impl FetchEnv {
             resets,
             first: first.clone(),
             misses: 0,
-            space: layout::goal_space(),
+            space,
             bounds: policy::action_bounds(),
             settled: None,
         })
@@ -223,10 +236,10 @@ impl FetchEnv {
     }
 }
 
-impl GoalEnv<STATE, GOAL, ACTION> for FetchEnv {
+impl<const G: usize> GoalEnv<STATE, G, ACTION> for FetchEnv<G> {
     const POLICY_HIDDEN: [usize; 2] = policy::HIDDEN;
 
-    fn goal_space(&self) -> &GoalSpace<STATE, GOAL> {
+    fn goal_space(&self) -> &GoalSpace<STATE, G> {
         &self.space
     }
     fn action_bounds(&self) -> &ActionBounds<ACTION> {

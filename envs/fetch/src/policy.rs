@@ -13,6 +13,16 @@ pub const SKILLS: usize = format::MAX_SKILLS;
 
 dcil_runtime::device_policy!("Fetch");
 
+/// The device policy of a run trained in the fingers' goal space (`env.goal = "fingers"`,
+/// [`crate::layout::fingers_goal_space`]): the same state, widths and actions, a 7-value goal.
+pub mod fingers {
+    pub use super::{ACTION, HIDDEN, SKILLS, STATE};
+    /// Both fingers' xyz and the grasped flag.
+    pub const GOAL: usize = crate::layout::FINGERS_GOAL;
+
+    dcil_runtime::device_policy!("Fetch (fingers' goal)");
+}
+
 /// Every action in [−1, 1] (the simulator maps each onto its actuator's range).
 pub const fn action_bounds() -> ActionBounds<ACTION> {
     ActionBounds::UNIT

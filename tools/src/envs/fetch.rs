@@ -4,9 +4,10 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+use dcil_core::GoalSpace;
 use dcil_core::format::MetaView;
 use dcil_fetch::env::{FetchDemo, FetchEnv, expert_demo, settle};
-use dcil_fetch::layout::{self, GOAL, STATE};
+use dcil_fetch::layout::{self, FetchGoal, GOAL, STATE};
 use dcil_fetch::policy::SKILLS;
 use dcil_fetch::sim::{FetchSim, assets_dir};
 use dcil_train::config::{EnvName, TrainConfig};
@@ -16,6 +17,28 @@ use super::{Environment, Prepared as PreparedJob, RunData};
 use crate::blob::BlobAt;
 use crate::job::{self, Control, Ended, Outcome, Summary, TrainEnd};
 use crate::plot::{self, CurvePoint};
+
+/// `$body` with `$p` the device policy module and `$space` the goal space of a blob whose
+/// goal has `$goal` values: the fingers' ([`layout::FINGERS_GOAL`]) or the paper's (any other
+/// length, which the paper's loader then refuses by name).
+macro_rules! by_goal {
+    ($goal:expr, $p:ident, $space:ident => $body:expr) => {
+        if $goal == layout::FINGERS_GOAL {
+            use dcil_fetch::policy::fingers as $p;
+            let $space = layout::fingers_goal_space();
+            $body
+        } else {
+            use dcil_fetch::policy as $p;
+            let $space = layout::goal_space();
+            $body
+        }
+    };
+}
+
+/// The goal length a blob declares (0 for bytes that are no blob: its loader says why).
+fn goal_len(bytes: &[u8]) -> usize {
+    dcil_core::format::BlobView::parse(bytes).map_or(0, |v| usize::from(v.meta().arch.goal))
+}
 
 /// The Fetch task.
 #[derive(Debug, Clone, Copy)]
@@ -57,6 +80,16 @@ impl Environment for Fetch {
         false
     }
 
+    fn goal_spaces(&self) -> &'static [&'static str] {
+        &FetchGoal::NAMES
+    }
+
+    fn accepts_shape(&self, shape: (usize, usize, [usize; 2], usize)) -> bool {
+        use dcil_fetch::policy as p;
+        let (s, g, h, a) = shape;
+        (s, h, a) == (p::STATE, p::HIDDEN, p::ACTION) && (g == p::GOAL || g == p::fingers::GOAL)
+    }
+
     fn generated_name(&self, c: &TrainConfig) -> String {
         format!("expert:{}", c.env.demo_seed)
     }
@@ -67,10 +100,12 @@ impl Environment for Fetch {
     }
 
     fn load_check(&self, bytes: &[u8]) -> Result<(), String> {
-        let mut p = Box::new(dcil_fetch::policy::Params::ZERO);
-        dcil_fetch::policy::load_into(bytes, &mut p)
-            .map(|_| ())
-            .map_err(|e| e.to_string())
+        by_goal!(goal_len(bytes), fetch, _space => {
+            let mut p = Box::new(fetch::Params::ZERO);
+            fetch::load_into(bytes, &mut p)
+                .map(|_| ())
+                .map_err(|e| e.to_string())
+        })
     }
 
     fn robustness_noise(&self) -> Option<crate::blob::Noise> {
@@ -82,12 +117,14 @@ impl Environment for Fetch {
     }
 
     fn chain(&self, bytes: &[u8], at: &BlobAt<'_>) -> Result<crate::blob::ExactChain, String> {
-        use dcil_fetch::policy as fetch;
-        let mut p = Box::new(fetch::Params::ZERO);
-        let l = fetch::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
-        let demo = demo_for(at, &[&l.skills])?;
-        let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
-        Ok(crate::blob::chain_loaded(&mut env, &l, None))
+        by_goal!(goal_len(bytes), fetch, space => {
+            let mut p = Box::new(fetch::Params::ZERO);
+            let l = fetch::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
+            let demo = demo_for(at, &[&l.skills])?;
+            let mut env =
+                FetchEnv::with_goal_space(sim()?, &demo, space).map_err(|e| e.to_string())?;
+            Ok(crate::blob::chain_loaded(&mut env, &l, None))
+        })
     }
 
     fn noisy_chains(
@@ -98,32 +135,38 @@ impl Environment for Fetch {
         norm_floor: f32,
         rule: dcil_core::TimeoutRule,
     ) -> Result<Vec<crate::blob::NoisyChains>, String> {
-        use dcil_fetch::policy as fetch;
-        let mut params: Vec<Box<fetch::Params>> = blobs
-            .iter()
-            .map(|_| Box::new(fetch::Params::ZERO))
-            .collect();
-        let loaded = blobs
-            .iter()
-            .zip(&mut params)
-            .map(|(b, p)| fetch::load_into(b, p).map_err(|e| e.to_string()))
-            .collect::<Result<Vec<_>, _>>()?;
-        // One demonstration and one scene for every blob.
-        let skills: Vec<_> = loaded.iter().map(|l| &l.skills).collect();
-        let demo = demo_for(at, &skills)?;
-        let base = sim()?;
-        loaded
-            .iter()
-            .map(|l| {
-                crate::blob::noisy_loaded(
-                    || FetchEnv::new(base.clone(), &demo).map_err(|e| e.to_string()),
-                    l,
-                    noise,
-                    norm_floor,
-                    rule,
-                )
-            })
-            .collect()
+        // Blobs of one goal space at a time: those given together are one run's forms.
+        let goal = blobs.first().map_or(GOAL, |b| goal_len(b));
+        by_goal!(goal, fetch, space => {
+            let mut params: Vec<Box<fetch::Params>> = blobs
+                .iter()
+                .map(|_| Box::new(fetch::Params::ZERO))
+                .collect();
+            let loaded = blobs
+                .iter()
+                .zip(&mut params)
+                .map(|(b, p)| fetch::load_into(b, p).map_err(|e| e.to_string()))
+                .collect::<Result<Vec<_>, _>>()?;
+            // One demonstration and one scene for every blob.
+            let skills: Vec<_> = loaded.iter().map(|l| &l.skills).collect();
+            let demo = demo_for(at, &skills)?;
+            let base = sim()?;
+            loaded
+                .iter()
+                .map(|l| {
+                    crate::blob::noisy_loaded(
+                        || {
+                            FetchEnv::with_goal_space(base.clone(), &demo, space)
+                                .map_err(|e| e.to_string())
+                        },
+                        l,
+                        noise,
+                        norm_floor,
+                        rule,
+                    )
+                })
+                .collect()
+        })
     }
 
     fn quantize(
@@ -133,39 +176,79 @@ impl Environment for Fetch {
         flat: &[f32],
         meta: &MetaView<'_>,
     ) -> Result<(Vec<u8>, crate::quantize::Report), String> {
-        use dcil_fetch::policy as fetch;
         let demo =
             FetchDemo::load(&dir.join("demo.json"), &mut sim()?).map_err(|e| e.to_string())?;
-        let mut p = Box::new(fetch::Params::ZERO);
-        let l = fetch::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
-        let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
-        crate::quantize::quantize_loaded(&mut env, &l, flat, meta, |b| {
-            let mut q = Box::new(fetch::Params::ZERO);
-            let l = fetch::load_into(b, &mut q).map_err(|e| e.to_string())?;
-            let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
-            Ok(dcil_train::chain_eval::run_loaded(&mut env, &l))
+        by_goal!(goal_len(bytes), fetch, space => {
+            let mut p = Box::new(fetch::Params::ZERO);
+            let l = fetch::load_into(bytes, &mut p).map_err(|e| e.to_string())?;
+            let mut env =
+                FetchEnv::with_goal_space(sim()?, &demo, space).map_err(|e| e.to_string())?;
+            crate::quantize::quantize_loaded(&mut env, &l, flat, meta, |b| {
+                let mut q = Box::new(fetch::Params::ZERO);
+                let l = fetch::load_into(b, &mut q).map_err(|e| e.to_string())?;
+                let mut env =
+                    FetchEnv::with_goal_space(sim()?, &demo, space).map_err(|e| e.to_string())?;
+                Ok(dcil_train::chain_eval::run_loaded(&mut env, &l))
+            })
         })
     }
 
+    /// The skills are cut in the paper's goal space whatever `env.goal` says, so that the
+    /// fingers' goal trains the same pieces, starts and budgets, each goal seen in its space.
     fn prepare(&self, c: &TrainConfig) -> Result<Box<dyn PreparedJob>, String> {
         let demo = load_demo(c)?;
         let states = demo.demo();
         let cut = skills::extract(&states, &layout::goal_space(), &c.skills)
             .map_err(|e| format!("{}: {e}", job::demo_name(c)))?;
-        let skills = cut
-            .skills(&states.states)
-            .map_err(|e| format!("{}: skill table: {e}", job::demo_name(c)))?;
-        Ok(Box::new(Prepared { demo, skills }))
+        let gripper_goals = cut.skills.iter().map(|s| s.goal).collect();
+        let goal = FetchGoal::named(c.env.goal.as_deref()).ok_or_else(|| {
+            format!(
+                "env.goal {:?}: Fetch's goal spaces are {}",
+                c.env.goal,
+                FetchGoal::NAMES.join(", ")
+            )
+        })?;
+        fn with<const G: usize>(
+            c: &TrainConfig,
+            demo: FetchDemo,
+            cut: &skills::Cut<STATE, G>,
+            space: GoalSpace<STATE, G>,
+            gripper_goals: Vec<[f32; GOAL]>,
+        ) -> Result<Box<dyn PreparedJob>, String> {
+            let skills = cut
+                .skills(&demo.states)
+                .map_err(|e| format!("{}: skill table: {e}", job::demo_name(c)))?;
+            Ok(Box::new(Prepared {
+                demo,
+                skills,
+                space,
+                gripper_goals,
+            }))
+        }
+        match goal {
+            FetchGoal::Gripper => with(c, demo, &cut, layout::goal_space(), gripper_goals),
+            FetchGoal::Fingers => {
+                let space = layout::fingers_goal_space();
+                let seen = cut
+                    .in_goal_space(&space, &states.states)
+                    .map_err(|e| format!("{}: {e}", job::demo_name(c)))?;
+                with(c, demo, &seen, space, gripper_goals)
+            }
+        }
     }
 }
 
-/// A Fetch job's demonstration and skills.
+/// A Fetch job's demonstration and skills, with goals of `G` values.
 #[derive(Debug)]
-struct Prepared {
+struct Prepared<const G: usize> {
     /// The demonstration (observations and simulator states).
     pub demo: FetchDemo,
     /// Its skills, with the demonstration's states inside each piece.
-    pub skills: Skills<STATE, GOAL, SKILLS>,
+    pub skills: Skills<STATE, G, SKILLS>,
+    /// The goal space the skills' goals are in.
+    pub space: GoalSpace<STATE, G>,
+    /// The skills' goals in the paper's space, for the figures.
+    pub gripper_goals: Vec<[f32; GOAL]>,
 }
 
 /// A finished Fetch run's data for its files and figures.
@@ -173,7 +256,7 @@ struct Prepared {
 pub struct FetchRun {
     /// The demonstration.
     pub demo: FetchDemo,
-    /// The skills' goals.
+    /// The skills' goals in the paper's space (the gripper's place and the grasped flag).
     pub goals: Vec<[f32; GOAL]>,
     /// The final chained run's states.
     pub chain: Vec<[f32; STATE]>,
@@ -185,9 +268,9 @@ pub struct FetchRun {
 /// their caller trained them on, their run's `demo.json`, or the one the settings beside them
 /// name (a run's `config.toml`, the committed policy's `policy.toml`). Refused unless it holds
 /// every skill's start.
-fn demo_for(
+fn demo_for<const G: usize>(
     at: &BlobAt<'_>,
-    tables: &[&dcil_core::SkillTable<STATE, GOAL, SKILLS>],
+    tables: &[&dcil_core::SkillTable<STATE, G, SKILLS>],
 ) -> Result<FetchDemo, String> {
     let demo = match (at.config, at.dir) {
         (Some(c), _) => load_demo(c)?,
@@ -239,7 +322,7 @@ pub fn load_demo(c: &TrainConfig) -> Result<FetchDemo, String> {
     }
 }
 
-impl PreparedJob for Prepared {
+impl<const G: usize> PreparedJob for Prepared<G> {
     fn digest(&self) -> u64 {
         job::states_digest(&self.demo.states)
     }
@@ -265,15 +348,24 @@ impl PreparedJob for Prepared {
 }
 
 /// Trains a prepared Fetch job.
-fn run_with(c: &TrainConfig, p: Prepared, ctl: Control<'_>) -> Result<Ended, String> {
-    let Prepared { demo, skills } = p;
-    let mut env = FetchEnv::new(sim()?, &demo).map_err(|e| e.to_string())?;
+fn run_with<const G: usize>(
+    c: &TrainConfig,
+    p: Prepared<G>,
+    ctl: Control<'_>,
+) -> Result<Ended, String> {
+    let Prepared {
+        demo,
+        skills,
+        space,
+        gripper_goals,
+    } = p;
+    let mut env = FetchEnv::with_goal_space(sim()?, &demo, space).map_err(|e| e.to_string())?;
     let mut t = match job::train_in(c, &mut env, &skills, demo.states.len(), ctl)? {
         TrainEnd::Trained(t) => t,
         TrainEnd::Stopped(at) => return Ok(Ended::Stopped(at)),
     };
     let codec = dcil_train::codec::InputCodec {
-        space: layout::goal_space(),
+        space,
         encoding: c.dcil.goal_encoding,
     };
     let alone = dcil_train::chain_eval::each_skill_alone(
@@ -294,7 +386,7 @@ fn run_with(c: &TrainConfig, p: Prepared, ctl: Control<'_>) -> Result<Ended, Str
     let placed = t.run.final_run.task_done;
     let mut summary = job::summarize(c, &t.run, skills.table.len(), Some(placed));
     summary.int8 = Some(job::Int8Summary::of(&t));
-    let goals = skills.table.skills().iter().map(|s| s.goal).collect();
+    let goals = gripper_goals;
     Ok(Ended::Done(Box::new(Outcome {
         summary,
         blob: t.blob,

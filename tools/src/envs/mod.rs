@@ -103,6 +103,16 @@ pub trait Environment: Sync {
     fn zones(&self) -> bool;
     /// Whether the paper's baselines (BC, Backplay, PWIL) run on it.
     fn runs_baselines(&self) -> bool;
+    /// The names `env.goal` may take, its default first, where it has more than one goal
+    /// space; none: `env.goal` is refused.
+    fn goal_spaces(&self) -> &'static [&'static str] {
+        &[]
+    }
+    /// Whether its blob methods take a policy of `shape` ([`shape_of`]): its device policy's
+    /// ([`Environment::policy_shape`]), and those of its other goal spaces.
+    fn accepts_shape(&self, shape: (usize, usize, [usize; 2], usize)) -> bool {
+        self.policy_shape() == shape
+    }
     /// How a summary names the demonstration the environment generates for `c` (no file).
     fn generated_name(&self, c: &TrainConfig) -> String;
     /// Loads and cuts the demonstration `c` names, and checks what can be checked before the
@@ -235,7 +245,7 @@ pub fn for_blob(arch: Arch) -> Result<&'static dyn Environment, String> {
     all()
         .iter()
         .copied()
-        .find(|e| e.policy_shape() == shape)
+        .find(|e| e.accepts_shape(shape))
         .ok_or_else(|| {
             format!(
                 "no environment of this build has a policy of this shape ({} + {} inputs, hidden {:?}, {} actions; the maze's is {:?}{})",

@@ -15,13 +15,15 @@ dcil=${1:-target/release/dcil}
 repeats=${2:-3}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-rows=("1 128" "2 128" "4 128" "4 512")
+# Each row: K, the batch, and whether the updates overlap the env steps (`dcil.overlap_updates`).
+rows=("1 128 false" "1 128 true" "2 128 false" "4 128 false" "4 512 false")
 for r in $(seq "$repeats"); do
     for row in "${rows[@]}"; do
         set -- $row
         "$dcil" train --env fetch --max-steps 11000 --learning-starts 1000 --train-every "$1" \
-            --batch-size "$2" --out "$out/r" --force --quiet --json 2>/dev/null | tail -n 1 \
-            | python3 -c 'import json,sys; print(sys.argv[1], sys.argv[2], json.load(sys.stdin)["env_steps_per_second"])' "$1" "$2" \
+            --batch-size "$2" --overlap-updates "$3" --out "$out/r" --force --quiet --json 2>/dev/null \
+            | tail -n 1 \
+            | python3 -c 'import json,sys; print(sys.argv[1], sys.argv[2], sys.argv[3], json.load(sys.stdin)["env_steps_per_second"])' "$1" "$2" "$3" \
             >> "$out/rates"
     done
 done
@@ -29,13 +31,14 @@ python3 - "$out/rates" "${rows[@]}" <<'PY'
 import statistics, sys
 rates = {}
 for line in open(sys.argv[1]):
-    k, b, v = line.split()
-    rates.setdefault((k, b), []).append(float(v))
+    k, b, o, v = line.split()
+    rates.setdefault((k, b, o), []).append(float(v))
 print("| update schedule | batch | gradient steps per env step | env steps/s (median) | range |")
 print("|---|---|---|---|---|")
 for row in sys.argv[2:]:
-    k, b = row.split()
-    v = rates[(k, b)]
+    k, b, o = row.split()
+    v = rates[(k, b, o)]
     every = "every env step" if k == "1" else f"every {k} env steps"
-    print(f"| a round {every} | {b} | {1 / int(k):g} | {statistics.median(v):.0f} | {min(v):.0f}–{max(v):.0f} |")
+    beside = ", beside the next env step (`--overlap-updates true`)" if o == "true" else ""
+    print(f"| a round {every}{beside} | {b} | {1 / int(k):g} | {statistics.median(v):.0f} | {min(v):.0f}–{max(v):.0f} |")
 PY

@@ -5,7 +5,7 @@
 # as results/maze-heldout/run.sh makes them). Settings were chosen on the `dev` half only.
 #
 # Usage (from the repository root):
-#   bash results/maze-robust/run.sh train CONFIG SET   # CONFIG: before | after; SET: grid | test | fresh | dev
+#   bash results/maze-robust/run.sh train CONFIG SET   # CONFIG: before | after | dcil2; SET: grid | test | fresh | dev
 #   bash results/maze-robust/run.sh eval CONFIG SET    # every exported blob at every noise level -> CONFIG-SET.csv
 #   bash results/maze-robust/run.sh table              # the tables of README.md, from the CSVs
 # Runs go to target/maze-robust/CONFIG/SET/ (kept there: only the CSVs are committed); a run
@@ -16,12 +16,14 @@ cd "$(dirname "$0")/../.."
 dcil=${DCIL:-target/release/dcil}
 here=results/maze-robust
 # `before`: the defaults until issue 32 (the first chain ends the run, no smoothness, exact
-# starts); `after`: today's defaults.
+# starts); `after`: today's defaults; `dcil2`: today's defaults with DCIL-II's bootstrap
+# (issue 33's side by side).
 flags_of() {
     case $1 in
         before) echo "--robust-runs 0 --smooth-weight 0 --start-noise 0 --start-noise-rest 0" ;;
         after) echo "" ;;
-        *) echo "CONFIG is before or after" >&2; exit 2 ;;
+        dcil2) echo "--bonus dcil2" ;;
+        *) echo "CONFIG is before, after or dcil2" >&2; exit 2 ;;
     esac
 }
 # One line per run: NAME and its `dcil train` flags.
@@ -65,7 +67,7 @@ strict_of() { # BLOB FLAGS -> strict chains of 100 (pushes: runs that reached th
 }
 case ${1:?train, eval or table} in
     train)
-        config=${2:?before or after}; set_=${3:?grid, dev, test or fresh}
+        config=${2:?before, after or dcil2}; set_=${3:?grid, dev, test or fresh}
         extra=$(flags_of "$config")
         out=target/maze-robust/$config/$set_
         mkdir -p "$out"
@@ -76,7 +78,7 @@ case ${1:?train, eval or table} in
             echo "$name done"' _
         ;;
     eval)
-        config=${2:?before or after}; set_=${3:?grid, dev, test or fresh}
+        config=${2:?before, after or dcil2}; set_=${3:?grid, dev, test or fresh}
         out=target/maze-robust/$config/$set_
         csv=$here/$config-$set_.csv
         {

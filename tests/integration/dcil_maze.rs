@@ -294,6 +294,67 @@ fn a_run_paused_checkpointed_and_resumed_gives_the_same_blob() {
 }
 
 #[test]
+fn overlapped_updates_are_deterministic_and_a_paused_run_goes_on_as_the_unstopped_one() {
+    use dcil_train::dcil::{Flow, Stop, Trainer};
+    let table = short_skills(21);
+    let mut cfg = config(4, 2000, 250, false);
+    cfg.dcil.overlap_updates = true;
+    let export = |run: &dcil::DcilRun<3>| blob_of(run, &table, &cfg).unwrap();
+    let train = |c: &TrainConfig| dcil::train(&mut DubinsMaze::new(), &bare(&table), c, |_| {});
+    let whole = train(&cfg);
+    assert_eq!((whole.env_steps, whole.evals.len()), (2000, 8));
+    // It learnt: the critic's value moved from its first 0.
+    assert!(
+        whole.evals.last().unwrap().last_update.mean_q > 0.0,
+        "{:?}",
+        whole.evals.last()
+    );
+    let blob = export(&whole);
+    assert_eq!(export(&train(&cfg)), blob, "the same seed, another run");
+    // In turn is another run (the rounds see one transition fewer and draw their own stream).
+    let mut serial = cfg.clone();
+    serial.dcil.overlap_updates = false;
+    assert_ne!(export(&train(&serial)), blob);
+    // Paused at the third evaluation, saved, dropped, resumed in a new trainer.
+    let mut env = DubinsMaze::new();
+    let mut t = Trainer::new(&mut env, &bare(&table), &cfg);
+    let mut evals = 0;
+    let stop = t.run(&mut env, &table, |_| {
+        evals += 1;
+        if evals == 3 {
+            Flow::Pause
+        } else {
+            Flow::Continue
+        }
+    });
+    assert_eq!((stop, t.env_steps()), (Stop::Paused, 750));
+    let bytes = t.checkpoint();
+    drop(t);
+    let mut env = DubinsMaze::new();
+    let mut t = Trainer::<3, 2, 1>::resume(&bytes, &cfg, table.len()).unwrap();
+    assert_eq!(t.run(&mut env, &table, |_| Flow::Continue), Stop::Finished);
+    assert_eq!(
+        export(&t.finish(&mut env, &table)),
+        blob,
+        "resumed run differs"
+    );
+    // A blow-up on the update thread is rolled back and counted, as in turn.
+    let mut wild = cfg.clone();
+    (
+        wild.sac.critic_lr,
+        wild.sac.actor_lr,
+        wild.sac.gamma,
+        wild.dcil.max_steps,
+    ) = (0.9, 0.9, 0.999, 3000);
+    let run = train(&wild);
+    assert!(
+        run.divergences > 0 && run.sac.is_finite(),
+        "{} divergences",
+        run.divergences
+    );
+}
+
+#[test]
 fn a_critic_that_blows_up_is_rolled_back_and_reported() {
     let table = short_skills(21);
     let mut cfg = config(2, 3000, 250, false);

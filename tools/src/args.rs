@@ -124,6 +124,11 @@ overrides! {
     /// (every goal, none after a timeout), recording both [key: dcil.strict_stop].
     #[arg(value_name = "BOOL")]
     strict_stop: bool => dcil.strict_stop;
+    /// Run each round of updates on its own thread beside the next env step, which acts with
+    /// the actor before that round (two cores; a different, as deterministic run)
+    /// [key: dcil.overlap_updates].
+    #[arg(value_name = "BOOL")]
+    overlap_updates: bool => dcil.overlap_updates;
     /// Skill arc length ε_dist; the paper's is 1.0 [key: skills.eps_dist].
     eps_dist: f32 => skills.eps_dist;
     /// Also end a skill where the demonstration's heading has turned this far (radians),

@@ -64,6 +64,13 @@ pub struct DcilConfig {
     /// ([`TimeoutRule::Continue`]) to the first strict one, recording both.
     #[serde(skip_serializing_if = "is_false")]
     pub strict_stop: bool,
+    /// Each round of updates runs on a thread of its own beside the env step after it, which
+    /// acts with the actor as it was before that round: the simulator and the update take
+    /// one core each. A round learns from the transitions before its env step (one fewer than
+    /// in turn) and draws from a random stream of its own per env step, so a run is a
+    /// different run from the one in turn, but as deterministic (off: in turn, one thread).
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub overlap_updates: bool,
     /// The chaining bonus's form.
     pub bonus: BonusForm,
     /// The weight c of an arrival's shortfall in [`BonusForm::Deficit`] (ignored by the other
@@ -330,6 +337,7 @@ impl Default for DcilConfig {
             eval_every: 100,
             early_stop: true,
             strict_stop: false,
+            overlap_updates: false,
             bonus: BonusForm::Deficit,
             bonus_deficit: DEFAULT_BONUS_DEFICIT,
             selection: Selection::Inverse,

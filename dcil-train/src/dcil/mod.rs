@@ -13,6 +13,7 @@
 //! deterministic policy through dcil-core's [`SkillChain`](dcil_core::SkillChain), as the
 //! exported blob will on the device.
 
+use std::sync::mpsc;
 use std::time::Instant;
 
 use dcil_core::{Skill, SkillTable};
@@ -303,6 +304,9 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
     where
         E: GoalEnv<S, G, A>,
     {
+        if self.config.dcil.overlap_updates {
+            return self.run_overlapped(env, table, on_eval);
+        }
         // The run's own settings (a copy, so that the steps below can borrow the trainer).
         let config = &self.config.clone();
         let cfg = &config.dcil;
@@ -334,6 +338,139 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 break;
             }
             if evaluating {
+                let p = self.evaluate(env, table, config, &codec);
+                if on_eval(&p) == Flow::Pause && !self.st.finished {
+                    self.st.env_state = *env.state();
+                    self.st.env_snapshot = env.snapshot();
+                    return Stop::Paused;
+                }
+            }
+        }
+        self.st.finished = true;
+        self.st.env_state = *env.state();
+        self.st.env_snapshot = env.snapshot();
+        Stop::Finished
+    }
+
+    /// [`Trainer::run`] with `dcil.overlap_updates`: between two evaluations the learner lives
+    /// on an update thread, and the collecting thread acts with a copy of its actor, refreshed
+    /// after each round. A round's batches are sampled and normalised here before the env step
+    /// it overlaps; at an evaluation, a pause or the end the learner comes back, so what is
+    /// evaluated, checkpointed and exported is the learner itself.
+    fn run_overlapped<E, const N: usize>(
+        &mut self,
+        env: &mut E,
+        table: &SkillTable<S, G, N>,
+        mut on_eval: impl FnMut(&EvalPoint) -> Flow,
+    ) -> Stop
+    where
+        E: GoalEnv<S, G, A>,
+    {
+        let config = &self.config.clone();
+        let (sc, cfg) = (&config.sac, &config.dcil);
+        let codec = InputCodec {
+            space: *env.goal_space(),
+            encoding: cfg.goal_encoding,
+        };
+        if !env.restore(&self.st.env_snapshot) {
+            env.reset_to(&self.st.env_state);
+        }
+        let limits = Limits::of(config);
+        let skills = table.skills();
+        let od = S + G;
+        let mut round = Box::new(Round::<S, G, A> {
+            batches: (0..sc.gradient_steps)
+                .map(|_| (RawBatch::default(), Batch::new(sc.batch_size, od, A)))
+                .collect(),
+            norm: self.st.norm.clone(),
+            rng: Xoshiro256PlusPlus::seed_from_u64(0),
+            stats: UpdateStats::default(),
+            diverged: false,
+            actor: Vec::new(),
+        });
+        while !self.st.finished && self.st.step < limits.max_steps {
+            let learner = Learner {
+                good: self.good.clone(),
+                ema: self.st.ema.take(),
+                bonus: std::mem::replace(&mut self.bonus, BonusWork::new(0, od)),
+                sac: std::mem::replace(&mut self.st.sac, self.good.clone()),
+            };
+            // The acting copy: the learner's actor (the rest of it is never used here).
+            self.st
+                .sac
+                .actor_mut()
+                .params_mut()
+                .copy_from_slice(learner.sac.actor().params());
+            let (to_learner, inbox) = mpsc::channel::<Box<Round<S, G, A>>>();
+            let (to_collector, replies) = mpsc::channel::<Box<Round<S, G, A>>>();
+            let mut evaluate_now = false;
+            let back = std::thread::scope(|scope| {
+                let codec = &codec;
+                let worker =
+                    scope.spawn(move || learn(learner, inbox, to_collector, skills, config, codec));
+                while !self.st.finished && self.st.step < limits.max_steps {
+                    self.st.step += 1;
+                    let step = self.st.step;
+                    let trains = sc.trains_at(step) && !self.st.buffer.is_empty();
+                    if trains {
+                        round.rng = round_rng(config.seed, step);
+                        for (raw, batch) in &mut round.batches {
+                            self.st.buffer.sample(
+                                sc.batch_size,
+                                &config.her,
+                                &codec.space,
+                                &mut round.rng,
+                                raw,
+                            );
+                            fill_batch(raw, codec, &self.st.norm, batch);
+                        }
+                        round.norm.clone_from(&self.st.norm);
+                        // The update thread ends only when this sender is dropped.
+                        let _ = to_learner.send(std::mem::replace(&mut round, Round::empty()));
+                    }
+                    let more = self.collect(env, skills, config, codec);
+                    if trains {
+                        // No reply: the update thread panicked; its join below says why.
+                        let Ok(r) = replies.recv() else { break };
+                        self.st
+                            .sac
+                            .actor_mut()
+                            .params_mut()
+                            .copy_from_slice(&r.actor);
+                        self.st.last_update = r.stats;
+                        if r.diverged {
+                            self.st.count_rollback();
+                        }
+                        round = r;
+                    }
+                    if !more {
+                        self.st.finished = true;
+                    }
+                    if self.st.finished {
+                        break;
+                    }
+                    if limits.evaluates_at(step) {
+                        evaluate_now = true;
+                        break;
+                    }
+                }
+                drop(to_learner);
+                worker.join()
+            });
+            let learner = match back {
+                Ok(l) => l,
+                Err(panic) => std::panic::resume_unwind(panic),
+            };
+            self.st.sac = learner.sac;
+            self.st.ema = learner.ema;
+            self.bonus = learner.bonus;
+            if evaluate_now {
+                if !self.st.sac.is_finite() {
+                    self.st.roll_back(&self.good);
+                }
+                if self.st.finished {
+                    break;
+                }
                 let p = self.evaluate(env, table, config, &codec);
                 if on_eval(&p) == Flow::Pause && !self.st.finished {
                     self.st.env_state = *env.state();
@@ -727,6 +864,111 @@ where
 
 /// The update's losses are finite and the critic's has not blown up (a non-finite parameter
 /// makes the next update's losses non-finite).
+/// What the update thread of `dcil.overlap_updates` holds between two evaluations: the
+/// learner, the rollback snapshot, the actor's average and the bonus's buffers.
+struct Learner {
+    sac: Sac,
+    good: Sac,
+    ema: Option<ActorAverage>,
+    bonus: BonusWork,
+}
+
+/// One round of updates, sent to the update thread and back: its batches, the normaliser they
+/// were normalised with (the bonus normalises next-goal inputs with it), the round's random
+/// stream; back, the last update's figures, whether an update diverged (the learner was then
+/// rolled back and the round ended, as in turn) and the actor's parameters after the round.
+struct Round<const S: usize, const G: usize, const A: usize> {
+    batches: Vec<(RawBatch<S, G, A>, Batch)>,
+    norm: RunningNorm,
+    rng: Xoshiro256PlusPlus,
+    stats: UpdateStats,
+    diverged: bool,
+    actor: Vec<f32>,
+}
+
+impl<const S: usize, const G: usize, const A: usize> Round<S, G, A> {
+    /// A placeholder while the round is away (no batches, nothing allocated but the box).
+    fn empty() -> Box<Self> {
+        Box::new(Self {
+            batches: Vec::new(),
+            norm: RunningNorm::new(0, 1.0),
+            rng: Xoshiro256PlusPlus::seed_from_u64(0),
+            stats: UpdateStats::default(),
+            diverged: false,
+            actor: Vec::new(),
+        })
+    }
+}
+
+/// The random stream of the round of updates at env step `step` of a run seeded `seed`: a
+/// function of the two alone, so that a resumed run draws what the unstopped one drew.
+fn round_rng(seed: u64, step: u64) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(
+        seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ step ^ 0x6F76_6572_6C61_7070,
+    )
+}
+
+/// The update thread: each round's gradient steps (the chaining bonus, SAC's update, the
+/// rollback of a diverged one, the actor's average), until the collecting thread hangs up;
+/// then the learner goes back. One rayon thread: the other core collects.
+fn learn<const S: usize, const G: usize, const A: usize>(
+    mut l: Learner,
+    inbox: mpsc::Receiver<Box<Round<S, G, A>>>,
+    out: mpsc::Sender<Box<Round<S, G, A>>>,
+    skills: &[Skill<S, G>],
+    config: &TrainConfig,
+    codec: &InputCodec<S, G>,
+) -> Learner {
+    // A pool that cannot start leaves the joins to rayon's global pool: the same numbers.
+    let _ = crate::sac::adopt_thread(1);
+    let cfg = &config.dcil;
+    let chaining_bonus = config.ablation.chaining_bonus.then_some(cfg.bonus);
+    while let Ok(mut r) = inbox.recv() {
+        r.diverged = false;
+        let Round {
+            batches,
+            norm,
+            rng,
+            stats,
+            diverged,
+            actor,
+        } = &mut *r;
+        for (raw, batch) in batches.iter_mut() {
+            if let Some(form) = chaining_bonus {
+                l.bonus.apply(
+                    form,
+                    cfg.bonus_deficit,
+                    &config.her,
+                    raw,
+                    skills,
+                    codec,
+                    norm,
+                    &mut l.sac,
+                    batch,
+                );
+            }
+            *stats = l.sac.update(batch, rng);
+            if !healthy(stats) {
+                l.sac.clone_from(&l.good);
+                if let Some(e) = l.ema.as_mut() {
+                    e.restart(&l.good);
+                }
+                *diverged = true;
+                break;
+            }
+            if let Some(e) = l.ema.as_mut() {
+                e.track(&l.sac);
+            }
+        }
+        actor.clear();
+        actor.extend_from_slice(l.sac.actor().params());
+        if out.send(r).is_err() {
+            break;
+        }
+    }
+    l
+}
+
 fn healthy(u: &UpdateStats) -> bool {
     u.critic_loss.is_finite() && u.critic_loss.abs() < LOSS_LIMIT && u.actor_loss.is_finite()
 }
@@ -807,11 +1049,16 @@ impl<const S: usize, const G: usize, const A: usize> State<S, G, A> {
     /// next batches differ. Past [`MAX_ROLLBACKS`] in a row the run is over, as diverged.
     fn roll_back(&mut self, good: &Sac) {
         self.sac.clone_from(good);
-        self.divergences += 1;
-        self.rollbacks += 1;
         if let Some(e) = self.ema.as_mut() {
             e.restart(good);
         }
+        self.count_rollback();
+    }
+
+    /// Counts a rollback; too many end the run as diverged.
+    fn count_rollback(&mut self) {
+        self.divergences += 1;
+        self.rollbacks += 1;
         if self.rollbacks > MAX_ROLLBACKS {
             self.finished = true;
             self.diverged = true;

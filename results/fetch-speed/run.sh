@@ -15,16 +15,30 @@ dcil=${1:-target/release/dcil}
 repeats=${2:-3}
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
-# Each row: K, the batch, and whether the updates overlap the env steps (`dcil.overlap_updates`).
-rows=("1 128 false" "1 128 true" "2 128 false" "4 128 false" "4 512 false")
+# Each row: K, the batch, and how the loop runs: `false`, in turn; `true`, the updates beside the
+# env steps (`dcil.overlap_updates`); `pair`, two runs in turn side by side with one thread each
+# (how the grid runs), the sum of their rates.
+rows=("1 128 false" "1 128 true" "1 128 pair" "2 128 false" "4 128 false" "4 512 false")
+rate() { # K BATCH OVERLAP OUT [THREADS]
+    local threads=()
+    if [ -n "${5:-}" ]; then threads=("RAYON_NUM_THREADS=$5"); fi
+    env "${threads[@]}" "$dcil" train --env fetch --max-steps 11000 --learning-starts 1000 \
+        --train-every "$1" --batch-size "$2" --overlap-updates "$3" --out "$4" --force --quiet \
+        --json 2>/dev/null | tail -n 1 \
+        | python3 -c 'import json,sys; print(json.load(sys.stdin)["env_steps_per_second"])'
+}
 for r in $(seq "$repeats"); do
     for row in "${rows[@]}"; do
         set -- $row
-        "$dcil" train --env fetch --max-steps 11000 --learning-starts 1000 --train-every "$1" \
-            --batch-size "$2" --overlap-updates "$3" --out "$out/r" --force --quiet --json 2>/dev/null \
-            | tail -n 1 \
-            | python3 -c 'import json,sys; print(sys.argv[1], sys.argv[2], sys.argv[3], json.load(sys.stdin)["env_steps_per_second"])' "$1" "$2" "$3" \
-            >> "$out/rates"
+        if [ "$3" = pair ]; then
+            rate "$1" "$2" false "$out/a" 1 > "$out/a.rate" &
+            rate "$1" "$2" false "$out/b" 1 > "$out/b.rate"
+            wait
+            v=$(python3 -c 'import sys; print(sum(float(open(f).read()) for f in sys.argv[1:]))' "$out/a.rate" "$out/b.rate")
+        else
+            v=$(rate "$1" "$2" "$3" "$out/r")
+        fi
+        echo "$1 $2 $3 $v" >> "$out/rates"
     done
 done
 python3 - "$out/rates" "${rows[@]}" <<'PY'
@@ -39,6 +53,7 @@ for row in sys.argv[2:]:
     k, b, o = row.split()
     v = rates[(k, b, o)]
     every = "every env step" if k == "1" else f"every {k} env steps"
-    beside = ", beside the next env step (`--overlap-updates true`)" if o == "true" else ""
+    beside = {"true": ", beside the next env step (`--overlap-updates true`)",
+              "pair": "; two runs side by side, one thread each (the sum)"}.get(o, "")
     print(f"| a round {every}{beside} | {b} | {1 / int(k):g} | {statistics.median(v):.0f} | {min(v):.0f}–{max(v):.0f} |")
 PY

@@ -1,13 +1,15 @@
 """Issue 32's tables from results/maze-robust/*.csv: per set and noise level, the strict
 chains of 100 (pushes: runs that reached the last goal with recovery), before and after, f32 and
 int8, as the mean over the set's policies, the worst one, and how many reach 95 (f32) or 90
-(int8) of 100; then env steps and wall time to the exported policy."""
+(int8) of 100; then env steps and wall time to the exported policy. A second argument names the
+two configurations compared (default `before,after`; `after,dcil2`: DCIL beside DCIL-II)."""
 import csv
 import statistics as st
 import sys
 from pathlib import Path
 
 here = Path(sys.argv[1])
+A, B = (sys.argv[2] if len(sys.argv) > 2 else "before,after").split(",")
 
 
 def load(config, set_):
@@ -18,14 +20,14 @@ def load(config, set_):
         return list(csv.DictReader(f))
 
 
-sets = [s for s in ("grid", "test", "fresh", "dev") if load("before", s) or load("after", s)]
+sets = [s for s in ("grid", "test", "fresh", "dev") if load(A, s) or load(B, s)]
 for set_ in sets:
-    before, after = load("before", set_), load("after", set_)
+    before, after = load(A, set_), load(B, set_)
     rows = before or after
     levels = [k[4:] for k in rows[0] if k.startswith("f32 ")]
-    n = {c: len(r) for c, r in (("before", before), ("after", after)) if r}
+    n = {c: len(r) for c, r in ((A, before), (B, after)) if r}
     print(f"\n### {set_} ({', '.join(f'{c}: {k} runs' for c, k in n.items())})\n")
-    print("| noise | f32 before | f32 after | int8 before | int8 after |")
+    print(f"| noise | f32 {A} | f32 {B} | int8 {A} | int8 {B} |")
     print("|---|---|---|---|---|")
 
     def cell(rs, key, bar):
@@ -46,7 +48,7 @@ for set_ in sets:
         n = sum(int(r["f32 " + rec]) < int(r["f32 " + fwd]) for r in rs)
         return f"{n} of {len(rs)}"
 
-    print("\n| | before | after |\n|---|---|---|")
+    print(f"\n| | {A} | {B} |\n|---|---|---|")
     for k in (1, 2):
         print(f"| f32 policies that recovery brings fewer runs to the end than forward only, {k} push(es) | {worse(before, k)} | {worse(after, k)} |")
     def kept(rs):

@@ -224,23 +224,19 @@ fn the_averaged_actor_is_the_one_evaluated_and_returned() {
     assert!(moved(latest.sac.actor().params()) > 1e-3);
 }
 
-#[test]
-fn a_run_paused_checkpointed_and_resumed_gives_the_same_blob() {
+/// A run of `cfg` paused at its third evaluation (750 env steps with evaluations every 250,
+/// after learning started), its checkpoint saved and the trainer dropped, then resumed from
+/// the checkpoint as a new process would (a fresh environment, the same settings) and run to
+/// the end: the checkpoint and the resumed run.
+fn paused_at_the_third_evaluation_and_resumed(
+    table: &SkillTable<3, 2, SKILLS>,
+    cfg: &TrainConfig,
+) -> (Vec<u8>, dcil::DcilRun<3>) {
     use dcil_train::dcil::{Flow, Stop, Trainer};
-    let table = short_skills(21);
-    let cfg = config(4, 2000, 250, false);
-    let export = |run: &dcil::DcilRun<3>| blob_of(run, &table, &cfg).unwrap();
-    let whole = export(&dcil::train(
-        &mut DubinsMaze::new(),
-        &bare(&table),
-        &cfg,
-        |_| {},
-    ));
-    // Paused at the third evaluation (750 env steps, after learning started), saved, dropped.
     let mut env = DubinsMaze::new();
-    let mut t = Trainer::new(&mut env, &bare(&table), &cfg);
+    let mut t = Trainer::new(&mut env, &bare(table), cfg);
     let mut evals = 0;
-    let stop = t.run(&mut env, &table, |_| {
+    let stop = t.run(&mut env, table, |_| {
         evals += 1;
         if evals == 3 {
             Flow::Pause
@@ -251,11 +247,25 @@ fn a_run_paused_checkpointed_and_resumed_gives_the_same_blob() {
     assert_eq!((stop, t.env_steps()), (Stop::Paused, 750));
     let bytes = t.checkpoint();
     drop(t);
-    // A new process: a fresh environment, the checkpoint, the same settings.
     let mut env = DubinsMaze::new();
-    let mut t = Trainer::<3, 2, 1>::resume(&bytes, &cfg, table.len()).unwrap();
-    assert_eq!(t.run(&mut env, &table, |_| Flow::Continue), Stop::Finished);
-    let resumed = t.finish(&mut env, &table);
+    let mut t = Trainer::<3, 2, 1>::resume(&bytes, cfg, table.len()).unwrap();
+    assert_eq!(t.run(&mut env, table, |_| Flow::Continue), Stop::Finished);
+    (bytes, t.finish(&mut env, table))
+}
+
+#[test]
+fn a_run_paused_checkpointed_and_resumed_gives_the_same_blob() {
+    use dcil_train::dcil::Trainer;
+    let table = short_skills(21);
+    let cfg = config(4, 2000, 250, false);
+    let export = |run: &dcil::DcilRun<3>| blob_of(run, &table, &cfg).unwrap();
+    let whole = export(&dcil::train(
+        &mut DubinsMaze::new(),
+        &bare(&table),
+        &cfg,
+        |_| {},
+    ));
+    let (bytes, resumed) = paused_at_the_third_evaluation_and_resumed(&table, &cfg);
     assert_eq!(resumed.env_steps, 2000);
     assert_eq!(resumed.evals.len(), 8);
     assert_eq!(
@@ -295,7 +305,6 @@ fn a_run_paused_checkpointed_and_resumed_gives_the_same_blob() {
 
 #[test]
 fn overlapped_updates_are_deterministic_and_a_paused_run_goes_on_as_the_unstopped_one() {
-    use dcil_train::dcil::{Flow, Stop, Trainer};
     let table = short_skills(21);
     let mut cfg = config(4, 2000, 250, false);
     cfg.dcil.overlap_updates = true;
@@ -315,29 +324,8 @@ fn overlapped_updates_are_deterministic_and_a_paused_run_goes_on_as_the_unstoppe
     let mut serial = cfg.clone();
     serial.dcil.overlap_updates = false;
     assert_ne!(export(&train(&serial)), blob);
-    // Paused at the third evaluation, saved, dropped, resumed in a new trainer.
-    let mut env = DubinsMaze::new();
-    let mut t = Trainer::new(&mut env, &bare(&table), &cfg);
-    let mut evals = 0;
-    let stop = t.run(&mut env, &table, |_| {
-        evals += 1;
-        if evals == 3 {
-            Flow::Pause
-        } else {
-            Flow::Continue
-        }
-    });
-    assert_eq!((stop, t.env_steps()), (Stop::Paused, 750));
-    let bytes = t.checkpoint();
-    drop(t);
-    let mut env = DubinsMaze::new();
-    let mut t = Trainer::<3, 2, 1>::resume(&bytes, &cfg, table.len()).unwrap();
-    assert_eq!(t.run(&mut env, &table, |_| Flow::Continue), Stop::Finished);
-    assert_eq!(
-        export(&t.finish(&mut env, &table)),
-        blob,
-        "resumed run differs"
-    );
+    let (_, resumed) = paused_at_the_third_evaluation_and_resumed(&table, &cfg);
+    assert_eq!(export(&resumed), blob, "resumed run differs");
     // A blow-up on the update thread is rolled back and counted, as in turn.
     let mut wild = cfg.clone();
     (

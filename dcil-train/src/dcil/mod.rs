@@ -309,14 +309,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         }
         // The run's own settings (a copy, so that the steps below can borrow the trainer).
         let config = &self.config.clone();
-        let cfg = &config.dcil;
-        let codec = InputCodec {
-            space: *env.goal_space(),
-            encoding: cfg.goal_encoding,
-        };
-        if !env.restore(&self.st.env_snapshot) {
-            env.reset_to(&self.st.env_state);
-        }
+        let codec = self.resume_env(env);
         let limits = Limits::of(config);
         while !self.st.finished && self.st.step < limits.max_steps {
             self.st.step += 1;
@@ -337,19 +330,57 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             if self.st.finished {
                 break;
             }
-            if evaluating {
-                let p = self.evaluate(env, table, config, &codec);
-                if on_eval(&p) == Flow::Pause && !self.st.finished {
-                    self.st.env_state = *env.state();
-                    self.st.env_snapshot = env.snapshot();
-                    return Stop::Paused;
-                }
+            if evaluating && self.evaluated(env, table, config, &codec, &mut on_eval) {
+                return Stop::Paused;
             }
         }
-        self.st.finished = true;
+        self.end_run(env)
+    }
+
+    /// The environment back where the run left it (its snapshot, else its state), and the run's
+    /// input codec.
+    fn resume_env<E: GoalEnv<S, G, A>>(&mut self, env: &mut E) -> InputCodec<S, G> {
+        if !env.restore(&self.st.env_snapshot) {
+            env.reset_to(&self.st.env_state);
+        }
+        InputCodec {
+            space: *env.goal_space(),
+            encoding: self.config.dcil.goal_encoding,
+        }
+    }
+
+    /// The run's state with the environment's, as a pause or the end leaves it.
+    fn keep_env<E: GoalEnv<S, G, A>>(&mut self, env: &E) {
         self.st.env_state = *env.state();
         self.st.env_snapshot = env.snapshot();
+    }
+
+    /// The run ended: finished, the environment's state kept.
+    fn end_run<E: GoalEnv<S, G, A>>(&mut self, env: &E) -> Stop {
+        self.st.finished = true;
+        self.keep_env(env);
         Stop::Finished
+    }
+
+    /// An evaluation shown to `on_eval`; true when it asks the run to pause (the environment's
+    /// state then kept for the checkpoint).
+    fn evaluated<E, const N: usize>(
+        &mut self,
+        env: &mut E,
+        table: &SkillTable<S, G, N>,
+        config: &TrainConfig,
+        codec: &InputCodec<S, G>,
+        on_eval: &mut impl FnMut(&EvalPoint) -> Flow,
+    ) -> bool
+    where
+        E: GoalEnv<S, G, A>,
+    {
+        let p = self.evaluate(env, table, config, codec);
+        let pause = on_eval(&p) == Flow::Pause && !self.st.finished;
+        if pause {
+            self.keep_env(env);
+        }
+        pause
     }
 
     /// [`Trainer::run`] with `dcil.overlap_updates`: between two evaluations the learner lives
@@ -367,14 +398,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         E: GoalEnv<S, G, A>,
     {
         let config = &self.config.clone();
-        let (sc, cfg) = (&config.sac, &config.dcil);
-        let codec = InputCodec {
-            space: *env.goal_space(),
-            encoding: cfg.goal_encoding,
-        };
-        if !env.restore(&self.st.env_snapshot) {
-            env.reset_to(&self.st.env_state);
-        }
+        let sc = &config.sac;
+        let codec = self.resume_env(env);
         let limits = Limits::of(config);
         let skills = table.skills();
         let od = S + G;
@@ -471,18 +496,12 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 if self.st.finished {
                     break;
                 }
-                let p = self.evaluate(env, table, config, &codec);
-                if on_eval(&p) == Flow::Pause && !self.st.finished {
-                    self.st.env_state = *env.state();
-                    self.st.env_snapshot = env.snapshot();
+                if self.evaluated(env, table, config, &codec, &mut on_eval) {
                     return Stop::Paused;
                 }
             }
         }
-        self.st.finished = true;
-        self.st.env_state = *env.state();
-        self.st.env_snapshot = env.snapshot();
-        Stop::Finished
+        self.end_run(env)
     }
 
     /// One env step of the running skill's rollout, into the replay buffer; a rollout that ends

@@ -20,7 +20,13 @@ def load(config, set_):
         return list(csv.DictReader(f))
 
 
-sets = [s for s in ("grid", "test", "fresh", "dev") if load(A, s) or load(B, s)]
+# The default pair shows every set either has; a pair named shows the sets both have.
+both = len(sys.argv) > 2
+sets = [
+    s
+    for s in ("grid", "test", "fresh", "dev")
+    if (load(A, s) and load(B, s)) or (not both and (load(A, s) or load(B, s)))
+]
 for set_ in sets:
     before, after = load(A, set_), load(B, set_)
     rows = before or after

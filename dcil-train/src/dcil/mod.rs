@@ -403,7 +403,8 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
         let limits = Limits::of(config);
         let skills = table.skills();
         let od = S + G;
-        let mut round = Box::new(Round::<S, G, A> {
+        // The one round: here while the env step's batches are made, then on the update thread.
+        let mut round = Some(Box::new(Round::<S, G, A> {
             batches: (0..sc.gradient_steps)
                 .map(|_| (RawBatch::default(), Batch::new(sc.batch_size, od, A)))
                 .collect(),
@@ -412,20 +413,16 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
             stats: UpdateStats::default(),
             diverged: false,
             actor: Vec::new(),
-        });
+        }));
         while !self.st.finished && self.st.step < limits.max_steps {
+            // The collecting thread acts with a copy of the learner (only its actor is used).
+            let acting = self.st.sac.clone();
             let learner = Learner {
                 good: self.good.clone(),
                 ema: self.st.ema.take(),
                 bonus: std::mem::replace(&mut self.bonus, BonusWork::new(0, od)),
-                sac: std::mem::replace(&mut self.st.sac, self.good.clone()),
+                sac: std::mem::replace(&mut self.st.sac, acting),
             };
-            // The acting copy: the learner's actor (the rest of it is never used here).
-            self.st
-                .sac
-                .actor_mut()
-                .params_mut()
-                .copy_from_slice(learner.sac.actor().params());
             let (to_learner, inbox) = mpsc::channel::<Box<Round<S, G, A>>>();
             let (to_collector, replies) = mpsc::channel::<Box<Round<S, G, A>>>();
             let mut evaluate_now = false;
@@ -437,7 +434,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                     self.st.step += 1;
                     let step = self.st.step;
                     let trains = sc.trains_at(step) && !self.st.buffer.is_empty();
-                    if trains {
+                    if trains && let Some(mut round) = round.take() {
                         round.rng = round_rng(config.seed, step);
                         for (raw, batch) in &mut round.batches {
                             self.st.buffer.sample(
@@ -451,7 +448,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                         }
                         round.norm.clone_from(&self.st.norm);
                         // The update thread ends only when this sender is dropped.
-                        let _ = to_learner.send(std::mem::replace(&mut round, Round::empty()));
+                        let _ = to_learner.send(round);
                     }
                     let more = self.collect(env, skills, config, codec);
                     if trains {
@@ -466,7 +463,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                         if r.diverged {
                             self.st.count_rollback();
                         }
-                        round = r;
+                        round = Some(r);
                     }
                     if !more {
                         self.st.finished = true;
@@ -590,8 +587,7 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
     /// leaves a loss or a parameter non-finite is rolled back to the last evaluated parameters
     /// and ends the step's updates; each healthy one moves the actor's average, if any.
     fn update(&mut self, skills: &[Skill<S, G>], config: &TrainConfig, codec: &InputCodec<S, G>) {
-        let (sc, cfg) = (&config.sac, &config.dcil);
-        let chaining_bonus = config.ablation.chaining_bonus.then_some(cfg.bonus);
+        let sc = &config.sac;
         let st = &mut self.st;
         for _ in 0..sc.gradient_steps {
             st.buffer.sample(
@@ -602,26 +598,18 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 &mut self.raw,
             );
             fill_batch(&self.raw, codec, &st.norm, &mut self.batch);
-            if let Some(form) = chaining_bonus {
-                self.bonus.apply(
-                    form,
-                    cfg.bonus_deficit,
-                    &config.her,
-                    &self.raw,
-                    skills,
-                    codec,
-                    &st.norm,
-                    &mut st.sac,
-                    &mut self.batch,
-                );
-            }
-            st.last_update = st.sac.update(&self.batch, &mut st.rng);
+            st.last_update = gradient_step(
+                &mut st.sac,
+                &mut st.ema,
+                &mut self.bonus,
+                (&self.raw, &mut self.batch),
+                &st.norm,
+                (skills, config, codec),
+                &mut st.rng,
+            );
             if !healthy(&st.last_update) {
                 st.roll_back(&self.good);
                 return;
-            }
-            if let Some(e) = st.ema.as_mut() {
-                e.track(&st.sac);
             }
         }
     }
@@ -905,20 +893,6 @@ struct Round<const S: usize, const G: usize, const A: usize> {
     actor: Vec<f32>,
 }
 
-impl<const S: usize, const G: usize, const A: usize> Round<S, G, A> {
-    /// A placeholder while the round is away (no batches, nothing allocated but the box).
-    fn empty() -> Box<Self> {
-        Box::new(Self {
-            batches: Vec::new(),
-            norm: RunningNorm::new(0, 1.0),
-            rng: Xoshiro256PlusPlus::seed_from_u64(0),
-            stats: UpdateStats::default(),
-            diverged: false,
-            actor: Vec::new(),
-        })
-    }
-}
-
 /// The random stream of the round of updates at env step `step` of a run seeded `seed`: a
 /// function of the two alone, so that a resumed run draws what the unstopped one drew.
 fn round_rng(seed: u64, step: u64) -> Xoshiro256PlusPlus {
@@ -940,8 +914,6 @@ fn learn<const S: usize, const G: usize, const A: usize>(
 ) -> Learner {
     // A pool that cannot start leaves the joins to rayon's global pool: the same numbers.
     let _ = crate::sac::adopt_thread(1);
-    let cfg = &config.dcil;
-    let chaining_bonus = config.ablation.chaining_bonus.then_some(cfg.bonus);
     while let Ok(mut r) = inbox.recv() {
         r.diverged = false;
         let Round {
@@ -953,30 +925,19 @@ fn learn<const S: usize, const G: usize, const A: usize>(
             actor,
         } = &mut *r;
         for (raw, batch) in batches.iter_mut() {
-            if let Some(form) = chaining_bonus {
-                l.bonus.apply(
-                    form,
-                    cfg.bonus_deficit,
-                    &config.her,
-                    raw,
-                    skills,
-                    codec,
-                    norm,
-                    &mut l.sac,
-                    batch,
-                );
-            }
-            *stats = l.sac.update(batch, rng);
+            *stats = gradient_step(
+                &mut l.sac,
+                &mut l.ema,
+                &mut l.bonus,
+                (raw, batch),
+                norm,
+                (skills, config, codec),
+                rng,
+            );
             if !healthy(stats) {
-                l.sac.clone_from(&l.good);
-                if let Some(e) = l.ema.as_mut() {
-                    e.restart(&l.good);
-                }
+                roll_back_to(&mut l.sac, &mut l.ema, &l.good);
                 *diverged = true;
                 break;
-            }
-            if let Some(e) = l.ema.as_mut() {
-                e.track(&l.sac);
             }
         }
         actor.clear();
@@ -986,6 +947,50 @@ fn learn<const S: usize, const G: usize, const A: usize>(
         }
     }
     l
+}
+
+/// One gradient step on a sampled, normalised batch: the chaining bonus (if on), SAC's update,
+/// and the actor's average moved when the update is healthy. Its figures: an unhealthy one is
+/// the caller's to roll back. `task`: the skills, the settings and the input codec.
+fn gradient_step<const S: usize, const G: usize, const A: usize>(
+    sac: &mut Sac,
+    ema: &mut Option<ActorAverage>,
+    bonus: &mut BonusWork,
+    (raw, batch): (&RawBatch<S, G, A>, &mut Batch),
+    norm: &RunningNorm,
+    task: (&[Skill<S, G>], &TrainConfig, &InputCodec<S, G>),
+    rng: &mut Xoshiro256PlusPlus,
+) -> UpdateStats {
+    let (skills, config, codec) = task;
+    let cfg = &config.dcil;
+    if let Some(form) = config.ablation.chaining_bonus.then_some(cfg.bonus) {
+        bonus.apply(
+            form,
+            cfg.bonus_deficit,
+            &config.her,
+            raw,
+            skills,
+            codec,
+            norm,
+            sac,
+            batch,
+        );
+    }
+    let stats = sac.update(batch, rng);
+    if healthy(&stats)
+        && let Some(e) = ema.as_mut()
+    {
+        e.track(sac);
+    }
+    stats
+}
+
+/// The learner back to the rollback snapshot `good`, the actor's average restarted there.
+fn roll_back_to(sac: &mut Sac, ema: &mut Option<ActorAverage>, good: &Sac) {
+    sac.clone_from(good);
+    if let Some(e) = ema.as_mut() {
+        e.restart(good);
+    }
 }
 
 fn healthy(u: &UpdateStats) -> bool {
@@ -1067,10 +1072,7 @@ impl<const S: usize, const G: usize, const A: usize> State<S, G, A> {
     /// Back to the last evaluated parameters `good`, counted; the random stream goes on, so the
     /// next batches differ. Past [`MAX_ROLLBACKS`] in a row the run is over, as diverged.
     fn roll_back(&mut self, good: &Sac) {
-        self.sac.clone_from(good);
-        if let Some(e) = self.ema.as_mut() {
-            e.restart(good);
-        }
+        roll_back_to(&mut self.sac, &mut self.ema, good);
         self.count_rollback();
     }
 

@@ -174,6 +174,34 @@ where
     })
 }
 
+/// The raw `[state, goal]` input of every tick of the deterministic policy's chained run (a
+/// skill that runs out of its budget hands over to the next): what an int8 form calibrated on
+/// the chain ([`Int8Calibration::Chain`](crate::dcil::Int8Calibration)) sees.
+pub fn chain_rows<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    codec: &InputCodec<S, G>,
+    sac: &mut Sac,
+    norm: &RunningNorm,
+) -> Vec<f32>
+where
+    E: GoalEnv<S, G, A>,
+{
+    let bounds = *env.action_bounds();
+    let (mut x, mut obs) = (vec![0.0f32; S + G], vec![0.0f32; S + G]);
+    let mut rows = Vec::new();
+    run_chain(env, table, &codec.space, TimeoutRule::Continue, |s, g| {
+        rows.extend_from_slice(s);
+        rows.extend_from_slice(g);
+        codec.write(s, g, &mut x);
+        norm.normalize(&x, &mut obs);
+        let mut a = [0.0f32; A];
+        sac.act_deterministic(&obs, &mut a);
+        bounds.scale(&a)
+    });
+    rows
+}
+
 /// [`run_chain`] with `act` given the normalised, encoded input of each tick.
 fn run_normalised<E, const S: usize, const G: usize, const A: usize, const N: usize>(
     env: &mut E,

@@ -146,6 +146,9 @@ overrides! {
     bonus: dcil_train::dcil::BonusForm => dcil.bonus;
     /// The deficit bonus's weight c of an arrival's shortfall [key: dcil.bonus_deficit].
     bonus_deficit: f32 => dcil.bonus_deficit;
+    /// What the int8 forms are calibrated on: replay (replay transitions over the buffer) or
+    /// chain (the states of the policy's own exact chained run) [key: dcil.int8_calibration].
+    int8_calibration: dcil_train::dcil::Int8Calibration => dcil.int8_calibration;
     /// Training skill selection: inverse, inverse-links or uniform [key: dcil.selection].
     selection: dcil_train::dcil::Selection => dcil.selection;
     /// Window of the skills' success ratios [key: dcil.selection_window].

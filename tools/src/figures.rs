@@ -97,8 +97,12 @@ pub fn write_baseline_figures(
 /// Arguments of `dcil plot`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct PlotArgs {
-    /// A run directory of `dcil train` (policy.dcil, demo.csv, metrics.csv) or a policy blob.
-    path: PathBuf,
+    /// A run directory of `dcil train` (policy.dcil, demo.csv, metrics.csv) or a policy blob;
+    /// or several finished run directories, whose figure is the paper's Figure 7 over them
+    /// (fig7_fetch: the share of the runs that have chained the whole task against env steps,
+    /// mean ± std, with Backplay's budget), into --out.
+    #[arg(required = true, num_args = 1..)]
+    path: Vec<PathBuf>,
     /// The demonstration to draw (CSV, JSON or .npy) [default: the run directory's demo.csv].
     #[arg(long)]
     demo: Option<PathBuf>,
@@ -151,17 +155,20 @@ pub fn read_metrics(path: &Path) -> Result<(Vec<CurvePoint>, usize), String> {
 
 /// `dcil plot`.
 pub fn run(args: &PlotArgs) -> Result<(), String> {
-    let is_dir = args.path.is_dir();
+    let [path] = args.path.as_slice() else {
+        return runs_figure(args);
+    };
+    let is_dir = path.is_dir();
     let blob_path = if is_dir {
-        args.path.join("policy.dcil")
+        path.join("policy.dcil")
     } else {
-        args.path.clone()
+        path.clone()
     };
     let blob = std::fs::read(&blob_path).map_err(|e| format!("{}: {e}", blob_path.display()))?;
     crate::blob::maze_only(&blob).map_err(|e| format!("{}: {e}", blob_path.display()))?;
     let demo_path = args.demo.clone().or_else(|| {
         is_dir
-            .then(|| args.path.join("demo.csv"))
+            .then(|| path.join("demo.csv"))
             .filter(|p| p.is_file())
     });
     let demo = demo_path
@@ -171,16 +178,15 @@ pub fn run(args: &PlotArgs) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     let out = args.out.clone().unwrap_or_else(|| {
         if is_dir {
-            args.path.clone()
+            path.clone()
         } else {
-            args.path
-                .parent()
+            path.parent()
                 .filter(|p| !p.as_os_str().is_empty())
                 .map_or_else(|| PathBuf::from("."), std::path::Path::to_path_buf)
         }
     });
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let name = args.path.display().to_string();
+    let name = path.display().to_string();
     let sc =
         scene(&blob, demo.as_ref(), &name).map_err(|e| format!("{}: {e}", blob_path.display()))?;
     // Drawn in a private folder, then moved in: no file is written through a link, and one
@@ -190,7 +196,7 @@ pub fn run(args: &PlotArgs) -> Result<(), String> {
     plot::maze_figure(&at.join("maze"), &sc)?;
     crate::stop_on_signal();
     plot::maze_animation(&at.join("chain.gif"), &sc, 2, 60, &crate::STOP)?;
-    let metrics = args.path.join("metrics.csv");
+    let metrics = path.join("metrics.csv");
     if is_dir && metrics.is_file() {
         let (pts, total) = read_metrics(&metrics)?;
         plot::panels_figure(
@@ -200,6 +206,43 @@ pub fn run(args: &PlotArgs) -> Result<(), String> {
     }
     let ours = args.force || crate::files::is_dcil_dir(&out);
     let written = scratch.publish(&out, &|n| ours && crate::rundir::is_ours(n))?;
+    for p in written {
+        println!("{}", p.display());
+    }
+    Ok(())
+}
+
+/// `dcil plot RUN RUN…`: the paper's Figure 7 over finished runs of `dcil train`, into `--out`
+/// (replacing a figure of its name only where `dcil plot` may: a dcil run directory, or with
+/// --force).
+fn runs_figure(args: &PlotArgs) -> Result<(), String> {
+    let out = args
+        .out
+        .clone()
+        .ok_or("several runs: --out names the folder their figure goes to")?;
+    let mut first = Vec::with_capacity(args.path.len());
+    let mut max_steps = 0;
+    for dir in &args.path {
+        let path = dir.join("summary.json");
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| format!("{}: {e} (not a finished run of dcil train)", path.display()))?;
+        let mut de = serde_json::Deserializer::from_str(&text);
+        let s = crate::record::any_version(&mut de)
+            .map_err(|e| format!("{}: not a run record: {e}", path.display()))?;
+        let config = crate::config_file::read(&dir.join("config.toml"))?;
+        max_steps = max_steps.max(config.dcil.max_steps);
+        first.push(s.env_steps_to_first_chain);
+    }
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let scratch = crate::files::Scratch::new(&out)?;
+    plot::figure_7(
+        &scratch.path().join("fig7_fetch"),
+        &first,
+        max_steps,
+        "DCIL (dcil)",
+    )?;
+    let ours = args.force || crate::files::is_dcil_dir(&out);
+    let written = scratch.publish(&out, &|n| ours && n.starts_with("fig7_fetch."))?;
     for p in written {
         println!("{}", p.display());
     }

@@ -205,24 +205,27 @@ fn robustness(
         .into_iter()
         .filter(|b| !b.is_empty())
         .collect();
-    // Both forms in one call (an environment loads what it needs for them once); only the
-    // strict counts are kept, so each run ends at its first timeout.
-    let mut strict = env
-        .noisy_chains(&blobs, &at, noise, 0.0, dcil_core::TimeoutRule::Stop)?
+    // Both forms in one call (an environment loads what it needs for them once). A chain goes
+    // on past a timeout, so each run gives both counts: a run without a timeout runs the same
+    // ticks under either rule.
+    let mut counts = env
+        .noisy_chains(&blobs, &at, noise, 0.0, dcil_core::TimeoutRule::Continue)?
         .into_iter()
-        .map(|n| n.strict);
-    let f32_strict = if blob.is_empty() { None } else { strict.next() };
-    let int8_strict = if int8_blob.is_empty() {
+        .map(|n| (n.strict, n.full));
+    let f32_counts = if blob.is_empty() { None } else { counts.next() };
+    let int8_counts = if int8_blob.is_empty() {
         None
     } else {
-        strict.next()
+        counts.next()
     };
     Ok(Some(crate::record::Robustness {
         runs: noise.runs,
         seed: noise.seed,
         noise: crate::blob::describe_in(env, &noise),
-        f32_strict: f32_strict.unwrap_or(0),
-        int8_strict,
+        f32_strict: f32_counts.map_or(0, |c| c.0),
+        int8_strict: int8_counts.map(|c| c.0),
+        f32_task: f32_counts.map(|c| c.1),
+        int8_task: int8_counts.map(|c| c.1),
     }))
 }
 

@@ -685,13 +685,17 @@ fn drive(
             ),
             _ => String::new(),
         } + &s.robustness.as_ref().map_or(String::new(), |r| {
+            let task = |t: Option<u64>| t.map_or(String::new(), |t| format!(", {t} do the task"));
             format!(
-                "; under noise ({}) {} of {} runs chain strictly{}",
+                "; under noise ({}) {} of {} runs chain strictly{}{}",
                 r.noise,
                 r.f32_strict,
                 r.runs,
-                r.int8_strict
-                    .map_or(String::new(), |q| format!(" (int8: {q})"))
+                task(r.f32_task),
+                r.int8_strict.map_or(String::new(), |q| format!(
+                    " (int8: {q}{})",
+                    task(r.int8_task)
+                ))
             )
         }),
         if s.method == dcil_train::baselines::Method::Dcil {

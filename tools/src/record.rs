@@ -90,7 +90,8 @@ pub struct Summary {
     pub out: Option<String>,
 }
 
-/// The exported policies' chains under noise: how many of `runs` noisy runs chain strictly.
+/// The exported policies' chains under noise: how many of `runs` noisy runs chain strictly,
+/// and how many do the task.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct Robustness {
     /// The noise, as `dcil eval` names it.
@@ -99,10 +100,19 @@ pub struct Robustness {
     pub runs: u64,
     /// The first run's noise seed.
     pub seed: u64,
-    /// Strict chains of the f32 policy.
+    /// Strict chains of the f32 policy: every goal reached in its budget, in order, and the
+    /// task done.
     pub f32_strict: u64,
     /// Strict chains of the int8 policy, if there is one.
     pub int8_strict: Option<u64>,
+    /// Runs of the f32 policy that reach the last goal with the task done, a skill that runs
+    /// out of its budget handing over to the next ([`dcil_core::TimeoutRule::Continue`], the
+    /// paper's evaluation; Fetch: the box placed). Absent in records before 2026-12-24.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub f32_task: Option<u64>,
+    /// The same of the int8 policy.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub int8_task: Option<u64>,
 }
 
 /// What the robust stop rule measured while training (on its own noise seeds).

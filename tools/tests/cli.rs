@@ -998,6 +998,98 @@ fn a_sweep_as_array_tasks_collects_to_the_local_sweep() {
     let _ = std::fs::remove_dir_all(&arr);
 }
 
+/// `dcil plot RUN RUN…` draws the paper's Figure 7 over finished runs, into --out only.
+#[test]
+fn plot_of_several_runs_draws_figure_7_into_out() {
+    let runs: Vec<PathBuf> = ["fig7-a", "fig7-b"].iter().map(|n| tmp(n)).collect();
+    for (r, seed) in runs.iter().zip(["1", "2"]) {
+        let o = dcil(&[
+            "train",
+            "--max-steps",
+            "200",
+            "--eval-every",
+            "100",
+            "--seed",
+            seed,
+            "--out",
+            r.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let out = tmp("fig7-out");
+    let args = |extra: &[&str]| {
+        let mut a = vec!["plot", runs[0].to_str().unwrap(), runs[1].to_str().unwrap()];
+        a.extend_from_slice(extra);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let run = |a: Vec<String>| dcil(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let no_out = run(args(&[]));
+    assert!(!no_out.status.success());
+    assert!(String::from_utf8_lossy(&no_out.stderr).contains("--out"));
+    let o = run(args(&["--out", out.to_str().unwrap()]));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["fig7_fetch.png", "fig7_fetch.svg"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    // A figure there is not replaced unless forced; a folder that is not a run is refused.
+    assert!(
+        !run(args(&["--out", out.to_str().unwrap()]))
+            .status
+            .success()
+    );
+    assert!(
+        run(args(&["--out", out.to_str().unwrap(), "--force"]))
+            .status
+            .success()
+    );
+    let o = dcil(&[
+        "plot",
+        runs[0].to_str().unwrap(),
+        out.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a finished run"));
+}
+
+/// `dcil.int8_calibration = "chain"` exports the int8 blob that `dcil quantize` makes of the
+/// run's f32 blob, byte for byte: both calibrate on the states of the policy's own chained run.
+#[test]
+fn an_int8_form_calibrated_on_the_chain_is_the_one_dcil_quantize_makes() {
+    let out = tmp("chain-calibration");
+    let o = dcil(&[
+        "train",
+        "--max-steps",
+        "300",
+        "--eval-every",
+        "100",
+        "--int8-calibration",
+        "chain",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let config = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    assert!(config.contains("int8_calibration = \"chain\""), "{config}");
+    let q = dcil(&["quantize", out.to_str().unwrap()]);
+    assert!(q.status.success(), "{}", String::from_utf8_lossy(&q.stderr));
+    assert_eq!(
+        std::fs::read(out.join("policy-int8.dcil")).unwrap(),
+        std::fs::read(out.join("policy-int8-chain.dcil")).unwrap()
+    );
+    let bad = dcil(&[
+        "train",
+        "--max-steps",
+        "100",
+        "--int8-calibration",
+        "buffer",
+    ]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("buffer"));
+}
+
 #[test]
 fn quantize_writes_an_int8_blob_beside_the_run_and_never_replaces_one() {
     let run = tmp("quantize");
@@ -1324,6 +1416,14 @@ fn the_quadrotor_trains_through_the_same_tool_and_its_run_can_be_replaced() {
         "{v}"
     );
     assert!(r["f32_strict"].as_u64().unwrap() <= 100 && r["int8_strict"].as_u64().is_some());
+    // A strict chain does the task; the task can also be done with a skill out of its budget.
+    for form in ["f32", "int8"] {
+        let (strict, task) = (&r[format!("{form}_strict")], &r[format!("{form}_task")]);
+        assert!(
+            strict.as_u64().unwrap() <= task.as_u64().unwrap() && task.as_u64() <= Some(100),
+            "{form}: {r}"
+        );
+    }
     assert!(r["noise"].as_str().unwrap().contains("action noise ±0.01"));
     for f in [
         "policy.dcil",

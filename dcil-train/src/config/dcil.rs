@@ -50,6 +50,20 @@ pub enum Selection {
     InverseLinks,
 }
 
+/// What an int8 export calibrates its activations on (the largest input of each layer).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Int8Calibration {
+    /// [`CALIBRATION_STATES`](crate::dcil::CALIBRATION_STATES) replay transitions spread over
+    /// the buffer: every state training saw, early exploration's too.
+    #[default]
+    Replay,
+    /// The states of the policy's own exact chained run, each with its tick's goal (a skill
+    /// that runs out of its budget hands over to the next): the states the exported chain
+    /// visits, as `dcil quantize` calibrates.
+    Chain,
+}
+
 /// DCIL's loop: how long, how skills are chosen and explored, the bonus's form, evaluation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -215,6 +229,9 @@ pub struct DcilConfig {
     /// policy's score is the worse of the two.
     #[serde(default = "default_true", skip_serializing_if = "is_true")]
     pub robust_int8: bool,
+    /// What the int8 forms (the exported one and the robust rule's) are calibrated on.
+    #[serde(default, skip_serializing_if = "is_replay")]
+    pub int8_calibration: Int8Calibration,
 }
 
 /// The first noise seed of the robust stop rule's runs: seeds no report uses (`dcil train`'s
@@ -312,6 +329,12 @@ fn is_false(b: &bool) -> bool {
     crate::config::quiet() && !*b
 }
 
+/// The calibration before it was a setting is left out, as [`is_false`] leaves out the keys
+/// that are off.
+fn is_replay(c: &Int8Calibration) -> bool {
+    crate::config::quiet() && *c == Int8Calibration::Replay
+}
+
 #[allow(
     clippy::trivially_copy_pass_by_ref,
     reason = "serde's skip_serializing_if signature"
@@ -368,6 +391,7 @@ impl Default for DcilConfig {
             robust_target: DEFAULT_ROBUST_TARGET,
             robust_every: DEFAULT_ROBUST_EVERY,
             robust_int8: true,
+            int8_calibration: Int8Calibration::Replay,
         }
     }
 }

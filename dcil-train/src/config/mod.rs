@@ -352,7 +352,13 @@ macro_rules! from_serde_name {
     )*};
 }
 
-from_serde_name!(Variant, dcil::BonusForm, dcil::Selection, skills::ArcEnd);
+from_serde_name!(
+    Variant,
+    dcil::BonusForm,
+    dcil::Selection,
+    dcil::Int8Calibration,
+    skills::ArcEnd
+);
 
 /// A 64-bit FNV-1a hash (the settings' hash, and the blob's provenance of it).
 pub fn fnv1a(bytes: &[u8]) -> u64 {

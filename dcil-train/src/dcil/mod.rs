@@ -42,7 +42,7 @@ mod stats;
 pub use crate::checkpoint::CheckpointError;
 pub use crate::config::dcil::{
     BonusForm, DEFAULT_ARRIVAL_POOL, DEFAULT_BONUS_DEFICIT, DEFAULT_ROBUST_EVERY,
-    DEFAULT_ROBUST_TARGET, DcilConfig, ROBUST_SEED, Selection,
+    DEFAULT_ROBUST_TARGET, DcilConfig, Int8Calibration, ROBUST_SEED, Selection,
 };
 pub use layers::RobustPoint;
 
@@ -644,7 +644,15 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 .is_none_or(|r| step >= r.env_steps.saturating_add(cfg.robust_every));
         let mut robust_met = false;
         if robust_due {
-            let calibration = calibration_rows(&st.buffer);
+            let calibration = calibration_of(
+                cfg.int8_calibration,
+                &st.buffer,
+                env,
+                table,
+                codec,
+                &mut st.sac,
+                &st.norm,
+            );
             let point = measure_robust(
                 env,
                 table,
@@ -752,7 +760,16 @@ impl<const S: usize, const G: usize, const A: usize> Trainer<S, G, A> {
                 run = evaluate(env, table, &codec, cfg.eval_timeout, &mut sac, &norm);
                 from = b.env_steps;
             }
-            (run, from, None, calibration_rows(&buffer))
+            let calibration = calibration_of(
+                cfg.int8_calibration,
+                &buffer,
+                env,
+                table,
+                &codec,
+                &mut sac,
+                &norm,
+            );
+            (run, from, None, calibration)
         };
         DcilRun {
             sac,
@@ -782,6 +799,26 @@ fn calibration_rows<const S: usize, const G: usize, const A: usize>(
         .spread(CALIBRATION_STATES)
         .flat_map(|t| t.state.iter().chain(&t.goal).copied())
         .collect()
+}
+
+/// Raw `[state, goal]` rows an int8 form of the deterministic policy is calibrated on
+/// ([`Int8Calibration`]).
+fn calibration_of<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    what: Int8Calibration,
+    buffer: &ReplayBuffer<S, G, A>,
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    codec: &InputCodec<S, G>,
+    sac: &mut Sac,
+    norm: &RunningNorm,
+) -> Vec<f32>
+where
+    E: GoalEnv<S, G, A>,
+{
+    match what {
+        Int8Calibration::Replay => calibration_rows(buffer),
+        Int8Calibration::Chain => crate::chain_eval::chain_rows(env, table, codec, sac, norm),
+    }
 }
 
 /// What the policy acts on in a training rollout: the state, or with

@@ -280,3 +280,72 @@ pub fn learning_curves(
     }
     panels
 }
+
+/// Go-Explore's robustification (Backplay) budget on Fetch, in env steps (frames): the
+/// reference the paper's Figure 7 sets DCIL against.
+pub const BACKPLAY_FETCH_STEPS: f64 = 7.5e8;
+
+/// The paper's Figure 7 at `stem` (PNG and SVG): the share of runs that have chained the whole
+/// task against env steps on a log axis, mean ± std over the runs (each run 0 before its first
+/// full chain, 1 from it on; `first[r]` is run r's env step of it, `None` for a run that never
+/// chained), up to `max_steps`, with Backplay's budget beside it.
+pub fn figure_7(
+    stem: &Path,
+    first: &[Option<u64>],
+    max_steps: u64,
+    label: &str,
+) -> Result<Vec<PathBuf>, String> {
+    const POINTS: u32 = 120;
+    let (lo, hi) = (1e3f64, 1e9f64);
+    let mut grid: Vec<f64> = (0..=POINTS)
+        .map(|k| lo * (hi / lo).powf(f64::from(k) / f64::from(POINTS)))
+        .filter(|&x| x < max_steps as f64)
+        .collect();
+    // The curve ends at the budget.
+    grid.push(max_steps as f64);
+    let n = first.len().max(1) as f64;
+    let (points, band): (Vec<(f64, f64)>, Vec<f64>) = grid
+        .iter()
+        .map(|&x| {
+            let p = first
+                .iter()
+                .filter(|c| c.is_some_and(|c| c as f64 <= x))
+                .count() as f64
+                / n;
+            // The population std of 0/1 values with mean p.
+            ((x, p), (p * (1.0 - p)).sqrt())
+        })
+        .unzip();
+    curve_figure(
+        stem,
+        &Curves {
+            title: format!(
+                "Fetch: share of runs that chained the whole task ({} runs, mean ± std)",
+                first.len()
+            ),
+            x_label: "env steps (log)".into(),
+            y_label: "share of runs chained".into(),
+            y_max: 1.1,
+            x_max: hi,
+            log_x_from: Some(lo),
+            series: vec![
+                Series {
+                    label: format!("{label}, {} runs", first.len()),
+                    points,
+                    band: Some(band),
+                    color: 0,
+                },
+                Series {
+                    label:
+                        "Backplay: Go-Explore's robustification budget (7.5e8), the paper's Fig. 7"
+                            .into(),
+                    points: vec![(BACKPLAY_FETCH_STEPS, 0.0), (BACKPLAY_FETCH_STEPS, 1.0)],
+                    band: None,
+                    color: 3,
+                },
+            ],
+            stars: Vec::new(),
+            smooth: 0,
+        },
+    )
+}

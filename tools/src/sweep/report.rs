@@ -348,7 +348,7 @@ pub(super) fn robustness_table(variants: &[Variant], runs: &[Run]) -> String {
         if t.is_empty() {
             let _ = write!(
                 t,
-                "\nUnder noise ({}, {} runs per policy from noise seed {}):\n\n| variant | policies | f32: strict chains of the noisy runs (mean) | f32 policies at ≥ 95 % | int8: strict chains (mean) | int8 policies at ≥ 90 % |\n|---|---|---|---|---|---|\n",
+                "\nUnder noise ({}, {} runs per policy from noise seed {}):\n\n| variant | policies | f32: strict chains of the noisy runs (mean) | f32 policies at ≥ 95 % | int8: strict chains (mean) | int8 policies at ≥ 90 % | the task done, a timed-out skill handing over (mean): f32 / int8 |\n|---|---|---|---|---|---|---|\n",
                 first.noise, first.runs, first.seed
             );
         }
@@ -368,12 +368,26 @@ pub(super) fn robustness_table(variants: &[Variant], runs: &[Run]) -> String {
             .collect();
         let (int8_mean, _) = mean_std(&q);
         let int8_ok = q.iter().filter(|&&x| x >= 90.0).count();
+        // Records before the task counts have none: their mean is not made of zeros.
+        let task = |count: fn(&crate::record::Robustness) -> Option<u64>| {
+            let t: Vec<f64> = r
+                .iter()
+                .filter_map(|x| count(x).map(|k| share(k, x.runs)))
+                .collect();
+            if t.is_empty() {
+                "–".to_string()
+            } else {
+                format!("{:.1} %", mean_std(&t).0)
+            }
+        };
         let _ = writeln!(
             t,
-            "| {} | {} | {f32_mean:.1} % | {f32_ok} | {int8_mean:.1} % | {int8_ok} of {} |",
+            "| {} | {} | {f32_mean:.1} % | {f32_ok} | {int8_mean:.1} % | {int8_ok} of {} | {} / {} |",
             v.name(),
             r.len(),
-            q.len()
+            q.len(),
+            task(|x| x.f32_task),
+            task(|x| x.int8_task)
         );
     }
     t
@@ -509,58 +523,11 @@ pub(super) fn figures(
     Ok(csv)
 }
 
-/// Go-Explore's robustification (Backplay) budget on Fetch, in env steps (frames): the
-/// reference the paper's Figure 7 sets DCIL against.
-pub const BACKPLAY_FETCH_STEPS: f64 = 7.5e8;
-
-/// The paper's Figure 7: the share of Fetch runs that chained the whole task against env steps
-/// on a log axis, with Backplay's budget beside it.
+/// The paper's Figure 7 from a sweep's full-DCIL runs ([`crate::plot::figure_7`]).
 pub(super) fn figure_7(dir: &std::path::Path, runs: &[Run], max_steps: u64) -> Result<(), String> {
-    const POINTS: u32 = 120;
-    let (lo, hi) = (1e3f64, 1e9f64);
-    let grid: Vec<f64> = (0..=POINTS)
-        .map(|k| lo * (hi / lo).powf(f64::from(k) / f64::from(POINTS)))
-        .filter(|&x| x <= max_steps as f64)
-        .collect();
-    let full = of(runs, Variant::Full);
-    let share: Vec<(f64, f64)> = grid
+    let first: Vec<Option<u64>> = of(runs, Variant::Full)
         .iter()
-        .map(|&x| {
-            let at: Vec<f64> = full.iter().map(|r| r.at(x as u64).0).collect();
-            (x, mean_std(&at).0)
-        })
+        .map(|r| r.summary.env_steps_to_first_chain)
         .collect();
-    plot::curve_figure(
-        &dir.join("fig7_fetch"),
-        &Curves {
-            title: format!(
-                "Fetch: share of runs that chained every skill ({} runs)",
-                full.len()
-            ),
-            x_label: "env steps (log)".into(),
-            y_label: "share of runs chained".into(),
-            y_max: 1.1,
-            x_max: hi,
-            log_x_from: Some(lo),
-            series: vec![
-                Series {
-                    label: format!("DCIL (dcil, {} runs)", full.len()),
-                    points: share,
-                    band: None,
-                    color: 0,
-                },
-                Series {
-                    label:
-                        "Backplay: Go-Explore's robustification budget (7.5e8), the paper's Fig. 7"
-                            .into(),
-                    points: vec![(BACKPLAY_FETCH_STEPS, 0.0), (BACKPLAY_FETCH_STEPS, 1.0)],
-                    band: None,
-                    color: 3,
-                },
-            ],
-            stars: Vec::new(),
-            smooth: 0,
-        },
-    )?;
-    Ok(())
+    plot::figure_7(&dir.join("fig7_fetch"), &first, max_steps, "DCIL (dcil)").map(drop)
 }

@@ -424,6 +424,10 @@ pub fn train_config() -> dcil_train::config::TrainConfig {
     c.dcil.eval_timeout = dcil_core::TimeoutRule::Stop;
     c.dcil.explore_double_after = 0;
     c.dcil.explore_links = false;
+    // The int8 form calibrated on the exported chain's own states: calibrated on replay states
+    // (early exploration's too) it lost the exact chain of a dev policy that does the task, and
+    // a held-out one's a tick late (docs/results.md, 2026-12-24).
+    c.dcil.int8_calibration = dcil_train::dcil::Int8Calibration::Chain;
     // Training for robustness (smoothness, perturbed starts, the robust stop rule) is a maze
     // measurement too (docs/robustness.md).
     c.without_robust_training()

@@ -166,12 +166,7 @@ pub fn evaluate<E, const S: usize, const G: usize, const A: usize, const N: usiz
 where
     E: GoalEnv<S, G, A>,
 {
-    let bounds = *env.action_bounds();
-    run_normalised(env, table, codec, rule, norm, |obs| {
-        let mut a = [0.0f32; A];
-        sac.act_deterministic(obs, &mut a);
-        bounds.scale(&a)
-    })
+    evaluate_seen(env, table, codec, rule, sac, norm, |_, _| {})
 }
 
 /// The raw `[state, goal]` input of every tick of the deterministic policy's chained run (a
@@ -187,28 +182,52 @@ pub fn chain_rows<E, const S: usize, const G: usize, const A: usize, const N: us
 where
     E: GoalEnv<S, G, A>,
 {
-    let bounds = *env.action_bounds();
-    let (mut x, mut obs) = (vec![0.0f32; S + G], vec![0.0f32; S + G]);
     let mut rows = Vec::new();
-    run_chain(env, table, &codec.space, TimeoutRule::Continue, |s, g| {
-        rows.extend_from_slice(s);
-        rows.extend_from_slice(g);
-        codec.write(s, g, &mut x);
-        norm.normalize(&x, &mut obs);
-        let mut a = [0.0f32; A];
-        sac.act_deterministic(&obs, &mut a);
-        bounds.scale(&a)
-    });
+    evaluate_seen(
+        env,
+        table,
+        codec,
+        TimeoutRule::Continue,
+        sac,
+        norm,
+        |s, g| {
+            rows.extend_from_slice(s);
+            rows.extend_from_slice(g);
+        },
+    );
     rows
 }
 
-/// [`run_chain`] with `act` given the normalised, encoded input of each tick.
+/// [`evaluate`], with `seen` given each tick's raw state and goal.
+fn evaluate_seen<E, const S: usize, const G: usize, const A: usize, const N: usize>(
+    env: &mut E,
+    table: &SkillTable<S, G, N>,
+    codec: &InputCodec<S, G>,
+    rule: TimeoutRule,
+    sac: &mut Sac,
+    norm: &RunningNorm,
+    seen: impl FnMut(&[f32; S], &[f32; G]),
+) -> ChainRun<S>
+where
+    E: GoalEnv<S, G, A>,
+{
+    let bounds = *env.action_bounds();
+    run_normalised(env, table, codec, rule, norm, seen, |obs| {
+        let mut a = [0.0f32; A];
+        sac.act_deterministic(obs, &mut a);
+        bounds.scale(&a)
+    })
+}
+
+/// [`run_chain`] with `act` given the normalised, encoded input of each tick (and `seen` its
+/// raw state and goal).
 fn run_normalised<E, const S: usize, const G: usize, const A: usize, const N: usize>(
     env: &mut E,
     table: &SkillTable<S, G, N>,
     codec: &InputCodec<S, G>,
     rule: TimeoutRule,
     norm: &RunningNorm,
+    mut seen: impl FnMut(&[f32; S], &[f32; G]),
     mut act: impl FnMut(&[f32]) -> [f32; A],
 ) -> ChainRun<S>
 where
@@ -217,6 +236,7 @@ where
     let mut x = vec![0.0f32; S + G];
     let mut obs = vec![0.0f32; S + G];
     run_chain(env, table, &codec.space, rule, |s, g| {
+        seen(s, g);
         codec.write(s, g, &mut x);
         norm.normalize(&x, &mut obs);
         act(&obs)
@@ -236,13 +256,21 @@ where
     E: GoalEnv<S, G, A>,
 {
     let bounds = *env.action_bounds();
-    run_normalised(env, table, codec, rule, norm, |obs| {
-        let mut pre = [0.0f32; A];
-        q.forward(obs, &mut pre);
-        let mut a = [0.0f32; A];
-        bounds.squash(&pre, &mut a);
-        a
-    })
+    run_normalised(
+        env,
+        table,
+        codec,
+        rule,
+        norm,
+        |_, _| {},
+        |obs| {
+            let mut pre = [0.0f32; A];
+            q.forward(obs, &mut pre);
+            let mut a = [0.0f32; A];
+            bounds.squash(&pre, &mut a);
+            a
+        },
+    )
 }
 
 /// One skill run alone from its own start with the deterministic policy.

@@ -542,6 +542,26 @@ fn sweep_writes_the_table_the_rows_and_the_figures() {
     let rows = std::fs::read_to_string(out.join("runs.csv")).unwrap();
     assert_eq!(rows.lines().count(), 5);
     assert!(rows.lines().nth(1).unwrap().starts_with("full,1,1,"));
+    // Each run's row ends with its divergences and its policies under the train-end noise.
+    let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+    assert_eq!(
+        header[header.len() - 8..],
+        [
+            "box_placed",
+            "divergences",
+            "diverged",
+            "noisy_runs",
+            "noisy_f32_strict",
+            "noisy_int8_strict",
+            "noisy_f32_task",
+            "noisy_int8_task"
+        ]
+    );
+    for row in rows.lines().skip(1) {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells.len(), header.len(), "{row}");
+        assert_eq!(cells[header.len() - 5], "100", "{row}");
+    }
     let curves = std::fs::read_to_string(out.join("curves.csv")).unwrap();
     assert_eq!(curves.lines().count(), 1 + 2 * 101);
     // summary.md is the printed table, the int8 policies' table included, without the last

@@ -170,7 +170,7 @@ impl Run {
         let m = &self.summary;
         let opt = |x: Option<String>| x.unwrap_or_default();
         format!(
-            "{},{},{},{},{},{},{},{:.3},{:.1},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{:.3},{:.1},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             // A baseline's row names its method where DCIL's names its variant.
             if m.method == Method::Dcil {
                 m.variant.name()
@@ -205,6 +205,26 @@ impl Run {
                 .map(|q| u8::from(q.chain_strict).to_string())),
             opt(m.int8.as_ref().map(|q| q.skills_reached.to_string())),
             opt(m.int8.as_ref().map(|q| q.bytes.to_string())),
+            // Fetch's box at rest in the compartment; empty where the task places nothing.
+            opt(m.box_placed.map(|b| u8::from(b).to_string())),
+            m.divergences,
+            u8::from(m.diverged),
+            // The exported policies under the environment's train-end noise: runs, strict
+            // chains f32 / int8, runs that did the task f32 / int8; empty where not measured.
+            m.robustness.as_ref().map_or_else(
+                || ",,,,".to_string(),
+                |r| {
+                    let n = |x: Option<u64>| x.map(|x| x.to_string()).unwrap_or_default();
+                    format!(
+                        "{},{},{},{},{}",
+                        r.runs,
+                        r.f32_strict,
+                        n(r.int8_strict),
+                        n(r.f32_task),
+                        n(r.int8_task)
+                    )
+                }
+            ),
         )
     }
 }

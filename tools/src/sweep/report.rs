@@ -20,7 +20,7 @@ pub(super) fn finish(args: &SweepArgs, plan: &Plan, runs: Vec<Run>) -> Result<()
     let base = &plan.base;
     let baselines = plan.baselines;
     let mut csv = String::from(
-        "variant,demo,seed,chain_success,env_steps_to_first_chain,wall_seconds_to_first_chain,env_steps,wall_seconds,env_steps_per_second,skills_reached,skills_total,max_zone,env_steps_to_first_strict_chain,int8_chain_success,int8_chain_strict,int8_skills_reached,int8_bytes\n",
+        "variant,demo,seed,chain_success,env_steps_to_first_chain,wall_seconds_to_first_chain,env_steps,wall_seconds,env_steps_per_second,skills_reached,skills_total,max_zone,env_steps_to_first_strict_chain,int8_chain_success,int8_chain_strict,int8_skills_reached,int8_bytes,box_placed,divergences,diverged,noisy_runs,noisy_f32_strict,noisy_int8_strict,noisy_f32_task,noisy_int8_task\n",
     );
     for r in &runs {
         csv.push_str(&r.row());

@@ -235,7 +235,7 @@ pub struct Trained<const S: usize> {
     pub run: DcilRun<S>,
     /// The policy blob.
     pub blob: Vec<u8>,
-    /// The same policy quantised to int8, calibrated on the replay states.
+    /// The same policy quantised to int8, calibrated as `dcil.int8_calibration` says.
     pub int8_blob: Vec<u8>,
     /// The int8 policy's chained run (the same rule as the final evaluation's).
     pub int8_run: ChainRun<S>,

@@ -148,8 +148,9 @@ enum Command {
         anywhere: bool,
     },
     /// Quantise a run's f32 policy to int8, calibrated on the states of its own chained run
-    /// (a finished run already holds policy-int8.dcil, calibrated on its replay states), and
-    /// chain both.
+    /// (a finished run already holds policy-int8.dcil, calibrated as its
+    /// `dcil.int8_calibration` says: on its replay states, or on its chain as here), and chain
+    /// both.
     Quantize {
         /// The run directory (policy.dcil; demo.json for a Fetch run).
         run: PathBuf,

@@ -1,6 +1,7 @@
-//! `dcil quantize RUN`: the int8 form of a run's f32 policy, for runs whose replay buffer is
-//! gone (a finished run writes `policy-int8.dcil` from its replay states itself). Calibrated on
-//! the states the f32 policy visits in its own chained run; both chains are reported.
+//! `dcil quantize RUN`: the int8 form of a run's f32 policy calibrated on the states the f32
+//! policy visits in its own chained run, for runs whose `policy-int8.dcil` was calibrated on
+//! replay states (`dcil.int8_calibration = "replay"`, the maze's default); both chains are
+//! reported. With `"chain"` a run writes this same blob itself.
 
 use std::path::{Path, PathBuf};
 

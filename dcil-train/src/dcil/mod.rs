@@ -85,8 +85,9 @@ pub struct DcilRun<const S: usize> {
     /// Training stopped because updates kept diverging ([`MAX_ROLLBACKS`] in a row between two
     /// evaluations); the returned policy is the best evaluated one.
     pub diverged: bool,
-    /// Raw `[state, goal]` inputs of up to [`CALIBRATION_STATES`] replay transitions, evenly
-    /// spread over the buffer: what an int8 export calibrates its activations on.
+    /// Raw `[state, goal]` inputs an int8 export calibrates its activations on
+    /// ([`DcilConfig::int8_calibration`]): up to [`CALIBRATION_STATES`] replay transitions
+    /// evenly spread over the buffer, or every tick of the returned policy's chain.
     pub calibration: Vec<f32>,
 }
 
